@@ -1,0 +1,172 @@
+"""Frequency responses of eqs. (2)–(7), with delays and an optional D filter.
+
+All functions take angular frequencies ω in rad/s (arrays broadcast) and
+return complex responses at s = jω. Delay-free models are also available as
+``control.TransferFunction`` and ``scipy.signal.TransferFunction`` objects.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from .actuator import Actuator
+from .gains import DobFilter, Gains
+
+__all__ = [
+    "pd_response",
+    "controlled_plant",
+    "controlled_impedance",
+    "nominal_plant",
+    "dob_filter_response",
+    "dob_impedance",
+    "dob_torque_transfer",
+    "model_error",
+    "normalized_parameters",
+    "as_control",
+    "as_scipy",
+]
+
+Which = Literal["H", "Z", "H_c", "Z_c", "Z_dob", "H_n", "Q"]
+
+
+def _s(omega: np.ndarray | float) -> np.ndarray:
+    return 1j * np.asarray(omega, dtype=float)
+
+
+def pd_response(gains: Gains, omega: np.ndarray | float) -> np.ndarray:
+    """C(jω) = K_P + K_D s / (τ_f s + 1) (τ_f = 0: the ideal PD)."""
+    s = _s(omega)
+    tau_f = float(getattr(gains, "d_filter_tau", 0.0))
+    return gains.kp + gains.kd * s / (tau_f * s + 1.0)
+
+
+def _closed_loop_denominator(act: Actuator, gains: Gains, s: np.ndarray, delays: bool) -> np.ndarray:
+    c = pd_response(gains, s.imag)
+    delay = np.exp(-s * act.total_delay) if delays else 1.0
+    return act.jm * s * s + act.bm * s + act.k * (1.0 + delay * c)
+
+
+def controlled_plant(act: Actuator, gains: Gains, omega: np.ndarray | float, *,
+                     delays: bool = True) -> np.ndarray:
+    """H_c(jω) = τ_k/τ_r of eq. (4) with C_ff = 1."""
+    s = _s(omega)
+    c = pd_response(gains, omega)
+    lead = np.exp(-s * act.ti) if delays else 1.0
+    return act.k * lead * (1.0 + c) / _closed_loop_denominator(act, gains, s, delays)
+
+
+def controlled_impedance(act: Actuator, gains: Gains, omega: np.ndarray | float, *,
+                         delays: bool = True) -> np.ndarray:
+    """Z_c(jω) = τ_k/(−ω_l) of eq. (5), N·m·s/rad."""
+    s = _s(omega)
+    return act.k * (act.jm * s + act.bm) / _closed_loop_denominator(act, gains, s, delays)
+
+
+def nominal_plant(act: Actuator, gains: Gains, omega: np.ndarray | float) -> np.ndarray:
+    """H_n(jω): H_c with delays set to zero and no D filter (the DOB's model)."""
+    s = _s(omega)
+    num = act.k * (1.0 + gains.kp + gains.kd * s)
+    return num / (act.jm * s * s + (act.bm + act.k * gains.kd) * s + act.k * (1.0 + gains.kp))
+
+
+def dob_filter_response(q: DobFilter, omega: np.ndarray | float) -> np.ndarray:
+    """Q(jω) of eq. (15) with damping ζ_q."""
+    s = _s(omega)
+    return q.q0 / (s * s + q.q1 * s + q.q0)
+
+
+def model_error(act: Actuator, gains: Gains, omega: np.ndarray | float, *,
+                delays: bool = True) -> np.ndarray:
+    """Δ_H(jω) with e^{−sT_o} H_c = H_n (1 + Δ_H): the DOB sees the delayed measurement."""
+    s = _s(omega)
+    seen = controlled_plant(act, gains, omega, delays=delays)
+    if delays:
+        seen = seen * np.exp(-s * act.to)
+    return seen / nominal_plant(act, gains, omega) - 1.0
+
+
+def dob_impedance(act: Actuator, gains: Gains, omega: np.ndarray | float, alpha: float,
+                  q: DobFilter, *, delays: bool = True) -> np.ndarray:
+    """Apparent impedance with DOB, eq. (7): (1 − αQ) Z_c / (1 + α Q Δ_H), N·m·s/rad.
+
+    With ``delays=False`` and no D filter this is eq. (28).
+    """
+    qr = dob_filter_response(q, omega)
+    zc = controlled_impedance(act, gains, omega, delays=delays)
+    dh = model_error(act, gains, omega, delays=delays)
+    return (1.0 - alpha * qr) * zc / (1.0 + alpha * qr * dh)
+
+
+def dob_torque_transfer(act: Actuator, gains: Gains, omega: np.ndarray | float, alpha: float,
+                        q: DobFilter, *, delays: bool = True) -> np.ndarray:
+    """τ_k/τ_d with DOB, eq. (6): H_c / (1 + α Q Δ_H)."""
+    qr = dob_filter_response(q, omega)
+    hc = controlled_plant(act, gains, omega, delays=delays)
+    dh = model_error(act, gains, omega, delays=delays)
+    return hc / (1.0 + alpha * qr * dh)
+
+
+def normalized_parameters(act: Actuator, gains: Gains) -> dict[str, float]:
+    """The parameters of the generated formulas: b, c0, c1 (see ``sea_design._generated``).
+
+    Z_c = k (s + b)/(s² + c1 s + c0) with b = b_m/j_m, c0 = k(1+K_P)/j_m,
+    c1 = (b_m + k K_D)/j_m.
+    """
+    return {"b": act.bm / act.jm, "c0": act.k * (1.0 + gains.kp) / act.jm,
+            "c1": (act.bm + act.k * gains.kd) / act.jm}
+
+
+def _polynomials(act: Actuator, gains: Gains | None, which: Which, alpha: float,
+                 q: DobFilter | None) -> tuple[np.ndarray, np.ndarray]:
+    jm, bm, k = act.jm, act.bm, act.k
+    if which == "H":
+        return np.array([k]), np.array([jm, bm, k])
+    if which == "Z":
+        return np.array([k * jm, k * bm]), np.array([jm, bm, k])
+    if gains is None:
+        raise ValueError(f"gains are required for {which!r}")
+    if getattr(gains, "d_filter_tau", 0.0):
+        raise ValueError("the D filter makes the model differ from eq. (4); "
+                         "use the frequency-response functions instead")
+    den_c = np.array([jm, bm + k * gains.kd, k * (1.0 + gains.kp)])
+    if which in ("H_c", "H_n"):
+        return np.array([k * gains.kd, k * (1.0 + gains.kp)]), den_c
+    if which == "Z_c":
+        return np.array([k * jm, k * bm]), den_c
+    q = q or DobFilter()
+    den_q = np.array([1.0, q.q1, q.q0])
+    if which == "Q":
+        return np.array([q.q0]), den_q
+    if which == "Z_dob":
+        num = np.polymul([1.0, q.q1, (1.0 - alpha) * q.q0], [k * jm, k * bm])
+        return num, np.polymul(den_q, den_c)
+    raise ValueError(f"unknown transfer function {which!r}")
+
+
+def as_control(act: Actuator, gains: Gains | None = None, which: Which = "H_c", *,
+               alpha: float = 0.0, q: DobFilter | None = None):
+    """The delay-free transfer function as a ``control.TransferFunction``.
+
+    Raises ``ValueError`` when the actuator has delays: a delay is not rational,
+    use :func:`controlled_plant` etc. on frequency arrays instead (or
+    ``act.without_delays()`` to drop them knowingly).
+    """
+    import control
+
+    if act.has_delays:
+        raise ValueError("actuator has delays (ti/to > 0); call act.without_delays() to drop them")
+    num, den = _polynomials(act, gains, which, alpha, q)
+    return control.tf(num, den)
+
+
+def as_scipy(act: Actuator, gains: Gains | None = None, which: Which = "H_c", *,
+             alpha: float = 0.0, q: DobFilter | None = None):
+    """The delay-free transfer function as a ``scipy.signal.TransferFunction``."""
+    from scipy import signal
+
+    if act.has_delays:
+        raise ValueError("actuator has delays (ti/to > 0); call act.without_delays() to drop them")
+    num, den = _polynomials(act, gains, which, alpha, q)
+    return signal.TransferFunction(num, den)

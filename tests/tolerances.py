@@ -1,0 +1,34 @@
+"""The one tolerance table of the test suite.
+
+Every numeric comparison in ``tests/`` takes its tolerance from here, so a
+reader can see at a glance how tight each kind of check is and why.
+"""
+
+from __future__ import annotations
+
+__all__ = ["TOL"]
+
+
+class _Tolerances:
+    # Exact rational arithmetic / symbolic identities: no error at all.
+    exact = 0.0
+    # Two float64 implementations of the same closed-form quantity
+    # (e.g. generated Python vs. generated C double, root vs. CasADi).
+    double_rel = 1e-12
+    # Generated C compiled for float (single precision).
+    float_rel = 1e-5
+    # Tuning solved by two different solvers (bracketed root vs. IPOPT).
+    solver_rel = 1e-9
+    # A -3 dB crossing located numerically on |H_c| against the demand.
+    bandwidth_rel = 1e-6
+    # NLP (IPOPT) constraint satisfaction.
+    nlp_rel = 1e-8
+    # Certified alpha_max against the true value: never above, within this.
+    alpha_abs = 1e-9
+    # Discrete controller: C double vs. Python, sample by sample.
+    c_double_abs = 1e-9
+    # Dense frequency-grid references: relative error of a sampled minimum.
+    grid_rel = 1e-6
+
+
+TOL = _Tolerances()
