@@ -1,0 +1,206 @@
+"""Certified α_max and passivity checks of the delay-free model, eq. (28) (issue 4).
+
+References are computed differently from the implementation: a brute-force
+dense frequency grid of Re Z_DOB(jω) from complex arithmetic on
+(1 − αQ)·Z_c (``sea_design.transfer``), and mpmath minimization of the
+ratio Re Z_c / Re(Q Z_c) at 40 digits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mpmath as mp
+import numpy as np
+import pytest
+from hypothesis import assume, given, strategies as st
+
+import sea_design as sd
+from sea_design.gains import DobFilter, PDGains
+from sea_design.transfer import controlled_impedance, dob_filter_response
+from tolerances import TOL
+
+TABLE_I = sd.Actuator.symbitron(delays=False)
+PAPER_CONDITIONS = [(w, z) for w in (20.0, 30.0, 40.0, 50.0) for z in (0.7, 0.9, 1.1, 1.3, 1.5)
+                    if (w, z) != (20.0, 1.5)]
+
+
+def dense_alpha_max(act, gains, q: DobFilter, n: int = 1_000_000) -> tuple[float, float, float]:
+    """α_max on a log grid from complex arithmetic: min over ω of Re Z_c / Re(Q Z_c).
+
+    Returns (α_grid, ω_at_min, grid relative spacing).
+    """
+    w = np.geomspace(1e-3, 1e5, n)
+    zc = controlled_impedance(act, gains, w, delays=False)
+    qz = dob_filter_response(q, w) * zc
+    m = qz.real > 0
+    ratio = zc.real[m] / qz.real[m]
+    i = int(np.argmin(ratio))
+    return min(float(ratio[i]), 1.0), float(w[m][i]), float(w[1] / w[0] - 1)
+
+
+def mpmath_alpha_max(act, gains, q: DobFilter, w_guess: float) -> float:
+    """Local minimum of the ratio at 40 digits, started at the dense-grid argmin."""
+    mp.mp.dps = 40
+    jm, bm, k = (mp.mpf(v) for v in (act.jm, act.bm, act.k))
+    kp, kd = mp.mpf(gains.kp), mp.mpf(gains.kd)
+    wq, zq = mp.mpf(q.omega_q), mp.mpf(q.damping)
+
+    def ratio(w):
+        s = mp.mpc(0, w)
+        zc = k * (jm * s + bm) / (jm * s**2 + (bm + k * kd) * s + k * (1 + kp))
+        qq = wq**2 / (s**2 + 2 * zq * wq * s + wq**2)
+        return mp.re(zc) / mp.re(qq * zc)
+
+    w_star = mp.findroot(lambda w: mp.diff(ratio, w), mp.mpf(w_guess))
+    return float(ratio(w_star))
+
+
+def random_actuators(n: int, seed: int = 20261215):
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        tau = 10 ** rng.uniform(-1.5, 1.5)          # j_m/b_m, s
+        fn = 10 ** rng.uniform(0.0, 1.3)            # natural frequency, Hz
+        jm = 10 ** rng.uniform(-2, 1)
+        k = jm * (2 * math.pi * fn) ** 2
+        act = sd.Actuator(jm, jm / tau, k)
+        bw = fn * rng.uniform(2.0, 8.0)
+        zeta = rng.uniform(0.5, 1.5)
+        try:
+            d = sd.tune_pd(act, bw, zeta)
+        except sd.InfeasibleDesign:
+            continue
+        out.append((act, d, DobFilter(fn * rng.uniform(0.5, 3.0), rng.uniform(0.5, 1.0))))
+    return out
+
+
+CASES = [(TABLE_I, sd.tune_pd(TABLE_I, w, z), DobFilter(10.0)) for w, z in PAPER_CONDITIONS]
+CASES += random_actuators(45)
+
+
+def test_enough_reference_cases():
+    assert len(CASES) >= 19 + 30
+
+
+@pytest.mark.parametrize("case", range(len(CASES)))
+def test_alpha_max_against_dense_grid_and_mpmath(case):
+    act, d, q = CASES[case]
+    r = sd.alpha_max(act, d, q.cutoff_hz, q.damping)
+    assert r.certified
+    a_grid, w_grid, h = dense_alpha_max(act, d, q, n=200_000)
+    if a_grid >= 1.0:
+        # α = 1 at ω → 0 always; a grid minimum of 1 means capped
+        assert r.alpha == 1.0 and r.omega_critical is None
+        return
+    a_ref = mpmath_alpha_max(act, d, q, w_grid)
+    assert a_ref <= a_grid * (1 + 1e-12)
+    # never above the true value, and within 1e-9 of it
+    assert r.alpha <= a_ref
+    assert a_ref - r.alpha <= TOL.alpha_abs
+    assert r.alpha_upper is not None and r.alpha_upper > a_ref
+    assert r.omega_critical == pytest.approx(w_grid, rel=10 * h)
+
+
+def test_table_i_one_million_point_grid_never_below_certified():
+    d = sd.tune_pd(TABLE_I, 30.0, 1.0)
+    r = sd.alpha_max(TABLE_I, d, 10.0)
+    a_grid, _, _ = dense_alpha_max(TABLE_I, d, DobFilter(10.0), n=1_000_000)
+    # a sampled minimum can only be above the true minimum; certified is below the true one
+    assert r.alpha <= a_grid
+    assert a_grid - r.alpha < 1e-9
+
+
+@pytest.mark.parametrize("case", [0, 5, 10, 20, 30])
+def test_hair_above_and_below_alpha_max(case):
+    act, d, q = CASES[case]
+    r = sd.alpha_max(act, d, q.cutoff_hz, q.damping)
+    if r.alpha >= 1.0:
+        pytest.skip("capped at 1: no alpha above alpha_max in [0, 1]")
+    below = sd.check_passivity(act, d, r.alpha * (1 - 1e-6), q.cutoff_hz, q.damping)
+    above = sd.check_passivity(act, d, r.alpha * (1 + 1e-6), q.cutoff_hz, q.damping)
+    assert below.passive and below.certified
+    assert not above.passive and above.certified
+    assert above.min_re < 0 and above.deficit > 0
+
+
+@pytest.mark.parametrize("zeta_q", [0.02, 0.05, 0.1])
+def test_lightly_damped_q_narrow_negative_band(zeta_q):
+    """The negative band of Re Z is far narrower than a practical grid spacing."""
+    d = sd.tune_pd(TABLE_I, 30.0, 1.0)
+    q = DobFilter(10.0, zeta_q)
+    r = sd.alpha_max(TABLE_I, d, 10.0, zeta_q)
+    assert r.certified and 0.0 < r.alpha < 1.0
+    # just above alpha_max the dip is narrow: a 2000-point log grid misses it
+    alpha = min(r.alpha * (1 + 1e-5), 1.0)
+    w = np.geomspace(0.1, 1e4, 2000)
+    zc = controlled_impedance(TABLE_I, d, w, delays=False)
+    coarse = ((1 - alpha * dob_filter_response(q, w)) * zc).real
+    res = sd.check_passivity(TABLE_I, d, alpha, 10.0, zeta_q)
+    assert not res.passive and res.certified
+    # a dense grid around the reported frequency finds the dip the verdict claims
+    wf = np.linspace(res.omega_worst * 0.99, res.omega_worst * 1.01, 200_001)
+    zf = controlled_impedance(TABLE_I, d, wf, delays=False)
+    fine = ((1 - alpha * dob_filter_response(q, wf)) * zf).real
+    assert fine.min() < 0
+    assert res.min_re == pytest.approx(fine.min(), rel=1e-3)
+    assert coarse.min() > 0, "the coarse grid would have called it passive"
+
+
+def test_full_dob_passive_when_alpha_max_is_one():
+    """A heavily damped motor (j_m/b_m small): the full DOB stays passive."""
+    act = sd.Actuator(jm=0.01, bm=1.0, k=100.0)
+    d = sd.tune_pd(act, 50.0, 1.0)
+    r = sd.alpha_max(act, d, 5.0)
+    a_grid, _, _ = dense_alpha_max(act, d, DobFilter(5.0))
+    assert a_grid >= 1.0 - 1e-9
+    assert r.alpha == 1.0 and r.certified and r.omega_critical is None
+    assert sd.check_passivity(act, d, 1.0, 5.0).passive
+
+
+def test_not_passive_even_at_alpha_zero():
+    """K_D < 0 makes Re Z_c negative at high frequency whatever α is."""
+    g = PDGains(kp=3.0, kd=-0.0005)
+    r = sd.alpha_max(TABLE_I, g, 10.0)
+    assert r.alpha == 0.0 and r.certified
+    assert "no alpha" in r.certificate.statement
+    c = sd.check_passivity(TABLE_I, g, 0.0, 10.0)
+    assert not c.passive
+    w = np.geomspace(1, 1e6, 100_000)
+    assert controlled_impedance(TABLE_I, g, w, delays=False).real.min() < 0
+
+
+def test_unstable_gains_are_not_passive():
+    g = PDGains(kp=-2.0, kd=0.05)  # 1 + K_P < 0: unstable closed loop
+    c = sd.check_passivity(TABLE_I, g, 0.0, 10.0)
+    assert not c.passive and c.certified and math.isinf(c.deficit)
+    assert sd.alpha_max(TABLE_I, g, 10.0).alpha == 0.0
+
+
+def test_deficit_makes_coupling_passive():
+    """Z + deficit ≥ 0 on a dense grid and the deficit is tight."""
+    d = sd.tune_pd(TABLE_I, 50.0, 0.7)
+    c = sd.check_passivity(TABLE_I, d, 0.9, 10.0)
+    assert not c.passive and c.deficit_certified
+    w = np.geomspace(1e-2, 1e5, 400_000)
+    re = sd.dob_impedance(TABLE_I, d, w, 0.9, DobFilter(10.0), delays=False).real
+    assert re.min() + c.deficit >= 0
+    assert c.deficit == pytest.approx(-re.min(), rel=1e-6)
+
+
+@given(st.integers(0, 10**6))
+def test_property_hair_above_below(seed):
+    rng = np.random.default_rng(seed)
+    tau = 10 ** rng.uniform(-1, 1.5)
+    fn = 10 ** rng.uniform(0.0, 1.0)
+    k = (2 * math.pi * fn) ** 2
+    act = sd.Actuator(1.0, 1.0 / tau, k)
+    try:
+        d = sd.tune_pd(act, fn * rng.uniform(2, 8), rng.uniform(0.5, 1.5))
+    except sd.InfeasibleDesign:
+        assume(False)
+    fq = fn * rng.uniform(0.5, 3)
+    r = sd.alpha_max(act, d, fq)
+    assume(r.alpha < 1.0)
+    assert sd.check_passivity(act, d, r.alpha * (1 - 1e-6), fq).passive
+    assert not sd.check_passivity(act, d, r.alpha * (1 + 1e-6), fq).passive
