@@ -23,7 +23,7 @@ import numpy as np
 from ._generated import formulas as gen
 from .exact import halfline_sign, hurwitz_stable, q, q_str
 
-__all__ = ["RationalModel", "rational_model", "alpha_max_rational", "check_rational",
+__all__ = ["RationalModel", "rational_model", "normalized_model", "alpha_max_rational", "check_rational",
            "RationalAlphaMax", "RationalCheck"]
 
 _REL_BRACKET = 2.0 ** -40
@@ -76,6 +76,19 @@ def rational_model(jm: float, bm: float, k: float, kp: float, kd: float,
     return RationalModel(k=k, b=bm / jm, c0=k * (1.0 + kp) / jm, c1=(bm + k * kd) / jm,
                          q0=omega_q * omega_q, q1=2.0 * zeta_q * omega_q,
                          kd_nonneg=kd >= 0.0, exact=ex)
+
+
+def normalized_model(jm_bm: float, omega_c: float, zeta_d: float, omega_q: float,
+                     zeta_q: float) -> RationalModel:
+    """Eq. (28) parametrized as in sweeps: b = 1/(j_m/b_m), c0 = ω_c², c1 = 2 ζ_d ω_c (k = 1).
+
+    The exact values are those of the float arguments; α_max does not depend on k.
+    """
+    TAU, WC, ZD, WQ, ZQ = (q(v) for v in (jm_bm, omega_c, zeta_d, omega_q, zeta_q))
+    ex = (flint.fmpq(1), 1 / TAU, WC * WC, 2 * ZD * WC, WQ * WQ, 2 * ZQ * WQ)
+    return RationalModel(k=1.0, b=1.0 / jm_bm, c0=omega_c * omega_c, c1=2.0 * zeta_d * omega_c,
+                         q0=omega_q * omega_q, q1=2.0 * zeta_q * omega_q,
+                         kd_nonneg=2.0 * zeta_d * omega_c >= 1.0 / jm_bm, exact=ex)
 
 
 def _r_exact(model: RationalModel, alpha: flint.fmpq) -> list:

@@ -50,9 +50,13 @@ def corrected_omega_c(omega_d, zeta_d, sigma_n, *, max_iter: int = 100) -> tuple
     floor = sg / zd  # K_D = 0
     feasible_kd = gen.bandwidth_residual(floor, wd, zd, sg) <= 0.0
     s = sg / wd
-    # every root u = ω_c/ω_d satisfies u <= max(2^(1/4), (32 ζ s)^(1/3)), see module doc
+    # Start right of the root: the naive ω_c (eq. 9) when the residual is
+    # positive there (δ_ζ ≥ 0 only raises the bandwidth), else the bound
+    # u <= max(2^(1/4), (32 ζ s)^(1/3)) that every root u = ω_c/ω_d obeys.
+    naive = wd / gen.bandwidth_naive(1.0, zd)
     u = 1.01 * np.maximum(2.0 ** 0.25, np.cbrt(32.0 * zd * s)) + 1e-12
-    w = np.where(feasible_kd, u * wd, np.nan)
+    w = np.where(gen.bandwidth_residual(naive, wd, zd, sg) > 0, naive, u * wd)
+    w = np.where(feasible_kd, w, np.nan)
     for _ in range(max_iter):
         step = gen.bandwidth_residual(w, wd, zd, sg) / gen.bandwidth_residual_domega_c(w, wd, zd, sg)
         w_new = w - step
