@@ -14,4 +14,4 @@ write            files + MANIFEST.json; ``python -m derivations``
 """
 
 __all__ = ["symbols", "impedance", "bandwidth", "passivity_bound", "paper",
-           "catalog", "render", "write"]
+           "paper_compare", "catalog", "render", "write"]

@@ -50,7 +50,7 @@ def _mag2_num_den(H: sp.Expr, w: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
 
 @lru_cache(maxsize=None)
 def half_power_polynomial(in_delta_zeta: bool = True) -> sp.Expr:
-    """``F(w) = 2|N(jw)|^2 - |D(jw)|^2`` with ``H_c = N/D`` (1/s^8... scaled).
+    """``F(w) = 2|N(jw)|^2 - |D(jw)|^2`` with monic ``D`` of ``H_c = N/D``, rad^4/s^4.
 
     ``F > 0`` exactly when ``|H_c(jw)|^2 > |H_c(0)|^2/2`` (``H_c(0) = 1`` and
     ``D`` is monic after the design substitution, so no sign flips).

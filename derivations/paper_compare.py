@@ -18,7 +18,7 @@ from . import impedance as imp
 from . import paper
 from . import passivity_bound as pb
 from .symbols import (Kd, Kp, alpha, b, bm, c0, c1, delta, delta_zeta, jm, k,
-                      omega, omega_c, omega_d, omega_q, q0, q1, rho, s,
+                      omega, omega_c, omega_d, omega_q, q0, q1, rho,
                       sigma_n, w_hat, w_tilde, x, zeta_d, zeta_q)
 
 __all__ = ["Comparison", "comparisons", "eq8_sign", "parameter_reduction",

@@ -39,6 +39,7 @@ _EXPORTS: dict[str, str] = {
     "AlphaMaxResult": "passivity",
     "PassivityResult": "passivity",
     "Certificate": "passivity",
+    "sweep": "sweep",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
