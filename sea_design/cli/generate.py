@@ -1,0 +1,21 @@
+"""``sea-design generate``: regenerate (or ``--check``) ``sea_design/_generated`` from the sympy derivations."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("generate", help="regenerate the code derived by sympy (python -m derivations)")
+    p.add_argument("--out", default=None, help="output folder (default sea_design/_generated)")
+    p.add_argument("--check", action="store_true", help="exit 1 if the committed files are stale")
+    p.set_defaults(run=run)
+
+
+def run(a: argparse.Namespace) -> int:
+    from derivations.__main__ import main as derive
+
+    argv = (["--out", a.out] if a.out else []) + (["--check"] if a.check else [])
+    return derive(argv)
