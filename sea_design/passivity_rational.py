@@ -176,7 +176,9 @@ def alpha_max_rational(model: RationalModel) -> RationalAlphaMax:
         while hi - lo > 2.0 ** -34:
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if _passive_exact(model, mid) else (lo, mid)
-        x_est = x_est if x_est is not None else None
+        # where it fails just above the bound: between the sign changes at α_hi
+        roots = halfline_sign(_r_exact(model, q(hi))).sign_change_roots
+        x_est = sum(roots) / len(roots) if roots else None
     w_crit = math.sqrt(x_est) if x_est is not None else None
     return RationalAlphaMax(lo, hi, w_crit, True, True, True, method,
                             f"proven: Re Z_DOB(jw) >= 0 for all w >= 0 at alpha = {lo!r} "

@@ -204,3 +204,43 @@ def test_property_hair_above_below(seed):
     assume(r.alpha < 1.0)
     assert sd.check_passivity(act, d, r.alpha * (1 - 1e-6), fq).passive
     assert not sd.check_passivity(act, d, r.alpha * (1 + 1e-6), fq).passive
+
+
+def test_wrong_float_estimate_falls_back_to_exact_bisection(monkeypatch):
+    """The certificate does not trust the float estimate: a wrong one is caught."""
+    import sea_design.passivity_rational as pr
+
+    d = sd.tune_pd(TABLE_I, 30.0, 1.0)
+    good = sd.alpha_max(TABLE_I, d, 10.0)
+    monkeypatch.setattr(pr, "_ratio_minimum", lambda a, g: (0.9, 1.0))
+    r = sd.alpha_max(TABLE_I, d, 10.0)
+    assert r.certified and r.alpha <= good.alpha_upper
+    assert good.alpha - r.alpha < 1e-9
+    assert r.omega_critical == pytest.approx(good.omega_critical, rel=1e-6)
+
+
+def test_vectorized_kernel_matches_exact_and_falls_back(monkeypatch):
+    """alpha_vec: float-certified points agree with the exact path; a wrong
+    estimate cannot pass the rigorous test and goes to the exact fallback."""
+    import sea_design.alpha_vec as av
+    from sea_design.passivity_rational import alpha_max_rational, normalized_model
+    from sea_design.tuning_vec import corrected_omega_c
+
+    rng = np.random.default_rng(11)
+    tau = 10 ** rng.uniform(-2, 2, 300)
+    zd = rng.uniform(0.3, 3.0, 300)
+    wd = 2 * np.pi * rng.uniform(5, 80, 300)
+    wq = 2 * np.pi * rng.uniform(1, 40, 300)
+    zq = rng.uniform(0.05, 1.2, 300)
+    wc, ok = corrected_omega_c(wd, zd, 0.5 / tau)
+    r = av.alpha_max_arrays(tau, wc, zd, wq, zq)
+    for i in np.flatnonzero(ok)[:120]:
+        e = alpha_max_rational(normalized_model(tau[i], wc[i], zd[i], wq[i], zq[i]))
+        assert r["certified"][i]
+        assert r["alpha"][i] <= (e.alpha_upper if e.alpha_upper is not None else 1.0)
+        assert abs(r["alpha"][i] - e.alpha) <= TOL.alpha_abs
+    # sabotage the estimate: nothing may be certified by the float path
+    monkeypatch.setattr(av, "_estimate", lambda a, g, s: (s * 1e-4, np.full(s.shape, 0.3)))
+    bad = av.alpha_max_arrays(tau[ok][:20], wc[ok][:20], zd[ok][:20], wq[ok][:20], zq[ok][:20])
+    assert bad["exact"].all() and bad["certified"].all()
+    np.testing.assert_allclose(bad["alpha"], r["alpha"][ok][:20], atol=TOL.alpha_abs)
