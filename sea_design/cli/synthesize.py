@@ -1,0 +1,125 @@
+"""``sea-design synthesize-q``: passivity-certified DOB filter synthesis (cvxpy)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..errors import InfeasibleDesign
+from ..synthesis import DesignMetrics, markdown_report, parse_band, synthesize_q
+from ..tuning import tune_pd
+from ._common import actuator_from_args, add_actuator_flags, emit_json, number, positive_number
+
+__all__ = ["register"]
+
+
+def _band(text: str) -> tuple[float, float]:
+    try:
+        return parse_band(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _q0(text: str) -> float | None:
+    if text.strip().lower() == "free":
+        return None
+    x = number(text)
+    if not 0.0 <= x <= 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r}: Q(0) must lie in [0, 1] or be 'free'")
+    return x
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "synthesize-q", help="synthesize a certified passive DOB filter Q (beyond the paper)",
+        description="Minimise the apparent impedance |Z| = |Z_c (1 - Q)| over a band with a "
+                    "free DOB filter Q (fixed-pole basis, cvxpy), subject to Re Z >= 0 "
+                    "(delay-free, certified exactly) and |Q dH| <= robustness (dH with the "
+                    "actuator's delays); compares with PD only and the Butterworth Q at "
+                    "alpha_max. Several --wd/--zd values run their grid.")
+    add_actuator_flags(p, delays_default=True)
+    p.add_argument("--wd", type=positive_number, nargs="+", required=True,
+                   help="demanded bandwidth(s), Hz")
+    p.add_argument("--zd", type=positive_number, nargs="+", required=True,
+                   help="demanded damping ratio(s)")
+    p.add_argument("--method", choices=("corrected", "naive"), default="corrected",
+                   help="bandwidth equation of the PD tuning")
+    p.add_argument("--band", type=_band, default=(0.1, 10.0), metavar="LO:HI",
+                   help="band of the |Z| objective, Hz (default 0.1:10)")
+    p.add_argument("--robustness", type=positive_number, default=0.5,
+                   help="bound on |Q dH| (default 0.5)")
+    p.add_argument("--objective", choices=("worst", "integral"), default="worst",
+                   help="worst-case |Z| over the band, or its log-frequency mean")
+    p.add_argument("--q0", type=_q0, default=1.0, metavar="Q0|free",
+                   help="DC gain Q(0) (the DOB gain alpha; default 1), or 'free' in [0, 1]")
+    p.add_argument("--markdown", type=Path, default=None, metavar="FILE",
+                   help="also write the comparison as a Markdown report to FILE (with a "
+                        "limits study at the first --wd/--zd pair)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run)
+
+
+def _row(m: DesignMetrics) -> str:
+    return (f"  {m.label:<38} {m.worst_abs_z:>9.4g} {m.worst_freq_hz:>7.3g} {m.abs_z_1hz:>8.4g} "
+            f"{m.min_re_z:>10.3g} {m.max_q_dh:>7.3g} {'yes' if m.passive_certified else 'NO':>5} "
+            f"{m.worst_abs_z_delayed:>9.4g} {m.min_re_z_delayed:>9.3g}")
+
+
+def run(a: argparse.Namespace) -> int:
+    act = actuator_from_args(a)
+    conditions = [(wd, zd) for wd in a.wd for zd in a.zd]
+    results, done = [], []
+    for wd, zd in conditions:
+        try:
+            gains = tune_pd(act, wd, zd, method=a.method)
+        except InfeasibleDesign as exc:
+            if a.json:
+                emit_json({"feasible": False, "wd": wd, "zd": zd, "reason": str(exc)})
+            print(f"sea-design synthesize-q: infeasible: {exc}", file=sys.stderr)
+            return 2
+        results.append(synthesize_q(act, gains, a.band, a.robustness, objective=a.objective,
+                                    dc_gain=a.q0))
+        done.append((wd, zd))
+    ok = all(r.certified for r in results)
+    if a.markdown is not None:
+        a.markdown.parent.mkdir(parents=True, exist_ok=True)
+        a.markdown.write_text(markdown_report(act, results, done, command=_command(a)))
+    if a.json:
+        emit_json({"feasible": True, "actuator": act.to_dict(), "band_hz": list(a.band),
+                   "robustness": a.robustness, "objective": a.objective,
+                   "designs": [{"wd": wd, "zd": zd, **r.to_dict()}
+                               for (wd, zd), r in zip(done, results)]})
+        return 0 if ok else 1
+    print(f"DOB filter synthesis, band {a.band[0]:g}-{a.band[1]:g} Hz, |Q dH| <= "
+          f"{a.robustness:g}, objective {a.objective}, Q(0) "
+          f"{'free' if a.q0 is None else f'= {a.q0:g}'} (|Z| in N*m*s/rad, delay-free unless "
+          f"'delayed')")
+    hdr = (f"  {'design':<38} {'worst|Z|':>9} {'at Hz':>7} {'|Z|1Hz':>8} {'min Re Z':>10} "
+           f"{'|QdH|':>7} {'pass':>5} {'delayed':>9} {'ReZ dly':>9}")
+    for (wd, zd), r in zip(done, results):
+        print(f"\nwd = {wd:g} Hz, zd = {zd:g}: K_P = {r.kp:.6g}, K_D = {r.kd:.6g} s; "
+              f"improvement over Butterworth {r.improvement:.2f}x")
+        print(hdr)
+        for m in r.comparison:
+            print(_row(m))
+        print(f"  certificate: {r.certificate.statement}")
+        print(f"  robustness: max |Q dH| = {r.robust.max_grid:.4g} on "
+              f"{r.robust.grid[2]} grid points, tail bound {r.robust.tail:.3g}"
+              f" ({'ok' if r.robust.ok else 'VIOLATED'})")
+        print(f"  Q: degree {len(r.num) - 1}/{len(r.den) - 1}, Q(0) = {r.q_dc:.6g}, scale "
+              f"{r.scale:g}, {r.rounds} round(s), solve {r.solve_time_s:.2f} s ({r.solver})")
+        for n in r.notes:
+            print(f"  note: {n}")
+    if a.markdown is not None:
+        print(f"\nwrote {a.markdown}")
+    return 0 if ok else 1
+
+
+def _command(a: argparse.Namespace) -> str:
+    parts = ["sea-design synthesize-q", "--wd", *(f"{v:g}" for v in a.wd),
+             "--zd", *(f"{v:g}" for v in a.zd), f"--band {a.band[0]:g}:{a.band[1]:g}",
+             f"--robustness {a.robustness:g}", f"--objective {a.objective}"]
+    if a.q0 != 1.0:
+        parts.append("--q0 " + ("free" if a.q0 is None else f"{a.q0:g}"))
+    return " ".join(parts)
