@@ -40,6 +40,14 @@ _EXPORTS: dict[str, str] = {
     "PassivityResult": "passivity",
     "Certificate": "passivity",
     "sweep": "sweep",
+    "discretize": "discrete",
+    "DiscreteController": "discrete",
+    "DiscreteControllerDesign": "discrete",
+    "design_export": "export_files",
+    "write_export": "export_files",
+    "synthesize_q": "synthesis",
+    "QSynthesis": "synthesis",
+    "certify_q": "synthesis",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

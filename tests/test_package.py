@@ -1,0 +1,35 @@
+"""Package hygiene: the public API resolves, heavy libraries load lazily, modules stay small."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import sea_design
+
+PKG = Path(sea_design.__file__).parent
+HEAVY = ("casadi", "sympy", "cvxpy", "dask", "matplotlib", "xarray", "control")
+
+
+def test_every_public_name_resolves():
+    for name in sea_design.__all__:
+        assert getattr(sea_design, name) is not None, name
+
+
+def test_import_does_not_load_heavy_libraries():
+    code = ("import sys, sea_design; "
+            f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
+
+
+@pytest.mark.parametrize("path", sorted(p for p in PKG.rglob("*.py") if "_generated" not in p.parts),
+                         ids=lambda p: str(p.relative_to(PKG)))
+def test_modules_are_small_and_declare_all(path):
+    text = path.read_text()
+    assert len(text.splitlines()) <= 650, "split this module: one concern per module"
+    if path.name not in ("__main__.py",):
+        assert "__all__" in text
