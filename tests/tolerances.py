@@ -29,6 +29,16 @@ class _Tolerances:
     c_double_abs = 1e-9
     # Dense frequency-grid references: relative error of a sampled minimum.
     grid_rel = 1e-6
+    # Virtual bench (sampled at the control rate) -- see docs/virtual_bench.md:
+    # delay-free bench bandwidth vs the demand (D filter, ZOH, Tustin shift it)
+    bench_bandwidth_demand_rel = 0.05
+    # sampled bench vs the continuous model with T/2 delay and the D filter
+    bench_bandwidth_model_rel = 0.03
+    # envelope growth-rate fit vs the model's unstable root
+    bench_growth_rel = 0.05
+    # identified impedance vs the model: magnitude (dB) and phase (deg)
+    impedance_db_abs = 0.1
+    impedance_deg_abs = 1.0
 
 
 TOL = _Tolerances()
