@@ -48,6 +48,13 @@ _EXPORTS: dict[str, str] = {
     "synthesize_q": "synthesis",
     "QSynthesis": "synthesis",
     "certify_q": "synthesis",
+    "simulate": "simulate",
+    "step_response": "simulate",
+    "Environment": "simulate",
+    "PrescribedMotion": "simulate",
+    "coupling_study": "simulate_coupling",
+    "identify_torque_transfer": "identify",
+    "identify_impedance": "identify",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
