@@ -20,9 +20,17 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "and design.json into -o DIR. See docs/c_export.md.")
     add_actuator_flags(p)
     add_design_flags(p)
-    add_dob_flags(p)
+    add_dob_flags(p, wq_required=False)
+    # --wq stays required unless --q-synth (checked in run(), same message as argparse)
+    p.set_defaults(wq=None)
     p.add_argument("--alpha", type=number, default=None,
-                   help="DOB gain in [0, 1] (default: the certified alpha_max)")
+                   help="DOB gain in [0, 1] (default: the certified alpha_max; with "
+                        "--q-synth: 1, since the synthesized Q(0) = 1)")
+    p.add_argument("--q-synth", action="store_true",
+                   help="synthesize the DOB filter Q (sea-design synthesize-q defaults: band "
+                        "0.1:10 Hz, robustness 0.5; uses the actuator's --ti/--to) and export "
+                        "it as second-order sections; --wq/--zq are then not used. See "
+                        "docs/q_synthesis_bench.md")
     p.add_argument("--rate", type=positive_number, required=True, help="sample rate, Hz")
     p.add_argument("--name", default="sea_controller", metavar="PREFIX",
                    help="C symbol and file prefix (default %(default)s)")
@@ -44,6 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(a: argparse.Namespace) -> int:
     from ..export_c import validate_prefix
 
+    if a.wq is None and not getattr(a, "q_synth", False):
+        raise UsageError("sea-design export-c: the following arguments are required: --wq")
     try:
         prefix = validate_prefix(a.name)
     except ValueError as exc:
@@ -51,6 +61,8 @@ def run(a: argparse.Namespace) -> int:
     # cheap checks before the (slower) design
     check_output_dir(a.output, a.force)
     act = actuator_from_args(a)
+    if getattr(a, "q_synth", False):
+        return _run_q_synth(a, act, prefix)
     bundle = design_export(act, a.wd, a.zd, a.wq, a.zq, rate_hz=a.rate, alpha=a.alpha,
                            d_filter_hz=a.d_filter_hz, method=a.method, solver=a.solver,
                            allow_nonpassive=a.allow_nonpassive)
@@ -67,4 +79,31 @@ def run(a: argparse.Namespace) -> int:
         ("prewarp", f"{d.prewarp_hz:.6g}", "Hz"),
         ("precision", a.precision, ""),
     ], title=f"exported {prefix} to {a.output}: " + ", ".join(p.name for p in written))
+    return 0
+
+
+def _run_q_synth(a: argparse.Namespace, act, prefix: str) -> int:
+    """``export-c --q-synth``: synthesized Q, exported as second-order sections."""
+    from ..export_c_sos import design_export_sos, render_export_sos
+
+    bundle = design_export_sos(act, a.wd, a.zd, rate_hz=a.rate, alpha=a.alpha,
+                               d_filter_hz=a.d_filter_hz, method=a.method, solver=a.solver,
+                               allow_nonpassive=a.allow_nonpassive)
+    files = render_export_sos(bundle, prefix, a.precision)
+    written = write_export(a.output, files, force=a.force)
+    d = bundle.design
+    syn = bundle.provenance["q_synthesis"]
+    print_table([
+        ("K_P", f"{d.kp:.6g}", "-"),
+        ("K_D", f"{d.kd:.6g}", "s"),
+        ("Q", f"{len(d.q_sections)} sections", f"synthesized, Q(0) = {d.q_dc:.6g}, "
+         f"certified: {syn['certified']}"),
+        ("alpha", f"{d.alpha:.6g}", bundle.provenance["alpha"]["source"]),
+        ("rate", f"{d.rate_hz:.6g}", "Hz"),
+        ("D filter", f"{d.d_filter_hz:.6g}", "Hz"),
+        ("precision", a.precision, ""),
+    ], title=f"exported {prefix} (synthesized Q) to {a.output}: "
+             + ", ".join(p.name for p in written))
+    for note in bundle.provenance["passivity"]["notes"]:
+        print(f"  note: {note}")
     return 0
