@@ -45,6 +45,8 @@ __all__ = [
 
 #: Growth rate above which a trial counts as unstable, 1/s (5 % amplitude growth per second).
 GROWTH_TOL = 0.05
+#: relative level below which a decayed record is rounding noise
+_NOISE_FLOOR_REL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -99,6 +101,13 @@ def envelope_growth_rate(t: np.ndarray, y: np.ndarray, t_start: float | None = N
     ts, ys = t[sel], y[sel]
     if ts.size < 8:
         return GrowthFit(math.nan, math.nan, t0, t1, 0)
+    # a record that decayed into rounding noise would fit the noise floor's
+    # (zero or random) slope: end the window where |y| last exceeds the floor
+    above = np.flatnonzero(ys > _NOISE_FLOOR_REL * ys.max())
+    if above.size and above[-1] + 1 < ys.size:
+        ts, ys = ts[: above[-1] + 1], ys[: above[-1] + 1]
+        if ts.size < 8:
+            return GrowthFit(-math.inf, math.nan, t0, float(ts[-1]), 0)
     pk, _ = find_peaks(ys)
     pk = pk[ys[pk] > 0]
     freq = (0.5 / float(np.median(np.diff(ts[pk])))) if pk.size >= 3 else math.nan

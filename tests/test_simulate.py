@@ -222,3 +222,15 @@ def test_envelope_fit_recovers_a_known_rate():
         fit = sc.envelope_growth_rate(t, np.exp(rate * t) * np.sin(2 * math.pi * 5 * t))
         assert fit.rate == pytest.approx(rate, abs=1e-3)   # peaks sampled at 1 ms
         assert fit.frequency_hz == pytest.approx(5.0, rel=1e-2)
+
+
+@pytest.mark.parametrize("sigma", [3.0, 15.0, 30.0, -2.0])
+def test_envelope_fit_ignores_the_rounding_noise_floor(sigma):
+    """A record that decayed into rounding noise is not called growing."""
+    from sea_design.simulate_coupling import envelope_growth_rate
+
+    t = np.arange(0.0, 4.0, 1e-3)
+    noise = 1e-15 * np.random.default_rng(0).standard_normal(t.size)
+    y = np.exp(-sigma * t) * np.sin(2 * np.pi * 10 * t) + noise
+    fit = envelope_growth_rate(t, y)
+    assert fit.rate == pytest.approx(-sigma, rel=1e-6)
