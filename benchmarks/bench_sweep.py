@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from sea_design.sweep import sweep
+from sea_design.sweep_engine import sweep
 from sea_design.tuning_vec import corrected_omega_c
 
 

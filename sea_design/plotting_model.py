@@ -171,33 +171,17 @@ def alpha_map_data(jm_bm: Sequence[float], bandwidths_hz: Sequence[float],
                    actuator: Actuator | None = None) -> tuple[np.ndarray, str]:
     """Certified α_max on the grid, shape (len(jm_bm), len(bandwidths), len(dampings)).
 
-    Uses the sweep engine :func:`sea_design.sweep.sweep` when available, else
-    :func:`sea_design.alpha_max` in a loop (j_m and k of ``actuator`` kept,
-    b_m = j_m/(j_m/b_m)). NaN where the demand is infeasible. Returns the
-    array and the name of the engine used.
+    Computed by the sweep engine (:func:`sea_design.sweep`); NaN where the
+    demand is infeasible for ``actuator``'s natural frequency (default
+    Table I). Returns the array and the name of the engine used.
     """
+    from .sweep_engine import sweep
+
     q = q or DobFilter(10.0)
     act = (actuator or Actuator.symbitron()).without_delays()
-    try:
-        from .sweep import sweep
-    except ImportError:
-        sweep = None
-    if sweep is not None:
-        ds = sweep(jm_bm, bandwidths_hz, dampings, q.cutoff_hz, q.damping, actuator=act)
-        a = ds["alpha_max"].values.astype(float)
-        a = np.where(ds["feasible"].values.astype(bool), a, np.nan)
-        return a, "sea_design.sweep"
-    from .passivity import alpha_max
-
-    out = np.full((len(jm_bm), len(bandwidths_hz), len(dampings)), np.nan)
-    for i, r in enumerate(jm_bm):
-        a_i = Actuator(act.jm, act.jm / r, act.k)
-        for j, wd in enumerate(bandwidths_hz):
-            for k, zd in enumerate(dampings):
-                d = _tune(a_i, wd, zd)
-                if d is not None:
-                    out[i, j, k] = alpha_max(a_i, d, q.cutoff_hz, q.damping).alpha
-    return out, "sea_design.alpha_max loop"
+    ds = sweep(jm_bm, bandwidths_hz, dampings, q.cutoff_hz, q.damping, actuator=act)
+    a = ds["alpha_max"].values.astype(float)
+    return np.where(ds["feasible"].values.astype(bool), a, np.nan), "sea_design.sweep"
 
 
 def plot_alpha_map(jm_bm: Sequence[float] | None = None,

@@ -63,7 +63,7 @@ def assemble(spec, results: dict[int, dict[str, np.ndarray]]):
     """The xarray.Dataset of a finished sweep."""
     import xarray as xr
 
-    from .sweep import VARIABLES
+    from .sweep_engine import VARIABLES
 
     data = {}
     for name, (long_name, units) in VARIABLES.items():

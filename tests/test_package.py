@@ -33,3 +33,9 @@ def test_modules_are_small_and_declare_all(path):
     assert len(text.splitlines()) <= 650, "split this module: one concern per module"
     if path.name not in ("__main__.py",):
         assert "__all__" in text
+
+
+def test_no_public_name_shadows_a_submodule():
+    """``from sea_design import x`` must not depend on what was imported before."""
+    modules = {p.stem for p in PKG.glob("*.py")} | {p.name for p in PKG.iterdir() if p.is_dir()}
+    assert not (set(sea_design.__all__) & modules)

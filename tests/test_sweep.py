@@ -17,7 +17,7 @@ import xarray as xr
 import sea_design as sd
 from sea_design.cli import main
 from sea_design.passivity_rational import alpha_max_rational, normalized_model
-from sea_design.sweep import sweep
+from sea_design.sweep_engine import sweep
 from tolerances import TOL
 
 JM_BM = np.geomspace(0.1, 10, 7)

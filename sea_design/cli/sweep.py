@@ -76,7 +76,7 @@ def _sigterm(signum, frame):  # finished chunks are already on disk
 
 
 def run(a: argparse.Namespace) -> int:
-    from ..sweep import sweep
+    from ..sweep_engine import sweep
     from ..sweep_store import write_dataset
 
     jm_bm = parse_range(a.jm_bm, "jm-bm", log=True, default_n=25)
