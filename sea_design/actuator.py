@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import finite, nonnegative, positive
+from ._validate import nonnegative, positive
 
 __all__ = ["Actuator"]
 

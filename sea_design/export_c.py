@@ -151,7 +151,7 @@ void {p}_reset({p}_t *c);
 
 
 def _const_block(d: DiscreteControllerDesign, p: str, t: str, precision: Precision) -> str:
-    lines = [f"/* DOB gain alpha (certified passive or as chosen, see design.json). */",
+    lines = ["/* DOB gain alpha (certified passive or as chosen, see design.json). */",
              f"static const {t} {p}_alpha = {_lit(d.alpha, precision)};"]
     for name, desc in COEFFICIENT_DESCRIPTIONS.items():
         if name == "pd_inverse" and d.tau_max is None:
@@ -174,7 +174,7 @@ def render_source(design: DiscreteControllerDesign, prefix: str,
     p, t = validate_prefix(prefix), _type(precision)
     d = design
     if d.tau_max is None:
-        sat = f"""    /* no torque limit was given: the command is never clipped */
+        sat = """    /* no torque limit was given: the command is never clipped */
     c->saturated = 0;"""
     else:
         sat = f"""    if (u > {p}_tau_max) {{

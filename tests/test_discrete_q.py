@@ -260,10 +260,10 @@ def test_sanitized_replay_agrees(cc, c_syn, d_syn, tmp_path):
     data = tmp_path / "in.txt"
     data.write_text("".join(f"{a!r} {b!r}\n" for a, b in seen))
     main_c = tmp_path / "replay.c"
-    main_c.write_text(f"""#include <stdio.h>
+    main_c.write_text("""#include <stdio.h>
 #include "qsyn.h"
 int main(int argc, char **argv)
-{{
+{
     qsyn_t c;
     double td, y;
     FILE *f = fopen(argv[argc - 1], "r");
@@ -272,7 +272,7 @@ int main(int argc, char **argv)
     while (fscanf(f, "%lf %lf", &td, &y) == 2) printf("%.17g\\n", qsyn_step(&c, td, y));
     fclose(f);
     return 0;
-}}
+}
 """)
     exe = compile_executable([main_c, out / "qsyn.c"], tmp_path / "replay", NOFMA,
                              include_dirs=[out], sanitizers=("address", "undefined"), cc=cc)

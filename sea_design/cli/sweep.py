@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._common import UsageError, number, positive_number
+from ._common import UsageError, positive_number
 
 __all__ = ["register", "parse_range"]
 
