@@ -408,7 +408,10 @@ def design_export_sos(actuator: Actuator, wd_hz: float, zd: float, *, rate_hz: f
     check_rate(rate_hz, wd_hz)
     pd = tune_pd(actuator, wd_hz, zd, method=method, solver=solver)  # type: ignore[arg-type]
     gains = PDGains(pd.kp, pd.kd)
-    syn = synthesize_q(actuator, gains, band_hz, robustness)
+    # designed for the sampled loop at this rate (a checked margin, not a proof;
+    # the proof is the exact delay-free certificate below)
+    syn = synthesize_q(actuator, gains, band_hz, robustness, sample_rate_hz=rate_hz,
+                       d_filter_hz=d_filter_hz)
     chosen = 1.0 if alpha is None else float(alpha)
     if not 0.0 <= chosen <= 1.0:
         raise NonPassiveAlpha(f"alpha = {chosen:g} must lie in [0, 1] for a synthesized Q")

@@ -27,6 +27,16 @@ The float solution is then certified exactly (:func:`~sea_design.synthesis_basis
 if Re Z dips below zero between grid points, the sign-change frequencies are
 added to the grid and the problem re-solved; after ``max_rounds`` the filter
 is scaled, Q → cQ, until certified (reported in ``scale``).
+
+Sampled-data design margin (``sample_rate_hz``, :mod:`sea_design.synthesis_sampled`):
+the certificate above is about the continuous delay-free model; the 1 kHz
+controller (ZOH, Tustin, D filter) loses passivity where that model's margin is
+tiny. The option adds, on a grid, Re Z_s ≥ μ |Z_s| for the first-harmonic model
+Z_s of the sampled loop, affine in θ once the DOB denominator is frozen at the
+previous round's Q (a fixed complex factor per frequency), and re-solves until
+the unfrozen model passes a dense-grid check. What is *proven* is unchanged
+(the exact delay-free certificate); the sampled-data margin is *designed and
+float-checked* (:class:`~sea_design.synthesis_sampled.SampledCheck`).
 """
 
 from __future__ import annotations
@@ -40,17 +50,23 @@ import numpy as np
 
 from ._validate import finite, positive
 from .actuator import Actuator
-from .gains import DobFilter, Gains, PDGains
+from .gains import Gains
 from .synthesis_basis import (GRID, DesignMetrics, QCertificate, RobustnessCheck, SectionBasis,
                               certify_q, comparison_rows, design_metrics, polyval_jw,
                               robustness_check, sos_factor)
-from .transfer import controlled_impedance, dob_impedance, model_error
+from .synthesis_report import limit_study, markdown_report, markdown_table, sampled_section
+from .synthesis_sampled import (DEFAULT_SAMPLED_MARGIN, SampledCheck, SampledModel, sampled_check,
+                                sampled_model, sampled_violations)
+from .transfer import controlled_impedance, model_error
 
 __all__ = ["Objective", "QSynthesis", "synthesize_q", "markdown_table", "markdown_report",
-           "limit_study", "parse_band", "PAPER_CONDITIONS", "DEFAULT_BASIS",
+           "limit_study", "sampled_section", "parse_band", "PAPER_CONDITIONS", "DEFAULT_BASIS",
            # re-exported from synthesis_basis
            "SectionBasis", "QCertificate", "RobustnessCheck", "DesignMetrics", "certify_q",
-           "robustness_check", "design_metrics", "comparison_rows"]
+           "robustness_check", "design_metrics", "comparison_rows",
+           # re-exported from synthesis_sampled
+           "SampledModel", "SampledCheck", "sampled_model", "sampled_check",
+           "DEFAULT_SAMPLED_MARGIN"]
 
 Objective = Literal["worst", "integral"]
 
@@ -63,6 +79,9 @@ DEFAULT_BASIS = SectionBasis.log_spaced(10, 0.05, 200.0, damping=1.0)
 
 _TWO_PI = 2.0 * math.pi
 _MARGIN = 1e-5  # relative passivity margin of the optimisation (not of the certificate)
+#: the sampled-data margin is imposed 5 % larger than checked: room for the frozen
+#: DOB denominator (linearisation) and for the grid
+_SAMPLED_OVERSHOOT = 1.05
 
 
 def parse_band(text: str) -> tuple[float, float]:
@@ -137,6 +156,10 @@ class QSynthesis:
         Certified α_max of the Butterworth Q (ω_q = 10 Hz), delay-free.
     notes : tuple of str
         What happened (refinements, scaling, limits).
+    sampled : SampledCheck or None
+        With ``sample_rate_hz``: the dense-grid float check of the sampled-data
+        design margin (:func:`~sea_design.synthesis_sampled.sampled_check`, not a
+        proof); None otherwise. Not part of :attr:`certified`.
     """
 
     actuator: Actuator
@@ -163,6 +186,7 @@ class QSynthesis:
     comparison: tuple[DesignMetrics, ...] = ()
     butterworth_alpha: float | None = None
     notes: tuple[str, ...] = field(default=())
+    sampled: SampledCheck | None = None
 
     @property
     def numerator(self) -> np.ndarray:
@@ -201,6 +225,12 @@ class QSynthesis:
         return self.comparison[1].worst_abs_z / self.comparison[2].worst_abs_z
 
     def to_dict(self) -> dict:
+        out = self._base_dict()
+        if self.sampled is not None:
+            out["sampled"] = self.sampled.to_dict()
+        return out
+
+    def _base_dict(self) -> dict:
         return {"kp": self.kp, "kd": self.kd, "band_hz": list(self.band_hz),
                 "robustness": self.robustness, "objective": self.objective,
                 "num": list(self.num), "den": list(self.den),
@@ -242,8 +272,9 @@ def _log_weights(w: np.ndarray) -> np.ndarray:
 
 def _solve(basis: SectionBasis, zc_g: np.ndarray, dh_g: np.ndarray, zc_b: np.ndarray,
            wt_b: np.ndarray, objective: str, dc_gain: float | None, r: float, tie_break: float,
-           bg: np.ndarray, bb: np.ndarray, margin: np.ndarray,
-           solver: str) -> tuple[np.ndarray, float]:
+           bg: np.ndarray, bb: np.ndarray, margin: np.ndarray, solver: str,
+           sampled: tuple[np.ndarray, ...] | None = None) -> tuple[np.ndarray, float]:
+    """One SOCP; ``sampled`` = (W, B_i(s_w), μ) adds Re(W(1 − Bθ)) ≥ μ|W(1 − Bθ)|."""
     import cvxpy as cp
 
     n = basis.size
@@ -251,6 +282,12 @@ def _solve(basis: SectionBasis, zc_g: np.ndarray, dh_g: np.ndarray, zc_b: np.nda
     scale = np.abs(zc_g)
     zb_g = zc_g[:, None] * bg
     cons = [(zc_g.real - zb_g.real @ th) / scale >= margin]
+    if sampled is not None:
+        wf, bw, mu = sampled
+        wf = wf / np.abs(wf)  # the cone is homogeneous: normalised for conditioning
+        wb = wf[:, None] * bw
+        re, im = wf.real - wb.real @ th, wf.imag - wb.imag @ th
+        cons.append(cp.multiply(mu, cp.norm(cp.vstack([re, im]), 2, axis=0)) <= re)
     qd = bg * dh_g[:, None]
     if np.any(dh_g != 0):
         cons.append(cp.norm(cp.vstack([qd.real @ th, qd.imag @ th]), 2, axis=0) <= r)
@@ -312,7 +349,10 @@ def synthesize_q(actuator: Actuator, gains: Gains, band_hz: Sequence[float] = (0
                  dc_gain: float | None = 1.0, basis: SectionBasis | None = None,
                  max_rounds: int = 6, grid_points: int = 800, tie_break: float = 0.01,
                  solver: str | None = None, compare: bool = True,
-                 butterworth_hz: float = 10.0) -> QSynthesis:
+                 butterworth_hz: float = 10.0, sample_rate_hz: float | None = None,
+                 d_filter_hz: float | None = None,
+                 sampled_margin: float = DEFAULT_SAMPLED_MARGIN,
+                 sampled_max_hz: float | None = None) -> QSynthesis:
     """Synthesise a passivity-certified DOB filter Q minimising the apparent impedance.
 
     Parameters
@@ -347,6 +387,29 @@ def synthesize_q(actuator: Actuator, gains: Gains, band_hz: Sequence[float] = (0
         Also evaluate PD only and the Butterworth design at its α_max.
     butterworth_hz : float
         Cutoff of the Butterworth comparison filter, Hz.
+    sample_rate_hz : float, optional
+        Rate of the discrete controller, Hz. Adds the sampled-data design margin
+        Re Z_s(jω) ≥ μ(ω)|Z_s(jω)| on a grid up to ``sampled_max_hz``, where Z_s is
+        the first-harmonic model of the sampled loop on the delay-free actuator
+        (ZOH in the PD loop, Tustin controller blocks, D filter, the DOB's model
+        mismatch; :class:`~sea_design.synthesis_sampled.SampledModel`). It is made
+        affine in θ by freezing the DOB denominator 1 + Q Δ' at the previous
+        round's Q; rounds repeat until the unfrozen model passes
+        :func:`~sea_design.synthesis_sampled.sampled_check` (result in
+        :attr:`QSynthesis.sampled`). A designed, float-checked margin, *not* part
+        of the exact certificate, which is unchanged (and still required).
+        None (default): the original problem, bit for bit.
+    d_filter_hz : float, optional
+        D-filter cutoff of the discrete controller, Hz (default: the controller's
+        :func:`~sea_design.discrete.default_d_filter_hz`). Only with ``sample_rate_hz``.
+    sampled_margin : float
+        μ ∈ [0, 0.5] (default 0.02, ≈ 1.1° of phase), faded in above the band's
+        lower edge (:func:`~sea_design.synthesis_sampled.sampled_margin_profile`);
+        imposed 5 % larger than checked.
+    sampled_max_hz : float, optional
+        Upper end of the sampled-data constraint, Hz (default: 0.5 × the frequency
+        where the sampled PD loop alone loses the margin, ≈ 100 Hz at 1 kHz for
+        the Symbitron at 30 Hz; at most that frequency). Only with ``sample_rate_hz``.
 
     Returns
     -------
@@ -355,7 +418,9 @@ def synthesize_q(actuator: Actuator, gains: Gains, band_hz: Sequence[float] = (0
     Raises
     ------
     ValueError
-        Bad band, robustness, objective, dc_gain, or a D-filtered gains object.
+        Bad band, robustness, objective, dc_gain, a D-filtered gains object, or
+        (with ``sample_rate_hz``) a rate, D filter or basis pole that the
+        discrete controller would refuse.
     RuntimeError
         The solver failed.
     """
@@ -371,35 +436,59 @@ def synthesize_q(actuator: Actuator, gains: Gains, band_hz: Sequence[float] = (0
     if int(max_rounds) != max_rounds or max_rounds < 0:
         raise ValueError(f"max_rounds={max_rounds!r}: must be an integer >= 0")
     basis = basis or DEFAULT_BASIS
+    sm = None
+    if sample_rate_hz is not None:
+        sm = sampled_model(actuator, gains, sample_rate_hz, band_lo_hz=band[0],
+                           d_filter_hz=d_filter_hz, margin=sampled_margin, max_hz=sampled_max_hz)
+        if max(basis.poles) >= _TWO_PI * sm.nyquist_hz:
+            raise ValueError(f"basis pole {max(basis.poles) / _TWO_PI:.4g} Hz is not below "
+                             f"Nyquist {sm.nyquist_hz:g} Hz: the discrete controller refuses it")
+    elif d_filter_hz is not None or sampled_max_hz is not None:
+        raise ValueError("d_filter_hz / sampled_max_hz need sample_rate_hz")
     solver = _pick_solver(solver)
     nd = actuator.without_delays()
     wb = np.geomspace(_TWO_PI * band[0], _TWO_PI * band[1], 201)
     zc_b, bb, wt_b = controlled_impedance(nd, gains, wb), basis.response(wb), _log_weights(wb)
     wg = np.unique(np.concatenate([np.geomspace(*GRID, grid_points), wb]))
+    ws = sm.grid(grid_points, band) if sm is not None else None
     notes: list[str] = []
     t0 = time.perf_counter()
     rounds, value, theta = 0, math.nan, np.zeros(basis.size)
-    cert = rob = None
+    cert = rob = chk = None
     for rounds in range(1, max_rounds + 2):
+        samp = None
+        if sm is not None:  # DOB denominator frozen at the previous round's Q (0 at first)
+            bs = sm.basis_response(basis, ws)
+            q_ref = bs @ theta
+            samp = (sm.factor(ws, q_ref), bs, _SAMPLED_OVERSHOOT * sm.mu(ws))
         theta, value = _solve(basis, controlled_impedance(nd, gains, wg),
                               model_error(actuator, gains, wg), zc_b, wt_b, objective, dc_gain,
                               r * (1.0 - 2e-3), tie_break, basis.response(wg), bb,
-                              _margin(wg, band), solver)
+                              _margin(wg, band), solver, samp)
         num, den = _coefficients(basis, theta, dc_gain)
         cert = certify_q(nd, gains, num, den)
         rob = robustness_check(actuator, gains, num, den, r)
-        if cert.passive and rob.ok:
+        chk = sampled_check(sm, num, den) if sm is not None else None
+        s_ok = chk is None or chk.margin_ok
+        if cert.passive and rob.ok and s_ok:
             break
         add = _refine(cert, rob)
-        notes.append(f"round {rounds}: " + ("; ".join(
-            ([f"Re Z < 0 between grid points near w = "
-              + ", ".join(f'{w:.4g}' for w in cert.sign_change_omegas) + " rad/s"]
-             if not cert.re_nonnegative else [])
-            + ([f"|Q dH| = {rob.max_grid:.4g} > {r:g} at w = {rob.omega_max:.4g} rad/s"]
-               if not rob.ok else [])) or "not certified") + f"; {len(add)} grid points added")
-        if not add:
+        why = (["Re Z < 0 between grid points near w = "
+                + ", ".join(f'{w:.4g}' for w in cert.sign_change_omegas) + " rad/s"]
+               if not cert.re_nonnegative else [])
+        why += ([f"|Q dH| = {rob.max_grid:.4g} > {r:g} at w = {rob.omega_max:.4g} rad/s"]
+                if not rob.ok else [])
+        if not s_ok:
+            new = sampled_violations(chk, num, den)
+            why.append(f"sampled Re Z_s / |Z_s| = {chk.min_ratio:.3g} < {sm.margin:g} "
+                       f"(min Re Z_s {chk.min_re:.3g} at {chk.min_re_hz:.3g} Hz): DOB "
+                       f"denominator re-frozen, {len(new)} sampled grid points added")
+            ws = np.unique(np.concatenate([ws, new]))
+        notes.append(f"round {rounds}: " + ("; ".join(why) or "not certified")
+                     + f"; {len(add)} grid points added")
+        if not add and s_ok:
             break
-        wg = np.unique(np.concatenate([wg, add]))
+        wg = np.unique(np.concatenate([wg, add])) if add else wg
     scale = 1.0
     if not (cert.passive and rob.ok):
         for scale in (0.999, 0.998, 0.995, 0.99, 0.98, 0.95, 0.9, 0.8, 0.7, 0.5, 0.3, 0.1, 0.0):
@@ -410,6 +499,10 @@ def synthesize_q(actuator: Actuator, gains: Gains, band_hz: Sequence[float] = (0
                 break
         notes.append(f"not certified after {rounds} rounds: scaled Q -> {scale:g} Q"
                      + ("" if cert.passive and rob.ok else " (still not certified)"))
+    if sm is not None:
+        chk = sampled_check(sm, num, den)
+        if not chk.margin_ok:
+            notes.append("sampled-data margin not reached: " + chk.statement)
     elapsed = time.perf_counter() - t0
     wchk = np.geomspace(*GRID, 4001)
     q_par = scale * (basis.response(wchk) @ theta)
@@ -429,146 +522,4 @@ def synthesize_q(actuator: Actuator, gains: Gains, band_hz: Sequence[float] = (0
     return QSynthesis(actuator, kp, kd, band, r, objective, tuple(map(float, num)),
                       tuple(map(float, den)), basis, tuple(map(float, theta)), scale, q_dc,
                       dc_gain, cert, rob, certified, rounds, value, solver, elapsed, rep_err,
-                      comparison, alpha_b, tuple(notes))
-
-
-def markdown_table(results: Sequence[QSynthesis], conditions: Sequence[tuple[float, float]]) -> str:
-    """The comparison as a Markdown table (one block of three rows per condition)."""
-    head = ("| wd (Hz) | zd | design | worst \\|Z\\| band (N·m·s/rad) | at (Hz) | \\|Z\\| 1 Hz | "
-            "min Re Z (at Hz) | max \\|Q ΔH\\| | certified passive | worst \\|Z\\| delayed | "
-            "min Re Z delayed | ratio |\n")
-    head += "|" + "---|" * 12 + "\n"
-    lines = []
-    for res, (wd, zd) in zip(results, conditions):
-        ratio = res.improvement
-        for j, m in enumerate(res.comparison):
-            rtxt = f"{ratio:.2f}x" if (j == 2 and ratio is not None) else ""
-            lines.append(
-                f"| {wd:g} | {zd:g} | {m.label} | {m.worst_abs_z:.4g} | {m.worst_freq_hz:.3g} | "
-                f"{m.abs_z_1hz:.4g} | {m.min_re_z:.3g} ({m.min_re_z_hz:.3g}) | {m.max_q_dh:.3g} | "
-                f"{'yes' if m.passive_certified else 'NO'} | {m.worst_abs_z_delayed:.4g} | "
-                f"{m.min_re_z_delayed:.3g} | {rtxt} |")
-    return head + "\n".join(lines) + "\n"
-
-
-def limit_study(actuator: Actuator, gains: Gains, band_hz: Sequence[float] = (0.1, 10.0),
-                robustness: Sequence[float] = (0.3, 0.5, 0.7, 0.9), *,
-                objective: Objective = "worst") -> list[tuple[str, DesignMetrics, bool]]:
-    """What limits the synthesised |Z|: re-solve with other robustness bounds and without delays.
-
-    Returns (label, metrics of the synthesised Q, certified) per variant.
-    """
-    out = []
-    variants = [(f"robustness r = {r:g}", actuator, r) for r in robustness]
-    variants.append(("designed without delays (passivity only)", actuator.without_delays(), 0.5))
-    for label, act, r in variants:
-        res = synthesize_q(act, gains, band_hz, r, objective=objective, compare=False)
-        num, den = np.asarray(res.num), np.asarray(res.den)
-        m = design_metrics(label, actuator, gains,
-                           lambda w: polyval_jw(num, w) / polyval_jw(den, w), band_hz,
-                           res.certificate.passive)
-        out.append((label, m, res.certified))
-    return out
-
-
-def _limits_text(study: list[tuple[str, DesignMetrics, bool]], res: QSynthesis) -> str:
-    """The reading of the limits study, with its numbers."""
-    *rob, free = study
-    pd, bw, syn = res.comparison
-    r_txt = ", ".join(f"{m.worst_abs_z:.3g} at {lab.split('= ')[1]}" for lab, m, _ in rob)
-    return (
-        "Reading: the delay-free passivity constraint is not what limits the impedance. "
-        f"Designed without delays (passivity only), the same basis reaches a worst-case "
-        f"|Z| of {free[1].worst_abs_z:.3g} N·m·s/rad (limited by the basis: it keeps falling "
-        "as sections are added), but "
-        f"then |Q ΔH| = {free[1].max_q_dh:.3g} > 1 with the real delays: the DOB loop is not "
-        "robustly stable. The binding constraint is the robustness to the delays "
-        f"(|Q ΔH| ≤ r): worst |Z| = {r_txt} N·m·s/rad. With r = {res.robustness:g} it is "
-        f"{syn.worst_abs_z:.3g} vs {bw.worst_abs_z:.3g} for the Butterworth Q at α_max and "
-        f"{pd.worst_abs_z:.3g} for PD only. Caveat (not certified, not constrained): with "
-        "the delays in the loop (eq. 7) no design here is passive — PD only already has "
-        f"min Re Z = {pd.min_re_z_delayed:.3g} at {pd.min_re_z_delayed_hz:.3g} Hz — and the "
-        f"synthesised Q deepens the deficit to {syn.min_re_z_delayed:.3g} at "
-        f"{syn.min_re_z_delayed_hz:.3g} Hz, growing with r. " + _near_band(res)
-        + " Constraining the delayed passivity is non-convex in θ "
-        "(Re of (1 − Q) Z_c / (1 + Q ΔH)) and left open.")
-
-
-def _near_band(res: QSynthesis) -> str:
-    """Delayed-model Re Z of the synthesised and the Butterworth design up to 2× the band edge."""
-    act, g = res.actuator, PDGains(res.kp, res.kd)
-    w = np.geomspace(_TWO_PI * res.band_hz[0], 2.0 * _TWO_PI * res.band_hz[1], 4001)
-    qv = res.response(w)
-    z = controlled_impedance(act, g, w) * (1.0 - qv) / (1.0 + qv * model_error(act, g, w))
-    zb = dob_impedance(act, g, w, res.butterworth_alpha or 0.0, DobFilter())
-    i, j = int(np.argmin(z.real)), int(np.argmin(zb.real))
-    if z.real[i] >= 0:
-        return (f"Up to {2 * res.band_hz[1]:g} Hz the delayed Re Z of the synthesised Q stays "
-                f">= 0 (min {z.real[i]:.3g}).")
-    first = w[z.real < 0].min() / _TWO_PI
-    return (f"Up to {2 * res.band_hz[1]:g} Hz, the delayed Re Z of the synthesised Q is "
-            f"negative from {first:.3g} Hz on (min {z.real[i]:.3g} at {w[i] / _TWO_PI:.3g} Hz), "
-            f"the Butterworth design's min is {zb.real[j]:.3g} at {w[j] / _TWO_PI:.3g} Hz.")
-
-
-def markdown_report(actuator: Actuator, results: Sequence[QSynthesis],
-                    conditions: Sequence[tuple[float, float]], *, command: str = "",
-                    limits: bool = True) -> str:
-    """The Markdown document of ``docs/q_synthesis.md``: settings, table, limits, notes.
-
-    Rows are sorted by (wd, zd); the limits study (:func:`limit_study`) is run
-    at the first condition given.
-    """
-    r0, c0 = results[0], conditions[0]  # the limits study is run at the first condition
-    order = sorted(range(len(results)), key=lambda i: conditions[i])
-    results = [results[i] for i in order]
-    conditions = [conditions[i] for i in order]
-    lo, hi = r0.band_hz
-    poles_hz = ", ".join(f"{p / _TWO_PI:.3g}" for p in r0.basis.poles)
-    ratios = [r.improvement for r in results if r.improvement is not None]
-    txt = [
-        "# Passivity-constrained DOB filter synthesis (beyond the paper)", "",
-        f"Generated by `{command or 'sea_design.synthesis.markdown_report'}`.", "",
-        f"Actuator: j_m = {actuator.jm:g} kg·m², b_m = {actuator.bm:g} N·m·s/rad, "
-        f"k = {actuator.k:g} N·m/rad, T_i = {actuator.ti * 1e3:g} ms, "
-        f"T_o = {actuator.to * 1e3:g} ms.", "",
-        f"Q(s) = Σ θ_i p_i²/(s² + 2ζ p_i s + p_i²), ζ = {r0.basis.damping:g}, "
-        f"p_i/2π = {poles_hz} Hz (degree {len(r0.num) - 1}/{len(r0.den) - 1}, relative "
-        "degree ≥ 2). cvxpy minimises the "
-        + ("worst-case" if r0.objective == "worst" else "log-frequency mean")
-        + f" |Z| = |Z_c (1 − Q)| over {lo:g}–{hi:g} Hz subject to Re Z ≥ 0 on a dense grid "
-        f"(delay-free nominal model, eq. 5), |Q Δ_H| ≤ {r0.robustness:g} on a dense grid "
-        "(Δ_H of eq. 7 with the delays) and "
-        + ("Q(0) free in [0, 1]" if r0.dc_gain is None else f"Q(0) = {r0.dc_gain:g}")
-        + ". The result is then certified exactly: Routh–Hurwitz on the denominators and Arb "
-        "real-root isolation of the numerator of Re Z(jω) in x = ω², in rational arithmetic "
-        "on the exported float coefficients (grid refined where Re Z dips; Q → cQ as last "
-        "resort).", "",
-        "All figures below are an independent complex128 evaluation of the exported "
-        "coefficients (not the optimiser's objective). |Z| in N·m·s/rad; ‘delayed’ columns: "
-        "eq. (7) with the delays (min Re over 0.01 rad/s – 1 kHz), for information — the "
-        "passivity certificate is about the delay-free model, as in the paper. ‘ratio’: "
-        "Butterworth worst |Z| / synthesised worst |Z|.", "",
-        markdown_table(results, conditions),
-    ]
-    if ratios:
-        txt.append(f"Improvement over the Butterworth design at α_max: {min(ratios):.2f}x – "
-                   f"{max(ratios):.2f}x over the {len(ratios)} conditions; all synthesised "
-                   "filters certified passive: "
-                   + ("yes" if all(r.certified for r in results) else "NO") + ".\n")
-    if limits:
-        g = PDGains(r0.kp, r0.kd)
-        study = limit_study(actuator, g, r0.band_hz, objective=r0.objective)
-        txt += [f"## What limits it (wd = {c0[0]:g} Hz, zd = {c0[1]:g})",
-                "", "| variant | worst \\|Z\\| band | \\|Z\\| 1 Hz | max \\|Q ΔH\\| | "
-                "certified passive | min Re Z delayed |", "|---|---|---|---|---|---|"]
-        for label, m, cert in study:
-            txt.append(f"| {label} | {m.worst_abs_z:.4g} | {m.abs_z_1hz:.4g} | "
-                       f"{m.max_q_dh:.3g} | {'yes' if cert else 'NO'} | "
-                       f"{m.min_re_z_delayed:.3g} ({m.min_re_z_delayed_hz:.3g} Hz) |")
-        txt += ["", _limits_text(study, results[[c for c in conditions].index(c0)]), ""]
-    notes = [f"- wd = {wd:g}, zd = {zd:g}: {n}" for r, (wd, zd) in zip(results, conditions)
-             for n in r.notes]
-    if notes:
-        txt += ["## Solver notes", ""] + notes + [""]
-    return "\n".join(txt)
+                      comparison, alpha_b, tuple(notes), chk)

@@ -88,7 +88,11 @@ class SectionBasis:
 
     def response(self, omega: np.ndarray) -> np.ndarray:
         """B_i(jω) as a (len(ω), n) complex matrix."""
-        s = 1j * np.asarray(omega, dtype=float)[:, None]
+        return self.response_at(1j * np.asarray(omega, dtype=float))
+
+    def response_at(self, s: np.ndarray) -> np.ndarray:
+        """B_i(s) at arbitrary complex s (rad/s) as a (len(s), n) complex matrix."""
+        s = np.asarray(s, dtype=complex)[:, None]
         p = np.asarray(self.poles)[None, :]
         return p * p / (s * s + 2.0 * self.damping * p * s + p * p)
 

@@ -332,7 +332,9 @@ def test_float_is_refused_for_the_synthesized_q_and_kept_for_butterworth(pd, d_s
 
 # -- CLI ---------------------------------------------------------------------------------------
 
-def test_cli_export_q_synth(tmp_path, capsys, syn):
+def test_cli_export_q_synth(tmp_path, capsys, pd):
+    # the export designs Q for the sampled loop at its rate (same defaults)
+    syn = synthesize_q(ACT, PDGains(pd.kp, pd.kd), compare=False, sample_rate_hz=1000.0)
     out = tmp_path / "ex"
     rc = main(["export-c", "--q-synth", "--wd", "30", "--zd", "1", "--rate", "1000",
                "--ti", "0.001", "--to", "0.002", "--name", "knee", "-o", str(out)])
@@ -345,6 +347,7 @@ def test_cli_export_q_synth(tmp_path, capsys, syn):
     assert qs["certified"] is True and qs["certificate"]["passive"] is True
     np.testing.assert_allclose(qs["num"], syn.num, rtol=1e-9)
     np.testing.assert_allclose(qs["den"], syn.den, rtol=1e-12)
+    assert qs["sampled"]["margin_ok"] is True
     assert np.array(qs["sos"]).shape == (10, 6)
     assert meta["alpha"]["value"] == 1.0 and meta["alpha"]["q_dc"] == pytest.approx(1.0)
     assert meta["discretization"]["alpha"] == 1.0

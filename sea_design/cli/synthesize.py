@@ -6,12 +6,16 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..errors import InfeasibleDesign
-from ..synthesis import DesignMetrics, markdown_report, parse_band, synthesize_q
+from ..errors import InfeasibleDesign, InvalidParameter
+from ..synthesis import (DEFAULT_SAMPLED_MARGIN, DesignMetrics, markdown_report, parse_band,
+                         synthesize_q)
 from ..tuning import tune_pd
 from ._common import actuator_from_args, add_actuator_flags, emit_json, number, positive_number
 
-__all__ = ["register"]
+__all__ = ["register", "KEEP_MARKER"]
+
+#: Text from this line on in an existing ``--markdown`` file is kept (hand-written notes).
+KEEP_MARKER = "<!-- hand-written below: kept by sea-design synthesize-q --markdown -->"
 
 
 def _band(text: str) -> tuple[float, float]:
@@ -37,7 +41,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "free DOB filter Q (fixed-pole basis, cvxpy), subject to Re Z >= 0 "
                     "(delay-free, certified exactly) and |Q dH| <= robustness (dH with the "
                     "actuator's delays); compares with PD only and the Butterworth Q at "
-                    "alpha_max. Several --wd/--zd values run their grid.")
+                    "alpha_max. Several --wd/--zd values run their grid. --rate adds a "
+                    "sampled-data design margin (Re Z_s >= mu |Z_s| for the first-harmonic "
+                    "model of the discrete controller; designed and float-checked, the exact "
+                    "certificate stays delay-free and continuous).")
     add_actuator_flags(p, delays_default=True)
     p.add_argument("--wd", type=positive_number, nargs="+", required=True,
                    help="demanded bandwidth(s), Hz")
@@ -53,9 +60,21 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="worst-case |Z| over the band, or its log-frequency mean")
     p.add_argument("--q0", type=_q0, default=1.0, metavar="Q0|free",
                    help="DC gain Q(0) (the DOB gain alpha; default 1), or 'free' in [0, 1]")
+    p.add_argument("--rate", type=positive_number, default=None, metavar="HZ",
+                   help="sample rate of the discrete controller, Hz: add the sampled-data "
+                        "design margin (ZOH, Tustin, D filter; delay-free actuator)")
+    p.add_argument("--d-filter", type=positive_number, default=None, metavar="HZ",
+                   help="D-filter cutoff of the discrete controller, Hz (with --rate; default "
+                        "the controller's)")
+    p.add_argument("--sampled-margin", type=number, default=DEFAULT_SAMPLED_MARGIN,
+                   metavar="MU", help="relative margin mu of Re Z_s >= mu |Z_s| (with --rate; "
+                                      f"default {DEFAULT_SAMPLED_MARGIN:g})")
     p.add_argument("--markdown", type=Path, default=None, metavar="FILE",
                    help="also write the comparison as a Markdown report to FILE (with a "
-                        "limits study at the first --wd/--zd pair)")
+                        "limits study at the first --wd/--zd pair; with --rate the table is "
+                        "of the designs without it, and a section gives the designs with it "
+                        "and the cost). Text after the line " + KEEP_MARKER + " in an "
+                        "existing FILE is kept")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
 
@@ -79,12 +98,11 @@ def run(a: argparse.Namespace) -> int:
             print(f"sea-design synthesize-q: infeasible: {exc}", file=sys.stderr)
             return 2
         results.append(synthesize_q(act, gains, a.band, a.robustness, objective=a.objective,
-                                    dc_gain=a.q0))
+                                    dc_gain=a.q0, **_sampled_kwargs(a)))
         done.append((wd, zd))
-    ok = all(r.certified for r in results)
+    ok = all(r.certified and (r.sampled is None or r.sampled.margin_ok) for r in results)
     if a.markdown is not None:
-        a.markdown.parent.mkdir(parents=True, exist_ok=True)
-        a.markdown.write_text(markdown_report(act, results, done, command=_command(a)))
+        _write_markdown(a, act, results, done)
     if a.json:
         emit_json({"feasible": True, "actuator": act.to_dict(), "band_hz": list(a.band),
                    "robustness": a.robustness, "objective": a.objective,
@@ -94,7 +112,7 @@ def run(a: argparse.Namespace) -> int:
     print(f"DOB filter synthesis, band {a.band[0]:g}-{a.band[1]:g} Hz, |Q dH| <= "
           f"{a.robustness:g}, objective {a.objective}, Q(0) "
           f"{'free' if a.q0 is None else f'= {a.q0:g}'} (|Z| in N*m*s/rad, delay-free unless "
-          f"'delayed')")
+          f"'delayed')" + (f"; sampled-data margin at {a.rate:g} Hz" if a.rate else ""))
     hdr = (f"  {'design':<38} {'worst|Z|':>9} {'at Hz':>7} {'|Z|1Hz':>8} {'min Re Z':>10} "
            f"{'|QdH|':>7} {'pass':>5} {'delayed':>9} {'ReZ dly':>9}")
     for (wd, zd), r in zip(done, results):
@@ -104,6 +122,8 @@ def run(a: argparse.Namespace) -> int:
         for m in r.comparison:
             print(_row(m))
         print(f"  certificate: {r.certificate.statement}")
+        if r.sampled is not None:
+            print(f"  sampled: {r.sampled.statement}")
         print(f"  robustness: max |Q dH| = {r.robust.max_grid:.4g} on "
               f"{r.robust.grid[2]} grid points, tail bound {r.robust.tail:.3g}"
               f" ({'ok' if r.robust.ok else 'VIOLATED'})")
@@ -122,4 +142,37 @@ def _command(a: argparse.Namespace) -> str:
              f"--robustness {a.robustness:g}", f"--objective {a.objective}"]
     if a.q0 != 1.0:
         parts.append("--q0 " + ("free" if a.q0 is None else f"{a.q0:g}"))
+    if a.rate is not None:
+        parts.append(f"--rate {a.rate:g}")
+        if a.d_filter is not None:
+            parts.append(f"--d-filter {a.d_filter:g}")
+        if a.sampled_margin != DEFAULT_SAMPLED_MARGIN:
+            parts.append(f"--sampled-margin {a.sampled_margin:g}")
     return " ".join(parts)
+
+
+def _sampled_kwargs(a: argparse.Namespace) -> dict:
+    if a.rate is None:
+        if a.d_filter is not None or a.sampled_margin != DEFAULT_SAMPLED_MARGIN:
+            raise InvalidParameter("--d-filter/--sampled-margin", a.d_filter, "need --rate")
+        return {}
+    return {"sample_rate_hz": a.rate, "d_filter_hz": a.d_filter,
+            "sampled_margin": a.sampled_margin}
+
+
+def _write_markdown(a: argparse.Namespace, act, results: list, done: list) -> None:
+    """The report; with --rate, ``results`` go to the sampled section next to re-solved
+    designs without the option. Text after :data:`KEEP_MARKER` in FILE is kept."""
+    sampled = None
+    if a.rate is not None:
+        sampled = results
+        results = [synthesize_q(act, tune_pd(act, wd, zd, method=a.method), a.band,
+                                a.robustness, objective=a.objective, dc_gain=a.q0)
+                   for wd, zd in done]
+    text = markdown_report(act, results, done, command=_command(a), sampled=sampled)
+    a.markdown.parent.mkdir(parents=True, exist_ok=True)
+    if a.markdown.exists():
+        old = a.markdown.read_text()
+        if KEEP_MARKER in old:
+            text = text.rstrip("\n") + "\n\n" + old[old.index(KEEP_MARKER):]
+    a.markdown.write_text(text)
