@@ -309,6 +309,29 @@ def _df2t_update(s: list[float], b: tuple[float, ...], a: tuple[float, ...], x: 
     s[n - 1] = b[n] * x - a[n] * y
 
 
+def _clip_with_antiwindup(u: float, tau_r: float, e: float, v: float, y: float,
+                          tau_max: float | None, pd_s0: float, pd_b0: float,
+                          pd_inverse: float) -> tuple[float, float, float, float, bool]:
+    """Clip the command at ±tau_max; when clipped, use the reference that gives exactly u.
+
+    That reference (anti-windup) is what the DOB's input-side filter and the PD
+    state then see. Returns (u, tau_r, e, v, saturated); shared by every
+    discrete controller so the arithmetic (and the C) stays one.
+    """
+    if tau_max is None:
+        return u, tau_r, e, v, False
+    if u > tau_max:
+        u = tau_max
+    elif u < -tau_max:
+        u = -tau_max
+    else:
+        return u, tau_r, e, v, False
+    tau_r = (u - pd_s0 + pd_b0 * y) * pd_inverse
+    e = tau_r - y
+    v = pd_b0 * e + pd_s0
+    return u, tau_r, e, v, True
+
+
 class DiscreteController:
     """Reference implementation of the exported C controller (double precision).
 
@@ -382,18 +405,8 @@ class DiscreteController:
         tau_r = (td - d.alpha * (f - sq)) * d.loop_gain
         e = tau_r - y
         v = d.pd_b[0] * e + self._pd[0]
-        u = tau_r + v
-        sat = False
-        if d.tau_max is not None:
-            if u > d.tau_max:
-                u, sat = d.tau_max, True
-            elif u < -d.tau_max:
-                u, sat = -d.tau_max, True
-        if sat:
-            # anti-windup: the reference that would have produced exactly u
-            tau_r = (u - self._pd[0] + d.pd_b[0] * y) * d.pd_inverse
-            e = tau_r - y
-            v = d.pd_b[0] * e + self._pd[0]
+        u, tau_r, e, v, sat = _clip_with_antiwindup(tau_r + v, tau_r, e, v, y, d.tau_max,
+                                                    self._pd[0], d.pd_b[0], d.pd_inverse)
         g = d.q_b[0] * tau_r + sq
         _df2t_update(self._qh, d.qhinv_b, d.qhinv_a, y, f)
         _df2t_update(self._q, d.q_b, d.q_a, tau_r, g)

@@ -55,8 +55,8 @@ import numpy as np
 
 from ._validate import finite, in_range, positive
 from .actuator import Actuator
-from .discrete import (MIN_RATE_FACTOR, _bandwidth_hz, _df2t_update, default_d_filter_hz,
-                       tustin)
+from .discrete import (MIN_RATE_FACTOR, _bandwidth_hz, _clip_with_antiwindup, _df2t_update,
+                       default_d_filter_hz, tustin)
 from .errors import InvalidParameter
 from .gains import DobFilter, Gains
 
@@ -526,17 +526,8 @@ class GeneralDiscreteController:
         tau_r = (td - d.alpha * (f - v)) * d.loop_gain
         e = tau_r - y
         w = d.pd_b[0] * e + self._pd[0]
-        u = tau_r + w
-        sat = False
-        if d.tau_max is not None:
-            if u > d.tau_max:
-                u, sat = d.tau_max, True
-            elif u < -d.tau_max:
-                u, sat = -d.tau_max, True
-        if sat:
-            tau_r = (u - self._pd[0] + d.pd_b[0] * y) * d.pd_inverse
-            e = tau_r - y
-            w = d.pd_b[0] * e + self._pd[0]
+        u, tau_r, e, w, sat = _clip_with_antiwindup(tau_r + w, tau_r, e, w, y, d.tau_max,
+                                                    self._pd[0], d.pd_b[0], d.pd_inverse)
         x = tau_r
         for (b, a), s in zip(qs, self._q):
             out = b[0] * x + s[0]
