@@ -168,16 +168,16 @@ def _const_block(d: DiscreteControllerDesign, p: str, t: str, precision: Precisi
     return "\n".join(lines)
 
 
-def render_source(design: DiscreteControllerDesign, prefix: str,
-                  precision: Precision = "double") -> str:
-    """Text of ``PREFIX.c``: coefficients as ``static const`` and the step function."""
-    p, t = validate_prefix(prefix), _type(precision)
-    d = design
-    if d.tau_max is None:
-        sat = """    /* no torque limit was given: the command is never clipped */
-    c->saturated = 0;"""
-    else:
-        sat = f"""    if (u > {p}_tau_max) {{
+def render_saturation(p: str, limited: bool, pd_out: str) -> tuple[str, str]:
+    """C of the torque clip and the anti-windup (see ``discrete._clip_with_antiwindup``).
+
+    Returns (declaration, statements); ``pd_out`` names the PD output variable.
+    Shared by every controller renderer so the C arithmetic stays one.
+    """
+    if not limited:
+        return "", ("    /* no torque limit was given: the command is never clipped */\n"
+                    "    c->saturated = 0;")
+    return "    int sat = 0;\n", f"""    if (u > {p}_tau_max) {{
         u = {p}_tau_max;
         sat = 1;
     }} else if (u < -{p}_tau_max) {{
@@ -189,10 +189,30 @@ def render_source(design: DiscreteControllerDesign, prefix: str,
          * DOB's input-side Q and the PD state see this applied reference */
         tau_r = (u - c->pd[0] + {p}_pd_b[0] * y) * {p}_pd_inverse;
         e = tau_r - y;
-        v = {p}_pd_b[0] * e + c->pd[0];
+        {pd_out} = {p}_pd_b[0] * e + c->pd[0];
     }}
     c->saturated = sat;"""
-    sat_decl = "" if d.tau_max is None else "    int sat = 0;\n"
+
+
+def render_df2t_update(p: str, t: str) -> str:
+    """C of the transposed-direct-form-II state update (static, prefixed)."""
+    return f"""/* Transposed direct form II update after the output y = b[0] x + s[0]. */
+static void {p}_df2t_update({t} *s, const {t} *b, const {t} *a, int n, {t} x, {t} y)
+{{
+    int i;
+    for (i = 0; i < n - 1; ++i) {{
+        s[i] = b[i + 1] * x - a[i + 1] * y + s[i + 1];
+    }}
+    s[n - 1] = b[n] * x - a[n] * y;
+}}"""
+
+
+def render_source(design: DiscreteControllerDesign, prefix: str,
+                  precision: Precision = "double") -> str:
+    """Text of ``PREFIX.c``: coefficients as ``static const`` and the step function."""
+    p, t = validate_prefix(prefix), _type(precision)
+    d = design
+    sat_decl, sat = render_saturation(p, d.tau_max is not None, "v")
     return f"""{_BANNER.format(version=_version())}
 /* SEA torque controller of Fig. 2, see {p}.h and c_export.md.
 {_summary(d)}
@@ -201,15 +221,7 @@ def render_source(design: DiscreteControllerDesign, prefix: str,
 
 {_const_block(d, p, t, precision)}
 
-/* Transposed direct form II update after the output y = b[0] x + s[0]. */
-static void {p}_df2t_update({t} *s, const {t} *b, const {t} *a, int n, {t} x, {t} y)
-{{
-    int i;
-    for (i = 0; i < n - 1; ++i) {{
-        s[i] = b[i + 1] * x - a[i + 1] * y + s[i + 1];
-    }}
-    s[n - 1] = b[n] * x - a[n] * y;
-}}
+{render_df2t_update(p, t)}
 
 void {p}_reset({p}_t *c)
 {{

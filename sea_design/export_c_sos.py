@@ -27,6 +27,7 @@ from .actuator import Actuator
 from .discrete import MIN_RATE_FACTOR
 from .discrete_q import SOS_COEFFICIENT_DESCRIPTIONS, GeneralDiscreteDesign, discretize_general
 from .export_c import (Precision, _lit, _type, render_design_header, render_design_source,
+                       render_df2t_update, render_saturation,
                        render_example, render_makefile, validate_prefix)
 from .export_files import ExportBundle, NonPassiveAlpha, _clean, check_rate
 from .gains import PDGains
@@ -233,27 +234,7 @@ def render_source_sos(design: GeneralDiscreteDesign, prefix: str,
     P = p.upper()
     d = design
     npd = len(d.pd_a) - 1
-    if d.tau_max is None:
-        sat = "    /* no torque limit was given: the command is never clipped */\n" \
-              "    c->saturated = 0;"
-        sat_decl = ""
-    else:
-        sat_decl = "    int sat = 0;\n"
-        sat = f"""    if (u > {p}_tau_max) {{
-        u = {p}_tau_max;
-        sat = 1;
-    }} else if (u < -{p}_tau_max) {{
-        u = -{p}_tau_max;
-        sat = 1;
-    }}
-    if (sat) {{
-        /* anti-windup: the reference for which the PD gives exactly u; the
-         * DOB's input-side Q and the PD state see this applied reference */
-        tau_r = (u - c->pd[0] + {p}_pd_b[0] * y) * {p}_pd_inverse;
-        e = tau_r - y;
-        w = {p}_pd_b[0] * e + c->pd[0];
-    }}
-    c->saturated = sat;"""
+    sat_decl, sat = render_saturation(p, d.tau_max is not None, "w")
     return f"""{_BANNER.format(version=_version())}
 /* SEA torque controller of Fig. 2 with Q as second-order sections, see {p}.h.
 {_summary(d)}
@@ -262,15 +243,7 @@ def render_source_sos(design: GeneralDiscreteDesign, prefix: str,
 
 {_const_block(d, p, t, precision)}
 
-/* Transposed direct form II update after the output y = b[0] x + s[0]. */
-static void {p}_df2t_update({t} *s, const {t} *b, const {t} *a, int n, {t} x, {t} y)
-{{
-    int i;
-    for (i = 0; i < n - 1; ++i) {{
-        s[i] = b[i + 1] * x - a[i + 1] * y + s[i + 1];
-    }}
-    s[n - 1] = b[n] * x - a[n] * y;
-}}
+{render_df2t_update(p, t)}
 
 /* The same for one section c = (b0, b1, b2, a1, a2). */
 static void {p}_sos_update({t} *s, const {t} *c, {t} x, {t} y)
