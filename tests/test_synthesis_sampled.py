@@ -34,6 +34,7 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 
 from tolerances import TOL  # noqa: E402
+import reference_models as ref  # noqa: E402
 
 import sea_design as sd  # noqa: E402
 from sea_design import simulate_coupling as sc  # noqa: E402
@@ -67,32 +68,14 @@ RE_ID_MIN = 0.02
 
 # -- independent models ------------------------------------------------------------------------
 def zc_nominal(g, w):
-    """Eq. (5), T = 0, N m s/rad."""
-    s = 1j * np.asarray(w, float)
-    return ACT.k * (ACT.jm * s + ACT.bm) / (ACT.jm * s * s + (ACT.bm + ACT.k * g.kd) * s
-                                            + ACT.k * (1.0 + g.kp))
+    return ref.zc_nominal(ACT, g, w)
 
 
 def delta_h(g, w):
-    """Delta_H with e^{-sT_o} H_c = H_n (1 + Delta_H), H_c of eq. (4) with the delays."""
-    s = 1j * np.asarray(w, float)
-    pd = g.kp + g.kd * s
-    hc = (ACT.k * np.exp(-s * ACT.ti) * (1.0 + pd)
-          / (ACT.jm * s * s + ACT.bm * s + ACT.k * (1.0 + np.exp(-s * (ACT.ti + ACT.to)) * pd)))
-    hn = ACT.k * (1.0 + pd) / (ACT.jm * s * s + (ACT.bm + ACT.k * g.kd) * s
-                               + ACT.k * (1.0 + g.kp))
-    return np.exp(-s * ACT.to) * hc / hn - 1.0
+    return ref.delta_h(ACT, g, w)
 
 
-def q_of(num, den, w):
-    s = 1j * np.asarray(w, float)
-    return np.polyval(num, s) / np.polyval(den, s)
-
-
-def butterworth(w, wq_hz=10.0):
-    s = 1j * np.asarray(w, float)
-    wq = TWO_PI * wq_hz
-    return wq * wq / (s * s + math.sqrt(2.0) * wq * s + wq * wq)
+q_of, butterworth = ref.q_of, ref.butterworth
 
 
 def _cascade(sections, zi):
