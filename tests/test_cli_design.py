@@ -95,3 +95,14 @@ def test_refusals_exit_2_with_one_line(tmp_path, capsys):
         assert len(err) == 1 and err[0].startswith("sea-design"), (args, err)
     assert (foreign / "notes.txt").read_text() == "keep me"
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+@pytest.mark.parametrize("args", [["--wd", "20", "--zd", "1.5"], ["--alpha", "0.9"],
+                                  ["--wd", "-3"], ["--k", "-5"]])
+def test_refusals_are_one_line_and_write_nothing(args, tmp_path, capsys):
+    out = tmp_path / "o"
+    rc = main(["design", *args, "-o", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert len(err.strip().splitlines()) == 1, err
+    assert not out.exists()

@@ -66,9 +66,9 @@ def actuator_from_args(a: argparse.Namespace) -> Actuator:
 def add_design_flags(p: argparse.ArgumentParser, *, wd_required: bool = True,
                      wd_default: float | None = None, zd_default: float | None = None) -> None:
     """--wd HZ --zd Z --method --solver."""
-    p.add_argument("--wd", type=number, required=wd_required, default=wd_default,
+    p.add_argument("--wd", type=positive_number, required=wd_required, default=wd_default,
                    help="demanded bandwidth, Hz")
-    p.add_argument("--zd", type=number, required=wd_required, default=zd_default,
+    p.add_argument("--zd", type=positive_number, required=wd_required, default=zd_default,
                    help="demanded damping ratio")
     p.add_argument("--method", choices=("corrected", "naive"), default="corrected",
                    help="bandwidth equation: corrected (13) or naive (9)")
@@ -78,9 +78,9 @@ def add_design_flags(p: argparse.ArgumentParser, *, wd_required: bool = True,
 
 def add_dob_flags(p: argparse.ArgumentParser, *, wq_required: bool = True) -> None:
     """--wq HZ --zq Z (Q filter of eq. 15)."""
-    p.add_argument("--wq", type=number, required=wq_required, default=None if wq_required else 10.0,
-                   help="DOB filter cutoff, Hz")
-    p.add_argument("--zq", type=number, default=1.0 / math.sqrt(2.0),
+    p.add_argument("--wq", type=positive_number, required=wq_required,
+                   default=None if wq_required else 10.0, help="DOB filter cutoff, Hz")
+    p.add_argument("--zq", type=positive_number, default=1.0 / math.sqrt(2.0),
                    help="DOB filter damping ratio (default Butterworth 0.7071)")
 
 

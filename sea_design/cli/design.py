@@ -98,6 +98,7 @@ def build_design(actuator, wd_hz: float = 30.0, zd: float = 1.0, wq_hz: float = 
     """
     from .. import alpha_max as alpha_max_fn
     from ..discrete import DiscreteController, discretize
+    from ..export_files import NonPassiveAlpha, design_export, render_export
     from ..gains import DobFilter, PDGains
     from ..identify import (identify_impedance, identify_torque_transfer, impedance_frequencies,
                             model_response, paper_torque_frequencies)
@@ -108,44 +109,35 @@ def build_design(actuator, wd_hz: float = 30.0, zd: float = 1.0, wq_hz: float = 
     say = _progress(quiet)
     n = 6
     notes: list[str] = []
-    say(1, n, f"tuning PD for {wd_hz:g} Hz, zd={zd:g}")
+    # each step is announced once it has succeeded, so that bad input (an
+    # infeasible demand, a refused alpha) ends in a single line on stderr
     pd = tune_pd(actuator, wd_hz, zd, method=method, solver=solver)  # type: ignore[arg-type]
     q = DobFilter(wq_hz, zq)
     free = actuator.without_delays()
-    say(2, n, "certifying alpha_max (delay-free, exact)")
     am = alpha_max_fn(free, pd, q.cutoff_hz, q.damping)
     chosen = am.alpha if alpha is None else float(alpha)
     verdict = check_passivity(free, pd, chosen, q.cutoff_hz, q.damping)
-    say(3, n, "discretizing / exporting the controller")
-    c_files = None
-    try:
-        from ..export_files import design_export, render_export
-    except ImportError:
-        design_export = None
-    if design_export is not None:
-        bundle = design_export(actuator, wd_hz, zd, wq_hz, zq, rate_hz=rate_hz, alpha=chosen,
-                               d_filter_hz=d_filter_hz, method=method, solver=solver,
-                               allow_nonpassive=allow_nonpassive)
-        ddesign = bundle.design
-        c_files = render_export(bundle)
-    else:
-        if not verdict.passive and not allow_nonpassive:
-            raise ValueError(f"alpha = {chosen:g} is not passive (delay-free alpha_max = "
-                             f"{am.alpha:.6g}); lower --alpha or pass --allow-nonpassive")
-        ddesign = discretize(actuator, pd, chosen, q, rate_hz, d_filter_hz)
-        notes.append("C export skipped: sea_design.export_files is not available")
+    if not verdict.passive and not allow_nonpassive:
+        raise NonPassiveAlpha(f"alpha = {chosen:g} is not passive (delay-free alpha_max = "
+                              f"{am.alpha:.6g}); lower --alpha or pass --allow-nonpassive")
+    say(1, n, f"tuned PD for {wd_hz:g} Hz, zd={zd:g}")
+    say(2, n, "certified alpha_max (delay-free, exact)")
+    bundle = design_export(actuator, wd_hz, zd, wq_hz, zq, rate_hz=rate_hz, alpha=chosen,
+                           d_filter_hz=d_filter_hz, method=method, solver=solver,
+                           allow_nonpassive=allow_nonpassive)
+    ddesign = bundle.design
+    c_files = render_export(bundle)
     delayed: dict[str, Any] = {"status": "actuator has no delays"}
     if actuator.has_delays:
-        say(3, n, "delayed certificate (eq. 7 with T_i, T_o and the D filter)")
+        # the delayed certificate (eq. 7 with T_i, T_o and the exported D filter)
         try:
             t0 = time.perf_counter()
             r = alpha_max_fn(actuator, PDGains(pd.kp, pd.kd, ddesign.d_filter_tau), q.cutoff_hz,
                              q.damping, sample_rate_hz=rate_hz)
             delayed = {"status": "ok", **r.to_dict(), "seconds": time.perf_counter() - t0}
-        except ImportError:
-            delayed = {"status": "not available (sea_design.passivity_delay missing)"}
         except Exception as exc:  # noqa: BLE001 - reported, not fatal for the design
             delayed = {"status": f"failed: {type(exc).__name__}: {exc}"}
+    say(3, n, "discretized and exported the controller; delayed certificate")
     ctrl = DiscreteController(ddesign)
     say(4, n, f"simulating the {step_amplitude:g} N*m step (locked output, saturation)")
     step = step_response(actuator, pd, chosen, q, rate_hz=rate_hz, amplitude=step_amplitude,
