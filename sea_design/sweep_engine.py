@@ -106,7 +106,7 @@ class _Progress:
             sys.stderr.flush()
 
 
-def _axis(name: str, values, *, log: bool) -> tuple[float, ...]:
+def _axis(name: str, values) -> tuple[float, ...]:
     arr = np.atleast_1d(np.asarray(values, dtype=float))
     if arr.ndim != 1 or arr.size == 0:
         raise ValueError(f"{name}: must be a non-empty 1-D array")
@@ -159,17 +159,17 @@ def sweep(jm_bm, wd_hz, zd, q_cutoff_hz: float = 10.0,
 
     if omega_n is None:
         omega_n = (actuator or Actuator.symbitron()).omega_n
-    spec = SweepSpec(_axis("jm_bm", jm_bm, log=True), _axis("wd_hz", wd_hz, log=False),
-                     _axis("zd", zd, log=False), positive("q_cutoff_hz", q_cutoff_hz),
-                     positive("q_damping", q_damping), positive("omega_n", omega_n),
-                     int(positive("chunk_size", chunk_size)))
+    spec = SweepSpec(_axis("jm_bm", jm_bm), _axis("wd_hz", wd_hz), _axis("zd", zd),
+                     positive("q_cutoff_hz", q_cutoff_hz), positive("q_damping", q_damping),
+                     positive("omega_n", omega_n), int(positive("chunk_size", chunk_size)))
     store = sweep_store.ChunkStore(checkpoint, spec, resume=resume) if checkpoint else None
     results: dict[int, dict[str, np.ndarray]] = {}
     if store is not None:
         results.update(store.load_finished())
     todo = [i for i in range(spec.n_chunks) if i not in results]
     bar = _Progress(spec.n_chunks, progress)
-    bar.update(len(results)) if results else None
+    if results:
+        bar.update(len(results))
 
     def finish(i: int, chunk: dict[str, np.ndarray]) -> None:
         results[i] = chunk
