@@ -132,15 +132,7 @@ typedef struct {p}_state {{
     int saturated; /* 1 if the last command was clipped at the torque limit */
 }} {p}_t;
 
-/* Zero the whole state; call once before the first step. */
-void {p}_init({p}_t *c);
-
-/* Return to the initial state (all filter states zero), e.g. when re-enabling. */
-void {p}_reset({p}_t *c);
-
-/* One sample: tau_desired and tau_measured (spring torque) in N*m; returns the
- * motor torque command in N*m. */
-{t} {p}_step({p}_t *c, {t} tau_desired, {t} tau_measured);
+{render_api_prototypes(p, t)}
 
 #ifdef __cplusplus
 }}
@@ -166,6 +158,19 @@ def _const_block(d: DiscreteControllerDesign, p: str, t: str, precision: Precisi
         lines += ["/* Motor torque limit of the actuator, N*m. */",
                   f"static const {t} {p}_tau_max = {_lit(d.tau_max, precision)};"]
     return "\n".join(lines)
+
+
+def render_api_prototypes(p: str, t: str) -> str:
+    """The public C API every exported controller header declares (same for all)."""
+    return f"""/* Zero the whole state; call once before the first step. */
+void {p}_init({p}_t *c);
+
+/* Return to the initial state (all filter states zero), e.g. when re-enabling. */
+void {p}_reset({p}_t *c);
+
+/* One sample: tau_desired and tau_measured (spring torque) in N*m; returns the
+ * motor torque command in N*m. */
+{t} {p}_step({p}_t *c, {t} tau_desired, {t} tau_measured);"""
 
 
 def render_saturation(p: str, limited: bool, pd_out: str) -> tuple[str, str]:

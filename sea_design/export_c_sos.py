@@ -16,8 +16,6 @@ Also here: :func:`design_export_sos` (tune the PD, synthesize Q with
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 from typing import Any, Sequence
 
@@ -27,9 +25,10 @@ from .actuator import Actuator
 from .discrete import MIN_RATE_FACTOR
 from .discrete_q import SOS_COEFFICIENT_DESCRIPTIONS, GeneralDiscreteDesign, discretize_general
 from .export_c import (Precision, _lit, _type, render_design_header, render_design_source,
-                       render_df2t_update, render_saturation,
+                       render_api_prototypes, render_df2t_update, render_saturation,
                        render_example, render_makefile, validate_prefix)
-from .export_files import ExportBundle, NonPassiveAlpha, _clean, check_rate
+from .export_files import (ExportBundle, NonPassiveAlpha, _clean, check_rate,
+                           with_provenance)
 from .gains import PDGains
 
 __all__ = [
@@ -157,15 +156,7 @@ typedef struct {p}_state {{
     int saturated; /* 1 if the last command was clipped at the torque limit */
 }} {p}_t;
 
-/* Zero the whole state; call once before the first step. */
-void {p}_init({p}_t *c);
-
-/* Return to the initial state (all filter states zero), e.g. when re-enabling. */
-void {p}_reset({p}_t *c);
-
-/* One sample: tau_desired and tau_measured (spring torque) in N*m; returns the
- * motor torque command in N*m. */
-{t} {p}_step({p}_t *c, {t} tau_desired, {t} tau_measured);
+{render_api_prototypes(p, t)}
 
 #ifdef __cplusplus
 }}
@@ -438,9 +429,4 @@ def render_export_sos(bundle: ExportBundle, prefix: str = "sea_controller",
     """Text of every file of an SOS export, including ``design.json``."""
     prefix = validate_prefix(prefix)
     files = render_all_sos(bundle.design, prefix, precision)  # type: ignore[arg-type]
-    meta = dict(bundle.provenance)
-    meta["export"] = {"prefix": prefix, "precision": precision,
-                      "files": {name: hashlib.sha256(text.encode()).hexdigest()
-                                for name, text in files.items()}}
-    files["design.json"] = json.dumps(meta, indent=2, allow_nan=False) + "\n"
-    return files
+    return with_provenance(bundle, files, prefix, precision)

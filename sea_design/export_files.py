@@ -42,6 +42,7 @@ __all__ = [
     "check_output_dir",
     "design_export",
     "render_export",
+    "with_provenance",
     "write_export",
     "CERTIFIED_MODEL",
 ]
@@ -194,7 +195,13 @@ def render_export(bundle: ExportBundle, prefix: str = "sea_controller",
                   precision: Precision = "double") -> dict[str, str]:
     """Text of every file of the export, including ``design.json``."""
     prefix = validate_prefix(prefix)
-    files = render_all(bundle.design, prefix, precision)
+    return with_provenance(bundle, render_all(bundle.design, prefix, precision), prefix,
+                           precision)
+
+
+def with_provenance(bundle: ExportBundle, files: dict[str, str], prefix: str,
+                    precision: Precision) -> dict[str, str]:
+    """Add ``design.json``: the bundle's provenance plus the sha256 of every file."""
     meta = dict(bundle.provenance)
     meta["export"] = {"prefix": prefix, "precision": precision,
                       "files": {name: hashlib.sha256(text.encode()).hexdigest()
