@@ -541,37 +541,30 @@ def alpha_max_delay(act: Actuator, gains: Gains, q: DobFilter, omega_max: float,
                 if proven else f"not certified at alpha = 0: {why0}")
         return DelayAlphaMax(0.0, 0.0 if proven else None, w0, proven, METHOD, stmt, det)
     lo, hi, upper, w_crit, steps = 0.0, 1.0, None, None, 1
-    v1, w1, _ = _verdict(model, 1.0, w_max, budget)
-    steps += 1
-    if v1 == "not passive":
-        upper, w_crit = 1.0, w1
-    if v1 != "passive":
+
+    def probe(alpha: float) -> str:
+        """Certified verdict at ``alpha``; moves the bracket and the proven upper bound."""
+        nonlocal lo, hi, upper, w_crit, steps
+        v, w, _ = _verdict(model, alpha, w_max, budget)
+        steps += 1
+        if v == "passive":
+            lo = alpha
+        else:
+            hi = alpha
+            if v == "not passive":
+                upper, w_crit = alpha, w
+        return v
+
+    if probe(1.0) != "passive":
         est, _ = _alpha_estimate(parts[0], w_max)
         det["float_estimate"] = est
         for cand in (est - 1e-9, est + 1e-9, est - 0.45 * ALPHA_TOL, est + 0.45 * ALPHA_TOL):
             if hi - lo <= 2.1e-9:
                 break
             if lo < cand < hi:
-                v, w, _ = _verdict(model, cand, w_max, budget)
-                steps += 1
-                if v == "passive":
-                    lo = cand
-                else:
-                    hi = cand
-                    if v == "not passive":
-                        upper, w_crit = cand, w
+                probe(cand)
         while hi - lo > ALPHA_TOL:
-            mid = 0.5 * (lo + hi)
-            v, w, _ = _verdict(model, mid, w_max, budget)
-            steps += 1
-            if v == "passive":
-                lo = mid
-            else:
-                hi = mid
-                if v == "not passive":
-                    upper, w_crit = mid, w
-    else:
-        lo = 1.0
+            probe(0.5 * (lo + hi))
     lo, upper = float(lo), None if upper is None else float(upper)
     ok, why = _range_passive(model, parts, lo, w_max, budget)
     det.update(certified_steps=steps, range_certificate=why)
