@@ -34,6 +34,7 @@ _EXPORTS: dict[str, str] = {
     "InvalidParameter": "errors",
     "InfeasibleDesign": "errors",
     "CertificationError": "errors",
+    "allow_large": "_limits",
     # tuning
     "PDDesign": "tuning.pd",
     "tune_pd": "tuning.pd",

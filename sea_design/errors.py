@@ -6,7 +6,15 @@ and from :class:`ValueError`, so callers may catch either.
 
 from __future__ import annotations
 
-__all__ = ["SeaDesignError", "InvalidParameter", "InfeasibleDesign", "CertificationError"]
+__all__ = [
+    "SeaDesignError",
+    "InvalidParameter",
+    "InvalidType",
+    "TooLarge",
+    "OutputRefused",
+    "InfeasibleDesign",
+    "CertificationError",
+]
 
 
 class SeaDesignError(Exception):
@@ -21,6 +29,29 @@ class InvalidParameter(SeaDesignError, ValueError):
         self.value = value
         self.requirement = requirement
         super().__init__(f"{field}={value!r}: {requirement}")
+
+
+class InvalidType(InvalidParameter, TypeError):
+    """A parameter has the wrong type (``None``, a string where a number is due, ...).
+
+    Both a :class:`TypeError` and (as every :class:`InvalidParameter`) a
+    :class:`ValueError`; strings are never converted to numbers.
+    """
+
+
+class TooLarge(InvalidParameter):
+    """A problem whose estimated memory or run time exceeds the limit.
+
+    The message gives the estimate and the limit; the limit is lifted inside
+    ``with sea_design.allow_large():`` (CLI: ``--allow-large``).
+    """
+
+
+class OutputRefused(InvalidParameter):
+    """An output path is refused before anything is computed or written.
+
+    ``field`` names the option (``output``, ``plot``, ``checkpoint``, ...).
+    """
 
 
 class InfeasibleDesign(SeaDesignError, ValueError):

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._limits import check_simulation
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
 from .simulation import ControllerLike, Environment, SimulationResult, make_controller, simulate
@@ -303,6 +304,7 @@ def coupled_trial(
     controller : ControllerLike, optional
         Override (tests).
     """
+    check_simulation("rate_hz", rate_hz, record_samples=duration * rate_hz)
     ctrl = controller or make_controller(actuator, gains, alpha, q, rate_hz, d_filter_hz)
     n = round(duration * rate_hz)
     res = simulate(actuator, ctrl, np.zeros(n), rate_hz, env, delays=delays)
@@ -413,6 +415,13 @@ def coupling_study(
         ``progress(i, n, label)``.
     """
     fam = list(family if family is not None else environment_family())
+    n_trials = len(alphas) * (len(fam) + int(include_worst))
+    check_simulation(
+        "rate_hz",
+        rate_hz,
+        record_samples=duration * rate_hz,
+        total_samples=n_trials * duration * rate_hz,
+    )
     jobs: list[tuple[float, Environment]] = []
     for a in alphas:
         envs = list(fam)

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._limits import check_simulation
 from .._validate import nonnegative, positive
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
@@ -212,6 +213,11 @@ def sine_sweep(
     """
     rate_hz = positive("rate_hz", rate_hz)
     f = np.asarray(frequencies_hz, dtype=float).ravel()
+    if f.size and np.all(f > 0):
+        lengths = periods * rate_hz / f
+        check_simulation(
+            "rate_hz", rate_hz, record_samples=lengths.max(), total_samples=lengths.sum()
+        )
     amps = np.broadcast_to(np.asarray(amplitudes, dtype=float), f.shape).astype(float)
     h = np.empty(f.size, complex)
     spread = np.empty(f.size)

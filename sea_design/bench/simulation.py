@@ -36,6 +36,7 @@ from typing import Protocol
 import numpy as np
 from scipy.linalg import expm
 
+from .._limits import check_simulation
 from .._validate import finite, nonnegative, positive
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
@@ -372,6 +373,7 @@ def simulate(
     SimulationResult
     """
     tau_d = np.asarray(tau_desired, dtype=float).ravel()
+    check_simulation("tau_desired", f"{tau_d.size} samples", record_samples=tau_d.size)
     if not np.all(np.isfinite(tau_d)):
         raise ValueError("tau_desired must be finite")
     plant = discretize_plant(actuator, rate_hz, load)
@@ -604,6 +606,8 @@ def step_response(
     -------
     StepResponse
     """
+    rate_hz = positive("rate_hz", rate_hz)
+    check_simulation("rate_hz", rate_hz, record_samples=positive("duration", duration) * rate_hz)
     n = round(duration * rate_hz)
     t = np.arange(n) / rate_hz
     tau_d = filtered_step(t, amplitude, filter_hz, t0)

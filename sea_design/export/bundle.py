@@ -30,6 +30,7 @@ import numpy as np
 
 from .._aliases import renamed_keywords
 from .._json import to_jsonable
+from .._validate import physical
 from .._version import __version__
 from ..discrete.bilinear import MIN_RATE_FACTOR
 from ..discrete.design import DiscreteControllerDesign, discretize
@@ -105,7 +106,8 @@ class ExportBundle:
 
 
 def check_rate(rate_hz: float, bandwidth_hz: float) -> None:
-    """Refuse ``rate_hz < 10 x bandwidth_hz`` with :class:`RateTooLow`."""
+    """Refuse a rate outside its physical range or below 10 x the bandwidth (RateTooLow)."""
+    physical("rate_hz", rate_hz, "rate")
     if not (rate_hz >= MIN_RATE_FACTOR * bandwidth_hz):
         raise RateTooLow(
             f"--rate {rate_hz:g} Hz is too low for the demanded bandwidth "

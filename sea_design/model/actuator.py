@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import nonnegative, positive
+from .._validate import physical
 
 __all__ = ["Actuator"]
 
@@ -36,8 +36,10 @@ class Actuator:
     Raises
     ------
     sea_design.InvalidParameter
-        (a ``ValueError``) naming the field and value, for non-finite values,
-        ``jm <= 0``, ``k <= 0``, ``bm < 0``, negative delays, ``tau_max <= 0``.
+        (a ``ValueError``) naming the field and value, for values outside
+        their physical range (:data:`sea_design._validate.PHYSICAL_RANGES`,
+        ``docs/input_ranges.md``: e.g. ``jm <= 0``, negative delays, non-finite
+        values); ``InvalidType`` (also a ``TypeError``) for non-numbers.
     """
 
     jm: float
@@ -49,13 +51,13 @@ class Actuator:
     name: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "jm", positive("jm", self.jm))
-        object.__setattr__(self, "bm", nonnegative("bm", self.bm))
-        object.__setattr__(self, "k", positive("k", self.k))
-        object.__setattr__(self, "ti", nonnegative("ti", self.ti))
-        object.__setattr__(self, "to", nonnegative("to", self.to))
+        object.__setattr__(self, "jm", physical("jm", self.jm, "inertia"))
+        object.__setattr__(self, "bm", physical("bm", self.bm, "motor_damping"))
+        object.__setattr__(self, "k", physical("k", self.k, "stiffness"))
+        object.__setattr__(self, "ti", physical("ti", self.ti, "delay"))
+        object.__setattr__(self, "to", physical("to", self.to, "delay"))
         if self.tau_max is not None:
-            object.__setattr__(self, "tau_max", positive("tau_max", self.tau_max))
+            object.__setattr__(self, "tau_max", physical("tau_max", self.tau_max, "torque_limit"))
 
     # -- the paper's actuator ------------------------------------------------
     @classmethod

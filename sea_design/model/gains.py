@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
-from .._validate import finite, nonnegative, positive
+from .._validate import finite, nonnegative, physical
 
 __all__ = ["Gains", "PDGains", "DobFilter", "BUTTERWORTH_DAMPING"]
 
@@ -72,8 +72,8 @@ class DobFilter:
     damping: float = BUTTERWORTH_DAMPING
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "cutoff_hz", positive("q_cutoff_hz", self.cutoff_hz))
-        object.__setattr__(self, "damping", positive("q_damping", self.damping))
+        object.__setattr__(self, "cutoff_hz", physical("q_cutoff_hz", self.cutoff_hz, "frequency"))
+        object.__setattr__(self, "damping", physical("q_damping", self.damping, "damping_ratio"))
 
     @property
     def omega_q(self) -> float:

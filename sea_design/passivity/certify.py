@@ -14,7 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .._validate import finite, in_range, positive
+from .._validate import finite, in_range, instance, physical, positive
+from ..errors import InvalidType
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, Gains
 
@@ -175,6 +176,22 @@ def _filter(q_cutoff_hz: float, q_damping: float) -> DobFilter:
     return DobFilter(cutoff_hz=q_cutoff_hz, damping=q_damping)
 
 
+def _check_inputs(
+    actuator: object, gains: object, sample_rate_hz: object, omega_max: object
+) -> None:
+    """Types and ranges of the arguments shared by :func:`alpha_max` and :func:`check_passivity`.
+
+    The rate and band are checked even when the delay-free model does not use them.
+    """
+    instance("actuator", actuator, Actuator, "an Actuator")
+    if not (hasattr(gains, "kp") and hasattr(gains, "kd")):
+        raise InvalidType("gains", gains, "must be PD gains with kp and kd (PDGains, PDDesign)")
+    if sample_rate_hz is not None:
+        physical("sample_rate_hz", sample_rate_hz, "rate")
+    if omega_max is not None:
+        physical("omega_max", omega_max, "angular_frequency")
+
+
 def alpha_max(
     actuator: Actuator,
     gains: Gains,
@@ -203,6 +220,7 @@ def alpha_max(
     -------
     AlphaMaxResult
     """
+    _check_inputs(actuator, gains, sample_rate_hz, omega_max)
     q = _filter(q_cutoff_hz, q_damping)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
     if _delay_free(actuator, gains):
@@ -249,6 +267,7 @@ def check_passivity(
 
     See :func:`alpha_max` for the parameters; ``alpha`` must lie in [0, 1].
     """
+    _check_inputs(actuator, gains, sample_rate_hz, omega_max)
     alpha = in_range("alpha", alpha, 0.0, 1.0)
     q = _filter(q_cutoff_hz, q_damping)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)

@@ -15,7 +15,7 @@ from scipy.optimize import brentq
 
 from .._generated import formulas as gen
 from .._units import TWO_PI
-from .._validate import positive
+from .._validate import instance, physical
 from ..errors import InfeasibleDesign
 from ..model.actuator import Actuator
 
@@ -240,8 +240,9 @@ def tune_pd(
         When the demand needs K_P ≤ 0 or K_D < 0; the message gives the
         lowest reachable bandwidth at that damping.
     """
-    bandwidth_hz = positive("bandwidth_hz", bandwidth_hz)
-    damping = positive("damping", damping)
+    instance("actuator", actuator, Actuator, "an Actuator")
+    bandwidth_hz = physical("bandwidth_hz", bandwidth_hz, "frequency")
+    damping = physical("damping", damping, "damping_ratio")
     if method not in ("corrected", "naive"):
         raise ValueError(f"method={method!r}: must be 'corrected' or 'naive'")
     if solver not in ("root", "casadi"):
