@@ -35,10 +35,29 @@ from .export.files import OutputExists
 from .model.actuator import Actuator
 from .model.gains import BUTTERWORTH_DAMPING, DobFilter, PDGains
 
-__all__ = ["DesignRun", "build_design", "write_design", "check_design_dir", "MARKER", "Progress"]
+__all__ = [
+    "DesignRun",
+    "build_design",
+    "write_design",
+    "check_design_dir",
+    "check_design_budget",
+    "MARKER",
+    "Progress",
+    "DESIGN_FILES",
+]
 
 #: ``design.json`` "tool" entry that marks a folder as ours (safe to overwrite).
 MARKER = "sea-design design"
+#: The files :func:`write_design` writes at the top of the folder (the C export goes to ``c/``).
+DESIGN_FILES = (
+    "step.png",
+    "torque_bode.png",
+    "impedance.png",
+    "impedance_model.png",
+    "design.json",
+)
+#: Record length of the locked-output step, s.
+STEP_DURATION_S = 0.6
 
 #: progress(step, of, what): called after each finished step.
 Progress = Callable[[int, int, str], None]
@@ -133,6 +152,7 @@ def build_design(
     from .export import design_export, render_export
     from .passivity.certify import alpha_max
 
+    check_design_budget(rate_hz, periods)
     say = progress or (lambda i, n, what: None)
     n = 6
     q_f = q if isinstance(q, DobFilter) else DobFilter(10.0 if q is None else q, zq)
@@ -180,6 +200,7 @@ def build_design(
         rate_hz=rate_hz,
         amplitude=step_amplitude,
         filter_hz=step_filter_hz,
+        duration=STEP_DURATION_S,
         controller=ctrl,
     )
     say(4, n, f"simulated the {step_amplitude:g} N*m step (locked output, saturation)")
@@ -283,10 +304,47 @@ def build_design(
     return DesignRun(summary, step, torque, imped, ref, models, c_files, actuator, q_f, ())
 
 
+def check_design_budget(rate_hz: float, periods: float, *, field: str = "rate_hz") -> None:
+    """The size guard of :func:`build_design`: its simulations at ``rate_hz``, before any work.
+
+    The step (:data:`STEP_DURATION_S`), the stepped-sine torque identification and the
+    two impedance identifications (``periods`` per frequency); see :mod:`sea_design._limits`.
+    """
+    from ._limits import check_simulation
+    from .bench.identify import impedance_frequencies, paper_torque_frequencies
+
+    rate = float(rate_hz)
+    ft, fz = paper_torque_frequencies(), impedance_frequencies()
+    records = [STEP_DURATION_S, *(periods / ft), *(periods / fz), *(periods / fz)]
+    check_simulation(
+        field, rate_hz, record_samples=max(records) * rate, total_samples=sum(records) * rate
+    )
+
+
+def _check_targets(out: Path, c_names: tuple[str, ...] = ()) -> None:
+    """Every file the design writes into ``out`` may be (re)written: absent or a regular file."""
+    from ._outputs import check_file, check_folder
+
+    check_folder(out, field="output")
+    if not out.is_dir():
+        return  # a new folder: nothing in the way
+    for name in DESIGN_FILES:
+        check_file(out / name, field="output")
+    if (out / "c").exists() or c_names:
+        check_folder(out / "c", field="output")
+        for name in c_names:
+            check_file(out / "c" / name, field="output")
+
+
 def check_design_dir(out: Path, force: bool) -> None:
-    """Refuse a non-empty folder that is not a previous design result, unless ``force``."""
-    if out.exists() and not out.is_dir():
-        raise OutputExists(f"output {str(out)!r} exists and is not a folder")
+    """Refuse an output folder the design cannot (or may not) write, before anything is computed.
+
+    The folder's parent must exist; files the design writes must be absent or
+    regular files (also with ``force``); a non-empty folder must be a
+    previous design result unless ``force``.
+    """
+    out = Path(out)
+    _check_targets(out)
     if not out.is_dir() or not any(out.iterdir()) or force:
         return
     try:
@@ -301,11 +359,19 @@ def check_design_dir(out: Path, force: bool) -> None:
 
 
 def write_design(r: DesignRun, out_dir: str | Path) -> list[Path]:
-    """Write design.json, the figures and ``c/`` into ``out_dir``; return the paths."""
+    """Write design.json, the figures and ``c/`` into ``out_dir``; return the paths.
+
+    Every target is checked before the first file is written; each file is
+    written atomically (:mod:`sea_design._outputs`); missing parent folders
+    are created.
+    """
+    from ._outputs import make_parents, write_text
     from .plotting import plot_identification, plot_impedance, plot_step
 
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    make_parents(out / "design.json")
+    c_names = tuple(r.c_files) if r.c_files is not None else ()
+    _check_targets(out, c_names)
     s = r.summary
     plot_step([r.step], path=out / "step.png")
     plot_identification([r.torque], [r.models["torque"]], path=out / "torque_bode.png")
@@ -324,18 +390,12 @@ def write_design(r: DesignRun, out_dir: str | Path) -> list[Path]:
         delays=r.actuator.has_delays,
         path=out / "impedance_model.png",
     )
-    written = [
-        out / n for n in ("step.png", "torque_bode.png", "impedance.png", "impedance_model.png")
-    ]
+    written = [out / n for n in DESIGN_FILES if n != "design.json"]
     if r.c_files is not None:
         cdir = out / "c"
         cdir.mkdir(exist_ok=True)
         for name, text in r.c_files.items():
-            (cdir / name).write_text(text, encoding="utf-8", newline="\n")
-            written.append(cdir / name)
+            written.append(write_text(cdir / name, text))
     files = [str(p.relative_to(out)) for p in written] + ["design.json"]
-    (out / "design.json").write_text(
-        dumps({**s, "files": files}, indent=2) + "\n", encoding="utf-8"
-    )
-    written.append(out / "design.json")
+    written.append(write_text(out / "design.json", dumps({**s, "files": files}, indent=2) + "\n"))
     return written

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from .._json import dumps
+from .._outputs import check_file, check_folder, make_parents, write_text
 from ..errors import SeaDesignError
 
 __all__ = ["OutputExists", "check_output_dir", "with_provenance", "write_export"]
@@ -15,12 +16,17 @@ __all__ = ["OutputExists", "check_output_dir", "with_provenance", "write_export"
 class OutputExists(SeaDesignError, ValueError):
     """The output folder exists and is not empty (override: ``force``)."""
 
+    field = "output"
+
 
 def check_output_dir(out_dir: str | Path, force: bool) -> Path:
-    """Refuse an existing non-empty folder (or a file) unless ``force``; return the path."""
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise OutputExists(f"output {str(out)!r} exists and is not a folder")
+    """Refuse an unusable output folder before anything is computed; return the path.
+
+    Refused: a folder whose parent is missing or not a folder, a path that
+    exists and is not a folder (:func:`sea_design._outputs.check_folder`), and
+    a non-empty folder unless ``force``.
+    """
+    out = check_folder(out_dir, field="output")
     if out.is_dir() and any(out.iterdir()) and not force:
         raise OutputExists(
             f"output folder {str(out)!r} exists and is not empty (use --force to overwrite)"
@@ -43,18 +49,25 @@ def with_provenance(
 
 
 def write_export(out_dir: str | Path, files: dict[str, str], *, force: bool = False) -> list[Path]:
-    """Write ``files`` ({name: text}) into ``out_dir`` (created if needed).
+    """Write ``files`` ({name: text}) into ``out_dir`` (created if needed, with its parents).
+
+    Every target is checked before the first file is written (an existing
+    one must be a regular file, also with ``force``); each file is written
+    atomically.
 
     Raises
     ------
     OutputExists
         ``out_dir`` exists and is not empty and ``force`` is false.
+    sea_design.errors.OutputRefused
+        A target exists and is not a regular file, or a name is not a plain file name.
     """
-    out = check_output_dir(out_dir, force)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, text in files.items():
-        path = out / name
-        path.write_text(text, encoding="utf-8", newline="\n")
-        written.append(path)
-    return written
+    out = Path(out_dir)
+    make_parents(out)
+    out = check_output_dir(out, force)
+    for name in files:
+        if Path(name).name != name:
+            raise OutputExists(f"export file name {name!r} is not a plain file name")
+        check_file(out / name, field="output")
+    out.mkdir(exist_ok=True)
+    return [write_text(out / name, text) for name, text in files.items()]

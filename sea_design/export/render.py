@@ -59,8 +59,12 @@ _PREFIX_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,47}")
 _C_KEYWORDS = frozenset(
     """auto break case char const continue default do double else enum extern
 float for goto if inline int long register restrict return short signed sizeof static struct
-switch typedef union unsigned void volatile while _Bool _Complex _Imaginary""".split()
-)
+switch typedef union unsigned void volatile while _Bool _Complex _Imaginary
+alignas alignof bool constexpr false nullptr static_assert thread_local true typeof
+typeof_unqual""".split()
+)  # C99 keywords and those C23 adds
+#: Names of files every export writes besides PREFIX*.[ch] (a prefix must not collide).
+_FIXED_FILES = frozenset({"example_main"})
 #: Prefixes whose files (PREFIX.h) would shadow a C99 standard header.
 RESERVED_PREFIXES = frozenset(
     """assert complex ctype errno fenv float inttypes iso646 limits
@@ -72,9 +76,11 @@ wctype""".split()
 def validate_prefix(prefix: str) -> str:
     """Return ``prefix`` if it can start every C symbol and name the files, else raise.
 
-    A letter then letters, digits or ``_`` (at most 48 characters), not a C
-    keyword, not the name of a C standard header (``PREFIX.h`` would shadow
-    it), not ending in ``_`` (the renderer adds one).
+    A letter then letters, digits or ``_`` (at most 48 characters, the whole
+    string: no trailing newline), not a C99/C23 keyword, not the name of a C
+    standard header in any letter case (``PREFIX.h`` would shadow it, also on
+    case-insensitive file systems), not the stem of another exported file
+    (``example_main``), not ending in ``_`` (the renderer adds one).
 
     Raises
     ------
@@ -86,14 +92,15 @@ def validate_prefix(prefix: str) -> str:
         or not _PREFIX_RE.fullmatch(prefix)
         or prefix.endswith("_")
         or prefix in _C_KEYWORDS
-        or prefix in RESERVED_PREFIXES
+        or prefix.lower() in RESERVED_PREFIXES
+        or prefix.lower() in _FIXED_FILES
     ):
         raise InvalidParameter(
             "name",
             prefix,
             "must be a C identifier (a letter, then letters, "
-            "digits or '_', at most 48, not ending in '_'), not a C keyword "
-            "and not a C standard header name",
+            "digits or '_', at most 48, not ending in '_'), not a C keyword, "
+            "not a C standard header name and not example_main",
         )
     return prefix
 

@@ -44,19 +44,33 @@ def pyplot() -> Any:
     return plt
 
 
-def check_path(path: str | Path) -> Path:
-    """Validate the output file name: ``.png`` or ``.svg``; raise ``ValueError`` otherwise."""
+def check_path(path: str | Path, *, field: str = "output") -> Path:
+    """Validate a figure's file name: ``.png`` or ``.svg``; raise ``OutputRefused`` otherwise.
+
+    Only the name: the target itself is checked by :func:`save_figure` (and
+    by the CLI before computing, :func:`sea_design._outputs.check_file`).
+    """
+    from ..errors import OutputRefused
+
     p = Path(path)
     if p.suffix.lower() not in FIGURE_FORMATS:
-        raise ValueError(f"figure file {str(p)!r}: extension must be .png or .svg")
+        raise OutputRefused(field, str(p), "extension must be .png or .svg")
     return p
 
 
 def save_figure(fig: Any, path: str | Path, *, dpi: int = 130) -> Path:
-    """Write ``fig`` as PNG or SVG by the extension of ``path`` (parents created)."""
+    """Write ``fig`` as PNG or SVG by the extension of ``path``, atomically.
+
+    Missing parent folders are created; a target that exists and is not a
+    regular file (a folder, a device) is refused (:mod:`sea_design._outputs`).
+    """
+    from .._outputs import atomic_write, check_file, make_parents
+
     p = check_path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, format=FIGURE_FORMATS[p.suffix.lower()], dpi=dpi)
+    make_parents(p)
+    check_file(p, suffixes=FIGURE_FORMATS)
+    with atomic_write(p) as tmp:
+        fig.savefig(tmp, format=FIGURE_FORMATS[p.suffix.lower()], dpi=dpi)
     return p
 
 

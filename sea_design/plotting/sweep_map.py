@@ -52,5 +52,9 @@ def plot_sweep_map(ds, path, *, n_panels: int = 3) -> None:
         "hatched: infeasible, K_P ≤ 0 or K_D < 0)",
         fontsize=10,
     )
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    from .figure import save_figure
+
+    try:
+        save_figure(fig, path, dpi=120)
+    finally:
+        plt.close(fig)

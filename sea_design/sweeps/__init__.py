@@ -2,16 +2,26 @@
 
 from __future__ import annotations
 
-from .engine import VARIABLES, SweepSpec, compute_chunk, sweep
-from .store import CheckpointMismatch, ChunkStore, assemble, write_dataset
+from .engine import VARIABLES, SweepSpec, compute_chunk, sweep, sweep_spec
+from .store import (
+    CheckpointMismatch,
+    CheckpointWarning,
+    ChunkStore,
+    assemble,
+    remove_checkpoint,
+    write_dataset,
+)
 
 __all__ = [
     "SweepSpec",
     "sweep",
+    "sweep_spec",
     "compute_chunk",
     "VARIABLES",
     "ChunkStore",
     "assemble",
     "write_dataset",
     "CheckpointMismatch",
+    "CheckpointWarning",
+    "remove_checkpoint",
 ]

@@ -12,19 +12,30 @@ interrupted sweep resumes where it stopped (:mod:`sea_design.sweeps.store`).
 from __future__ import annotations
 
 import math
+import os
+import signal
 import sys
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .._validate import positive
+from .._limits import check_sweep
+from .._validate import PHYSICAL_RANGES, instance, integer, physical
+from ..errors import InvalidParameter, InvalidType
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING
 from ..passivity.vectorized import alpha_max_arrays
 from ..tuning.vectorized import corrected_omega_c
 
-__all__ = ["SweepSpec", "sweep", "compute_chunk", "VARIABLES"]
+__all__ = ["SweepSpec", "sweep", "sweep_spec", "compute_chunk", "VARIABLES", "MAX_WORKERS"]
+
+#: Most local worker processes a sweep may start.
+MAX_WORKERS = 4096
+#: Largest chunk (points per unit of work and checkpoint).
+MAX_CHUNK_SIZE = 10**8
 
 #: output variables: name -> (long name, units)
 VARIABLES = {
@@ -96,6 +107,36 @@ def _compute_chunk_task(args):
     return i, compute_chunk(spec, i)
 
 
+def _watch_parent(parent_pid: int, interval: float = 0.5) -> None:
+    while True:
+        time.sleep(interval)
+        if os.getppid() != parent_pid:
+            os._exit(1)
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Worker initializer: end the worker when the sweep's process dies, even by SIGKILL.
+
+    On Linux the kernel delivers SIGKILL to the worker when its parent exits
+    (``prctl(PR_SET_PDEATHSIG)`` through ctypes); everywhere a daemon thread
+    checks every 0.5 s that the parent is still the process that started the
+    worker (after the parent's death the worker is re-parented).
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the request took effect
+        os._exit(1)
+    threading.Thread(
+        target=_watch_parent, args=(parent_pid,), daemon=True, name="sea-design-parent-watch"
+    ).start()
+
+
 class _Progress:
     def __init__(self, total: int, enabled: bool) -> None:
         self.total, self.done = total, 0
@@ -112,13 +153,58 @@ class _Progress:
             sys.stderr.flush()
 
 
-def _axis(name: str, values) -> tuple[float, ...]:
-    arr = np.atleast_1d(np.asarray(values, dtype=float))
+def _axis(name: str, values, kind: str) -> tuple[float, ...]:
+    """A non-empty 1-D axis of real numbers inside ``PHYSICAL_RANGES[kind]``."""
+    if isinstance(values, (str, bytes)) or values is None:
+        raise InvalidType(name, values, "must be a 1-D array of real numbers")
+    arr = np.atleast_1d(np.asarray(values))
+    if arr.dtype.kind not in "iuf":
+        raise InvalidType(name, values, "must be a 1-D array of real numbers")
+    arr = arr.astype(float)
     if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"{name}: must be a non-empty 1-D array")
-    for v in arr:
-        positive(name, v)
+        raise InvalidParameter(name, values, "must be a non-empty 1-D array")
+    r = PHYSICAL_RANGES[kind]
+    bad = ~(np.isfinite(arr) & ((arr > r.lo) if r.lo_open else (arr >= r.lo)) & (arr <= r.hi))
+    if bad.any():
+        physical(name, float(arr[np.argmax(bad)]), kind)  # raises, naming the first bad value
     return tuple(float(v) for v in arr)
+
+
+def sweep_spec(
+    jm_bm,
+    wd_hz,
+    zd,
+    q_cutoff_hz: float = 10.0,
+    q_damping: float = BUTTERWORTH_DAMPING,
+    *,
+    actuator: Actuator | None = None,
+    omega_n: float | None = None,
+    chunk_size: int = 16384,
+) -> SweepSpec:
+    """The validated :class:`SweepSpec` of :func:`sweep` (same parameters); checks the size guard.
+
+    Raises
+    ------
+    InvalidParameter, InvalidType
+        Naming the parameter.
+    sea_design.errors.TooLarge
+        The grid needs more memory than the limit (see :mod:`sea_design._limits`).
+    """
+    sizes = [np.size(v) if not isinstance(v, (str, bytes)) else 1 for v in (jm_bm, wd_hz, zd)]
+    check_sweep("grid", " x ".join(str(n) for n in sizes), float(np.prod(sizes, dtype=float)))
+    if omega_n is None:
+        if actuator is not None:
+            instance("actuator", actuator, Actuator, "an Actuator")
+        omega_n = (actuator or Actuator.symbitron()).omega_n
+    return SweepSpec(
+        _axis("jm_bm", jm_bm, "time_constant"),
+        _axis("wd_hz", wd_hz, "frequency"),
+        _axis("zd", zd, "damping_ratio"),
+        physical("q_cutoff_hz", q_cutoff_hz, "frequency"),
+        physical("q_damping", q_damping, "damping_ratio"),
+        physical("omega_n", omega_n, "angular_frequency"),
+        integer("chunk_size", chunk_size, 1, MAX_CHUNK_SIZE),
+    )
 
 
 def sweep(
@@ -156,13 +242,18 @@ def sweep(
     chunk_size : int
         Points per chunk (the unit of work and of checkpointing).
     workers : int, optional
-        Local processes (None or 1: in-process).
+        Local processes (None or 1: in-process); they end with the calling process.
     scheduler : str or dask.distributed.Client, optional
         Run the chunks on a Dask distributed cluster.
     checkpoint : str, optional
-        Folder where finished chunks are stored as they complete.
+        Folder where finished chunks are stored as they complete (see
+        :class:`~sea_design.sweeps.store.ChunkStore`: a new or empty folder,
+        or this sweep's checkpoint).
     resume : bool
-        Reuse finished chunks found in ``checkpoint`` (the spec must match).
+        Reuse the finished chunks found in ``checkpoint``; each is verified
+        against this sweep, and one that is corrupt, of another sweep or
+        renamed is discarded (:class:`~sea_design.sweeps.store.CheckpointWarning`)
+        and recomputed.
     progress : bool
         Progress bar on stderr (only when it is a terminal).
 
@@ -171,20 +262,31 @@ def sweep(
     xarray.Dataset
         Dims ``jm_bm``, ``wd_hz``, ``zd``; variables :data:`VARIABLES`;
         ``alpha_max`` is NaN where the demand needs K_D < 0.
+
+    Raises
+    ------
+    InvalidParameter, InvalidType
+        Naming the parameter (ranges: ``docs/input_ranges.md``).
+    sea_design.errors.TooLarge
+        The grid's estimated memory exceeds the limit (lift it inside
+        ``with sea_design.allow_large():``).
+    sea_design.sweeps.store.CheckpointMismatch
+        The checkpoint folder cannot be used for this sweep.
     """
     from . import store as sweep_store
 
-    if omega_n is None:
-        omega_n = (actuator or Actuator.symbitron()).omega_n
-    spec = SweepSpec(
-        _axis("jm_bm", jm_bm),
-        _axis("wd_hz", wd_hz),
-        _axis("zd", zd),
-        positive("q_cutoff_hz", q_cutoff_hz),
-        positive("q_damping", q_damping),
-        positive("omega_n", omega_n),
-        int(positive("chunk_size", chunk_size)),
+    spec = sweep_spec(
+        jm_bm,
+        wd_hz,
+        zd,
+        q_cutoff_hz,
+        q_damping,
+        actuator=actuator,
+        omega_n=omega_n,
+        chunk_size=chunk_size,
     )
+    if workers is not None:
+        workers = integer("workers", workers, 1, MAX_WORKERS)
     store = sweep_store.ChunkStore(checkpoint, spec, resume=resume) if checkpoint else None
     results: dict[int, dict[str, np.ndarray]] = {}
     if store is not None:
@@ -213,7 +315,9 @@ def sweep(
             if client is not scheduler:
                 client.close()
     elif workers and workers > 1 and len(todo) > 1:
-        with ProcessPoolExecutor(max_workers=int(workers)) as pool:
+        with ProcessPoolExecutor(
+            max_workers=workers, initializer=_die_with_parent, initargs=(os.getpid(),)
+        ) as pool:
             for i, chunk in pool.map(_compute_chunk_task, [(spec, i) for i in todo]):
                 finish(i, chunk)
     else:
