@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import json
+import contextvars
 import math
+import re
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any, NoReturn
 
+from .._json import dumps
+from .._validate import PHYSICAL_RANGES
 from ..model.actuator import Actuator
 
 __all__ = [
@@ -21,28 +26,84 @@ __all__ = [
     "print_table",
     "number",
     "positive_number",
+    "quantity",
+    "count",
+    "MAX_MAGNITUDE",
+    "add_allow_large_flag",
+    "verdict_exit_code",
+    "json_session",
+    "json_emitted",
 ]
+
+#: Largest magnitude any number on the command line may have (flags with a
+#: physical range, :func:`quantity`, are narrower): no input of this tool
+#: needs more, and larger ones overflow intermediate results.
+MAX_MAGNITUDE = 1e15
 
 
 class UsageError(Exception):
-    """Bad command-line input: reported as one line, exit code 2."""
+    """Bad command-line input: reported as one line, exit code 2.
+
+    ``field`` names the option (its ``dest``: ``wd``, ``tau_max``, ``output``) when known.
+    """
+
+    def __init__(self, message: str, field: str | None = None) -> None:
+        super().__init__(message)
+        self.field = field
+
+
+def _field_of(message: str) -> str | None:
+    """The option an argparse message is about (``argument -o/--output: ...`` -> ``output``)."""
+    m = re.match(r"argument ([^:]+): ", message)
+    if m:
+        names = m.group(1).split("/")
+    else:
+        m = re.match(
+            r"(?:the following arguments are required|unrecognized arguments|"
+            r"one of the arguments) ?:? ?([^\s,]+)",
+            message,
+        )
+        if not m:
+            return None
+        names = [m.group(1)]
+    long = [n for n in names if n.startswith("--")]
+    name = (long or names)[0].lstrip("-").replace("-", "_").lower()
+    return name or None
 
 
 class Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors become :class:`UsageError` (one line, exit 2)."""
+    """An ArgumentParser whose errors become :class:`UsageError` (one line, exit 2).
+
+    Negative numbers in exponent form (``--amplitude -1e3``) are values, not options.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(
+            r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan|infinity)$", re.IGNORECASE
+        )
 
     def error(self, message: str) -> NoReturn:
-        raise UsageError(f"{self.prog}: {message}")
+        raise UsageError(f"{self.prog}: {message}", field=_field_of(message))
 
 
-def number(text: str) -> float:
-    """A finite real number."""
+def _finite(text: str) -> float:
     try:
         x = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
     if not math.isfinite(x):
         raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return x
+
+
+def number(text: str) -> float:
+    """A finite real number of magnitude at most :data:`MAX_MAGNITUDE`."""
+    x = _finite(text)
+    if abs(x) > MAX_MAGNITUDE:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is outside the accepted range |x| <= {MAX_MAGNITUDE:g}"
+        )
     return x
 
 
@@ -53,32 +114,91 @@ def positive_number(text: str) -> float:
     return x
 
 
+def quantity(kind: str) -> Callable[[str], float]:
+    """An argparse type: a number inside ``PHYSICAL_RANGES[kind]`` (docs/input_ranges.md)."""
+    r = PHYSICAL_RANGES[kind]
+
+    def parse(text: str) -> float:
+        x = _finite(text)
+        if not r.contains(x):
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is outside the physical range {r.text()} of a {r.what}"
+            )
+        return x
+
+    parse.__name__ = kind  # argparse names the type in "invalid <name> value"
+    return parse
+
+
+def count(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: an integer in ``[lo, hi]``."""
+
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not lo <= n <= hi:
+            raise argparse.ArgumentTypeError(f"{text!r} is outside the range [{lo}, {hi}]")
+        return n
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def add_allow_large_flag(p: argparse.ArgumentParser) -> None:
+    """``--allow-large``: lift the size guards of :mod:`sea_design._limits` (main() applies it)."""
+    p.add_argument(
+        "--allow-large",
+        action="store_true",
+        help="run even if the estimated memory or time exceeds the limit (4 GiB, 1 h)",
+    )
+
+
+def verdict_exit_code(*, passive: bool, certified: bool) -> int:
+    """The exit code of a passivity verdict: 0 proven passive, 1 otherwise.
+
+    1 covers both "proven not passive" and "not proven either way"; bad
+    input (2) never reaches a verdict. Every command that reports a verdict
+    (``check``, ``check --model ...``) returns this.
+    """
+    return 0 if (passive and certified) else 1
+
+
 def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = False) -> None:
     """--jm --bm --k --ti --to --tau-max; defaults: Table I of the paper."""
     t = Actuator.symbitron()
     g = p.add_argument_group("actuator (defaults: Table I)")
     g.add_argument(
-        "--jm", type=number, default=t.jm, help=f"reflected motor inertia, kg*m^2 ({t.jm})"
+        "--jm",
+        type=quantity("inertia"),
+        default=t.jm,
+        help=f"reflected motor inertia, kg*m^2 ({t.jm})",
     )
     g.add_argument(
-        "--bm", type=number, default=t.bm, help=f"reflected motor damping, N*m*s/rad ({t.bm})"
+        "--bm",
+        type=quantity("motor_damping"),
+        default=t.bm,
+        help=f"reflected motor damping, N*m*s/rad ({t.bm})",
     )
-    g.add_argument("--k", type=number, default=t.k, help=f"spring stiffness, N*m/rad ({t.k})")
+    g.add_argument(
+        "--k", type=quantity("stiffness"), default=t.k, help=f"spring stiffness, N*m/rad ({t.k})"
+    )
     g.add_argument(
         "--ti",
-        type=number,
+        type=quantity("delay"),
         default=t.ti if delays_default else 0.0,
         help="delay controller->motor, s (default %(default)s)",
     )
     g.add_argument(
         "--to",
-        type=number,
+        type=quantity("delay"),
         default=t.to if delays_default else 0.0,
         help="delay sensor->controller, s (default %(default)s)",
     )
     g.add_argument(
         "--tau-max",
-        type=number,
+        type=quantity("torque_limit"),
         default=t.tau_max,
         help="motor torque limit, N*m (default %(default)s)",
     )
@@ -99,14 +219,14 @@ def add_design_flags(
     """--wd HZ --zd Z --method --solver."""
     p.add_argument(
         "--wd",
-        type=positive_number,
+        type=quantity("frequency"),
         required=wd_required,
         default=wd_default,
         help="demanded bandwidth, Hz",
     )
     p.add_argument(
         "--zd",
-        type=positive_number,
+        type=quantity("damping_ratio"),
         required=wd_required,
         default=zd_default,
         help="demanded damping ratio",
@@ -129,32 +249,46 @@ def add_dob_flags(p: argparse.ArgumentParser, *, wq_required: bool = True) -> No
     """--wq HZ --zq Z (Q filter of eq. 15)."""
     p.add_argument(
         "--wq",
-        type=positive_number,
+        type=quantity("frequency"),
         required=wq_required,
         default=None if wq_required else 10.0,
         help="DOB filter cutoff, Hz",
     )
     p.add_argument(
         "--zq",
-        type=positive_number,
+        type=quantity("damping_ratio"),
         default=1.0 / math.sqrt(2.0),
         help="DOB filter damping ratio (default Butterworth 0.7071)",
     )
 
 
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    return obj
+_EMITTED: contextvars.ContextVar[list[int] | None] = contextvars.ContextVar(
+    "sea_design_cli_json_emitted", default=None
+)
+
+
+@contextmanager
+def json_session() -> Iterator[None]:
+    """Count the JSON objects emitted inside (main() runs each command in one)."""
+    token = _EMITTED.set([])
+    try:
+        yield
+    finally:
+        _EMITTED.reset(token)
+
+
+def json_emitted() -> int:
+    """How many objects :func:`emit_json` wrote in the current :func:`json_session`."""
+    log = _EMITTED.get()
+    return 0 if log is None else len(log)
 
 
 def emit_json(obj: dict[str, Any]) -> None:
-    """One JSON object on stdout (non-finite floats as null)."""
-    sys.stdout.write(json.dumps(_clean(obj), sort_keys=False) + "\n")
+    """One JSON object on one line of stdout (the one encoder :mod:`sea_design._json`)."""
+    sys.stdout.write(dumps(obj) + "\n")
+    log = _EMITTED.get()
+    if log is not None:
+        log.append(1)
 
 
 def print_table(rows: list[tuple[str, str, str]], title: str = "") -> None:

@@ -18,11 +18,13 @@ from ._common import (
     UsageError,
     actuator_from_args,
     add_actuator_flags,
+    add_allow_large_flag,
     add_design_flags,
     add_dob_flags,
     number,
     positive_number,
     print_table,
+    quantity,
 )
 
 __all__ = ["register", "run"]
@@ -55,16 +57,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="DOB gain in [0, 1] (default: the certified delay-free alpha_max)",
     )
-    p.add_argument("--rate", type=positive_number, default=1000.0, help="control rate, Hz (1000)")
+    p.add_argument("--rate", type=quantity("rate"), default=1000.0, help="control rate, Hz (1000)")
     p.add_argument(
         "--d-filter-hz",
-        type=positive_number,
+        type=quantity("frequency"),
         default=None,
         help="D-filter cutoff, Hz (default of sea_design.discrete)",
     )
-    p.add_argument("--step-amplitude", type=number, default=70.0, help="step, N*m (70)")
+    p.add_argument("--step-amplitude", type=quantity("torque"), default=70.0, help="step, N*m (70)")
     p.add_argument(
-        "--step-filter-hz", type=positive_number, default=20.0, help="step low-pass corner, Hz (20)"
+        "--step-filter-hz",
+        type=quantity("frequency"),
+        default=20.0,
+        help="step low-pass corner, Hz (20)",
     )
     p.add_argument(
         "--periods",
@@ -86,6 +91,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="output folder (default ./sea-design-out)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    add_allow_large_flag(p)
     p.set_defaults(run=run)
 
 
@@ -95,10 +101,11 @@ def run(a: argparse.Namespace) -> int:
             "sea-design design: --periods must be >= 2.25 (the first period and "
             "the last quarter are dropped)"
         )
-    from ..pipeline import build_design, check_design_dir, write_design
+    from ..pipeline import build_design, check_design_budget, check_design_dir, write_design
 
     out = Path(a.output)
     check_design_dir(out, a.force)
+    check_design_budget(a.rate, a.periods, field="rate")
     act = actuator_from_args(a)
     r = build_design(
         act,

@@ -12,8 +12,8 @@ from ._common import (
     add_design_flags,
     add_dob_flags,
     number,
-    positive_number,
     print_table,
+    quantity,
 )
 
 __all__ = ["register", "run"]
@@ -48,7 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "it as second-order sections; --wq/--zq are then not used. See "
         "docs/q_synthesis_bench.md",
     )
-    p.add_argument("--rate", type=positive_number, required=True, help="sample rate, Hz")
+    p.add_argument("--rate", type=quantity("rate"), required=True, help="sample rate, Hz")
     p.add_argument(
         "--name",
         default="sea_controller",
@@ -73,7 +73,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(precision="double")
     p.add_argument(
         "--d-filter-hz",
-        type=positive_number,
+        type=quantity("frequency"),
         default=None,
         help="D-filter cutoff, Hz (default min(max(5 wd, rate/4), 0.4 rate))",
     )
@@ -92,10 +92,7 @@ def run(a: argparse.Namespace) -> int:
 
     if a.wq is None and not getattr(a, "q_synth", False):
         raise UsageError("sea-design export-c: the following arguments are required: --wq")
-    try:
-        prefix = validate_prefix(a.name)
-    except ValueError as exc:
-        raise UsageError(f"sea-design export-c: {exc}") from None
+    prefix = validate_prefix(a.name)  # InvalidParameter naming "name": exit 2
     # cheap checks before the (slower) design
     check_output_dir(a.output, a.force)
     act = actuator_from_args(a)

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
-from ..errors import InfeasibleDesign
 from ..tuning.pd import tune_pd
 from ._common import (
     actuator_from_args,
@@ -33,15 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(a: argparse.Namespace) -> int:
     act = actuator_from_args(a)
-    try:
-        d = tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
-    except InfeasibleDesign as exc:
-        if a.json:
-            emit_json(
-                {"feasible": False, "reason": str(exc), "constraint": exc.constraint, **exc.details}
-            )
-        print(f"sea-design gains: infeasible: {exc}", file=sys.stderr)
-        return 2
+    # an infeasible demand raises InfeasibleDesign: main() reports it (exit 2)
+    d = tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
     if a.json:
         emit_json({"feasible": True, **d.to_dict(), "actuator": act.to_dict()})
         return 0

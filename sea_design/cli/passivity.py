@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
-from ..errors import InfeasibleDesign
 from ..passivity.certify import alpha_max, check_passivity
 from ..tuning.pd import tune_pd
 from ._common import (
@@ -17,6 +15,8 @@ from ._common import (
     emit_json,
     number,
     print_table,
+    quantity,
+    verdict_exit_code,
 )
 
 __all__ = ["register"]
@@ -28,7 +28,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     add_dob_flags(p)
     p.add_argument(
         "--rate",
-        type=number,
+        type=quantity("rate"),
         default=None,
         help="controller sample rate, Hz: with delays the band is [0, Nyquist]",
     )
@@ -55,14 +55,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _design(a: argparse.Namespace, command: str):
+    """The actuator and the tuned PD; an infeasible demand raises (main() reports it, exit 2)."""
     act = actuator_from_args(a)
-    try:
-        return act, tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
-    except InfeasibleDesign as exc:
-        if a.json:
-            emit_json({"feasible": False, "reason": str(exc)})
-        print(f"sea-design {command}: infeasible: {exc}", file=sys.stderr)
-        return act, None
+    return act, tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
 
 
 def _fmt(x: float | None) -> str:
@@ -71,8 +66,6 @@ def _fmt(x: float | None) -> str:
 
 def run_alpha_max(a: argparse.Namespace) -> int:
     act, d = _design(a, "alpha-max")
-    if d is None:
-        return 2
     r = alpha_max(act, d, a.wq, a.zq, sample_rate_hz=a.rate)
     if a.json:
         emit_json(
@@ -103,12 +96,10 @@ def run_alpha_max(a: argparse.Namespace) -> int:
 
 def run_check(a: argparse.Namespace) -> int:
     act, d = _design(a, "check")
-    if d is None:
-        return 2
     r = check_passivity(act, d, a.alpha, a.wq, a.zq, sample_rate_hz=a.rate)
     if a.json:
         emit_json({"feasible": True, **r.to_dict(), "omega_c": d.omega_c})
-        return 0 if r.certified else 1
+        return verdict_exit_code(passive=r.passive, certified=r.certified)
     print_table(
         [
             ("K_P", f"{d.kp:.6g}", "-"),
@@ -126,4 +117,4 @@ def run_check(a: argparse.Namespace) -> int:
         title=f"passivity at alpha={a.alpha:g} (wd={a.wd:g} Hz, zd={a.zd:g}, wq={a.wq:g} Hz)",
     )
     print(f"  {r.certificate.statement}")
-    return 0 if r.certified else 1
+    return verdict_exit_code(passive=r.passive, certified=r.certified)

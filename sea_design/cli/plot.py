@@ -15,7 +15,19 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ._common import UsageError, actuator_from_args, add_actuator_flags, number, positive_number
+from ._common import (
+    UsageError,
+    actuator_from_args,
+    add_actuator_flags,
+    add_allow_large_flag,
+    count,
+    number,
+    positive_number,
+    quantity,
+)
+
+_FREQ = quantity("frequency")
+_ZETA = quantity("damping_ratio")
 
 __all__ = ["register", "run", "KINDS"]
 
@@ -34,14 +46,15 @@ def _alpha(text: str) -> float | str:
 
 def _common(p: argparse.ArgumentParser, *, delays: bool) -> None:
     add_actuator_flags(p, delays_default=delays)
-    p.add_argument("--wq", type=positive_number, default=10.0, help="DOB filter cutoff, Hz (10)")
+    p.add_argument("--wq", type=_FREQ, default=10.0, help="DOB filter cutoff, Hz (10)")
     p.add_argument(
         "--zq",
-        type=positive_number,
+        type=_ZETA,
         default=1.0 / math.sqrt(2.0),
         help="DOB filter damping (Butterworth 0.7071)",
     )
     p.add_argument("-o", "--output", required=True, metavar="FILE", help="PNG or SVG file")
+    add_allow_large_flag(p)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -57,16 +70,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     kinds.required = True
     g = kinds.add_parser("gains", help="Fig. 3: K_P, K_D over zeta_d, naive vs corrected")
     _common(g, delays=False)
-    g.add_argument("--wd", type=positive_number, nargs="+", default=[20.0, 30.0, 40.0, 50.0])
+    g.add_argument("--wd", type=_FREQ, nargs="+", default=[20.0, 30.0, 40.0, 50.0])
     b = kinds.add_parser("bode", help="Fig. 4: Bode of H_c, naive vs corrected")
     _common(b, delays=False)
-    b.add_argument("--wd", type=positive_number, default=30.0)
-    b.add_argument("--zd", type=positive_number, nargs="+", default=[0.7, 0.9, 1.1, 1.3, 1.5])
+    b.add_argument("--wd", type=_FREQ, default=30.0)
+    b.add_argument("--zd", type=_ZETA, nargs="+", default=[0.7, 0.9, 1.1, 1.3, 1.5])
     b.add_argument("--delays", action="store_true", help="overlay the model with --ti/--to")
     z = kinds.add_parser("impedance", help="Fig. 5: Z_DOB for alpha in {0, alpha_max, 1}")
     _common(z, delays=False)
-    z.add_argument("--wd", type=positive_number, default=30.0)
-    z.add_argument("--zd", type=positive_number, default=1.0)
+    z.add_argument("--wd", type=_FREQ, default=30.0)
+    z.add_argument("--zd", type=_ZETA, default=1.0)
     z.add_argument(
         "--alpha",
         type=_alpha,
@@ -77,41 +90,39 @@ def register(sub: argparse._SubParsersAction) -> None:
     z.add_argument("--delays", action="store_true", help="overlay the model with --ti/--to")
     m = kinds.add_parser("alpha-map", help="Fig. 6: certified alpha_max over jm/bm, wd, zd")
     _common(m, delays=False)
-    m.add_argument("--wd", type=positive_number, nargs="+", default=[20.0, 30.0, 40.0, 50.0])
-    m.add_argument("--zd", type=positive_number, nargs="+", default=[0.7, 1.0, 1.3])
+    m.add_argument("--wd", type=_FREQ, nargs="+", default=[20.0, 30.0, 40.0, 50.0])
+    m.add_argument("--zd", type=_ZETA, nargs="+", default=[0.7, 1.0, 1.3])
     m.add_argument(
         "--jm-bm",
-        type=positive_number,
+        type=quantity("time_constant"),
         nargs=2,
         default=[0.02, 2.0],
         metavar=("LO", "HI"),
         help="range of jm/bm, s (0.02 2)",
     )
-    m.add_argument("--points", type=int, default=25, help="grid points over jm/bm (25)")
+    m.add_argument("--points", type=count(2, 10**6), default=25, help="grid points over jm/bm (25)")
     s = kinds.add_parser("step", help="Fig. 10: simulated 70 N*m step, locked output")
     _common(s, delays=True)
-    s.add_argument("--wd", type=positive_number, nargs="+", default=[30.0, 40.0])
-    s.add_argument("--zd", type=positive_number, nargs="+", default=[0.7, 1.1])
+    s.add_argument("--wd", type=_FREQ, nargs="+", default=[30.0, 40.0])
+    s.add_argument("--zd", type=_ZETA, nargs="+", default=[0.7, 1.1])
     s.add_argument("--alpha", type=_alpha, default=0.7, help="DOB gain, 'max' or 'auto' (0.7)")
-    s.add_argument("--rate", type=positive_number, default=1000.0, help="control rate, Hz")
-    s.add_argument("--amplitude", type=number, default=70.0, help="step, N*m (70)")
-    s.add_argument(
-        "--filter-hz", type=positive_number, default=20.0, help="step low-pass corner, Hz (20)"
-    )
-    s.add_argument("--duration", type=positive_number, default=0.6, help="record, s (0.6)")
+    s.add_argument("--rate", type=quantity("rate"), default=1000.0, help="control rate, Hz")
+    s.add_argument("--amplitude", type=quantity("torque"), default=70.0, help="step, N*m (70)")
+    s.add_argument("--filter-hz", type=_FREQ, default=20.0, help="step low-pass corner, Hz (20)")
+    s.add_argument("--duration", type=quantity("duration"), default=0.6, help="record, s (0.6)")
     i = kinds.add_parser("identification", help="Figs. 8/9: stepped-sine identification")
     _common(i, delays=True)
     i.add_argument("--kind", dest="ident", choices=("torque", "impedance"), default="torque")
     i.add_argument(
         "--wd",
-        type=positive_number,
+        type=_FREQ,
         nargs="+",
         default=None,
         help="bandwidths, Hz (torque: 30; impedance: 30)",
     )
     i.add_argument(
         "--zd",
-        type=positive_number,
+        type=_ZETA,
         nargs="+",
         default=None,
         help="damping ratios (torque: 0.7 1.1; impedance: 0.7)",
@@ -124,23 +135,23 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="torque: one value (default auto = min(0.7, alpha_max)); "
         "impedance: several (default 0 0.7 0.9)",
     )
-    i.add_argument("--rate", type=positive_number, default=1000.0, help="control rate, Hz")
+    i.add_argument("--rate", type=quantity("rate"), default=1000.0, help="control rate, Hz")
     i.add_argument("--periods", type=positive_number, default=10.0, help="periods per sine (10)")
     i.add_argument(
         "--frequencies",
-        type=int,
+        type=count(1, 10**4),
         default=None,
         help="number of frequencies (torque 31 on 0.1-60 Hz; impedance 12 on 0.1-10)",
     )
     c = kinds.add_parser("coupling", help="impact/coupling: growth rates over environments")
     _common(c, delays=False)
-    c.add_argument("--wd", type=positive_number, default=30.0)
-    c.add_argument("--zd", type=positive_number, default=1.0)
+    c.add_argument("--wd", type=_FREQ, default=30.0)
+    c.add_argument("--zd", type=_ZETA, default=1.0)
     c.add_argument(
         "--alpha", type=_alpha, nargs="+", default=None, help="DOB gains (default 0.6 0.9)"
     )
-    c.add_argument("--rate", type=positive_number, default=5000.0, help="control rate, Hz")
-    c.add_argument("--duration", type=positive_number, default=4.0, help="record, s (4)")
+    c.add_argument("--rate", type=quantity("rate"), default=5000.0, help="control rate, Hz")
+    c.add_argument("--duration", type=quantity("duration"), default=4.0, help="record, s (4)")
     p.set_defaults(run=run)
 
 
@@ -176,6 +187,18 @@ def _tune_or_skip(act, wd: float, zd: float):
         return None
 
 
+def _budget(a: argparse.Namespace, records_s: list[float]) -> None:
+    """The size guard for the whole figure: simulated records of ``records_s`` seconds."""
+    from .._limits import check_simulation
+
+    check_simulation(
+        "rate",
+        a.rate,
+        record_samples=max(records_s, default=0.0) * a.rate,
+        total_samples=sum(records_s) * a.rate,
+    )
+
+
 def _gains(a, act, out):
     from ..plotting import plot_gains
 
@@ -202,8 +225,6 @@ def _impedance(a, act, out):
 def _alpha_map(a, act, out):
     from ..plotting import plot_alpha_map
 
-    if a.points < 2:
-        raise UsageError("sea-design plot alpha-map: --points must be >= 2")
     r = np.geomspace(a.jm_bm[0], a.jm_bm[1], a.points)
     plot_alpha_map(r, a.wd, a.zd, _q(a), actuator=act, path=out)
 
@@ -212,6 +233,7 @@ def _step(a, act, out):
     from ..bench.simulation import step_response
     from ..plotting import plot_step
 
+    _budget(a, [a.duration] * (len(a.wd) * len(a.zd)))
     q = _q(a)
     steps = []
     for wd in a.wd:
@@ -257,6 +279,7 @@ def _identification(a, act, out):
     q = _q(a)
     if a.ident == "torque":
         f = paper_torque_frequencies(a.frequencies or 31)
+        _budget(a, list(a.periods / f) * len(a.wd or [30.0]) * len(a.zd or [0.7, 1.1]))
         fine = np.linspace(f[0], f[-1], 400)
         alpha = (a.alpha or ["auto"])[0]
         sims, models = [], []
@@ -291,6 +314,7 @@ def _identification(a, act, out):
         plot_torque_grid(sims, models, path=out)
         return
     f = impedance_frequencies(a.frequencies or 12)
+    _budget(a, list(a.periods / f) * len(a.alpha or [0.0, 0.7, 0.9]))
     fine = np.geomspace(f[0], f[-1], 300)
     wd, zd = (a.wd or [30.0])[0], (a.zd or [0.7])[0]
     d = _tune(act, wd, zd)
@@ -309,6 +333,8 @@ def _coupling(a, act, out):
     from ..bench.coupling import coupled_trial, coupling_study
     from ..plotting import plot_coupling
 
+    # the longest record and a lower bound of the total (the study adds its family)
+    _budget(a, [a.duration] * len(a.alpha or [0.6, 0.9]))
     q = _q(a)
     d = _tune(act, a.wd, a.zd)
     alphas = [_resolve_alpha(x, act, d, q) for x in (a.alpha or [0.6, 0.9])]
@@ -352,12 +378,10 @@ _RUN: dict[str, Callable] = {
 
 
 def run(a: argparse.Namespace) -> int:
-    from ..plotting import check_path
+    from .._outputs import check_file
+    from ..plotting.figure import FIGURE_FORMATS
 
-    try:
-        out = check_path(a.output)
-    except ValueError as exc:
-        raise UsageError(f"sea-design plot {a.kind}: {exc}") from None
+    out = check_file(a.output, field="output", suffixes=FIGURE_FORMATS)
     act = actuator_from_args(a)
     _RUN[a.kind](a, act, out)
     if not out.is_file() or out.stat().st_size == 0:

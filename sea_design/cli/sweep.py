@@ -4,47 +4,73 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import signal
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ._common import UsageError, positive_number
+from ._common import UsageError, add_allow_large_flag, count, quantity
 
 __all__ = ["register", "parse_range"]
 
+_KINDS = {"jm-bm": "time_constant", "wd": "frequency", "zd": "damping_ratio"}
 
-def parse_range(text: str, name: str, *, log: bool, default_n: int) -> np.ndarray:
-    """``START:STOP[:N]`` or a single number; log-spaced when ``log``."""
+
+def _range_spec(text: str, name: str, default_n: int) -> tuple[float, float, int]:
+    """``START:STOP[:N]`` or a single number -> (start, stop, n), validated, nothing allocated."""
+    field = name.replace("-", "_")
+
+    def bad(why: str) -> UsageError:
+        return UsageError(f"sea-design sweep: argument --{name}: {text!r}: {why}", field=field)
+
     parts = text.split(":")
     if len(parts) not in (1, 2, 3):
-        raise UsageError(f"sea-design sweep: --{name} {text!r}: expected START:STOP[:N]")
+        raise bad("expected START:STOP[:N]")
     try:
         vals = [float(p) for p in parts[:2]]
     except ValueError:
-        raise UsageError(f"sea-design sweep: --{name} {text!r}: not a number") from None
+        raise bad("not a number") from None
     if not all(math.isfinite(v) for v in vals):
-        raise UsageError(f"sea-design sweep: --{name} {text!r}: bounds must be finite")
+        raise bad("bounds must be finite")
     if any(v <= 0 for v in vals):
-        raise UsageError(f"sea-design sweep: --{name} {text!r}: bounds must be > 0")
+        raise bad("bounds must be > 0")
+    kind = _KINDS.get(name)
+    if kind is not None:
+        from .._validate import PHYSICAL_RANGES
+
+        r = PHYSICAL_RANGES[kind]
+        if not all(r.contains(v) for v in vals):
+            raise bad(f"outside the physical range {r.text()} of a {r.what}")
     if len(parts) == 1:
-        return np.array(vals)
+        return vals[0], vals[0], 1
     start, stop = vals
     if stop < start:
-        raise UsageError(f"sea-design sweep: --{name} {text!r}: STOP < START")
+        raise bad("STOP < START")
     n = default_n
     if len(parts) == 3:
         try:
             n = int(parts[2])
         except ValueError:
-            raise UsageError(f"sea-design sweep: --{name} {text!r}: N must be an integer") from None
+            raise bad("N must be an integer") from None
         if n < 1:
-            raise UsageError(f"sea-design sweep: --{name} {text!r}: N must be >= 1")
-    if n == 1 or start == stop:
+            raise bad("N must be >= 1")
+    if start == stop:
+        n = 1
+    return start, stop, n
+
+
+def _build(spec: tuple[float, float, int], *, log: bool) -> np.ndarray:
+    start, stop, n = spec
+    if n == 1:
         return np.array([start])
     return np.geomspace(start, stop, n) if log else np.linspace(start, stop, n)
+
+
+def parse_range(text: str, name: str, *, log: bool, default_n: int) -> np.ndarray:
+    """``START:STOP[:N]`` or a single number; log-spaced when ``log``."""
+    return _build(_range_spec(text, name, default_n), log=log)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -52,28 +78,43 @@ def register(sub: argparse._SubParsersAction) -> None:
         "sweep",
         help="certified alpha_max maps over jm/bm, wd, zd (Fig. 6)",
         description="Certified alpha_max (eq. 28) on a grid. Ranges are "
-        "START:STOP[:N]; jm/bm log-spaced, the others linear.",
+        "START:STOP[:N]; jm/bm log-spaced, the others linear. The data format "
+        "follows the extension of -o (.nc NetCDF, .csv CSV).",
     )
     p.add_argument("--jm-bm", default="0.1:10:25", help="j_m/b_m range, s (default %(default)s)")
     p.add_argument("--wd", default="20:50:31", help="bandwidth range, Hz (default %(default)s)")
     p.add_argument("--zd", default="0.7:1.5:5", help="damping range (default %(default)s)")
-    p.add_argument("--wq", type=positive_number, default=10.0, help="Q cutoff, Hz (default 10)")
-    p.add_argument("--zq", type=positive_number, default=1 / math.sqrt(2), help="Q damping")
+    p.add_argument(
+        "--wq", type=quantity("frequency"), default=10.0, help="Q cutoff, Hz (default 10)"
+    )
+    p.add_argument(
+        "--zq", type=quantity("damping_ratio"), default=1 / math.sqrt(2), help="Q damping"
+    )
     p.add_argument(
         "--omega-n",
-        type=positive_number,
+        type=quantity("angular_frequency"),
         default=None,
         help="natural frequency sqrt(k/jm) for K_P > 0, rad/s (default Table I)",
     )
     p.add_argument("-o", "--output", default="alpha_map.nc", help="NetCDF (.nc) or CSV (.csv)")
     p.add_argument("--plot", default=None, help="map image (PNG/SVG); default: next to -o")
     p.add_argument("--no-plot", action="store_true", help="do not write the map image")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes")
+    p.add_argument("--workers", type=count(1, 4096), default=None, help="local worker processes")
     p.add_argument("--scheduler", default=None, help="Dask distributed scheduler address")
-    p.add_argument("--chunk-size", type=int, default=16384, help="points per chunk/checkpoint")
-    p.add_argument("--checkpoint", default=None, help="checkpoint folder (default: OUTPUT.chunks)")
+    p.add_argument(
+        "--chunk-size",
+        type=count(1, 10**8),
+        default=16384,
+        help="points per chunk/checkpoint",
+    )
+    p.add_argument(
+        "--checkpoint",
+        default=None,
+        help="checkpoint folder: new, empty or this sweep's (default: OUTPUT.chunks)",
+    )
     p.add_argument("--resume", action="store_true", help="finish an interrupted sweep")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_allow_large_flag(p)
     p.set_defaults(run=run)
 
 
@@ -81,57 +122,88 @@ def _sigterm(signum, frame):  # finished chunks are already on disk
     raise KeyboardInterrupt
 
 
-def run(a: argparse.Namespace) -> int:
-    from ..sweeps.engine import sweep
-    from ..sweeps.store import write_dataset
+def _report(log: list[warnings.WarningMessage]) -> None:
+    """One stderr line per distinct warning of the run (checkpoint notes first)."""
+    from ..sweeps.store import CheckpointWarning
 
-    jm_bm = parse_range(a.jm_bm, "jm-bm", log=True, default_n=25)
-    wd = parse_range(a.wd, "wd", log=False, default_n=31)
-    zd = parse_range(a.zd, "zd", log=False, default_n=5)
-    if a.workers is not None and a.workers < 1:
-        raise UsageError(f"sea-design sweep: --workers {a.workers}: must be >= 1")
-    if a.chunk_size < 1:
-        raise UsageError(f"sea-design sweep: --chunk-size {a.chunk_size}: must be >= 1")
-    out = Path(a.output)
-    if not out.parent.exists():
+    seen = set()
+    for w in sorted(log, key=lambda w: not issubclass(w.category, CheckpointWarning)):
+        text = " ".join(str(w.message).split())
+        if text in seen:
+            continue
+        seen.add(text)
+        kind = "note" if issubclass(w.category, CheckpointWarning) else "warning"
+        print(f"sea-design sweep: {kind}: {text}", file=sys.stderr)
+
+
+def run(a: argparse.Namespace) -> int:
+    from .._limits import check_sweep
+    from .._outputs import check_distinct, check_file, check_folder
+    from ..plotting.figure import FIGURE_FORMATS
+    from ..sweeps.engine import sweep_spec
+    from ..sweeps.store import DATA_FORMATS, ChunkStore, remove_checkpoint, write_dataset
+
+    ranges = {
+        "jm-bm": _range_spec(a.jm_bm, "jm-bm", 25),
+        "wd": _range_spec(a.wd, "wd", 31),
+        "zd": _range_spec(a.zd, "zd", 5),
+    }
+    shape = [r[2] for r in ranges.values()]
+    check_sweep("grid", " x ".join(map(str, shape)), float(np.prod(shape, dtype=float)))
+    # every output path is checked before anything is computed or created
+    out = check_file(a.output, field="output", suffixes=DATA_FORMATS)
+    plot = None
+    if not a.no_plot:
+        target = a.plot if a.plot is not None else out.with_suffix(".png")
+        plot = check_file(target, field="plot", suffixes=FIGURE_FORMATS)
+    ckpt = Path(a.checkpoint) if a.checkpoint is not None else Path(str(out) + ".chunks")
+    check_folder(a.checkpoint if a.checkpoint is not None else ckpt, field="checkpoint")
+    check_distinct({"output": out, "plot": plot, "checkpoint": ckpt})
+    if a.resume and not ckpt.is_dir():
         raise UsageError(
-            f"sea-design sweep: -o {a.output}: folder {str(out.parent)!r} does not exist"
+            f"sea-design sweep: --resume: no checkpoint folder {str(ckpt)!r}", field="resume"
         )
-    ckpt = a.checkpoint or str(out) + ".chunks"
-    if a.resume and not os.path.isdir(ckpt):
-        raise UsageError(f"sea-design sweep: --resume: no checkpoint folder {ckpt!r}")
+    axes = (
+        _build(ranges["jm-bm"], log=True),
+        _build(ranges["wd"], log=False),
+        _build(ranges["zd"], log=False),
+    )
+    spec = sweep_spec(*axes, a.wq, a.zq, omega_n=a.omega_n, chunk_size=a.chunk_size)
+    ChunkStore.check(ckpt, spec, resume=a.resume)
+    from ..sweeps.engine import sweep
+
     old = signal.signal(signal.SIGTERM, _sigterm)
     try:
-        ds = sweep(
-            jm_bm,
-            wd,
-            zd,
-            a.wq,
-            a.zq,
-            omega_n=a.omega_n,
-            chunk_size=a.chunk_size,
-            workers=a.workers,
-            scheduler=a.scheduler,
-            checkpoint=ckpt,
-            resume=a.resume,
-            progress=not a.quiet,
-        )
+        with warnings.catch_warnings(record=True) as log:
+            warnings.simplefilter("always")
+            ds = sweep(
+                *axes,
+                a.wq,
+                a.zq,
+                omega_n=a.omega_n,
+                chunk_size=a.chunk_size,
+                workers=a.workers,
+                scheduler=a.scheduler,
+                checkpoint=str(ckpt),
+                resume=a.resume,
+                progress=not a.quiet,
+            )
     except KeyboardInterrupt:
         print(
-            f"sea-design sweep: interrupted; finished chunks kept in {ckpt!r}, rerun with --resume",
+            f"sea-design sweep: interrupted; finished chunks kept in {str(ckpt)!r}, "
+            "rerun with --resume",
             file=sys.stderr,
         )
         return 130
     finally:
         signal.signal(signal.SIGTERM, old)
+    _report(log)
     write_dataset(ds, out)
-    if not a.no_plot:
+    if plot is not None:
         from ..plotting import plot_sweep_map
 
-        plot_sweep_map(ds, a.plot or str(out.with_suffix(".png")))
-    import shutil
-
-    shutil.rmtree(ckpt, ignore_errors=True)  # the result is written: the checkpoint is done
+        plot_sweep_map(ds, plot)
+    remove_checkpoint(ckpt)  # the result is written: remove what the sweep wrote, nothing else
     n = ds.sizes["jm_bm"] * ds.sizes["wd_hz"] * ds.sizes["zd"]
     cert = int(ds["certified"].sum())
     kd = int(ds["kd_feasible"].sum())

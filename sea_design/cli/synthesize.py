@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from ..errors import InfeasibleDesign, InvalidParameter
+from .._outputs import check_file, write_text
+from ..errors import InvalidParameter
 from ..synthesis.synthesize import (
     DEFAULT_SAMPLED_MARGIN,
     DesignMetrics,
@@ -15,7 +15,14 @@ from ..synthesis.synthesize import (
     synthesize_q,
 )
 from ..tuning.pd import tune_pd
-from ._common import actuator_from_args, add_actuator_flags, emit_json, number, positive_number
+from ._common import (
+    actuator_from_args,
+    add_actuator_flags,
+    emit_json,
+    number,
+    positive_number,
+    quantity,
+)
 
 __all__ = ["register", "KEEP_MARKER"]
 
@@ -25,9 +32,12 @@ KEEP_MARKER = "<!-- hand-written below: kept by sea-design synthesize-q --markdo
 
 def _band(text: str) -> tuple[float, float]:
     try:
-        return parse_band(text)
+        lo, hi = parse_band(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+    for x in (lo, hi):
+        quantity("frequency")(repr(x))
+    return lo, hi
 
 
 def _q0(text: str) -> float | None:
@@ -54,10 +64,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_actuator_flags(p, delays_default=True)
     p.add_argument(
-        "--wd", type=positive_number, nargs="+", required=True, help="demanded bandwidth(s), Hz"
+        "--wd",
+        type=quantity("frequency"),
+        nargs="+",
+        required=True,
+        help="demanded bandwidth(s), Hz",
     )
     p.add_argument(
-        "--zd", type=positive_number, nargs="+", required=True, help="demanded damping ratio(s)"
+        "--zd",
+        type=quantity("damping_ratio"),
+        nargs="+",
+        required=True,
+        help="demanded damping ratio(s)",
     )
     p.add_argument(
         "--method",
@@ -90,7 +108,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--rate",
-        type=positive_number,
+        type=quantity("rate"),
         default=None,
         metavar="HZ",
         help="sample rate of the discrete controller, Hz: add the sampled-data "
@@ -98,7 +116,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--d-filter",
-        type=positive_number,
+        type=quantity("frequency"),
         default=None,
         metavar="HZ",
         help="D-filter cutoff of the discrete controller, Hz (with --rate; default "
@@ -136,17 +154,15 @@ def _row(m: DesignMetrics) -> str:
 
 
 def run(a: argparse.Namespace) -> int:
+    if a.markdown is not None:
+        check_file(a.markdown, field="markdown")
     act = actuator_from_args(a)
     conditions = [(wd, zd) for wd in a.wd for zd in a.zd]
+    # every demand is tuned before any synthesis: an infeasible one raises
+    # InfeasibleDesign at once (main() reports it, exit 2)
+    tuned = [tune_pd(act, wd, zd, method=a.method) for wd, zd in conditions]
     results, done = [], []
-    for wd, zd in conditions:
-        try:
-            gains = tune_pd(act, wd, zd, method=a.method)
-        except InfeasibleDesign as exc:
-            if a.json:
-                emit_json({"feasible": False, "wd": wd, "zd": zd, "reason": str(exc)})
-            print(f"sea-design synthesize-q: infeasible: {exc}", file=sys.stderr)
-            return 2
+    for (wd, zd), gains in zip(conditions, tuned):
         results.append(
             synthesize_q(
                 act,
@@ -261,9 +277,8 @@ def _write_markdown(a: argparse.Namespace, act, results: list, done: list) -> No
             for wd, zd in done
         ]
     text = markdown_report(act, results, done, command=_command(a), sampled=sampled)
-    a.markdown.parent.mkdir(parents=True, exist_ok=True)
-    if a.markdown.exists():
+    if a.markdown.is_file():
         old = a.markdown.read_text()
         if KEEP_MARKER in old:
             text = text.rstrip("\n") + "\n\n" + old[old.index(KEEP_MARKER) :]
-    a.markdown.write_text(text)
+    write_text(a.markdown, text, field="markdown")
