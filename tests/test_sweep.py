@@ -149,11 +149,11 @@ def test_kill_and_resume_gives_identical_file(tmp_path):
     )
     ckpt = tmp_path / "map.nc.chunks"
     deadline = time.time() + 120
-    while time.time() < deadline and len(list(ckpt.glob("chunk_*.npz"))) < 3:
+    while time.time() < deadline and len(list(ckpt.glob("chunk_*.chunk"))) < 3:
         time.sleep(0.01)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
-    finished = list(ckpt.glob("chunk_*.npz"))
+    finished = list(ckpt.glob("chunk_*.chunk"))
     assert proc.returncode == 130, err
     assert "resume" in err and not (tmp_path / "map.nc").exists()
     assert 3 <= len(finished) < 320
