@@ -332,6 +332,7 @@ def _check_targets(out: Path, c_names: tuple[str, ...] = ()) -> None:
         check_file(out / name, field="output")
     if (out / "c").exists() or c_names:
         check_folder(out / "c", field="output")
+    if (out / "c").is_dir():
         for name in c_names:
             check_file(out / "c" / name, field="output")
 

@@ -112,6 +112,7 @@ def no_compute(monkeypatch):
         raise AssertionError("a hostile input reached the computation")
 
     import sea_design.bench.coupling as coupling
+    import sea_design.bench.identify as identify
     import sea_design.bench.simulation as simulation
     import sea_design.cli.export as cli_export
     import sea_design.cli.synthesize as cli_synthesize
@@ -122,8 +123,15 @@ def no_compute(monkeypatch):
     monkeypatch.setattr(pipeline, "build_design", forbidden)
     monkeypatch.setattr(cli_export, "design_export", forbidden)
     monkeypatch.setattr(cli_synthesize, "synthesize_q", forbidden)
+    # the allocating entry points too: a regressed size guard must fail, not fill the memory
     monkeypatch.setattr(simulation, "simulate", forbidden)
+    monkeypatch.setattr(simulation, "step_response", forbidden)
+    monkeypatch.setattr(identify, "identify_torque_transfer", forbidden)
+    monkeypatch.setattr(identify, "identify_impedance", forbidden)
     monkeypatch.setattr(coupling, "coupling_study", forbidden)
+    import derivations.__main__ as derive
+
+    monkeypatch.setattr(derive, "main", forbidden)
 
 
 def _check_refusal(argv, capsys, *, json_mode: bool, flag: str | None, field: str | None):
@@ -172,6 +180,8 @@ def test_every_option_refuses_hostile_values(
 
 
 def test_the_table_covers_every_command():
+    missing = {w[0] for w, _ in _commands()} - set(BASE)
+    assert not missing, f"add the minimal valid arguments of {missing} to BASE"
     covered = {" ".join(r[0]) for r in OPTIONS}
     commands = {" ".join(w) for w, _ in _commands()}
     assert commands - covered <= {"generate"}, commands - covered  # generate: no value option
@@ -214,7 +224,7 @@ def test_semantic_refusals(argv, fragment, json_mode, capsys, no_compute):
 SEMANTIC_NO_JSON = [
     ["sweep", "-o", "{tmp}/m.nc", "--resume", "--checkpoint", "{tmp}/none"],
     ["sweep", "-o", "{tmp}/m.nc", "--wd", "20:50:100000000"],  # too large
-    ["sweep", "-o", "{tmp}/m.nc", "--workers", "2", "--wd", "20:50:1000000000"],
+    ["sweep", "-o", "{tmp}/m.nc", "--jm-bm", "1:2:1000", "--wd", "20:50:1000", "--zd", "1:2:1000"],
     ["export-c", "--wd", "30", "--zd", "1", "--rate", "1000", "-o", "{tmp}/x"],  # --wq needed
     ["export-c", *BASE["export-c"][:-2], "--name", "knee\n", "-o", "{tmp}/x"],
     ["export-c", *BASE["export-c"][:-2], "--name", "stdio", "-o", "{tmp}/x"],
@@ -248,6 +258,7 @@ WRITERS = {
     "design": ["design", "-o", "{target}"],
     "export-c": [*BASE["export-c"][:-2], "-o", "{target}"],
     "synthesize-q": ["synthesize-q", "--wd", "30", "--zd", "1", "--markdown", "{target}"],
+    "generate": ["generate", "--out", "{target}"],
 }
 TARGETS = {
     "missing folder": "{tmp}/missing/x{ext}",

@@ -20,7 +20,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(a: argparse.Namespace) -> int:
+    from .._outputs import check_folder
+
+    if a.out is not None:
+        check_folder(a.out, field="out")  # before the (slow) derivation
     from derivations.__main__ import main as derive
 
-    argv = (["--out", a.out] if a.out else []) + (["--check"] if a.check else [])
+    argv = (["--out", a.out] if a.out is not None else []) + (["--check"] if a.check else [])
     return derive(argv)

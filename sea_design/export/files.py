@@ -68,6 +68,7 @@ def write_export(out_dir: str | Path, files: dict[str, str], *, force: bool = Fa
     for name in files:
         if Path(name).name != name:
             raise OutputExists(f"export file name {name!r} is not a plain file name")
-        check_file(out / name, field="output")
+        if out.is_dir():
+            check_file(out / name, field="output")
     out.mkdir(exist_ok=True)
     return [write_text(out / name, text) for name, text in files.items()]

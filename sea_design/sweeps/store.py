@@ -3,8 +3,8 @@
 A checkpoint folder holds a manifest ``spec.json`` (the sweep, the hash that
 binds its chunks, the package version, and whether the run created the
 folder) and one ``chunk_NNNNNN.chunk`` per finished chunk: a magic string,
-the SHA-256 of the rest of the file, and the chunk's arrays as ``.npz``
-bytes. Every chunk carries its binding: the hash of the sweep (axes, Q
+the SHA-256 of the rest of the file, a JSON header and the raw bytes of the
+chunk's arrays (no pickle, no zip). Every chunk carries its binding: the hash of the sweep (axes, Q
 filter, ω_n, chunk size, output variables, sea-design version) and its chunk
 index. On resume every chunk is verified; a chunk that is unreadable
 (truncated, empty, any bit flipped), of another sweep, or renamed is named in
@@ -18,7 +18,6 @@ it is then empty).
 from __future__ import annotations
 
 import hashlib
-import io
 import json
 import math
 import os
@@ -51,7 +50,6 @@ MANIFEST = "spec.json"
 _TOOL = "sea-design sweep checkpoint"
 _FORMAT = 2
 _CHUNK_RE = re.compile(r"chunk_(\d{6})\.chunk")
-_BINDING = "__binding__"
 _MAGIC = b"SEA-DESIGN-CHUNK-2\n"
 
 
@@ -84,16 +82,25 @@ def spec_hash(spec) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 
-def _pack(arrays: dict[str, Any]) -> bytes:
-    """The bytes of a chunk file: magic, SHA-256 of the payload, payload (``.npz``)."""
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    payload = buf.getvalue()
+def _pack(arrays: dict[str, np.ndarray], binding: dict[str, Any]) -> bytes:
+    """The bytes of a chunk file: magic, SHA-256 of the payload, payload.
+
+    The payload is the length of a JSON header (8 bytes, little endian), the
+    header (the binding; name, dtype and shape of each array) and the raw
+    bytes of the arrays in that order.
+    """
+    parts = [np.ascontiguousarray(a) for a in arrays.values()]
+    header = {
+        "binding": binding,
+        "arrays": [[k, a.dtype.str, list(a.shape)] for k, a in zip(arrays, parts)],
+    }
+    head = json.dumps(header).encode()
+    payload = b"".join([len(head).to_bytes(8, "little"), head, *(a.tobytes() for a in parts)])
     return _MAGIC + hashlib.sha256(payload).digest() + payload
 
 
-def _unpack(data: bytes) -> dict[str, np.ndarray]:
-    """The arrays of a chunk file; :class:`_Bad` unless every byte is as written."""
+def _unpack(data: bytes) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """(binding, arrays) of a chunk file; :class:`_Bad` unless every byte is as written."""
     if not data:
         raise _Bad("is empty")
     if not data.startswith(_MAGIC):
@@ -102,19 +109,23 @@ def _unpack(data: bytes) -> dict[str, np.ndarray]:
     if hashlib.sha256(payload).digest() != digest:
         raise _Bad("does not match its hash (truncated or corrupted)")
     try:
-        with np.load(io.BytesIO(payload), allow_pickle=False) as z:
-            return {k: z[k] for k in z.files}
-    except Exception as exc:
+        n = int.from_bytes(payload[:8], "little")
+        header = json.loads(payload[8 : 8 + n])
+        out, at = {}, 8 + n
+        for name, dtype, shape in header["arrays"]:
+            dt = np.dtype(dtype)
+            if dt.kind not in "biuf":
+                raise ValueError(f"unexpected dtype {dtype}")
+            size = dt.itemsize * int(np.prod(shape, dtype=int))
+            out[name] = np.frombuffer(payload, dt, int(np.prod(shape, dtype=int)), at).reshape(
+                shape
+            )
+            at += size
+        if at != len(payload) or not isinstance(header["binding"], dict):
+            raise ValueError("inconsistent layout")
+    except (ValueError, TypeError, KeyError) as exc:
         raise _Bad(f"unreadable ({type(exc).__name__}: {' '.join(str(exc).split())})") from None
-
-
-def _binding_of(data: dict[str, np.ndarray]) -> dict[str, Any] | None:
-    raw = data.pop(_BINDING, None)
-    try:
-        binding = json.loads(str(raw[()])) if raw is not None else None
-    except ValueError:
-        return None
-    return binding if isinstance(binding, dict) else None
+    return header["binding"], {k: v.copy() for k, v in out.items()}
 
 
 def _n_chunks(spec_dict: dict[str, Any]) -> int:
@@ -228,19 +239,15 @@ class ChunkStore:
         arrays = {k: np.asarray(v) for k, v in chunk.items()}
         n = int(next(iter(arrays.values())).size) if arrays else 0
         binding = {"spec_hash": self.hash, "chunk": i, "points": n}
-        arrays[_BINDING] = np.array(json.dumps(binding))
         with atomic_write(self._path(i), field="checkpoint", fsync=False) as tmp:
-            tmp.write_bytes(_pack(arrays))
+            tmp.write_bytes(_pack(arrays, binding))
 
     def _load(self, p: Path, i: int) -> dict[str, np.ndarray]:
         try:
             raw = p.read_bytes()
         except OSError as exc:
             raise _Bad(f"unreadable ({type(exc).__name__}: {exc})") from None
-        data = _unpack(raw)
-        binding = _binding_of(data)
-        if binding is None:
-            raise _Bad("carries no binding to its sweep")
+        binding, data = _unpack(raw)
         if binding.get("spec_hash") != self.hash:
             raise _Bad("belongs to another sweep (other axes, parameters or version)")
         if binding.get("chunk") != i:
@@ -303,7 +310,7 @@ def remove_checkpoint(folder: str | os.PathLike) -> list[Path]:
         m = _CHUNK_RE.fullmatch(p.name)
         if m and int(m.group(1)) < n:
             try:
-                binding = _binding_of(_unpack(p.read_bytes()))
+                binding: dict[str, Any] | None = _unpack(p.read_bytes())[0]
             except (OSError, _Bad):
                 binding = None
             ok = binding is not None and binding.get("spec_hash") == manifest["spec_hash"]
