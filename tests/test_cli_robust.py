@@ -71,7 +71,7 @@ def test_check_uncertainty_verdicts(capsys):
     assert rc == 0 and json.loads(capsys.readouterr().out)["passive"] is True
     rc = main([*base, "--alpha", "0.64", "--uncertainty", SPEC])
     out = json.loads(capsys.readouterr().out)
-    assert rc == 0 and out["passive"] is False and out["certified"] is True
+    assert rc == 1 and out["passive"] is False and out["certified"] is True
     assert out["worst_params"]["bm"] == pytest.approx(TABLE_I.bm * 0.7, rel=TOL.double_rel)
     rc = main([*base, "--alpha", "0.6", "--uncertainty", SPEC])
     out = json.loads(capsys.readouterr().out)
