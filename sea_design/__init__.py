@@ -47,6 +47,7 @@ _EXPORTS: dict[str, str] = {
     "AlphaMaxResult": "passivity.certify",
     "PassivityResult": "passivity.certify",
     "Certificate": "passivity.certify",
+    "ALPHA_STATUSES": "passivity.certify",
     # sweeps
     "sweep": "sweeps.engine",
     # discrete controller and C export

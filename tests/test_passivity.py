@@ -167,7 +167,7 @@ def test_not_passive_even_at_alpha_zero():
     """K_D < 0 makes Re Z_c negative at high frequency whatever α is."""
     g = PDGains(kp=3.0, kd=-0.0005)
     r = sd.alpha_max(TABLE_I, g, 10.0)
-    assert r.alpha == 0.0 and r.certified
+    assert r.alpha is None and r.status == "none-passive" and r.certified
     assert "no alpha" in r.certificate.statement
     c = sd.check_passivity(TABLE_I, g, 0.0, 10.0)
     assert not c.passive
@@ -179,7 +179,8 @@ def test_unstable_gains_are_not_passive():
     g = PDGains(kp=-2.0, kd=0.05)  # 1 + K_P < 0: unstable closed loop
     c = sd.check_passivity(TABLE_I, g, 0.0, 10.0)
     assert not c.passive and c.certified and math.isinf(c.deficit)
-    assert sd.alpha_max(TABLE_I, g, 10.0).alpha == 0.0
+    r = sd.alpha_max(TABLE_I, g, 10.0)
+    assert r.alpha is None and r.status == "unstable" and r.certified
 
 
 def test_deficit_makes_coupling_passive():
@@ -217,7 +218,7 @@ def test_wrong_float_estimate_falls_back_to_exact_bisection(monkeypatch):
 
     d = sd.tune_pd(TABLE_I, 30.0, 1.0)
     good = sd.alpha_max(TABLE_I, d, 10.0)
-    monkeypatch.setattr(pr, "_ratio_minimum", lambda a, g: (0.9, 1.0))
+    monkeypatch.setattr(pr, "_float_estimate", lambda model: (0.9, 1.0))
     r = sd.alpha_max(TABLE_I, d, 10.0)
     assert r.certified and r.alpha <= good.alpha_upper
     assert good.alpha - r.alpha < 1e-9

@@ -211,18 +211,19 @@ def test_deficit_matches_exact_delay_free():
 def test_symbitron_with_delays_dense_grid(wd, zd):
     g = _gains(wd, zd)
     w = np.linspace(0.0, NYQUIST, 1_000_001)
-    a_grid, _, err = grid_alpha(SYMB, g, Q10, w)
+    a_grid, _, _ = grid_alpha(SYMB, g, Q10, w)
     r = alpha_max_delay(SYMB, g, Q10, NYQUIST)
     assert r.certified
-    assert r.alpha <= a_grid + err
-    assert r.alpha >= a_grid - err - ALPHA_TOL
+    # not passive at alpha = 0: no passive alpha, and the grid sees Re Z < 0 there too
+    assert r.status == "none-passive" and r.alpha is None and r.alpha_upper is None
+    assert a_grid == 0.0
     re0 = dob_impedance(SYMB, g, w, 0.0, Q10).real
     c = check_delay(SYMB, g, 0.0, Q10, NYQUIST)
     dense_min = float(re0.min())
     assert abs(c.min_re - dense_min) <= TOL.grid_rel * abs(dense_min)
     assert c.certified and c.deficit_certified
     assert -c.details["re_lower_bound"] == c.deficit >= -dense_min  # rigorous: below all samples
-    assert r.alpha == 0.0 and r.details["no_alpha_passive"]
+    assert r.details["no_alpha_passive"]
 
 
 @pytest.mark.parametrize(
@@ -313,7 +314,10 @@ def test_d_filter(act, tau):
     r = sd.alpha_max(act, g, 10.0, omega_max=NYQUIST)  # public API routes here (D filter)
     assert r.certificate.model == "eq. (7) with delays"
     assert r.certified
-    assert a_grid - err - ALPHA_TOL <= r.alpha <= a_grid + err
+    if r.status == "none-passive":  # not passive even at alpha = 0 (the grid agrees)
+        assert r.alpha is None and a_grid == 0.0
+    else:
+        assert a_grid - err - ALPHA_TOL <= r.alpha <= a_grid + err
 
 
 # -- stability ------------------------------------------------------------------------------------

@@ -28,6 +28,11 @@ from ._common import (
 __all__ = ["register", "run"]
 
 
+def _fmt_alpha(entry: dict) -> str:
+    a = entry.get("alpha_max")
+    return f"{a:.6g}" if a is not None else f"none ({entry.get('alpha_status')})"
+
+
 def _progress():
     t0 = time.perf_counter()
 
@@ -123,6 +128,8 @@ def run(a: argparse.Namespace) -> int:
         dl_txt = dl["status"]
     elif dl.get("certificate", {}).get("no_alpha_passive"):
         dl_txt = "none (not passive for any alpha)"
+    elif dl.get("alpha_max") is None:
+        dl_txt = f"none ({dl.get('alpha_status')})"
     else:
         dl_txt = f"{dl['alpha_max']:.6g}"
     st, ti = s["step"], s["torque_identification"]
@@ -134,7 +141,7 @@ def run(a: argparse.Namespace) -> int:
             ("K_D", f"{s['gains']['kd']:.6g}", "s"),
             (
                 "alpha_max (delay-free)",
-                f"{s['alpha_max_delay_free']['alpha_max']:.6g}",
+                _fmt_alpha(s["alpha_max_delay_free"]),
                 "certified, eq. (28)",
             ),
             ("alpha_max (with delays)", dl_txt, "eq. (7), T_i/T_o + D filter"),

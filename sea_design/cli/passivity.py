@@ -74,6 +74,9 @@ def run_alpha_max(a: argparse.Namespace) -> int:
     if d is None:
         return 2
     r = alpha_max(act, d, a.wq, a.zq, sample_rate_hz=a.rate)
+    # exit 0 only for a proven passive alpha (bracketed or capped); "no passive alpha"
+    # (none-passive, unstable) is a certified failure, exit 1 like "not certified"
+    rc = 0 if r.passive_alpha_exists else 1
     if a.json:
         emit_json(
             {
@@ -84,12 +87,13 @@ def run_alpha_max(a: argparse.Namespace) -> int:
                 "q_damping": a.zq,
             }
         )
-        return 0 if r.certified else 1
+        return rc
     print_table(
         [
             ("K_P", f"{d.kp:.6g}", "-"),
             ("K_D", f"{d.kd:.6g}", "s"),
             ("alpha_max", _fmt(r.alpha), "certified" if r.certified else "NOT certified"),
+            ("status", r.status or "-", "no passive alpha" if r.alpha is None else ""),
             ("upper bound", _fmt(r.alpha_upper), "(proven)" if r.alpha_upper is not None else ""),
             ("omega_critical", _fmt(r.omega_critical), "rad/s"),
             ("model", r.certificate.model, ""),
@@ -98,7 +102,7 @@ def run_alpha_max(a: argparse.Namespace) -> int:
         title=f"alpha_max for wd={a.wd:g} Hz, zd={a.zd:g}, wq={a.wq:g} Hz, zq={a.zq:.4g}",
     )
     print(f"  {r.certificate.statement}")
-    return 0 if r.certified else 1
+    return rc
 
 
 def run_check(a: argparse.Namespace) -> int:

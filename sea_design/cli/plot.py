@@ -155,8 +155,14 @@ def _resolve_alpha(value: float | str, act, design, q) -> float:
         return value
     from ..passivity.certify import alpha_max
 
-    am = alpha_max(act.without_delays(), design, q.cutoff_hz, q.damping).alpha
-    return am if value == "max" else min(0.7, am)
+    r = alpha_max(act.without_delays(), design, q.cutoff_hz, q.damping)
+    if r.alpha is None:
+        from ..errors import InfeasibleDesign
+
+        raise InfeasibleDesign(
+            f"alpha={value!r}: no passive DOB gain ({r.status})", constraint="passivity"
+        )
+    return r.alpha if value == "max" else min(0.7, r.alpha)
 
 
 def _tune(act, wd: float, zd: float):

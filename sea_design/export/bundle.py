@@ -220,12 +220,19 @@ def design_export(
     gains = PDGains(pd.kp, pd.kd)
     amax = alpha_max(certified_on, gains, q_f.cutoff_hz, q_f.damping)
     alpha_source = "alpha_max (certified)" if alpha is None else "user (--alpha)"
+    if alpha is None and amax.alpha is None:
+        raise NonPassiveAlpha(
+            f"no DOB gain alpha in [0, 1] is passive ({amax.status}, certified on the "
+            "delay-free model); pass --alpha (with --allow-nonpassive)"
+        )
     chosen = amax.alpha if alpha is None else float(alpha)
+    assert chosen is not None
     verdict = check_passivity(certified_on, gains, chosen, q_f.cutoff_hz, q_f.damping)
     if not verdict.passive and not allow_nonpassive:
+        am_txt = f"{amax.alpha:.6g}" if amax.alpha is not None else f"none ({amax.status})"
         raise NonPassiveAlpha(
             f"alpha = {chosen:g} is not passive (certified on the delay-free model: "
-            f"alpha_max = {amax.alpha:.6g}); lower --alpha or pass --allow-nonpassive"
+            f"alpha_max = {am_txt}); lower --alpha or pass --allow-nonpassive"
         )
     design = discretize(actuator, pd, chosen, q_f, rate_hz, d_filter_hz)
     prov: dict[str, Any] = {

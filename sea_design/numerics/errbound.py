@@ -3,11 +3,19 @@
 An :class:`ErrorBounded` holds a float (array) ``v`` and a bound ``e`` with
 |v − v_exact| ≤ e, where v_exact is the value the same expression has in
 exact arithmetic on exact inputs. Each operation adds the propagated error
-plus the rounding of its own result, u·|result| with u = 2⁻⁵³ (IEEE double,
-round to nearest, no underflow — the inputs here are normal numbers far from
-the underflow range). The bounds are themselves computed in floating point;
-:meth:`ErrorBounded.bound` inflates them by 1 + 2⁻³⁰, which exceeds the
-relative rounding error of fewer than 10⁶ bound operations.
+plus the rounding of its own result (IEEE double, round to nearest):
+
+* a sum or difference: u·|result| with u = 2⁻⁵³ (a sum that underflows is exact);
+* a product (and :meth:`ErrorBounded.rounded`): u·|result| + η, η = 2⁻¹⁰⁶⁵. A
+  result in the subnormal range (or flushed to 0) has an absolute rounding error up
+  to 2⁻¹⁰⁷⁵, and each of the few products in the bound's own arithmetic may lose
+  another 2⁻¹⁰⁷⁵ when it underflows; η covers both with room to spare.
+
+Overflow needs no term: an infinite value has an infinite bound, so ``lo``/``hi``
+become ±inf or NaN and every comparison a proof relies on is False. The bounds are
+themselves computed in floating point; :meth:`ErrorBounded.bound` inflates them by
+1 + 2⁻³⁰, which exceeds the relative rounding error of fewer than 10⁶ bound
+operations.
 
 Only +, −, × and non-negative integer powers are supported: exactly what the
 operator-generic generated formulas use.
@@ -17,9 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ErrorBounded", "U"]
+__all__ = ["ErrorBounded", "U", "ETA"]
 
 U = 2.0**-53
+#: absolute rounding allowance of one product (underflow), see the module docstring
+ETA = 2.0**-1065
 _INFLATE = 1.0 + 2.0**-30
 
 
@@ -36,7 +46,7 @@ class ErrorBounded:
     @classmethod
     def rounded(cls, v) -> ErrorBounded:
         """A value that is the rounded result of one exact operation."""
-        return cls(v, U * np.abs(v))
+        return cls(v, U * np.abs(v) + ETA)
 
     @staticmethod
     def _lift(x) -> ErrorBounded:
@@ -63,11 +73,12 @@ class ErrorBounded:
     def __mul__(self, other):
         if isinstance(other, int) and not isinstance(other, bool):
             v = self.v * other
-            return ErrorBounded(v, abs(other) * self.e + U * np.abs(v))
+            return ErrorBounded(v, abs(other) * self.e + U * np.abs(v) + ETA)
         o = self._lift(other)
         v = self.v * o.v
         return ErrorBounded(
-            v, np.abs(self.v) * o.e + np.abs(o.v) * self.e + self.e * o.e + U * np.abs(v)
+            v,
+            np.abs(self.v) * o.e + np.abs(o.v) * self.e + self.e * o.e + U * np.abs(v) + ETA,
         )
 
     __rmul__ = __mul__

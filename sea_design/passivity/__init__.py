@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from .certify import (
+    ALPHA_STATUSES,
     AlphaMaxResult,
+    AlphaStatus,
     Certificate,
     PassivityResult,
     alpha_max,
@@ -28,9 +30,11 @@ from .rational import (
     normalized_model,
     rational_model,
 )
-from .vectorized import EPS_BRACKET, alpha_max_arrays
+from .vectorized import EPS_BRACKET, NOT_COMPUTED, alpha_max_arrays
 
 __all__ = [
+    "ALPHA_STATUSES",
+    "AlphaStatus",
     "Certificate",
     "AlphaMaxResult",
     "PassivityResult",
@@ -53,4 +57,5 @@ __all__ = [
     "ALPHA_TOL",
     "alpha_max_arrays",
     "EPS_BRACKET",
+    "NOT_COMPUTED",
 ]

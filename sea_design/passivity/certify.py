@@ -13,12 +13,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 from .._validate import finite, in_range, positive
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, Gains
 
 __all__ = [
+    "ALPHA_STATUSES",
+    "AlphaStatus",
     "Certificate",
     "AlphaMaxResult",
     "PassivityResult",
@@ -26,6 +29,28 @@ __all__ = [
     "check_passivity",
     "default_band",
 ]
+
+
+#: What an α_max result is (see :class:`AlphaMaxResult`):
+#:
+#: * ``"bracketed"``: alpha ≤ α_max < alpha_upper, alpha proven passive and alpha_upper
+#:   proven not passive;
+#: * ``"capped"``: alpha = 1 proven passive (α_max is capped at 1; no upper bound);
+#: * ``"none-passive"``: proven not passive at α = 0, so no range [0, α] is passive
+#:   (delay-free: K_D < 0 makes Re Z < 0 at high frequency for every α); alpha is None;
+#: * ``"unstable"``: Z_DOB proven unstable (delay-free: for every α, its poles do not
+#:   depend on α; with delays: at α = 0); alpha is None;
+#: * ``"undecided"``: no proof either way (``certified`` is False).
+AlphaStatus = Literal["bracketed", "capped", "none-passive", "unstable", "undecided"]
+ALPHA_STATUSES: tuple[str, ...] = get_args(AlphaStatus)
+
+
+def _derived_status(alpha, alpha_upper, certified) -> str:
+    if alpha is None:
+        return "none-passive" if certified else "undecided"
+    if alpha_upper is not None:
+        return "bracketed"
+    return "capped" if alpha == 1.0 else "undecided"
 
 
 @dataclass(frozen=True)
@@ -72,30 +97,50 @@ class AlphaMaxResult:
 
     Attributes
     ----------
-    alpha : float
+    alpha : float or None
         Certified α_max ∈ [0, 1]: Z_DOB is proven passive at this α (on the
-        certificate's band) and it never exceeds the true α_max.
+        certificate's band) and it never exceeds the true α_max. None when no α
+        is passive (``status`` "none-passive" or "unstable") or nothing is known.
     alpha_upper : float or None
-        A proven upper bound of the true α_max (None when capped at 1).
+        A proven upper bound of the true α_max; set exactly when ``status`` is
+        "bracketed" (None when capped at 1 or when no α is passive).
     omega_critical : float or None
-        Frequency where the bound is attained, rad/s (None when capped at 1).
+        Frequency where the bound is attained, rad/s (None unless bracketed;
+        for "none-passive" with delays a counterexample frequency may be given).
     certified : bool
+        The status (and the numbers it promises) is a proof.
     certificate : Certificate
     kp, kd : float
         The gains analysed.
+    status : AlphaStatus
+        One of :data:`ALPHA_STATUSES` (derived from the other fields when omitted).
     """
 
-    alpha: float
+    alpha: float | None
     alpha_upper: float | None
     omega_critical: float | None
     certified: bool
     certificate: Certificate
     kp: float
     kd: float
+    status: AlphaStatus | None = None
+
+    def __post_init__(self) -> None:
+        if self.status is None:
+            st = _derived_status(self.alpha, self.alpha_upper, self.certified)
+            object.__setattr__(self, "status", st)
+        elif self.status not in ALPHA_STATUSES:
+            raise ValueError(f"status={self.status!r}: must be one of {ALPHA_STATUSES}")
+
+    @property
+    def passive_alpha_exists(self) -> bool:
+        """Some α (at least ``alpha``) is proven passive."""
+        return self.certified and self.status in ("bracketed", "capped")
 
     def to_dict(self) -> dict:
         return {
             "alpha_max": self.alpha,
+            "alpha_status": self.status,
             "alpha_upper": self.alpha_upper,
             "omega_critical": self.omega_critical,
             "certified": self.certified,
@@ -210,7 +255,7 @@ def alpha_max(
 
         m = rational_model(actuator.jm, actuator.bm, actuator.k, kp, kd, q.omega_q, q.damping)
         r = alpha_max_rational(m)
-        margin = None if r.alpha_upper is None else r.alpha_upper - r.alpha
+        margin = None if r.alpha_upper is None or r.alpha is None else r.alpha_upper - r.alpha
         cert = Certificate(
             r.method,
             (0.0, math.inf),
@@ -219,7 +264,9 @@ def alpha_max(
             margin,
             {"stable": r.stable, "passive_at_zero": r.passive_at_zero, "omega_q": q.omega_q},
         )
-        return AlphaMaxResult(r.alpha, r.alpha_upper, r.omega_critical, r.certified, cert, kp, kd)
+        return AlphaMaxResult(
+            r.alpha, r.alpha_upper, r.omega_critical, r.certified, cert, kp, kd, r.status
+        )
     from .delayed import alpha_max_delay
 
     w_max = default_band(actuator, q, sample_rate_hz, omega_max)
@@ -229,10 +276,12 @@ def alpha_max(
         (0.0, w_max),
         r.statement,
         "eq. (7) with delays",
-        None if r.alpha_upper is None else r.alpha_upper - r.alpha,
+        None if r.alpha_upper is None or r.alpha is None else r.alpha_upper - r.alpha,
         dict(r.details),
     )
-    return AlphaMaxResult(r.alpha, r.alpha_upper, r.omega_critical, r.certified, cert, kp, kd)
+    return AlphaMaxResult(
+        r.alpha, r.alpha_upper, r.omega_critical, r.certified, cert, kp, kd, r.status
+    )
 
 
 def check_passivity(

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import flint
 import numpy as np
@@ -44,6 +45,9 @@ from ..numerics.interval import (
     quadratic_range_at_zero,
 )
 from .delayed_model import DelayModel, delay_model, stability, uniform_radius
+
+if TYPE_CHECKING:
+    from .certify import AlphaStatus
 
 __all__ = [
     "DelayCheck",
@@ -290,27 +294,36 @@ class DelayAlphaMax:
 
     Attributes
     ----------
-    alpha : float
+    alpha : float or None
         Proven: Z_DOB passive on the band for all α' ∈ [0, alpha]; hence
-        alpha ≤ α_max.
+        alpha ≤ α_max. None when not even α = 0 is passive.
     alpha_upper : float or None
         Proven not passive at this α (counterexample frequency or proven
-        instability), so α_max ≤ alpha_upper; None when alpha = 1.
+        instability), so α_max ≤ alpha_upper; None unless ``status`` is bracketed.
     omega_critical : float or None
-        The counterexample frequency at alpha_upper, rad/s.
+        The counterexample frequency at alpha_upper (for "none-passive": at α = 0),
+        rad/s.
     certified : bool
-        Both claims above are proofs and alpha_upper − alpha ≤ ALPHA_TOL.
+        The status is proven; for "bracketed" both claims above are proofs and
+        alpha_upper − alpha ≤ ALPHA_TOL.
     method, statement : str
     details : dict
+        ``no_alpha_passive`` (for "none-passive"/"unstable"): whether it is proven
+        that no α ∈ [0, 1] at all is passive.
+    status : str
+        As :data:`~sea_design.passivity.certify.ALPHA_STATUSES`: "unstable" and
+        "none-passive" mean Z_DOB is proven unstable, resp. Re Z_DOB < 0 somewhere,
+        at α = 0, so no range [0, α] is passive.
     """
 
-    alpha: float
+    alpha: float | None
     alpha_upper: float | None
     omega_critical: float | None
     certified: bool
     method: str
     statement: str
     details: dict = field(default_factory=dict)
+    status: AlphaStatus = "bracketed"
 
 
 def _verdict(
@@ -505,7 +518,10 @@ def alpha_max_delay(
             if proven
             else f"not certified at alpha = 0: {why0}"
         )
-        return DelayAlphaMax(0.0, 0.0 if proven else None, w0, proven, METHOD, stmt, det)
+        status: AlphaStatus = (
+            ("unstable" if w0 is None else "none-passive") if proven else "undecided"
+        )
+        return DelayAlphaMax(None, None, w0, proven, METHOD, stmt, det, status)
     lo, hi, upper, w_crit, steps = 0.0, 1.0, None, None, 1
 
     def probe(alpha: float) -> str:
@@ -552,6 +568,9 @@ def alpha_max_delay(
             if upper is not None
             else "; no upper bound proven"
         )
+    final: AlphaStatus = (
+        "capped" if lo == 1.0 else ("bracketed" if upper is not None else "undecided")
+    )
     return DelayAlphaMax(
         lo,
         None if lo == 1.0 else upper,
@@ -560,4 +579,5 @@ def alpha_max_delay(
         METHOD,
         stmt,
         det,
+        final,
     )

@@ -6,22 +6,39 @@ stable and R ≥ 0 on [0, ∞). Both are decided in exact rational arithmetic on
 the float parameters (:mod:`sea_design.numerics.exact`): Routh–Hurwitz on the
 denominator factors and Arb real-root isolation of R.
 
-α_max is bracketed: a float estimate from the stationary points of A/G, then
-exact proofs that R(·; α_lo) ≥ 0 and that R(·; α_hi) changes sign, so that
+α_max is bracketed: a float estimate (the sweep kernel's Newton iteration on
+min_x R(x; α), on exactly rescaled coefficients), then exact proofs that
+R(·; α_lo) ≥ 0 (Sturm count / root isolation) and that R(·; α_hi) < 0 somewhere
+(exact evaluation at the estimated critical x, else root isolation), so that
 α_lo ≤ α_max < α_hi with α_hi − α_lo ≈ 2⁻³⁹ α_max. When the estimate is off,
-exact bisection takes over.
+exact bisection takes over, between α = 0 (proven passive) and α = 1 (proven not
+passive, else the result is capped), down to a relative width 2⁻³⁹. Every
+bracket therefore obeys α_hi − α_lo ≤ :data:`REL_BRACKET_WIDTH` · α_hi (2⁻³⁸),
+unless α_max < 2⁻¹⁰⁰⁰.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import flint
 import numpy as np
 
 from .._generated import formulas as gen
-from ..numerics.exact import halfline_sign, hurwitz_stable, q, q_str
+from ..numerics.exact import (
+    halfline_sign,
+    hurwitz_stable,
+    nonnegative_on_halfline,
+    poly_eval,
+    q,
+    q_str,
+    q_to_float,
+)
+
+if TYPE_CHECKING:
+    from .certify import AlphaStatus
 
 __all__ = [
     "RationalModel",
@@ -31,9 +48,17 @@ __all__ = [
     "check_rational",
     "RationalAlphaMax",
     "RationalCheck",
+    "REL_BRACKET_WIDTH",
 ]
 
+#: relative half-width of the bracket around the float estimate
 _REL_BRACKET = 2.0**-40
+#: relative width at which the fallback bisection stops
+_BISECT_REL = 2.0**-39
+#: below this α_max the bisection stops (the bracket is then absolute)
+_TINY = 2.0**-1000
+#: documented bound of (alpha_upper − alpha)/alpha_upper of every bracket (α_max > 2^-1000)
+REL_BRACKET_WIDTH = 2.0**-38
 
 
 @dataclass(frozen=True)
@@ -121,40 +146,103 @@ def _r_exact(model: RationalModel, alpha: flint.fmpq) -> list:
     return [ai - alpha * gi for ai, gi in zip(a, g)]
 
 
-def _ratio_minimum(a: np.ndarray, g: np.ndarray) -> tuple[float, float | None]:
-    """min over x > 0 with G(x) > 0 of A(x)/G(x) (float estimate) and its argmin x."""
-    a_t, g_t = np.trim_zeros(a, "f"), np.trim_zeros(g, "f")
-    if g_t.size == 0:
-        return math.inf, None
-    stat = np.polysub(np.polymul(np.polyder(a_t), g_t), np.polymul(a_t, np.polyder(g_t)))
-    stat = np.trim_zeros(stat, "f")
-    cands = []
-    if stat.size > 1:
-        for r in np.roots(stat):
-            if abs(r.imag) <= 1e-7 * max(1.0, abs(r.real)) and r.real > 0:
-                cands.append(float(r.real))
-    best, best_x = math.inf, None
-    for x in cands:
-        # polish on the ratio's stationarity with a few Newton steps
-        for _ in range(3):
-            d = np.polyval(np.polyder(stat), x)
-            if d == 0:
+def _to_float(v: flint.fmpq) -> float:
+    """The nearest float of a rational, ±inf beyond the float range."""
+    try:
+        return q_to_float(v)
+    except OverflowError:
+        return math.inf if v > 0 else -math.inf
+
+
+def _log2(v: flint.fmpq) -> int:
+    """⌊log2 |v|⌋ within one (v ≠ 0)."""
+    return abs(int(v.p)).bit_length() - int(v.q).bit_length()
+
+
+def _float_estimate(model: RationalModel) -> tuple[float, flint.fmpq | float | None]:
+    """Float estimate (α̂, x̂) of α_max and its critical x = ω² (α̂ = 1: looks capped).
+
+    The sweep kernel's estimator (Newton on the concave min_x R(x; α), see
+    :mod:`sea_design.passivity.vectorized`) on float coefficients of the exactly
+    rescaled model: frequencies divided by λ = 2^k ≈ (c0 q0)^(1/4) and the
+    polynomials by a power of two, so that no scale overflows. x̂ is exact
+    (λ² times the float estimate) or None; α̂ may be nan when the estimate failed.
+    """
+    from .vectorized import _estimate
+
+    _, b, c0, c1, q0, q1 = model.exact
+    if min(b, c0, c1, q0, q1) <= 0:
+        return math.nan, None
+    k = (_log2(c0) + _log2(q0)) // 4
+    lam = flint.fmpq(2) ** k if k >= 0 else flint.fmpq(1, 2 ** (-k))
+    sb, sc0, sc1, sq0, sq1 = b / lam, c0 / lam**2, c1 / lam, q0 / lam**2, q1 / lam
+    coeffs = [flint.fmpq(v) for v in gen.re_z_numerator_split(sb, sc0, sc1, sq0, sq1)]
+    m = _log2(coeffs[3])  # a0 = b c0 q0² > 0
+    unit = flint.fmpq(2) ** (-m) if m <= 0 else flint.fmpq(1, 2**m)
+    fl = [np.array([_to_float(v * unit)]) for v in coeffs]
+    scale = np.array([math.sqrt(_to_float(sc0 * sq0))])
+    with np.errstate(all="ignore"):
+        x, alpha = _estimate(tuple(fl[:4]), tuple(fl[4:]), scale)
+    xs, al = float(x[0]), float(alpha[0])
+    if not (math.isfinite(al) and math.isfinite(xs)) or xs <= 0:
+        return al, None
+    return al, q(xs) * lam**2
+
+
+def _arb_to_fmpq(v: flint.arb) -> flint.fmpq:
+    man, exp = v.mid().man_exp()
+    return flint.fmpq(int(man)) * (flint.fmpq(2) ** exp if exp >= 0 else flint.fmpq(1, 2 ** (-exp)))
+
+
+def _refine(
+    a: list, g: list, alpha: float, steps: int = 3, prec: int = 192
+) -> tuple[float, flint.fmpq | None]:
+    """Newton steps on φ(α) = min_x R(x; α) in 192-bit ball arithmetic (an estimate only).
+
+    The float estimate is good to about u/ζ_q² relative; φ is concave, so from
+    either side Newton converges (monotonically after the first step), and each
+    step squares the error: three steps reach double precision whenever the float
+    estimate is within a few per cent. Returns (α̂, x̂) or (alpha, None) if a step fails.
+    """
+    old = flint.ctx.prec
+    flint.ctx.prec = prec
+    try:
+        al, x = flint.arb(alpha), None
+        A = [flint.arb(v) for v in a]
+        G = [flint.arb(v) for v in g]
+        for _ in range(steps):
+            r3, r2, r1, r0 = (ai - al * gi for ai, gi in zip(A, G))
+            if not r3.mid() > 0:
                 break
-            x_new = x - np.polyval(stat, x) / d
-            if not (x_new > 0):
+            disc = r2 * r2 - 3 * r3 * r1
+            if not disc.mid() > 0:
                 break
-            x = x_new
-        gx = np.polyval(g_t, x)
-        if gx > 0:
-            val = np.polyval(a_t, x) / gx
-            if val < best:
-                best, best_x = float(val), x
-    return best, best_x
+            sq = disc.mid().sqrt()
+            xm = ((sq - r2) / (3 * r3) if r2.mid() < 0 else -r1 / (r2 + sq)).mid()
+            gm = ((G[1] * xm + G[2]) * xm + G[3]).mid()
+            if not (xm > 0 and gm > 0):
+                break
+            rm = ((r3 * xm + r2) * xm + r1) * xm + r0
+            al, x = (al + rm / gm).mid(), xm
+        if x is None or not 0 < al.mid() < 2:
+            return alpha, None
+        return float(al.mid()), _arb_to_fmpq(x)
+    finally:
+        flint.ctx.prec = old
+
+
+def _omega(x: flint.fmpq | float | None) -> float | None:
+    if x is None:
+        return None
+    w = math.sqrt(_to_float(q(x))) if q(x) > 0 else math.nan
+    return w if math.isfinite(w) and w > 0 else None
 
 
 @dataclass(frozen=True)
 class RationalAlphaMax:
-    alpha: float
+    """α_max of eq. (28); ``status`` as in :data:`~sea_design.passivity.certify.ALPHA_STATUSES`."""
+
+    alpha: float | None
     alpha_upper: float | None
     omega_critical: float | None
     certified: bool
@@ -162,77 +250,114 @@ class RationalAlphaMax:
     passive_at_zero: bool
     method: str
     statement: str
+    status: AlphaStatus = "bracketed"
 
 
-def _passive_exact(model: RationalModel, alpha: float) -> bool:
-    return halfline_sign(_r_exact(model, q(alpha))).nonnegative
+def _r(split: tuple[list, list], alpha: float) -> list:
+    al = q(alpha)
+    return [ai - al * gi for ai, gi in zip(*split)]
 
 
-def alpha_max_rational(model: RationalModel) -> RationalAlphaMax:
-    """Certified α_max ∈ [0, 1] of eq. (28); see the module docstring."""
+def _passive_exact(split: tuple[list, list], alpha: float) -> bool:
+    return nonnegative_on_halfline(_r(split, alpha))
+
+
+def _not_passive_exact(
+    split: tuple[list, list], alpha: float, x: flint.fmpq | float | None
+) -> bool:
+    """Proof that R(·; alpha) < 0 somewhere: exactly at the estimate x, else Sturm / isolation."""
+    r = _r(split, alpha)
+    if x is not None and q(x) > 0 and poly_eval(r, q(x)) < 0:
+        return True
+    return not nonnegative_on_halfline(r)
+
+
+def alpha_max_rational(
+    model: RationalModel, *, estimate: tuple[float, flint.fmpq | float | None] | None = None
+) -> RationalAlphaMax:
+    """Certified α_max ∈ [0, 1] of eq. (28); see the module docstring.
+
+    ``estimate`` = (α̂, x̂) replaces the float estimate (the sweep kernel passes its
+    own); nothing is trusted: a wrong one only costs the bisection.
+    """
     method = "exact rational (flint/Arb real-root isolation of Re Z numerator; Routh-Hurwitz)"
     if not model.stable_exact():
         return RationalAlphaMax(
-            0.0,
+            None,
             None,
             None,
             True,
             False,
             False,
             method,
-            "Z_DOB is unstable (a denominator factor is not Hurwitz): "
-            "no alpha makes it positive real",
+            "Z_DOB is unstable (a denominator factor is not Hurwitz; its poles do not "
+            "depend on alpha): no alpha makes it positive real",
+            "unstable",
         )
-    if not _passive_exact(model, 0.0):
-        a, _ = model.split_exact()
-        # g3 == 0: the x^3 coefficient a3 = (b_m + k K_D)/j_m - b_m/j_m does not depend on alpha
-        proven = a[0] < 0
+    split = model.split_exact()
+    if split[0][0] < 0:  # g3 == 0: the x^3 coefficient a3 = k K_D / j_m does not depend on alpha
         return RationalAlphaMax(
-            0.0,
-            0.0 if proven else None,
             None,
-            proven,
+            None,
+            None,
+            True,
             True,
             False,
             method,
-            "not passive at alpha = 0; the leading coefficient of Re Z's "
-            "numerator (k K_D / j_m < 0) is independent of alpha, so no "
-            "alpha >= 0 is passive"
-            if proven
-            else "not passive at alpha = 0 (certified); larger alpha not searched",
+            "not passive at alpha = 0; the leading coefficient of Re Z's numerator "
+            "(k K_D / j_m < 0) is independent of alpha, so no alpha >= 0 is passive",
+            "none-passive",
         )
-    a_f, g_f = model.split_float()
-    est, x_est = _ratio_minimum(a_f, g_f)
-    if est >= 1.0 and _passive_exact(model, 1.0):
+    if not _passive_exact(split, 0.0):  # not reached: K_D >= 0 and a stable loop give A >= 0
         return RationalAlphaMax(
-            1.0,
             None,
             None,
+            None,
+            False,
             True,
-            True,
-            True,
+            False,
             method,
-            "Re Z_DOB >= 0 on [0, inf) at alpha = 1 (full DOB is passive); alpha is capped at 1",
+            "not passive at alpha = 0 (certified) although K_D >= 0; larger alpha not searched",
+            "undecided",
         )
+    est, x_est = _float_estimate(model) if estimate is None else estimate
+    capped = RationalAlphaMax(
+        1.0,
+        None,
+        None,
+        True,
+        True,
+        True,
+        method,
+        "Re Z_DOB >= 0 on [0, inf) at alpha = 1 (full DOB is passive); alpha is capped at 1",
+        "capped",
+    )
+    if est >= 1.0 and _passive_exact(split, 1.0):
+        return capped
     lo = hi = None
     if 0.0 < est < 1.0:
+        est, x_ref = _refine(*split, est)
+        x_est = x_est if x_ref is None else x_ref
         lo_c = float(np.nextafter(est * (1.0 - _REL_BRACKET), 0.0))
         hi_c = float(np.nextafter(est * (1.0 + _REL_BRACKET), 2.0))
-        if _passive_exact(model, lo_c) and not _passive_exact(model, hi_c):
+        if _passive_exact(split, lo_c) and _not_passive_exact(split, hi_c, x_est):
             lo, hi = lo_c, hi_c
-    if lo is None:  # the float estimate failed: exact bisection on [0, 1]
-        lo, hi = 0.0, 1.0
-        while hi - lo > 2.0**-34:
+    if lo is None or hi is None:  # the estimate failed: exact bisection
+        if _passive_exact(split, 1.0):
+            return capped
+        lo, hi = 0.0, 1.0  # both ends proven: passive at 0, not passive at 1
+        while hi - lo > _BISECT_REL * hi and hi > _TINY:
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if _passive_exact(model, mid) else (lo, mid)
+            if not lo < mid < hi:
+                break
+            lo, hi = (mid, hi) if _passive_exact(split, mid) else (lo, mid)
         # where it fails just above the bound: between the sign changes at α_hi
-        roots = halfline_sign(_r_exact(model, q(hi))).sign_change_roots
-        x_est = sum(roots) / len(roots) if roots else None
-    w_crit = math.sqrt(x_est) if x_est is not None else None
+        roots = halfline_sign(_r(split, hi)).sign_change_roots
+        x_est = q(sum(roots) / len(roots)) if roots else None
     return RationalAlphaMax(
         lo,
         hi,
-        w_crit,
+        _omega(x_est),
         True,
         True,
         True,
@@ -240,6 +365,7 @@ def alpha_max_rational(model: RationalModel) -> RationalAlphaMax:
         f"proven: Re Z_DOB(jw) >= 0 for all w >= 0 at alpha = {lo!r} "
         f"(= {q_str(q(lo))}), and Re Z_DOB < 0 somewhere at alpha = {hi!r}; "
         f"hence {lo!r} <= alpha_max < {hi!r}",
+        "bracketed",
     )
 
 
@@ -257,20 +383,22 @@ class RationalCheck:
 
 def _min_re(model: RationalModel, alpha: float) -> tuple[float, float]:
     """inf over ω ∈ [0, ∞] of Re Z_DOB (float estimate) and where; ∞ means the limit 0."""
-    a, g = model.split_float()
-    r = np.trim_zeros(a - alpha * g, "f")
-    den = model.den_float()
-    stat = np.trim_zeros(
-        np.polysub(np.polymul(np.polyder(r), den), np.polymul(r, np.polyder(den))), "f"
-    )
-    xs = [0.0]
-    if stat.size > 1:
-        xs += [
-            float(z.real)
-            for z in np.roots(stat)
-            if z.real > 0 and abs(z.imag) <= 1e-7 * max(1.0, abs(z.real))
-        ]
-    vals = [model.k * np.polyval(r, x) / np.polyval(den, x) for x in xs]
+    with np.errstate(all="ignore"):
+        a, g = model.split_float()
+        r = np.trim_zeros(a - alpha * g, "f")
+        den = model.den_float()
+        stat = np.trim_zeros(
+            np.polysub(np.polymul(np.polyder(r), den), np.polymul(r, np.polyder(den))), "f"
+        )
+        xs = [0.0]
+        if stat.size > 1 and np.all(np.isfinite(stat)):  # else (absurd scales): x = 0 only
+            xs += [
+                float(z.real)
+                for z in np.roots(stat)
+                if z.real > 0 and abs(z.imag) <= 1e-7 * max(1.0, abs(z.real))
+            ]
+        vals = [float(model.k * np.polyval(r, x) / np.polyval(den, x)) for x in xs]
+    vals = [v if math.isfinite(v) else math.inf for v in vals]
     i = int(np.argmin(vals))
     if vals[i] > 0.0:  # Re Z → 0⁺ as ω → ∞ (strictly proper)
         return 0.0, math.inf
@@ -288,13 +416,15 @@ def check_rational(model: RationalModel, alpha: float) -> RationalCheck:
         # least d with Re Z + d >= 0: certify d_up exactly (k R + d_up |D|^2 >= 0)
         d = max(-min_re, 0.0)
         d_up = float(np.nextafter(d * (1.0 + 2.0**-30), math.inf))
-        r_ex = _r_exact(model, q(alpha))
-        den_ex = model.den_exact()
-        kq = model.exact[0]
-        shifted = [flint.fmpq(0)] * (len(den_ex) - len(r_ex)) + [kq * c for c in r_ex]
-        shifted = [s + q(d_up) * dc for s, dc in zip(shifted, den_ex)]
-        certified_deficit = halfline_sign(shifted).nonnegative
-        deficit = d_up
+        deficit, certified_deficit = math.inf, False
+        if math.isfinite(d_up):
+            r_ex = _r_exact(model, q(alpha))
+            den_ex = model.den_exact()
+            kq = model.exact[0]
+            shifted = [flint.fmpq(0)] * (len(den_ex) - len(r_ex)) + [kq * c for c in r_ex]
+            shifted = [s + q(d_up) * dc for s, dc in zip(shifted, den_ex)]
+            certified_deficit = halfline_sign(shifted).nonnegative
+            deficit = d_up
     if not stable:
         deficit, certified_deficit = math.inf, True
     if passive:

@@ -1,23 +1,36 @@
 """Vectorized certified α_max of eq. (28) for many designs at once (the sweep kernel).
 
 For each design, R(x; α) = A(x) − α G(x) (generated, x = ω²) with A cubic and
-G quadratic. The kernel
+G quadratic; α_max = sup{α ∈ [0, 1]: R(·; α) ≥ 0 on [0, ∞)}. The kernel
 
-1. estimates the minimizer x̂ of A/G over x > 0 with G > 0 (a coarse log grid,
-   then Newton on the stationarity polynomial A'G − AG');
-2. sets α̂ = A(x̂)/G(x̂), α_lo = α̂(1 − ε), α_hi = α̂(1 + ε);
+0. rescales the frequencies by a power of two λ (exact: α_max is homogeneous of
+   degree 0 in (b, c0, c1, q0, q1) ~ (λ, λ², λ, λ², λ), ``derivations/README.md``);
+1. estimates α_max by Newton's method on φ(α) = min_{x ≥ 0} R(x; α). φ is concave
+   (a minimum of functions linear in α), φ' = −G(x_m) at the minimizer x_m, and x_m
+   is the larger critical point of the cubic R(·; α) (closed form). Started above
+   α_max — at the least A/G on a coarse grid, which can only overestimate — the
+   iterates decrease monotonically onto α_max: no minimum can be missed. The last
+   x_m is the estimate x̂ of the critical x;
+2. sets α̂ from the Newton limit, α_lo = α̂(1 − ε), α_hi = α̂(1 + ε);
 3. proves R(·; α_lo) > 0 on [0, ∞) with rigorous floating-point error bounds
-   (:mod:`sea_design.numerics.errbound`): Taylor coefficients t_i of R at x̂; for x ≥ x̂,
-   R ≥ t0 + t1 t + t2 t² (t3 = a3 ≥ 0); for x ∈ [0, x̂], with s = x̂ − x,
-   R ≥ t0 − t1 s + (t2 − t3 x̂) s² (because t3 s²(x̂ − s) ≥ 0); both
-   quadratics are shown positive on their ranges from rigorous bounds;
+   (:mod:`sea_design.numerics.errbound`): Taylor coefficients t_i of R at x̂; for
+   t = x − x̂ ≥ 0, R = t0 + t1 t + t2 t² + t3 t³ with t3 = a3 ≥ 0, positive by
+   :func:`_positive_halfline`; for x ∈ [0, x̂], with s = x̂ − x,
+   R ≥ t0 − t1 s + (t2 − t3 x̂) s² (because t3 s²(x̂ − s) ≥ 0), a quadratic shown
+   positive on [0, x̂];
 4. proves R(x̂; α_hi) < 0 (so the true α_max < α_hi).
 
-Designs whose certificate does not close (ill-conditioned, or the coarse grid
-missed the global minimum — step 3 then fails, it cannot pass wrongly) are
-re-done by the exact rational path (:mod:`sea_design.passivity.rational`).
-α = 1 is certified with R(·; 1) = x (p3 x² + p2 x + p1) (A(0) = G(0)
-identically) by the same quadratic argument.
+The bracket is α_hi − α_lo ≈ 2ε α̂ = 2⁻³⁵ α̂ < :data:`REL_BRACKET_WIDTH` · α_hi
+(2⁻³⁴, which covers the rounding of both ends). α = 1 is
+certified with R(·; 1) = x (p3 x² + p2 x + p1) (A(0) = G(0) identically) by the
+same argument. K_D < 0 is decided from the floats (rounding is monotone, so
+fl(c1) < fl(b) proves c1 < b): then R → −∞ for every α and no α is passive.
+Designs whose certificate does not close (ill-conditioned: the margin ε α̂ G(x̂) of
+step 3 is below the rounding error bound, e.g. ζ_q ≲ 3e-3) are re-done by the exact
+rational path (:mod:`sea_design.passivity.rational`).
+
+Every operation is elementwise and converged points are frozen, so a point's
+result does not depend on the other points of the call (bit for bit).
 """
 
 from __future__ import annotations
@@ -27,41 +40,68 @@ import numpy as np
 from .._generated import formulas as gen
 from ..numerics.errbound import ErrorBounded as EB
 from ..numerics.errbound import U
+from .certify import ALPHA_STATUSES
 
-__all__ = ["alpha_max_arrays", "EPS_BRACKET"]
+__all__ = ["alpha_max_arrays", "EPS_BRACKET", "REL_BRACKET_WIDTH", "NOT_COMPUTED"]
 
 #: relative half-width of the certified bracket [α̂(1−ε), α̂(1+ε)]
 EPS_BRACKET = 2.0**-36
-_GRID = np.geomspace(10**-2.5, 10**1.5, 20) ** 2  # x/(ω_c ω_q), log-spaced in ω
+#: documented bound of (alpha_upper − alpha)/alpha_upper for float-certified points
+#: (2ε/(1 + ε) = 2⁻³⁵ before the two roundings of the ends)
+REL_BRACKET_WIDTH = 2.0**-34
+#: ``status`` code of a point that was not computed (NaN ω_c)
+NOT_COMPUTED = -1
+_GRID = np.geomspace(10**-2.5, 10**1.5, 12) ** 2  # x/(ω_c ω_q), log-spaced in ω
+_MAX_NEWTON = 60
+_CODE = {name: i for i, name in enumerate(ALPHA_STATUSES)}
+
+
+def _cubic_min(r3, r2, r1):
+    """The local minimizer x_m > 0 of r3 x³ + r2 x² + r1 x + r0 (r3 ≥ 0) and whether it exists.
+
+    x_m is the larger root of 3 r3 x² + 2 r2 x + r1 (r2 x² + r1 x when r3 = 0),
+    computed without cancellation.
+    """
+    with np.errstate(all="ignore"):
+        disc = r2 * r2 - 3.0 * r3 * r1
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        big = np.where(r2 < 0, (sq - r2) / (3.0 * r3), -r1 / (r2 + sq))
+        lin = -r1 / (2.0 * r2)
+        x = np.where(r3 > 0, big, lin)
+        has = np.where(r3 > 0, disc > 0, (r3 == 0) & (r2 > 0)) & (x > 0) & np.isfinite(x)
+    return np.where(has, x, 0.0), has
 
 
 def _estimate(a, g, scale):
-    """x̂ and α̂ = A/G at x̂ (α̂ = inf where G ≤ 0 on the whole grid)."""
-    best = np.full(scale.shape, np.inf)
-    x = scale * _GRID[0]
-    for r in _GRID:  # a running minimum over 1-D arrays stays in cache
-        xs = scale * r
-        A = ((a[0] * xs + a[1]) * xs + a[2]) * xs + a[3]
-        G = (g[1] * xs + g[2]) * xs + g[3]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(G > 0, A / G, np.inf)
-        better = ratio < best
-        best = np.where(better, ratio, best)
-        x = np.where(better, xs, x)
-    # Newton on S = A'G − AG' (degree 4), from the best grid point
-    for _ in range(6):
-        A_ = ((a[0] * x + a[1]) * x + a[2]) * x + a[3]
-        G_ = (g[1] * x + g[2]) * x + g[3]
-        dA = (3 * a[0] * x + 2 * a[1]) * x + a[2]
-        dG = 2 * g[1] * x + g[2]
-        S = dA * G_ - A_ * dG
-        dS = (6 * a[0] * x + 2 * a[1]) * G_ - A_ * (2 * g[1])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x_new = x - S / dS
-        x = np.where((x_new > 0) & np.isfinite(x_new), x_new, x)
-    G_ = (g[1] * x + g[2]) * x + g[3]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        alpha = np.where(G_ > 0, (((a[0] * x + a[1]) * x + a[2]) * x + a[3]) / G_, np.inf)
+    """(x̂, α̂): Newton on the concave φ(α) = min_x R(x; α) from above (module docstring).
+
+    α̂ = 1 with x̂ = 0 when φ(1) ≥ 0 in floating point (the design looks capped).
+    """
+    a3, a2, a1, a0 = a
+    _, g2, g1, g0 = g
+    alpha = np.ones(scale.shape)
+    with np.errstate(all="ignore"):
+        for r in _GRID:  # an upper bound of α_max: A/G at points with G > 0
+            xs = scale * r
+            A = ((a3 * xs + a2) * xs + a1) * xs + a0
+            G = (g2 * xs + g1) * xs + g0
+            alpha = np.where((G > 0) & (A < alpha * G), A / G, alpha)
+        x = np.zeros(scale.shape)
+        act = np.flatnonzero(np.isfinite(alpha))
+        for _ in range(_MAX_NEWTON):
+            if not act.size:
+                break
+            al = alpha[act]
+            r3 = a3[act]
+            r2, r1, r0 = a2[act] - al * g2[act], a1[act] - al * g1[act], a0[act] - al * g0[act]
+            xm, has = _cubic_min(r3, r2, r1)
+            R = ((r3 * xm + r2) * xm + r1) * xm + r0
+            Gm = (g2[act] * xm + g1[act]) * xm + g0[act]
+            new = al + R / Gm
+            down = has & (R < 0) & (Gm > 0) & (new < al)  # φ(al) < 0: al is above α_max
+            alpha[act] = np.where(down, new, al)
+            x[act] = np.where(has, xm, x[act])
+            act = act[down & (al - new > 2.0**-60 * al)]
     return x, alpha
 
 
@@ -70,33 +110,121 @@ def _mul_hi(x, y):
     return np.nextafter(x * y, np.inf)
 
 
-def _positive_quadratic_halfline(t0, t1, t2):
-    """Proof that t0 + t1 t + t2 t² > 0 for all t ≥ 0, from EB bounds (vectorized)."""
-    t1_abs_hi = np.maximum(np.abs(t1.lo), np.abs(t1.hi))
-    disc_ok = (t2.lo > 0) & (
-        _mul_hi(t1_abs_hi, t1_abs_hi) * (1 + 4 * U) < 4.0 * t0.lo * t2.lo * (1 - 4 * U)
+def _abs_hi(t):
+    return np.maximum(np.abs(t.lo), np.abs(t.hi))
+
+
+def _positive_halfline(t0, t1, t2, t3):
+    """Proof that t0 + t1 t + t2 t² + t3 t³ > 0 for all t ≥ 0 (EB coefficients, vectorized).
+
+    With t0 > 0 and t3 ≥ 0 (the caller checks t3; pass an exact 0 for a quadratic),
+    any of these suffices:
+
+    * t1 ≥ 0 and t2 ≥ 0 (every term is non-negative);
+    * t2 > 0 and t1² < 4 t0 t2 (the quadratic part is positive, t3 t³ ≥ 0);
+    * t1 ≥ 0, t2 < 0 and t2² ≤ 4 t1 t3: t1 t + t3 t³ ≥ 2√(t1 t3) t² ≥ |t2| t².
+
+    t0 > 0 and t1 ≥ 0 alone prove nothing when t2 < 0 (1 − 3t² + t³ < 0 at t = 2).
+    """
+    pos0 = t0.lo > 0
+    mono = (t1.lo >= 0) & (t2.lo >= 0)
+    t1h = _abs_hi(t1)
+    quad = (t2.lo > 0) & (_mul_hi(t1h, t1h) * (1 + 4 * U) < 4.0 * t0.lo * t2.lo * (1 - 4 * U))
+    t2h = _abs_hi(t2)
+    amgm = (
+        (t1.lo >= 0)
+        & (t3.lo >= 0)
+        & (_mul_hi(t2h, t2h) * (1 + 4 * U) <= 4.0 * t1.lo * t3.lo * (1 - 4 * U))
     )
-    return (t0.lo > 0) & ((t1.lo >= 0) | disc_ok)
+    return pos0 & (mono | quad | amgm)
 
 
 def _positive_left(t0, t1, c, xh):
     """Proof that t0 − t1 s + c s² > 0 for s ∈ [0, x̂] (c: lower-bound EB of the s² term)."""
     t0l, t1h, cl = t0.lo, t1.hi, c.lo
-    # endpoint s = x̂, the sum rounded: subtract a bound of its rounding error
-    terms = (np.abs(t0l), np.abs(t1h * xh), np.abs(cl * xh * xh))
-    end = t0l - t1h * xh + cl * xh * xh
-    end_ok = end - 8 * U * (terms[0] + terms[1] + terms[2]) > 0
-    # interior vertex of a convex lower bound
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(all="ignore"):
+        # endpoint s = x̂, the sum rounded: subtract a bound of its rounding error
+        terms = (np.abs(t0l), np.abs(t1h * xh), np.abs(cl * xh * xh))
+        end = t0l - t1h * xh + cl * xh * xh
+        end_ok = end - 8 * U * (terms[0] + terms[1] + terms[2]) > 0
+        # interior vertex of a convex lower bound
         s_star = t1h / (2.0 * cl)
-    interior = (cl > 0) & (s_star > 0) & (s_star < xh)
-    vertex_ok = _mul_hi(np.abs(t1h), np.abs(t1h)) * (1 + 4 * U) < 4.0 * t0l * cl * (1 - 4 * U)
+        interior = (cl > 0) & (s_star > 0) & (s_star < xh)
+        vertex_ok = _mul_hi(np.abs(t1h), np.abs(t1h)) * (1 + 4 * U) < 4.0 * t0l * cl * (1 - 4 * U)
     return (t0l > 0) & end_ok & (~interior | vertex_ok)
 
 
 def _coeffs_eb(b, c0, c1, q0, q1):
     ins = [EB.rounded(v) for v in (b, c0, c1, q0, q1)]
     return gen.re_z_numerator_split(*ins)
+
+
+def _power_of_two_scale(tau, wc, wq):
+    """Exponents k with τ 2^k, ω_c 2^-k, ω_q 2^-k exact and ω_c ω_q 2^-2k ∈ [1/4, 4)."""
+    k = (np.frexp(wc)[1] + np.frexp(wq)[1]) // 2
+    with np.errstate(all="ignore"):
+        ts, cs, qs = np.ldexp(tau, k), np.ldexp(wc, -k), np.ldexp(wq, -k)
+    tiny = np.finfo(float).tiny
+    ok = np.ones(k.shape, dtype=bool)
+    for v in (ts, cs, qs):
+        ok &= np.isfinite(v) & (np.abs(v) >= tiny)
+    k = np.where(ok, k, 0)
+    return k, np.where(ok, ts, tau), np.where(ok, cs, wc), np.where(ok, qs, wq)
+
+
+def _certify_float(tau, wc, zd, wq, zq):
+    """The float stage on 1-D arrays: (alpha, upper, x̂ (scaled by 2^-2k), α̂, done, status, k)."""
+    n = tau.size
+    k, tau, wc, wq = _power_of_two_scale(tau, wc, wq)
+    with np.errstate(all="ignore"):
+        b = 1.0 / tau
+        c0 = wc * wc
+        c1 = 2.0 * (zd * wc)
+        q0 = wq * wq
+        q1 = 2.0 * (zq * wq)
+        fl = gen.re_z_numerator_split(b, c0, c1, q0, q1)
+        a = tuple(np.broadcast_to(v, (n,)).astype(float) for v in fl[:4])
+        g = tuple(np.broadcast_to(v, (n,)).astype(float) for v in fl[4:])
+        xh, ah = _estimate(a, g, wc * wq)
+        eb = _coeffs_eb(b, c0, c1, q0, q1)
+        A, G = eb[:4], eb[4:]
+        positive = (zd > 0) & (zq > 0) & (wq > 0) & (wc > 0) & np.isfinite(b)
+        # fl is monotone: fl(c1) < fl(b) proves c1 < b (K_D < 0): R → −∞ for every α
+        none = positive & (c1 < b)
+        kd_ok = positive & (c1 > b)
+        # -- α = 1 ---------------------------------------------------------
+        p = [A[i] - G[i] for i in range(3)]  # x³, x², x coefficients of R(·; 1)
+        zero = EB(np.zeros(n), 0.0)
+        one_ok = kd_ok & (ah >= 1.0) & (p[0].lo >= 0) & _positive_halfline(p[2], p[1], p[0], zero)
+        # -- α < 1 ---------------------------------------------------------
+        inner = (ah < 1.0) & (ah > 0)
+        alo = np.where(inner, ah * (1.0 - EPS_BRACKET), 0.0)
+        ahi = np.where(inner, ah * (1.0 + EPS_BRACKET), 0.0)
+        P = [A[i] - G[i] * alo for i in range(4)]
+        X = EB(xh, 0.0)
+        t0 = ((P[0] * X + P[1]) * X + P[2]) * X + P[3]
+        t1 = (P[0] * 3 * X + P[1] * 2) * X + P[2]
+        t2 = P[0] * 3 * X + P[1]
+        t3 = P[0]
+        c = t2 - t3 * X
+        lo_ok = (
+            kd_ok
+            & inner
+            & (t3.lo >= 0)
+            & _positive_halfline(t0, t1, t2, t3)
+            & _positive_left(t0, t1, c, xh)
+        )
+        Ph = [A[i] - G[i] * ahi for i in range(4)]
+        hi_ok = (((Ph[0] * X + Ph[1]) * X + Ph[2]) * X + Ph[3]).hi < 0
+    good = lo_ok & hi_ok & ~one_ok
+    alpha = np.where(one_ok, 1.0, np.where(good, alo, np.nan))
+    upper = np.where(good, ahi, np.nan)
+    status = np.select(
+        [one_ok, good, none],
+        [_CODE["capped"], _CODE["bracketed"], _CODE["none-passive"]],
+        _CODE["undecided"],
+    )
+    return alpha, upper, xh, ah, one_ok | good | none, status, k
 
 
 def alpha_max_arrays(jm_bm, omega_c, zeta_d, omega_q, zeta_q, *, exact_fallback: bool = True):
@@ -112,89 +240,64 @@ def alpha_max_arrays(jm_bm, omega_c, zeta_d, omega_q, zeta_q, *, exact_fallback:
         Damping ratios of the design and of Q.
     omega_q : array
         Q cutoff, rad/s.
+    exact_fallback : bool
+        Settle the points the float certificate cannot close exactly
+        (otherwise they stay uncertified, status ``"undecided"``).
 
     Returns
     -------
     dict of arrays
-        ``alpha`` (certified, never above the true α_max), ``alpha_upper``
-        (proven upper bound; NaN when α = 1), ``omega_critical`` (rad/s; NaN
-        when α = 1), ``certified`` (bool), ``exact`` (bool: settled by the
+        ``alpha`` (certified, never above the true α_max; NaN unless the status is
+        bracketed or capped), ``alpha_upper`` (proven upper bound; NaN unless
+        bracketed), ``omega_critical`` (rad/s, where the bound is attained; NaN
+        unless bracketed), ``certified`` (bool: the status is proven), ``status``
+        (int8: index into :data:`~sea_design.passivity.certify.ALPHA_STATUSES`,
+        :data:`NOT_COMPUTED` = −1 where ω_c is NaN), ``exact`` (bool: settled by the
         exact rational fallback).
     """
     arrs = np.broadcast_arrays(
         *(np.asarray(v, dtype=float) for v in (jm_bm, omega_c, zeta_d, omega_q, zeta_q))
     )
     shape = arrs[0].shape
-    tau, wc, zd, wq, zq = (a.ravel() for a in arrs)
+    tau, wc, zd, wq, zq = (np.ascontiguousarray(a).ravel() for a in arrs)
     n = tau.size
     out_alpha = np.full(n, np.nan)
     out_upper = np.full(n, np.nan)
     out_wcrit = np.full(n, np.nan)
     certified = np.zeros(n, dtype=bool)
+    status = np.full(n, NOT_COMPUTED, dtype=np.int8)
     used_exact = np.zeros(n, dtype=bool)
-    ok = np.isfinite(wc) & (wc > 0)
-    idx = np.flatnonzero(ok)
+    idx = np.flatnonzero(np.isfinite(wc) & (wc > 0))
     if idx.size:
-        b = 1.0 / tau[idx]
-        c0 = wc[idx] * wc[idx]
-        c1 = 2.0 * (zd[idx] * wc[idx])
-        q0 = wq[idx] * wq[idx]
-        q1 = 2.0 * (zq[idx] * wq[idx])
-        fl = gen.re_z_numerator_split(b, c0, c1, q0, q1)
-        a = tuple(np.broadcast_to(v, b.shape).astype(float) for v in fl[:4])
-        g = tuple(np.broadcast_to(v, b.shape).astype(float) for v in fl[4:])
-        xh, ah = _estimate(a, g, wc[idx] * wq[idx])
-        eb = _coeffs_eb(b, c0, c1, q0, q1)
-        A, G = eb[:4], eb[4:]
-        kd_ok = c1 > b  # exact sign: Re Z_c ≥ 0 needs K_D ≥ 0 (a3 = c1 − b)
-        # -- α = 1 ---------------------------------------------------------
-        p = [A[i] - G[i] for i in range(3)]  # x³, x², x coefficients of R(·; 1)
-        one_ok = (
-            kd_ok & (ah >= 1.0) & (p[0].lo >= 0) & _positive_quadratic_halfline(p[2], p[1], p[0])
+        alpha, upper, xh, alpha_hat, done, code, k = _certify_float(
+            tau[idx], wc[idx], zd[idx], wq[idx], zq[idx]
         )
-        # -- α < 1 ---------------------------------------------------------
-        alo = np.where(ah < 1.0, ah * (1.0 - EPS_BRACKET), 0.0)
-        ahi = np.where(ah < 1.0, ah * (1.0 + EPS_BRACKET), 0.0)
-        P = [A[i] - G[i] * alo for i in range(4)]
-        X = EB(xh, 0.0)
-        t0 = ((P[0] * X + P[1]) * X + P[2]) * X + P[3]
-        t1 = (P[0] * 3 * X + P[1] * 2) * X + P[2]
-        t2 = P[0] * 3 * X + P[1]
-        t3 = P[0]
-        c = t2 - t3 * X
-        lo_ok = (
-            kd_ok
-            & (ah < 1.0)
-            & (ah > 0)
-            & (t3.lo >= 0)
-            & _positive_quadratic_halfline(t0, t1, t2)
-            & _positive_left(t0, t1, c, xh)
-        )
-        Ph = [A[i] - G[i] * ahi for i in range(4)]
-        hi_ok = (((Ph[0] * X + Ph[1]) * X + Ph[2]) * X + Ph[3]).hi < 0
-        good = lo_ok & hi_ok
-        sel = idx[one_ok]
-        out_alpha[sel], certified[sel] = 1.0, True
-        sel = idx[good & ~one_ok]
-        out_alpha[sel] = alo[good & ~one_ok]
-        out_upper[sel] = ahi[good & ~one_ok]
-        out_wcrit[sel] = np.sqrt(xh[good & ~one_ok])
-        certified[sel] = True
-        todo = idx[~(one_ok | good)]
+        out_alpha[idx], out_upper[idx], status[idx], certified[idx] = alpha, upper, code, done
+        br = code == _CODE["bracketed"]
+        out_wcrit[idx[br]] = np.ldexp(np.sqrt(xh[br]), k[br])
+        todo = idx[~done]
         if exact_fallback and todo.size:
+            from ..numerics.exact import q
             from .rational import alpha_max_rational, normalized_model
 
-            for i in todo:
-                r = alpha_max_rational(normalized_model(tau[i], wc[i], zd[i], wq[i], zq[i]))
-                out_alpha[i] = r.alpha
+            sub = np.flatnonzero(~done)
+            for i, j in zip(todo, sub):
+                pt = (float(v[i]) for v in (tau, wc, zd, wq, zq))
+                hint = None  # the float estimate, x̂ back in unscaled units (exact)
+                if np.isfinite(xh[j]) and xh[j] > 0 and np.isfinite(alpha_hat[j]):
+                    hint = (float(alpha_hat[j]), q(float(xh[j])) * q(2.0) ** (2 * int(k[j])))
+                r = alpha_max_rational(normalized_model(*pt), estimate=hint)
+                out_alpha[i] = np.nan if r.alpha is None else r.alpha
                 out_upper[i] = np.nan if r.alpha_upper is None else r.alpha_upper
                 out_wcrit[i] = np.nan if r.omega_critical is None else r.omega_critical
                 certified[i] = r.certified
+                status[i] = _CODE[r.status]
                 used_exact[i] = True
     return {
         "alpha": out_alpha.reshape(shape),
         "alpha_upper": out_upper.reshape(shape),
         "omega_critical": out_wcrit.reshape(shape),
         "certified": certified.reshape(shape),
+        "status": status.reshape(shape),
         "exact": used_exact.reshape(shape),
     }

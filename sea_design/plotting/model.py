@@ -156,14 +156,15 @@ def plot_impedance(
     d = _tune(act.without_delays(), bandwidth_hz, damping)
     if d is None:
         raise InfeasibleDesign(f"{bandwidth_hz:g} Hz at damping {damping:g} is infeasible")
-    am = alpha_max(act.without_delays(), d, q.cutoff_hz, q.damping).alpha
-    al = (0.0, am, 1.0) if alphas is None else tuple(alphas)
+    am = alpha_max(act.without_delays(), d, q.cutoff_hz, q.damping).alpha  # None: none passive
+    default = (0.0, 1.0) if am is None else (0.0, am, 1.0)
+    al = default if alphas is None else tuple(alphas)
     f = np.geomspace(0.05, 500.0, 800) if frequencies_hz is None else np.asarray(frequencies_hz)
     w = 2 * math.pi * f
     plt = pyplot()
     fig, (ax_m, ax_p) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, constrained_layout=True)
     for a, col in zip(al, _colors(len(al))):
-        tag = " (certified α_max)" if abs(a - am) < 1e-12 else ""
+        tag = " (certified α_max)" if am is not None and abs(a - am) < 1e-12 else ""
         z = dob_impedance(act, d, w, a, q, delays=False)
         ax_m.plot(f, 20 * np.log10(np.abs(z)), color=col, label=f"α = {a:.4g}{tag}")
         ax_p.plot(f, np.degrees(np.angle(z)), color=col)

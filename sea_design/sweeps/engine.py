@@ -28,13 +28,30 @@ __all__ = ["SweepSpec", "sweep", "compute_chunk", "VARIABLES"]
 
 #: output variables: name -> (long name, units)
 VARIABLES = {
-    "alpha_max": ("certified maximal DOB gain with passive Z_DOB (eq. 28)", "1"),
-    "alpha_upper": ("proven upper bound of the true alpha_max", "1"),
-    "certified": ("alpha_max is proven (never above the true value, within 1e-9)", "1"),
+    "alpha_max": (
+        "certified maximal DOB gain with passive Z_DOB (eq. 28); NaN unless "
+        "alpha_status is bracketed or capped",
+        "1",
+    ),
+    "alpha_upper": (
+        "proven upper bound of the true alpha_max (NaN unless bracketed); "
+        "alpha_upper - alpha_max <= 2^-35 alpha_upper (exact fallback: 2^-38)",
+        "1",
+    ),
+    "alpha_status": (
+        "state of alpha_max: 0 bracketed, 1 capped at 1, 2 none-passive (no passive "
+        "alpha), 3 unstable, 4 undecided, -1 not computed (the demand needs K_D < 0)",
+        "1",
+    ),
+    "certified": ("alpha_status (and alpha_max) is proven, never above the true value", "1"),
     "omega_critical": ("frequency where the alpha bound is attained", "rad/s"),
     "omega_c": ("natural frequency of the PD-controlled plant", "rad/s"),
     "feasible": ("K_D >= 0 and K_P > 0 for the actuator's natural frequency", "1"),
-    "kd_feasible": ("the demand is reachable with K_D >= 0", "1"),
+    "kd_feasible": (
+        "the demand is reachable with K_D >= 0 (decided exactly for "
+        "sigma_n = the float just above b_m/(2 j_m))",
+        "1",
+    ),
     "exact_fallback": ("settled by the exact rational path", "1"),
 }
 
@@ -73,15 +90,23 @@ class SweepSpec:
 
 
 def compute_chunk(spec: SweepSpec, i: int) -> dict[str, np.ndarray]:
-    """All output variables for chunk ``i`` (a pure function of the spec)."""
+    """All output variables for chunk ``i`` (a pure function of the spec).
+
+    Every point's outputs depend on that point alone (not on the chunking). σ_n is
+    the float just above b_m/(2 j_m) = 1/(2 τ) (one ulp above the rounded quotient),
+    so the tuning's exact K_D ≥ 0 (ζ_d ω_c ≥ σ_n) implies 2 ζ_d ω_c ≥ 1/τ, the
+    K_D ≥ 0 of the design the kernel analyses exactly.
+    """
     tau, fd, zd = spec.chunk_points(i)
     wd = 2.0 * math.pi * fd
-    wc, kd_ok = corrected_omega_c(wd, zd, 0.5 / tau)
+    sigma = np.nextafter(0.5 / tau, np.inf)
+    wc, kd_ok = corrected_omega_c(wd, zd, sigma)
     wq = 2.0 * math.pi * spec.q_cutoff_hz
     r = alpha_max_arrays(tau, wc, zd, wq, spec.q_damping)
     return {
         "alpha_max": r["alpha"],
         "alpha_upper": r["alpha_upper"],
+        "alpha_status": r["status"],
         "certified": r["certified"],
         "omega_critical": r["omega_critical"],
         "omega_c": wc,

@@ -574,10 +574,16 @@ def comparison_rows(
 
     Returns the three :class:`DesignMetrics` rows and the Butterworth α_max.
     """
+    from ..errors import InfeasibleDesign
     from ..passivity.certify import alpha_max
 
     nd = actuator.without_delays()
     am = alpha_max(nd, gains, butterworth_hz)
+    if am.alpha is None:
+        raise InfeasibleDesign(
+            f"Butterworth {butterworth_hz:g} Hz reference: no passive alpha ({am.status})",
+            constraint="passivity",
+        )
     qb = DobFilter(cutoff_hz=butterworth_hz)
     b_cert = certify_q(nd, gains, [am.alpha * qb.q0], [1.0, qb.q1, qb.q0])
     pd_cert = certify_q(nd, gains, [0.0], [1.0])
