@@ -391,6 +391,36 @@ def test_error_bounds_cover_underflow():
     assert r.lo[0] <= 0.0 and r.hi[0] >= 5e-324 * 1.5
 
 
+_wide_float = st.builds(
+    lambda m, e: m * 2.0**e, st.floats(-2, 2, allow_nan=False), st.integers(-540, 540)
+)
+
+
+@settings(max_examples=300)
+@given(st.lists(_wide_float, min_size=4, max_size=4))
+def test_double_double_bounds_are_rigorous_and_tight(xs):
+    """DDErrorBounded against exact Fractions on a polynomial expression like the
+    generated ones (cancellation, powers, int constants, a reciprocal)."""
+    from sea_design.numerics.errbound import DDErrorBounded as DD
+
+    a, b, c, d = (DD(np.float64(x)) for x in xs)
+    fa, fb, fc, fd = (Fraction(x) for x in xs)
+    fr = 1 / fa if xs[0] != 0 else Fraction(1)
+    with np.errstate(all="ignore"):  # overflow is allowed: it must only void the bounds
+        r = DD.reciprocal(np.float64(xs[0])) if xs[0] != 0 else DD(1.0)
+        expr = (a * b - 2 * c * c + d) * (a - b) ** 2 - 3 * r * c + b * d
+        lo, hi = float(expr.lo), float(expr.hi)
+    exact = (fa * fb - 2 * fc * fc + fd) * (fa - fb) ** 2 - 3 * fr * fc + fb * fd
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return  # overflow: no claim (the bounds are inf/nan, every proof fails)
+    assert Fraction(lo) <= exact <= Fraction(hi)
+    terms = [abs(v) for v in (fa * fb * (fa - fb) ** 2, fc * fc * (fa - fb) ** 2, fr * fc)]
+    scale = sum(terms) + abs(fd) * (fa - fb) ** 2 + abs(fb * fd)
+    moderate = all(x == 0 or 2.0**-300 < abs(x) < 2.0**300 for x in xs)
+    if moderate and scale > 0:  # far from underflow (η terms): double-double tight
+        assert Fraction(float(expr.e)) <= scale * Fraction(2.0**-96)
+
+
 @pytest.mark.parametrize(
     "point",
     [
@@ -447,14 +477,16 @@ def test_kernel_bracket_widths(zq):
 # -- item 20 and soundness of the new paths: adversarial inputs vs mpmath ------------------------
 
 
-@pytest.mark.parametrize("zq", [0.3, 0.01, 1e-3])
+@pytest.mark.parametrize("zq", [0.3, 0.01, 1e-3, 1e-5, 1e-7])
 def test_hard_grids_never_above_true_alpha(zq):
+    """Float stage (0.3, 0.01), double-double stage (1e-3 ... 1e-7)."""
     tau, wd, zd = _points(60, 5)
     wc, ok = corrected_omega_c(wd, zd, 0.5 / tau)
     tau, wc, zd = tau[ok], wc[ok], zd[ok]
     wq = 2 * np.pi * 10.0
     r = av.alpha_max_arrays(tau, wc, zd, wq, zq)
     assert r["certified"].all()
+    assert not r["exact"].any()  # closed in floating point (issue 16, item 20)
     for i in range(tau.size):
         ref, _ = mp_alpha_max(tau[i], wc[i], zd[i], wq, zq)
         stt = ALPHA_STATUSES[r["status"][i]]
@@ -469,11 +501,12 @@ def test_hard_grids_never_above_true_alpha(zq):
     st.floats(-2, 4),
     st.floats(-1.3, 0.7),
     st.floats(-2, 4),
-    st.floats(-5, 0.3),
+    st.floats(-9, 0.3),
     st.floats(-150, 150),
 )
 def test_kernel_sound_on_adversarial_designs(lt, lwc, lzd, lwq, lzq, scale):
-    """Random designs (K_D of either sign, ζ_q down to 1e-5, absolute scale 1e±150)."""
+    """Random designs (K_D of either sign, ζ_q down to 1e-9: all three stages, absolute
+    scale 1e±150)."""
     s = 10.0**scale
     tau, wc, zd, wq, zq = 10**lt / s, 10**lwc * s, 10**lzd, 10**lwq * s, 10**lzq
     with np.errstate(all="ignore"):

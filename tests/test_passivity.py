@@ -245,8 +245,10 @@ def test_vectorized_kernel_matches_exact_and_falls_back(monkeypatch):
         assert r["certified"][i]
         assert r["alpha"][i] <= (e.alpha_upper if e.alpha_upper is not None else 1.0)
         assert abs(r["alpha"][i] - e.alpha) <= TOL.alpha_abs
-    # sabotage the estimate: nothing may be certified by the float path
+    # sabotage the estimate (and its double-double refinement): nothing may be
+    # certified by the float paths
     monkeypatch.setattr(av, "_estimate", lambda a, g, s: (s * 1e-4, np.full(s.shape, 0.3)))
+    monkeypatch.setattr(av, "_refine_dd", lambda a, g, al, x: (al, x))
     bad = av.alpha_max_arrays(tau[ok][:20], wc[ok][:20], zd[ok][:20], wq[ok][:20], zq[ok][:20])
     assert bad["exact"].all() and bad["certified"].all()
     np.testing.assert_allclose(bad["alpha"], r["alpha"][ok][:20], atol=TOL.alpha_abs)

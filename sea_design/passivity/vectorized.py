@@ -38,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._generated import formulas as gen
+from ..numerics.errbound import DDErrorBounded as DD
 from ..numerics.errbound import ErrorBounded as EB
 from ..numerics.errbound import U
 from .certify import ALPHA_STATUSES
@@ -56,14 +57,15 @@ _MAX_NEWTON = 60
 _CODE = {name: i for i, name in enumerate(ALPHA_STATUSES)}
 
 
-def _cubic_min(r3, r2, r1):
+def _cubic_min(r3, r2, r1, disc=None):
     """The local minimizer x_m > 0 of r3 x³ + r2 x² + r1 x + r0 (r3 ≥ 0) and whether it exists.
 
     x_m is the larger root of 3 r3 x² + 2 r2 x + r1 (r2 x² + r1 x when r3 = 0),
-    computed without cancellation.
+    computed without cancellation (``disc`` = r2² − 3 r3 r1 if known more accurately).
     """
     with np.errstate(all="ignore"):
-        disc = r2 * r2 - 3.0 * r3 * r1
+        if disc is None:
+            disc = r2 * r2 - 3.0 * r3 * r1
         sq = np.sqrt(np.maximum(disc, 0.0))
         big = np.where(r2 < 0, (sq - r2) / (3.0 * r3), -r1 / (r2 + sq))
         lin = -r1 / (2.0 * r2)
@@ -159,6 +161,19 @@ def _coeffs_eb(b, c0, c1, q0, q1):
     return gen.re_z_numerator_split(*ins)
 
 
+def _coeffs_dd(tau, wc, zd, wq, zq):
+    """A_i, G_i in double-double from the exact parameters (only 1/τ is inexact, ~u²)."""
+    two = DD(2.0)
+    ins = (
+        DD.reciprocal(tau),
+        DD.product(wc, wc),
+        two * DD.product(zd, wc),
+        DD.product(wq, wq),
+        two * DD.product(zq, wq),
+    )
+    return gen.re_z_numerator_split(*ins)
+
+
 def _power_of_two_scale(tau, wc, wq):
     """Exponents k with τ 2^k, ω_c 2^-k, ω_q 2^-k exact and ω_c ω_q 2^-2k ∈ [1/4, 4)."""
     k = (np.frexp(wc)[1] + np.frexp(wq)[1]) // 2
@@ -172,8 +187,63 @@ def _power_of_two_scale(tau, wc, wq):
     return k, np.where(ok, ts, tau), np.where(ok, cs, wc), np.where(ok, qs, wq)
 
 
+def _certificate(num, A, G, ah, xh, kd_ok):
+    """Steps 3-4 (module docstring) for EB or DD coefficients: (one_ok, good, α_lo, α_hi)."""
+    n = ah.size
+    # -- α = 1 -------------------------------------------------------------
+    p = [A[i] - G[i] for i in range(3)]  # x³, x², x coefficients of R(·; 1)
+    zero = num(np.zeros(n))
+    one_ok = kd_ok & (ah >= 1.0) & (p[0].lo >= 0) & _positive_halfline(p[2], p[1], p[0], zero)
+    # -- α < 1 -------------------------------------------------------------
+    inner = (ah < 1.0) & (ah > 0)
+    alo = np.where(inner, ah * (1.0 - EPS_BRACKET), 0.0)
+    ahi = np.where(inner, ah * (1.0 + EPS_BRACKET), 0.0)
+    P = [A[i] - G[i] * alo for i in range(4)]
+    X = num(xh)
+    t0 = ((P[0] * X + P[1]) * X + P[2]) * X + P[3]
+    t1 = (P[0] * 3 * X + P[1] * 2) * X + P[2]
+    t2 = P[0] * 3 * X + P[1]
+    t3 = P[0]
+    c = t2 - t3 * X
+    lo_ok = (
+        kd_ok
+        & inner
+        & (t3.lo >= 0)
+        & _positive_halfline(t0, t1, t2, t3)
+        & _positive_left(t0, t1, c, xh)
+    )
+    Ph = [A[i] - G[i] * ahi for i in range(4)]
+    hi_ok = (((Ph[0] * X + Ph[1]) * X + Ph[2]) * X + Ph[3]).hi < 0
+    return one_ok, lo_ok & hi_ok & ~one_ok, alo, ahi
+
+
+def _refine_dd(A, G, alpha, xh, steps: int = 3):
+    """Newton steps on φ(α) = min_x R(x; α) with double-double coefficients (estimates).
+
+    The float estimate carries the rounding of the coefficients (≈ u/ζ_q² relative
+    for a lightly damped Q); here R(·; α) and its critical-point discriminant are
+    formed in double-double, so each step is accurate to ≈ u and, φ being concave,
+    converges from either side (quadratically).
+    """
+    al, x = alpha.copy(), xh.copy()
+    for _ in range(steps):
+        r = [A[i] - G[i] * al for i in range(4)]
+        r3, r2, r1 = (v.value() for v in r[:3])
+        disc = (r[1] * r[1] - r[0] * r[2] * 3).value()
+        xm, has = _cubic_min(r3, r2, r1, disc)
+        rm = (((r[0] * xm + r[1]) * xm + r[2]) * xm + r[3]).value()
+        gm = ((G[1] * xm + G[2]) * xm + G[3]).value()
+        new = al + rm / gm
+        ok = has & (gm > 0) & np.isfinite(new) & (new > 0)
+        al, x = np.where(ok, new, al), np.where(ok, xm, x)
+    return al, x
+
+
 def _certify_float(tau, wc, zd, wq, zq):
-    """The float stage on 1-D arrays: (alpha, upper, x̂ (scaled by 2^-2k), α̂, done, status, k)."""
+    """Float and double-double stages on 1-D arrays.
+
+    Returns (alpha, upper, x̂ (scaled by 2^-2k), α̂, done, status code, k).
+    """
     n = tau.size
     k, tau, wc, wq = _power_of_two_scale(tau, wc, wq)
     with np.errstate(all="ignore"):
@@ -187,36 +257,21 @@ def _certify_float(tau, wc, zd, wq, zq):
         g = tuple(np.broadcast_to(v, (n,)).astype(float) for v in fl[4:])
         xh, ah = _estimate(a, g, wc * wq)
         eb = _coeffs_eb(b, c0, c1, q0, q1)
-        A, G = eb[:4], eb[4:]
         positive = (zd > 0) & (zq > 0) & (wq > 0) & (wc > 0) & np.isfinite(b)
         # fl is monotone: fl(c1) < fl(b) proves c1 < b (K_D < 0): R → −∞ for every α
         none = positive & (c1 < b)
         kd_ok = positive & (c1 > b)
-        # -- α = 1 ---------------------------------------------------------
-        p = [A[i] - G[i] for i in range(3)]  # x³, x², x coefficients of R(·; 1)
-        zero = EB(np.zeros(n), 0.0)
-        one_ok = kd_ok & (ah >= 1.0) & (p[0].lo >= 0) & _positive_halfline(p[2], p[1], p[0], zero)
-        # -- α < 1 ---------------------------------------------------------
-        inner = (ah < 1.0) & (ah > 0)
-        alo = np.where(inner, ah * (1.0 - EPS_BRACKET), 0.0)
-        ahi = np.where(inner, ah * (1.0 + EPS_BRACKET), 0.0)
-        P = [A[i] - G[i] * alo for i in range(4)]
-        X = EB(xh, 0.0)
-        t0 = ((P[0] * X + P[1]) * X + P[2]) * X + P[3]
-        t1 = (P[0] * 3 * X + P[1] * 2) * X + P[2]
-        t2 = P[0] * 3 * X + P[1]
-        t3 = P[0]
-        c = t2 - t3 * X
-        lo_ok = (
-            kd_ok
-            & inner
-            & (t3.lo >= 0)
-            & _positive_halfline(t0, t1, t2, t3)
-            & _positive_left(t0, t1, c, xh)
-        )
-        Ph = [A[i] - G[i] * ahi for i in range(4)]
-        hi_ok = (((Ph[0] * X + Ph[1]) * X + Ph[2]) * X + Ph[3]).hi < 0
-    good = lo_ok & hi_ok & ~one_ok
+        one_ok, good, alo, ahi = _certificate(EB, eb[:4], eb[4:], ah, xh, kd_ok)
+        # -- double-double stage for what the float bounds could not close ----------
+        hard = np.flatnonzero(kd_ok & ~one_ok & ~good & np.isfinite(ah) & (ah > 0))
+        if hard.size:
+            dd = _coeffs_dd(*(v[hard] for v in (tau, wc, zd, wq, zq)))
+            A2, G2 = dd[:4], dd[4:]
+            ah2, xh2 = _refine_dd(A2, G2, ah[hard], xh[hard])
+            ah2 = np.where(ah[hard] >= 1.0, 1.0, ah2)
+            one2, good2, alo2, ahi2 = _certificate(DD, A2, G2, ah2, xh2, kd_ok[hard])
+            one_ok[hard], good[hard] = one2, good2
+            alo[hard], ahi[hard], ah[hard], xh[hard] = alo2, ahi2, ah2, xh2
     alpha = np.where(one_ok, 1.0, np.where(good, alo, np.nan))
     upper = np.where(good, ahi, np.nan)
     status = np.select(
@@ -224,7 +279,10 @@ def _certify_float(tau, wc, zd, wq, zq):
         [_CODE["capped"], _CODE["bracketed"], _CODE["none-passive"]],
         _CODE["undecided"],
     )
-    return alpha, upper, xh, ah, one_ok | good | none, status, k
+    stage = np.zeros(n, dtype=np.int8)
+    if hard.size:
+        stage[hard] = 1
+    return alpha, upper, xh, ah, one_ok | good | none, status, k, stage
 
 
 def alpha_max_arrays(jm_bm, omega_c, zeta_d, omega_q, zeta_q, *, exact_fallback: bool = True):
@@ -253,7 +311,8 @@ def alpha_max_arrays(jm_bm, omega_c, zeta_d, omega_q, zeta_q, *, exact_fallback:
         unless bracketed), ``certified`` (bool: the status is proven), ``status``
         (int8: index into :data:`~sea_design.passivity.certify.ALPHA_STATUSES`,
         :data:`NOT_COMPUTED` = −1 where ω_c is NaN), ``exact`` (bool: settled by the
-        exact rational fallback).
+        exact rational fallback), ``stage`` (int8: where the point was settled or
+        given up: 0 float, 1 double-double, 2 exact, −1 not computed).
     """
     arrs = np.broadcast_arrays(
         *(np.asarray(v, dtype=float) for v in (jm_bm, omega_c, zeta_d, omega_q, zeta_q))
@@ -267,12 +326,14 @@ def alpha_max_arrays(jm_bm, omega_c, zeta_d, omega_q, zeta_q, *, exact_fallback:
     certified = np.zeros(n, dtype=bool)
     status = np.full(n, NOT_COMPUTED, dtype=np.int8)
     used_exact = np.zeros(n, dtype=bool)
+    stage = np.full(n, -1, dtype=np.int8)
     idx = np.flatnonzero(np.isfinite(wc) & (wc > 0))
     if idx.size:
-        alpha, upper, xh, alpha_hat, done, code, k = _certify_float(
+        alpha, upper, xh, alpha_hat, done, code, k, stg = _certify_float(
             tau[idx], wc[idx], zd[idx], wq[idx], zq[idx]
         )
         out_alpha[idx], out_upper[idx], status[idx], certified[idx] = alpha, upper, code, done
+        stage[idx] = stg
         br = code == _CODE["bracketed"]
         out_wcrit[idx[br]] = np.ldexp(np.sqrt(xh[br]), k[br])
         todo = idx[~done]
@@ -293,6 +354,7 @@ def alpha_max_arrays(jm_bm, omega_c, zeta_d, omega_q, zeta_q, *, exact_fallback:
                 certified[i] = r.certified
                 status[i] = _CODE[r.status]
                 used_exact[i] = True
+                stage[i] = 2
     return {
         "alpha": out_alpha.reshape(shape),
         "alpha_upper": out_upper.reshape(shape),
@@ -300,4 +362,5 @@ def alpha_max_arrays(jm_bm, omega_c, zeta_d, omega_q, zeta_q, *, exact_fallback:
         "certified": certified.reshape(shape),
         "status": status.reshape(shape),
         "exact": used_exact.reshape(shape),
+        "stage": stage.reshape(shape),
     }
