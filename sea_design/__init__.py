@@ -48,6 +48,7 @@ _EXPORTS: dict[str, str] = {
     "AlphaMaxResult": "passivity.results",
     "PassivityResult": "passivity.results",
     "Certificate": "passivity.results",
+    "ALPHA_STATUSES": "passivity.results",
     "UncertaintyBox": "passivity.robust_box",
     "RobustAlphaMaxResult": "passivity.robust",
     "RobustPassivityResult": "passivity.robust",

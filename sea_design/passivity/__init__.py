@@ -22,7 +22,7 @@ from .rational import (
     normalized_model,
     rational_model,
 )
-from .results import AlphaMaxResult, Certificate, PassivityResult
+from .results import ALPHA_STATUSES, AlphaMaxResult, AlphaStatus, Certificate, PassivityResult
 from .robust import (
     RobustAlphaMaxResult,
     RobustPassivityResult,
@@ -31,9 +31,11 @@ from .robust import (
     robust_check,
 )
 from .robust_box import UncertaintyBox
-from .vectorized import EPS_BRACKET, alpha_max_arrays
+from .vectorized import EPS_BRACKET, NOT_COMPUTED, alpha_max_arrays
 
 __all__ = [
+    "ALPHA_STATUSES",
+    "AlphaStatus",
     "Certificate",
     "AlphaMaxResult",
     "PassivityResult",
@@ -62,4 +64,5 @@ __all__ = [
     "robust_alpha_max",
     "robust_check",
     "robust_alpha_max_normalized",
+    "NOT_COMPUTED",
 ]

@@ -18,10 +18,12 @@ from .._validate import finite, in_range, instance, physical, positive
 from ..errors import InvalidType
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, Gains
-from .results import AlphaMaxResult, Certificate, PassivityResult
+from .results import ALPHA_STATUSES, AlphaMaxResult, AlphaStatus, Certificate, PassivityResult
 from .robust_box import UncertaintySpec
 
 __all__ = [
+    "ALPHA_STATUSES",
+    "AlphaStatus",
     "Certificate",
     "AlphaMaxResult",
     "PassivityResult",
@@ -120,7 +122,7 @@ def alpha_max(
 
         m = rational_model(actuator.jm, actuator.bm, actuator.k, kp, kd, q.omega_q, q.damping)
         r = alpha_max_rational(m)
-        margin = None if r.alpha_upper is None else r.alpha_upper - r.alpha
+        margin = None if r.alpha_upper is None or r.alpha is None else r.alpha_upper - r.alpha
         cert = Certificate(
             r.method,
             (0.0, math.inf),
@@ -129,7 +131,9 @@ def alpha_max(
             margin,
             {"stable": r.stable, "passive_at_zero": r.passive_at_zero, "omega_q": q.omega_q},
         )
-        return AlphaMaxResult(r.alpha, r.alpha_upper, r.omega_critical, r.certified, cert, kp, kd)
+        return AlphaMaxResult(
+            r.alpha, r.alpha_upper, r.omega_critical, r.certified, cert, kp, kd, r.status
+        )
     from .delayed import alpha_max_delay
 
     w_max = default_band(actuator, q, sample_rate_hz, omega_max)
@@ -139,10 +143,12 @@ def alpha_max(
         (0.0, w_max),
         rd.statement,
         "eq. (7) with delays",
-        None if rd.alpha_upper is None else rd.alpha_upper - rd.alpha,
+        None if rd.alpha_upper is None or rd.alpha is None else rd.alpha_upper - rd.alpha,
         dict(rd.details),
     )
-    return AlphaMaxResult(rd.alpha, rd.alpha_upper, rd.omega_critical, rd.certified, cert, kp, kd)
+    return AlphaMaxResult(
+        rd.alpha, rd.alpha_upper, rd.omega_critical, rd.certified, cert, kp, kd, rd.status
+    )
 
 
 @renamed_keywords(q="q_cutoff_hz")

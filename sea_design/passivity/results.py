@@ -7,8 +7,30 @@ Every model (:mod:`.certify` dispatches) returns these types, or subclasses of t
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
-__all__ = ["Certificate", "AlphaMaxResult", "PassivityResult"]
+__all__ = ["ALPHA_STATUSES", "AlphaStatus", "Certificate", "AlphaMaxResult", "PassivityResult"]
+
+#: What an α_max result is (see :class:`AlphaMaxResult`):
+#:
+#: * ``"bracketed"``: alpha ≤ α_max < alpha_upper, alpha proven passive and alpha_upper
+#:   proven not passive;
+#: * ``"capped"``: alpha = 1 proven passive (α_max is capped at 1; no upper bound);
+#: * ``"none-passive"``: proven not passive at α = 0, so no range [0, α] is passive
+#:   (delay-free: K_D < 0 makes Re Z < 0 at high frequency for every α); alpha is None;
+#: * ``"unstable"``: Z_DOB proven unstable (delay-free: for every α, its poles do not
+#:   depend on α; with delays: at α = 0); alpha is None;
+#: * ``"undecided"``: no proof either way (``certified`` is False).
+AlphaStatus = Literal["bracketed", "capped", "none-passive", "unstable", "undecided"]
+ALPHA_STATUSES: tuple[str, ...] = get_args(AlphaStatus)
+
+
+def _derived_status(alpha, alpha_upper, certified) -> str:
+    if alpha is None:
+        return "none-passive" if certified else "undecided"
+    if alpha_upper is not None:
+        return "bracketed"
+    return "capped" if alpha == 1.0 else "undecided"
 
 
 @dataclass(frozen=True)
@@ -55,30 +77,50 @@ class AlphaMaxResult:
 
     Attributes
     ----------
-    alpha : float
+    alpha : float or None
         Certified α_max ∈ [0, 1]: Z_DOB is proven passive at this α (on the
-        certificate's band) and it never exceeds the true α_max.
+        certificate's band) and it never exceeds the true α_max. None when no α
+        is passive (``status`` "none-passive" or "unstable") or nothing is known.
     alpha_upper : float or None
-        A proven upper bound of the true α_max (None when capped at 1).
+        A proven upper bound of the true α_max; set exactly when ``status`` is
+        "bracketed" (None when capped at 1 or when no α is passive).
     omega_critical : float or None
-        Frequency where the bound is attained, rad/s (None when capped at 1).
+        Frequency where the bound is attained, rad/s (None unless bracketed;
+        for "none-passive" with delays a counterexample frequency may be given).
     certified : bool
+        The status (and the numbers it promises) is a proof.
     certificate : Certificate
     kp, kd : float
         The gains analysed.
+    status : AlphaStatus
+        One of :data:`ALPHA_STATUSES` (derived from the other fields when omitted).
     """
 
-    alpha: float
+    alpha: float | None
     alpha_upper: float | None
     omega_critical: float | None
     certified: bool
     certificate: Certificate
     kp: float
     kd: float
+    status: AlphaStatus | None = None
+
+    def __post_init__(self) -> None:
+        if self.status is None:
+            st = _derived_status(self.alpha, self.alpha_upper, self.certified)
+            object.__setattr__(self, "status", st)
+        elif self.status not in ALPHA_STATUSES:
+            raise ValueError(f"status={self.status!r}: must be one of {ALPHA_STATUSES}")
+
+    @property
+    def passive_alpha_exists(self) -> bool:
+        """Some α (at least ``alpha``) is proven passive."""
+        return self.certified and self.status in ("bracketed", "capped")
 
     def to_dict(self) -> dict:
         return {
             "alpha_max": self.alpha,
+            "alpha_status": self.status,
             "alpha_upper": self.alpha_upper,
             "omega_critical": self.omega_critical,
             "certified": self.certified,

@@ -55,14 +55,14 @@ METHOD = (
 MODEL = "eq. (7) delay-free, true plant in a box, DOB model H_n nominal"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RobustAlphaMaxResult(AlphaMaxResult):
     """Certified α_max for every true plant in an uncertainty box.
 
     Attributes (besides :class:`AlphaMaxResult`'s)
     ----------------------------------------------
     nominal_alpha : float
-        Certified α_max of the nominal plant (eq. 28).
+        Certified α_max of the nominal plant (eq. 28); None when no α is passive.
     worst_params : dict or None
         The plant that limits α (``jm``, ``bm``, ``k``); k does not change the sign of
         Re Z, any k of the box is equally worst (the nominal, clipped, is reported).
@@ -77,7 +77,7 @@ class RobustAlphaMaxResult(AlphaMaxResult):
     uncertainty : UncertaintyBox
     """
 
-    nominal_alpha: float
+    nominal_alpha: float | None
     worst_params: dict | None
     sampled_alpha: float
     sampled_overestimate: float
@@ -360,13 +360,13 @@ def robust_alpha_max(
         cert,
         kp,
         kd,
-        nominal,
-        worst,
-        sampled,
-        sampled - alpha,
-        rand,
-        n_plants,
-        box,
+        nominal_alpha=nominal,
+        worst_params=worst,
+        sampled_alpha=sampled,
+        sampled_overestimate=sampled - alpha,
+        random_alpha=rand,
+        sampled_plants=n_plants,
+        uncertainty=box,
     )
 
 

@@ -50,8 +50,12 @@ def resolve_alpha(value: AlphaChoice, actuator: Actuator, design: PDDesign, q: D
         raise InvalidParameter("alpha", value, "must be a number in [0, 1], 'max' or 'auto'")
     from ..passivity.certify import alpha_max
 
-    am = alpha_max(actuator.without_delays(), design, q.cutoff_hz, q.damping).alpha
-    return am if value == "max" else min(0.7, am)
+    r = alpha_max(actuator.without_delays(), design, q.cutoff_hz, q.damping)
+    if r.alpha is None:
+        raise InfeasibleDesign(
+            f"alpha={value!r}: no passive DOB gain ({r.status})", constraint="passivity"
+        )
+    return r.alpha if value == "max" else min(0.7, r.alpha)
 
 
 def _tune(actuator: Actuator, wd: float, zd: float) -> PDDesign:

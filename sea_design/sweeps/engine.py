@@ -27,7 +27,7 @@ from .._validate import PHYSICAL_RANGES, instance, integer, physical
 from ..errors import InvalidParameter, InvalidType
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter
-from ..passivity.vectorized import alpha_max_arrays
+from ..passivity.vectorized import NOT_COMPUTED, alpha_max_arrays
 from ..tuning.vectorized import corrected_omega_c
 from .spec import ROBUST_VARIABLES, VARIABLES, SweepSpec, variables
 
@@ -49,10 +49,17 @@ MAX_CHUNK_SIZE = 10**8
 
 
 def compute_chunk(spec: SweepSpec, i: int) -> dict[str, np.ndarray]:
-    """All output variables for chunk ``i`` (a pure function of the spec)."""
+    """All output variables for chunk ``i`` (a pure function of the spec).
+
+    Every point's outputs depend on that point alone (not on the chunking). σ_n is
+    the float just above b_m/(2 j_m) = 1/(2 τ) (one ulp above the rounded quotient),
+    so the tuning's exact K_D ≥ 0 (ζ_d ω_c ≥ σ_n) implies 2 ζ_d ω_c ≥ 1/τ, the
+    K_D ≥ 0 of the design the kernel analyses exactly.
+    """
     tau, fd, zd = spec.chunk_points(i)
     wd = 2.0 * math.pi * fd
-    wc, kd_ok = corrected_omega_c(wd, zd, 0.5 / tau)
+    sigma = np.nextafter(0.5 / tau, np.inf)
+    wc, kd_ok = corrected_omega_c(wd, zd, sigma)
     wq = 2.0 * math.pi * spec.q_cutoff_hz
     r = alpha_max_arrays(tau, wc, zd, wq, spec.q_damping)
     if spec.uncertainty is not None:
@@ -60,6 +67,7 @@ def compute_chunk(spec: SweepSpec, i: int) -> dict[str, np.ndarray]:
     return {
         "alpha_max": r["alpha"],
         "alpha_upper": r["alpha_upper"],
+        "alpha_status": r["status"],
         "certified": r["certified"],
         "omega_critical": r["omega_critical"],
         "omega_c": wc,
@@ -83,9 +91,17 @@ def _robust_chunk(spec: SweepSpec, tau, wc, zd, wq, kd_ok, nominal) -> dict[str,
         )
         out[:3, i] = a, up, w
         cert[i] = ok
+    # states as in the nominal map (ALPHA_STATUSES codes); a box without a proven
+    # passive alpha = 0 stays "undecided" (its certified flag is False)
+    status = np.where(
+        ~(kd_ok & np.isfinite(wc)),
+        NOT_COMPUTED,
+        np.where(~cert, 4, np.where(np.isfinite(out[1]), 0, np.where(out[0] == 1.0, 1, 4))),
+    ).astype(np.int8)
     return {
         "alpha_max": out[0],
         "alpha_upper": out[1],
+        "alpha_status": status,
         "certified": cert,
         "omega_critical": out[2],
         "omega_c": wc,
