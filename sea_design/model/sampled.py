@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -274,38 +275,55 @@ class SampledLoop:
         return float(np.max(np.abs(np.linalg.eigvals(self.closed_loop_matrix()))))
 
     def _grid(self) -> np.ndarray:
-        return np.geomspace(1e-3, 0.5 * self.rate_hz * (1 - 1e-9), 4001)
+        return np.geomspace(1e-3, 0.5 * self.rate_hz * (1 - 1e-9), 1501)
 
-    def bandwidth_hz(self) -> float:
-        """First −3 dB crossing of |τ_k/τ_d| re its DC value, Hz (dense search + bisection);
-        inf when it stays above −3 dB up to Nyquist."""
+    @cached_property
+    def _on_grid(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """(f, |T(1)|, |T(e^{j2πf/rate})|) on the search grid (computed once)."""
         f = self._grid()
         ref = abs(complex(self.torque_response(0.0)[0]))
-        h = np.abs(self.torque_response(TWO_PI * f))
-        below = np.flatnonzero(h < ref / math.sqrt(2.0))
+        return f, ref, np.abs(self.torque_response(TWO_PI * f))
+
+    def _magnitude(self, f_hz: float) -> float:
+        return abs(complex(self.torque_response(TWO_PI * f_hz)[0]))
+
+    def bandwidth_hz(self) -> float:
+        """First −3 dB crossing of |τ_k/τ_d| re its DC value, Hz (dense log grid of 1501
+        points, then Brent's root on the bracketing interval); inf when it stays above
+        −3 dB up to Nyquist."""
+        from scipy.optimize import brentq
+
+        f, ref, h = self._on_grid
+        level = ref / math.sqrt(2.0)
+        below = np.flatnonzero(h < level)
         if below.size == 0:
             return math.inf
         i = int(below[0])
         lo, hi = (f[i - 1], f[i]) if i > 0 else (0.0, f[0])
+        return float(brentq(lambda x: self._magnitude(x) - level, lo, hi, xtol=1e-13, rtol=1e-14))
 
-        def g(x: float) -> float:
-            return abs(complex(self.torque_response(TWO_PI * x)[0])) - ref / math.sqrt(2.0)
+    def peak_hz(self) -> float:
+        """Frequency of the largest |τ_k/τ_d| on (0, Nyquist), Hz (grid, then Brent's
+        bounded search between the neighbours of the largest sample)."""
+        from scipy.optimize import minimize_scalar
 
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if g(mid) > 0 else (lo, mid)
-        return 0.5 * (lo + hi)
+        f, _, h = self._on_grid
+        i = int(np.argmax(h))
+        if i == 0 or i == f.size - 1:
+            return float(f[i])
+        r = minimize_scalar(
+            lambda x: -self._magnitude(x),
+            bounds=(f[i - 1], f[i + 1]),
+            method="bounded",
+            options={"xatol": 1e-9 * f[i]},
+        )
+        return float(r.x) if -r.fun >= h[i] else float(f[i])
 
     def peak_db(self) -> float:
-        """max over (0, Nyquist) of 20 log10 |τ_k/τ_d| re its DC value, dB (dense grid,
-        refined around the largest sample)."""
-        f = self._grid()
-        ref = abs(complex(self.torque_response(0.0)[0]))
-        h = np.abs(self.torque_response(TWO_PI * f))
-        i = int(np.argmax(h))
-        fine = np.linspace(f[max(i - 1, 0)], f[min(i + 1, f.size - 1)], 401)
-        hf = np.abs(self.torque_response(TWO_PI * fine))
-        return float(20.0 * np.log10(max(h.max(), hf.max()) / ref))
+        """max over (0, Nyquist) of 20 log10 |τ_k/τ_d| re its DC value, dB (see :meth:`peak_hz`)."""
+        _, ref, h = self._on_grid
+        top = max(float(h.max()), self._magnitude(self.peak_hz()))
+        return float(20.0 * np.log10(top / ref))
 
 
 def sampled_loop(design, actuator: Actuator) -> SampledLoop:
