@@ -3,7 +3,16 @@
 from __future__ import annotations
 
 from .errbound import ErrorBounded, U
-from .exact import HalfLineSign, halfline_sign, hurwitz_stable, poly_eval, q, q_str, q_to_float
+from .exact import (
+    HalfLineSign,
+    halfline_sign,
+    hurwitz_stable,
+    poly_eval,
+    q,
+    q_str,
+    q_to_float,
+    schur_stable,
+)
 from .interval import (
     ABS,
     REL,
@@ -37,6 +46,7 @@ __all__ = [
     "HalfLineSign",
     "halfline_sign",
     "hurwitz_stable",
+    "schur_stable",
     "poly_eval",
     "REL",
     "ABS",

@@ -22,6 +22,7 @@ __all__ = [
     "HalfLineSign",
     "halfline_sign",
     "hurwitz_stable",
+    "schur_stable",
     "poly_eval",
 ]
 
@@ -150,3 +151,33 @@ def hurwitz_stable(coeffs_high_first: Sequence[flint.fmpq]) -> bool:
         new.append(flint.fmpq(0))
         rows.append(new)
     return all(row[0] > 0 for row in rows[: n + 1])
+
+
+def schur_stable(coeffs_high_first: Sequence[flint.fmpq | float | int]) -> bool:
+    """Exact Schur–Cohn–Jury test: all roots of p(z) = Σ c_i z^{n−i} strictly inside |z| < 1.
+
+    The recursion p_{m−1}(z) = (a_0 p_m(z) − a_m p_m^*(z))/z, p^* the
+    reversed polynomial (real coefficients): p is Schur stable iff every
+    reflection coefficient a_m/a_0 has modulus < 1. Run on integers (the
+    rationals over their common denominator), each step divided by its
+    content, so there is no rounding and the sizes stay small. A zero leading
+    coefficient is dropped; the zero polynomial is not stable.
+    """
+    c = [q(v) for v in coeffs_high_first]
+    while c and c[0] == 0:
+        c.pop(0)
+    if not c:
+        return False
+    a = [flint.fmpz(int(v)) for v in reversed(flint.fmpq_poly(list(reversed(c))).numer().coeffs())]
+    a += [flint.fmpz(0)] * (len(c) - len(a))  # numer() drops trailing zero terms: none here
+    while len(a) > 1:
+        a0, an = a[0], a[-1]
+        if not abs(an) < abs(a0):
+            return False
+        m = len(a) - 1
+        a = [a0 * a[i] - an * a[m - i] for i in range(m)]
+        g = a[0]
+        for v in a[1:]:
+            g = g.gcd(v)
+        a = [v // g for v in a]
+    return True
