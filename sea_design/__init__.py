@@ -37,6 +37,11 @@ _EXPORTS: dict[str, str] = {
     # tuning
     "PDDesign": "tuning.pd",
     "tune_pd": "tuning.pd",
+    "tune_implemented": "tuning.implemented",
+    "implemented_map": "sweeps.implemented",
+    "compare_methods": "tuning.implemented",
+    "LoopStability": "tuning.stability",
+    "certify_loop_stability": "tuning.stability",
     "measured_bandwidth": "tuning.pd",
     "lowest_bandwidth": "tuning.pd",
     "tune_pd_arrays": "tuning.vectorized",

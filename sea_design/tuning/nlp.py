@@ -5,6 +5,12 @@ of eq. (13), or eq. (9) for the naive method) and the damping condition
 eq. (11); inequalities K_P ≥ 0, K_D ≥ 0 as bounds. :func:`gain_problem`
 returns the problem so that later constraints (gain limits, filters) can be
 added to the same NLP.
+
+``method="implemented"`` poses the problem on the loop that runs (ZOH plant
+with the delays, the exported controller); its NLP is built by
+:mod:`sea_design.tuning.implemented` on this same class, with the numbers of
+a demand as CasADi *parameters* so that one solver serves every demand of the
+same structure (:meth:`GainProblem.solve_x`).
 """
 
 from __future__ import annotations
@@ -21,10 +27,13 @@ __all__ = ["GainProblem", "gain_problem", "solve_gains_nlp"]
 
 @dataclass
 class GainProblem:
-    """A CasADi NLP over x = (K_P, K_D / K_D_scale) with its bounds.
+    """A CasADi NLP over x = (K_P, K_D / K_D_scale, ...) with its bounds.
 
     Add rows to ``g``/``lbg``/``ubg`` (CasADi expressions of ``x``) before
-    calling :meth:`solve` to impose further constraints.
+    calling :meth:`solve` to impose further constraints. ``p`` (optional) is a
+    CasADi parameter vector: its values, the bounds and the start are passed
+    per solve (:meth:`solve_x`), and the IPOPT solver is built once and reused
+    (it is the expensive part of a small NLP).
     """
 
     x: object
@@ -36,34 +45,85 @@ class GainProblem:
     objective: object = 0.0
     kd_scale: float = 1.0
     x0: list = field(default_factory=list)
+    p: object = None
+    p_value: list = field(default_factory=list)
+    options: dict = field(default_factory=dict)
+    _solvers: dict = field(default_factory=dict, repr=False, compare=False)
 
-    def solve(self, *, tol: float = 1e-14) -> tuple[float, float, dict]:
+    def solver(self, tol: float = 1e-14):
+        """The IPOPT solver of this NLP (built on first use, then cached per tolerance)."""
         import casadi as ca
 
-        nlp = {"x": self.x, "f": self.objective, "g": ca.vertcat(*self.g)}
-        opts = {
-            "ipopt.print_level": 0,
-            "print_time": False,
-            "ipopt.sb": "yes",
-            "ipopt.tol": tol,
-            "ipopt.constr_viol_tol": tol,
-            "ipopt.max_iter": 200,
+        if tol not in self._solvers:
+            nlp = {"x": self.x, "f": self.objective, "g": ca.vertcat(*self.g)}
+            if self.p is not None:
+                nlp["p"] = self.p
+            opts = {
+                "ipopt.print_level": 0,
+                "print_time": False,
+                "ipopt.sb": "yes",
+                "ipopt.tol": tol,
+                "ipopt.constr_viol_tol": tol,
+                "ipopt.max_iter": 200,
+                **self.options,
+            }
+            self._solvers[tol] = ca.nlpsol("sea_gains", "ipopt", nlp, opts)
+        return self._solvers[tol]
+
+    def solve_x(
+        self,
+        *,
+        x0: list | None = None,
+        p_value: list | None = None,
+        lbx: list | None = None,
+        ubx: list | None = None,
+        lbg: list | None = None,
+        ubg: list | None = None,
+        tol: float = 1e-14,
+    ) -> tuple[list[float], dict]:
+        """Solve with the given start, parameters and bounds (default: the stored ones).
+
+        Returns the whole solution vector x (scaled as posed) and IPOPT's stats.
+        """
+        solver = self.solver(tol)
+        args = {
+            "x0": self.x0 if x0 is None else x0,
+            "lbx": self.lbx if lbx is None else lbx,
+            "ubx": self.ubx if ubx is None else ubx,
+            "lbg": self.lbg if lbg is None else lbg,
+            "ubg": self.ubg if ubg is None else ubg,
         }
-        solver = ca.nlpsol("sea_gains", "ipopt", nlp, opts)
-        sol = solver(x0=self.x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
-        stats = solver.stats()
-        x = [float(v) for v in sol["x"].full().ravel()]
+        if self.p is not None:
+            args["p"] = self.p_value if p_value is None else p_value
+        sol = solver(**args)
+        return [float(v) for v in sol["x"].full().ravel()], dict(solver.stats())
+
+    def solve(self, *, tol: float = 1e-14) -> tuple[float, float, dict]:
+        x, stats = self.solve_x(tol=tol)
         return x[0], x[1] * self.kd_scale, stats
 
 
-def gain_problem(act: Actuator, omega_d: float, zeta_d: float, method: str) -> GainProblem:
+def gain_problem(
+    act: Actuator, omega_d: float, zeta_d: float, method: str, **implemented: object
+) -> GainProblem:
     """Build the gain NLP for demand (ω_d rad/s, ζ_d).
 
     Both equalities are written dimensionless so that IPOPT's tolerances mean
     relative accuracy: the bandwidth residual r(ω_c) is already dimensionless,
     the damping condition is divided by 2 ζ_d ω_d j_m.
+
+    ``method="implemented"``: the NLP on the implemented loop, see
+    :func:`sea_design.tuning.implemented.implemented_gain_problem` (which takes
+    the keywords ``implemented``: ``rate_hz``, ``alpha``, ``q``,
+    ``d_filter_hz``, ``peak_db``, ...); the returned problem carries its
+    parameter values and a start.
     """
     import casadi as ca
+
+    if method == "implemented":
+        from .implemented import implemented_gain_problem
+
+        return implemented_gain_problem(act, omega_d, zeta_d, **implemented)  # type: ignore[arg-type]
 
     kd_scale = act.jm * omega_d / act.k  # K_D = O(j_m ω_d / k)
     x = ca.SX.sym("x", 2)

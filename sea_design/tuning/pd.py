@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from scipy.optimize import brentq
@@ -16,7 +16,7 @@ from scipy.optimize import brentq
 from .._generated import formulas as gen
 from .._units import TWO_PI
 from .._validate import positive
-from ..errors import InfeasibleDesign
+from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
 
 __all__ = [
@@ -30,7 +30,7 @@ __all__ = [
     "TWO_PI",
 ]
 
-Method = Literal["corrected", "naive"]
+Method = Literal["corrected", "naive", "implemented"]
 Solver = Literal["root", "casadi"]
 
 
@@ -47,16 +47,31 @@ class PDDesign:
     bandwidth_hz : float
         The demanded bandwidth ω_d/2π, Hz.
     bandwidth_hz_achieved : float
-        The −3 dB crossing of |H_c(jω)| (eq. 4, T = 0) located numerically on
-        H_c itself, Hz — an independent check of the tuning.
+        Measured, independently of the tuning equations, on the model tuned
+        for: ``corrected``/``naive``: the −3 dB crossing of |H_c(jω)| (eq. 4,
+        T = 0) located on H_c itself; ``implemented``: the first −3 dB
+        crossing of |τ_k/τ_d(e^{jωT})| of the discretized design on the ZOH
+        plant with the delays (:class:`~sea_design.model.sampled.SampledLoop`), Hz.
     damping : float
         Demanded damping ratio ζ_d.
     delta_zeta : float
-        Damping generalization factor of eq. (14).
+        Damping generalization factor of eq. (14) (nan for ``implemented``).
     method, solver : str
         How the gains were found.
     actuator : Actuator
         The actuator tuned for.
+    d_filter_tau : float
+        D-filter time constant, s (0: none recorded; ``implemented``: the one
+        tuned for, which :func:`~sea_design.discrete.discretize` then uses).
+
+    The remaining fields are set by ``method="implemented"`` only (None otherwise):
+    ``rate_hz`` (Hz), ``ti``/``to`` (delays tuned for, s), ``d_filter_hz``
+    (Hz), ``alpha`` (the DOB gain tuned for), ``alpha_source``, ``alpha_max``
+    (certified delay-free α_max of the gains), ``q_cutoff_hz``/``q_damping``,
+    ``peak_db`` (target, dB), ``peak_db_achieved`` (measured like the
+    bandwidth, dB), ``peak_hz``, ``stability``
+    (:class:`~sea_design.tuning.stability.LoopStability`), ``iterations``
+    (IPOPT) and ``alpha_iterations`` (fixed point).
     """
 
     kp: float
@@ -70,6 +85,21 @@ class PDDesign:
     solver: str
     actuator: Actuator
     d_filter_tau: float = 0.0
+    rate_hz: float | None = None
+    ti: float | None = None
+    to: float | None = None
+    d_filter_hz: float | None = None
+    alpha: float | None = None
+    alpha_source: str | None = None
+    alpha_max: float | None = None
+    q_cutoff_hz: float | None = None
+    q_damping: float | None = None
+    peak_db: float | None = None
+    peak_db_achieved: float | None = None
+    peak_hz: float | None = None
+    stability: Any = None
+    iterations: int = 0
+    alpha_iterations: int = 0
 
     @property
     def omega_d(self) -> float:
@@ -77,7 +107,7 @@ class PDDesign:
         return TWO_PI * self.bandwidth_hz
 
     def to_dict(self) -> dict[str, object]:
-        return {
+        d: dict[str, object] = {
             "kp": self.kp,
             "kd": self.kd,
             "omega_c": self.omega_c,
@@ -88,6 +118,27 @@ class PDDesign:
             "method": self.method,
             "solver": self.solver,
         }
+        if self.method == "implemented":
+            d.update(
+                bandwidth_model="implemented loop (SampledLoop: ZOH plant, delays, exported "
+                "controller)",
+                rate_hz=self.rate_hz,
+                ti=self.ti,
+                to=self.to,
+                d_filter_hz=self.d_filter_hz,
+                alpha=self.alpha,
+                alpha_source=self.alpha_source,
+                alpha_max=self.alpha_max,
+                q_cutoff_hz=self.q_cutoff_hz,
+                q_damping=self.q_damping,
+                peak_db=self.peak_db,
+                peak_db_achieved=self.peak_db_achieved,
+                peak_hz=self.peak_hz,
+                stability=None if self.stability is None else self.stability.to_dict(),
+                iterations=self.iterations,
+                alpha_iterations=self.alpha_iterations,
+            )
+        return d
 
 
 def gains_from_omega_c(act: Actuator, omega_c: float | np.ndarray, zeta_d: float | np.ndarray):
@@ -211,6 +262,7 @@ def tune_pd(
     solver: Solver = "root",
     *,
     d_filter_tau: float = 0.0,
+    **implemented: Any,
 ) -> PDDesign:
     """Tune K_P, K_D for a demanded bandwidth and damping ratio.
 
@@ -218,17 +270,25 @@ def tune_pd(
     ----------
     actuator : Actuator
     bandwidth_hz : float
-        Demanded −3 dB bandwidth ω_d/2π of H_c (T = 0), Hz.
+        Demanded −3 dB bandwidth ω_d/2π of H_c (T = 0), Hz; for
+        ``"implemented"`` of the loop that runs.
     damping : float
         Demanded damping ratio ζ_d (> 0).
-    method : {"corrected", "naive"}
-        ``"corrected"``: eqs. (10), (11), (13), (14); ``"naive"``: eqs. (9)–(11).
+    method : {"corrected", "naive", "implemented"}
+        ``"corrected"``: eqs. (10), (11), (13), (14); ``"naive"``: eqs. (9)–(11);
+        ``"implemented"``: the gain problem on the implemented loop (ZOH plant
+        at ``rate_hz`` with the actuator's delays, the exported controller),
+        solved by IPOPT: see :func:`sea_design.tuning.implemented.tune_implemented`,
+        which takes the keywords ``implemented`` (``rate_hz`` required,
+        ``alpha``, ``q``, ``d_filter_hz``, ``peak_db``, ``kp_max``, ``kd_max``).
     solver : {"root", "casadi"}
         ``"root"``: bracketed 1-D root in ω_c; ``"casadi"``: the gain problem
         as a constrained NLP solved by IPOPT (see :mod:`sea_design.tuning.nlp`).
+        ``"implemented"`` always uses IPOPT.
     d_filter_tau : float
         Time constant of a first-order D filter recorded with the gains, s
-        (it is not part of the tuning model, eq. (4) has none).
+        (it is not part of the tuning model, eq. (4) has none; ``implemented``
+        records the filter it tuned for instead).
 
     Returns
     -------
@@ -238,12 +298,23 @@ def tune_pd(
     ------
     InfeasibleDesign
         When the demand needs K_P ≤ 0 or K_D < 0; the message gives the
-        lowest reachable bandwidth at that damping.
+        lowest reachable bandwidth at that damping. ``implemented``: see
+        :func:`~sea_design.tuning.implemented.tune_implemented`.
     """
+    if method == "implemented":
+        if "rate_hz" not in implemented:
+            raise InvalidParameter("rate_hz", None, "method='implemented' needs the control rate")
+        from .implemented import tune_implemented
+
+        return tune_implemented(actuator, bandwidth_hz, damping, **implemented)  # type: ignore[no-any-return]
+    if implemented:
+        raise InvalidParameter(
+            "keywords", sorted(implemented), "only method='implemented' takes them"
+        )
     bandwidth_hz = positive("bandwidth_hz", bandwidth_hz)
     damping = positive("damping", damping)
     if method not in ("corrected", "naive"):
-        raise ValueError(f"method={method!r}: must be 'corrected' or 'naive'")
+        raise ValueError(f"method={method!r}: must be 'corrected', 'naive' or 'implemented'")
     if solver not in ("root", "casadi"):
         raise ValueError(f"solver={solver!r}: must be 'root' or 'casadi'")
     omega_d = TWO_PI * bandwidth_hz

@@ -1,0 +1,344 @@
+"""Tune K_P, K_D on the loop that runs: ZOH plant with the delays, the exported controller.
+
+The paper tunes on the delay-free continuous model (eqs. 9–14). On Table I at
+1 kHz with T_i = 1 ms, T_o = 2 ms those gains miss the demand by a factor of
+two (30 Hz asked, 58.6 Hz delivered with a +3.9 dB peak). Here the demand is
+posed on the implemented loop of :mod:`sea_design.tuning.loop_model` and
+solved with CasADi/IPOPT (:class:`~sea_design.tuning.nlp.GainProblem`):
+
+unknowns
+    K_P, K_D, the peak frequency ω_p (and the D-filter cutoff when free);
+equalities
+    |T(e^{jω_d T})|² = ½ (the −3 dB crossing, T(1) = 1 exactly with C_ff = 1);
+    20 log10 |T(e^{jω_p T})| = P and ∂|T|/∂ω = 0 at ω_p (the resonant peak);
+inequalities
+    20 log10 |T| ≤ P at guard frequencies (other local maxima, found on a
+    dense grid and added until the dense maximum is P: the peak is the global
+    one); f_bw(H_n) ≤ rate/10 (the rate rule of ``discretize``);
+    0 ≤ K_P ≤ kp_max, 0 ≤ K_D ≤ kd_max as bounds.
+
+P is the peak of the paper's delay-free corrected design at the same
+(ω_d, ζ_d) (:func:`target_peak_db`: what "damping" means to the user) unless
+``peak_db`` is given. The start is a coarse scan of the bandwidth contour in
+the (K_P, K_D) plane (NumPy, the same formula); it also says when the demand
+is infeasible, and the nearest feasible demand is then the solution of a
+second NLP on the same model (the lowest reachable peak at ω_d).
+
+The DOB gain: a number, or ``"max"`` — the fixed point α = α_max(gains(α))
+with α_max the certified delay-free value of eq. (28) (what ``design_export``
+certifies), iterated as α_{i+1} = α_max(g(α_i)) − tol/2 until
+0 ≤ α_max(g(α)) − α ≤ tol, so the gains are tuned for an α that their own
+certificate covers.
+
+Every result is re-measured independently of the NLP: the gains are
+discretized (:func:`~sea_design.discrete.discretize`, as exported) and the
+loop's frequency response is read off the realization of the controller's
+step (:class:`~sea_design.model.sampled.SampledLoop`); closed-loop stability is
+decided exactly (:mod:`sea_design.tuning.stability`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+from .._units import TWO_PI
+from .._validate import in_range
+from ..errors import InfeasibleDesign, InvalidParameter
+from ..model.actuator import Actuator
+from ..model.gains import DobFilter, PDGains
+from .implemented_nlp import ALPHA_TOL, Demand, DFilter, Solution, make_demand, solve_demand
+
+__all__ = [
+    "tune_implemented",
+    "paper_on_implemented_loop",
+    "compare_methods",
+]
+
+
+def _alpha_max(dm: Demand, kp: float, kd: float) -> float:
+    from ..passivity.certify import alpha_max
+
+    return float(
+        alpha_max(dm.actuator.without_delays(), PDGains(kp, kd), dm.q.cutoff_hz, dm.q.damping).alpha
+    )
+
+
+def _alpha_fixed_point(dm: Demand, kp0: float, kd0: float) -> tuple[Solution, float, float, int]:
+    """α with 0 ≤ α_max(g(α)) − α ≤ ALPHA_TOL: secant steps on r(α) = α_max(g(α)) − α − tol/2.
+
+    When the demand is infeasible at some α the nearest feasible design (the
+    lowest reachable peak) stands in for g(α), so that the refusal is reported
+    at the self-consistent α.
+    """
+    a = _alpha_max(dm, kp0, kd0)
+    hist: list[tuple[float, float]] = []
+    for it in range(1, 41):
+        refusal: InfeasibleDesign | None = None
+        try:
+            sol = solve_demand(dm, a, kp0, kd0)
+            kp, kd = sol.kp, sol.kd
+        except InfeasibleDesign as exc:
+            if "kp" not in exc.details:
+                raise
+            refusal, kp, kd = exc, exc.details["kp"], exc.details["kd"]
+        a_max = _alpha_max(dm, kp, kd)
+        r = a_max - a
+        if 0.0 <= r <= ALPHA_TOL:
+            if refusal is not None:
+                raise refusal
+            return sol, a, a_max, it
+        hist.append((a, r - 0.5 * ALPHA_TOL))
+        nxt = a_max - 0.5 * ALPHA_TOL  # plain fixed-point step
+        if len(hist) >= 2:
+            (a1, r1), (a2, r2) = hist[-2], hist[-1]
+            if r2 != r1:
+                sec = a2 - r2 * (a2 - a1) / (r2 - r1)
+                if 0.0 <= sec < 1.0 and abs(sec - a2) <= 2.0 * abs(nxt - a2) + ALPHA_TOL:
+                    nxt = sec
+        a = min(max(nxt, 0.0), 1.0 - 1e-9)
+    raise InfeasibleDesign(
+        f"the DOB gain fixed point alpha = alpha_max(gains(alpha)) did not settle "
+        f"(last alpha {a:.6g}, alpha_max {a_max:.6g}); give alpha explicitly",
+        constraint="alpha",
+        alpha=a,
+    )
+
+
+def tune_implemented(
+    actuator: Actuator,
+    bandwidth_hz: float,
+    damping: float,
+    *,
+    rate_hz: float,
+    alpha: float | Literal["max"] = "max",
+    q: DobFilter | None = None,
+    d_filter_hz: DFilter = None,
+    peak_db: float | None = None,
+    kp_max: float | None = None,
+    kd_max: float | None = None,
+):
+    """Tune K_P, K_D on the implemented loop (see the module docstring).
+
+    Parameters
+    ----------
+    actuator : Actuator
+        The plant, with the delays T_i, T_o it really has (s).
+    bandwidth_hz : float
+        Demanded first −3 dB crossing of |τ_k/τ_d(e^{jωT})|, Hz.
+    damping : float
+        ζ_d; defines the target peak (:func:`target_peak_db`) unless ``peak_db``.
+    rate_hz : float
+        Controller rate, Hz (≥ 10 × the demand).
+    alpha : float or "max"
+        DOB gain the gains are tuned for; ``"max"``: the certified fixed point.
+    q : DobFilter, optional
+        DOB filter (default 10 Hz Butterworth).
+    d_filter_hz : float, "free" or None
+        D-filter cutoff, Hz; None: the default rule of ``discretize`` (at the
+        gains found); ``"free"``: an unknown, chosen to minimize the
+        controller's high-frequency gain K_P + K_D/τ_f.
+    peak_db : float, optional
+        Resonant peak to reach, dB re DC (≥ 0).
+    kp_max, kd_max : float, optional
+        Gain limits (–, s).
+
+    Returns
+    -------
+    PDDesign
+        ``method="implemented"``; ``bandwidth_hz_achieved``/``peak_db_achieved``
+        measured on :class:`~sea_design.model.sampled.SampledLoop` of the
+        discretized design.
+
+    Raises
+    ------
+    InfeasibleDesign
+        ``constraint`` "peak" (with the lowest/highest reachable peak),
+        "bandwidth", "stability", "alpha" (no fixed point) or "nlp".
+    """
+    from .pd import tune_pd
+
+    dm = make_demand(
+        actuator, bandwidth_hz, damping, rate_hz, q, d_filter_hz, peak_db, kp_max, kd_max
+    )
+    paper = tune_pd(actuator.without_delays(), bandwidth_hz, damping)
+    sol: Solution
+    if alpha == "max":
+        source = "alpha_max fixed point (certified delay-free, eq. 28)"
+        sol, a, a_max, it = _alpha_fixed_point(dm, paper.kp, paper.kd)
+    else:
+        a = in_range("alpha", alpha, 0.0, 1.0)
+        if a >= 1.0:
+            raise InvalidParameter("alpha", alpha, "must be < 1 (the loop has no DC gain at 1)")
+        source, it, a_max = "user", 0, math.nan
+        sol = solve_demand(dm, a, paper.kp, paper.kd)
+    return _finish(dm, sol, a, source, a_max, it)
+
+
+def _finish(dm: Demand, sol: Solution, alpha: float, source: str, a_max: float, it: int):
+    """Discretize as exported, re-measure on SampledLoop, prove stability: the PDDesign."""
+    from ..discrete.design import discretize
+    from ..model.sampled import sampled_loop
+    from .pd import PDDesign
+    from .stability import certify_loop_stability
+
+    act = dm.actuator
+    tau_f = 1.0 / (TWO_PI * sol.d_filter_hz)
+    design = discretize(act, PDGains(sol.kp, sol.kd, tau_f), alpha, dm.q, dm.rate_hz)
+    loop = sampled_loop(design, act)
+    stab = certify_loop_stability(design, act, loop)
+    if not stab.stable:
+        raise InfeasibleDesign(
+            f"{dm.where()}, the gains meeting {dm.bandwidth_hz:g} Hz with a {dm.peak_db:+.3f} dB "
+            f"peak do not stabilize the loop (spectral radius {stab.spectral_radius:.6f})",
+            constraint="stability",
+            spectral_radius=stab.spectral_radius,
+        )
+    return PDDesign(
+        kp=sol.kp,
+        kd=sol.kd,
+        omega_c=math.sqrt(act.k * (1.0 + sol.kp) / act.jm),
+        bandwidth_hz=dm.bandwidth_hz,
+        bandwidth_hz_achieved=float(loop.bandwidth_hz()),
+        damping=dm.damping,
+        delta_zeta=math.nan,
+        method="implemented",
+        solver="casadi",
+        actuator=act,
+        d_filter_tau=tau_f,
+        rate_hz=dm.rate_hz,
+        ti=act.ti,
+        to=act.to,
+        d_filter_hz=design.d_filter_hz,
+        alpha=alpha,
+        alpha_source=source,
+        alpha_max=a_max if math.isfinite(a_max) else None,
+        q_cutoff_hz=dm.q.cutoff_hz,
+        q_damping=dm.q.damping,
+        peak_db=dm.peak_db,
+        peak_db_achieved=float(loop.peak_db()),
+        peak_hz=sol.peak_hz,
+        stability=stab,
+        iterations=sol.iterations,
+        alpha_iterations=it,
+    )
+
+
+def paper_on_implemented_loop(
+    actuator: Actuator,
+    gains: Any,
+    alpha: float,
+    q: DobFilter,
+    rate_hz: float,
+    d_filter_hz: float | None = None,
+) -> dict[str, Any]:
+    """Any gains on the implemented loop: bandwidth (Hz), peak (dB), stability (proven).
+
+    The gains are discretized as exported (:func:`~sea_design.discrete.discretize`)
+    and measured on :class:`~sea_design.model.sampled.SampledLoop` with the
+    actuator's delays; stability by :func:`~sea_design.tuning.stability.certify_loop_stability`.
+    """
+    from ..discrete.design import discretize
+    from ..model.sampled import sampled_loop
+    from .stability import certify_loop_stability
+
+    design = discretize(actuator, gains, alpha, q, rate_hz, d_filter_hz)
+    loop = sampled_loop(design, actuator)
+    stab = certify_loop_stability(design, actuator, loop)
+    return {
+        "kp": float(gains.kp),
+        "kd": float(gains.kd),
+        "alpha": float(alpha),
+        "d_filter_hz": design.d_filter_hz,
+        "bandwidth_hz": float(loop.bandwidth_hz()),
+        "peak_db": float(loop.peak_db()),
+        "stable": stab.stable,
+        "spectral_radius": stab.spectral_radius,
+    }
+
+
+def compare_methods(
+    actuator: Actuator,
+    bandwidth_hz: float,
+    damping: float,
+    q: DobFilter,
+    *,
+    rate_hz: float,
+    alpha: float | None = None,
+    d_filter_hz: DFilter = None,
+    peak_db: float | None = None,
+    known: dict[str, Any] | None = None,
+) -> dict[str, dict[str, Any]]:
+    """The paper's corrected gains and the implemented ones, side by side on the implemented loop.
+
+    Parameters
+    ----------
+    actuator, bandwidth_hz, damping, q, rate_hz, d_filter_hz, peak_db
+        As :func:`tune_implemented` (Hz, –, dB).
+    alpha : float, optional
+        DOB gain of both; default: each method's own (the certified α_max of
+        the corrected gains; the fixed point of the implemented ones).
+    known : dict, optional
+        ``{"corrected": PDDesign}`` / ``{"implemented": PDDesign}`` already tuned.
+
+    Returns
+    -------
+    dict
+        ``{"corrected": {...}, "implemented": {...}}``, each with the gains,
+        α, the measured bandwidth/peak and the stability verdict, or
+        ``feasible: False`` with the refusal.
+    """
+    from ..passivity.certify import alpha_max
+    from .loop_model import delay_free_peak_db
+    from .pd import tune_pd
+
+    known = known or {}
+    out: dict[str, dict[str, Any]] = {}
+    try:
+        paper = known.get("corrected") or tune_pd(actuator, bandwidth_hz, damping)
+        a_p = (
+            alpha
+            if alpha is not None
+            else alpha_max(actuator.without_delays(), PDGains(paper.kp, paper.kd), q.cutoff_hz,
+                           q.damping).alpha
+        )  # fmt: skip
+        fd = d_filter_hz if isinstance(d_filter_hz, float) else None
+        out["corrected"] = {
+            "feasible": True,
+            **paper_on_implemented_loop(actuator, PDGains(paper.kp, paper.kd), a_p, q, rate_hz, fd),
+            "delay_free_peak_db": delay_free_peak_db(actuator, paper.kp, paper.kd),
+        }
+    except InfeasibleDesign as exc:
+        out["corrected"] = {"feasible": False, "reason": str(exc), "constraint": exc.constraint}
+    try:
+        d = known.get("implemented") or tune_pd(
+            actuator,
+            bandwidth_hz,
+            damping,
+            method="implemented",
+            rate_hz=rate_hz,
+            alpha="max" if alpha is None else alpha,
+            q=q,
+            d_filter_hz=d_filter_hz,
+            peak_db=peak_db,
+        )
+        out["implemented"] = {
+            "feasible": True,
+            "kp": d.kp,
+            "kd": d.kd,
+            "alpha": d.alpha,
+            "d_filter_hz": d.d_filter_hz,
+            "bandwidth_hz": d.bandwidth_hz_achieved,
+            "peak_db": d.peak_db_achieved,
+            "target_peak_db": d.peak_db,
+            "stable": d.stability.stable,
+            "spectral_radius": d.stability.spectral_radius,
+        }
+    except InfeasibleDesign as exc:
+        out["implemented"] = {
+            "feasible": False,
+            "reason": str(exc),
+            "constraint": exc.constraint,
+            **exc.details,
+        }
+    return out
