@@ -89,9 +89,10 @@ def build_design(
     rate_hz: float = 1000.0,
     alpha: float | None = None,
     d_filter_hz: float | None = None,
-    method: str = "corrected",
+    method: str = "implemented",
     solver: str = "root",
     allow_nonpassive: bool = False,
+    peak_db: float | None = None,
     step_amplitude: float = 70.0,
     step_filter_hz: float = 20.0,
     periods: float = 10.0,
@@ -107,8 +108,10 @@ def build_design(
     q : DobFilter or float, optional
         The DOB filter, or its cutoff in Hz with damping ``zq`` (default 10 Hz
         Butterworth; 0.1 name ``wq_hz``).
-    rate_hz, alpha, d_filter_hz, method, solver, allow_nonpassive
-        As :func:`sea_design.export.design_export`.
+    rate_hz, alpha, d_filter_hz, method, solver, allow_nonpassive, peak_db
+        As :func:`sea_design.export.design_export` (default ``method="implemented"``:
+        the gains tuned on the loop that runs; the paper's corrected gains are
+        reported next to them in ``summary["methods"]``).
     step_amplitude, step_filter_hz : float
         The locked-output step, N·m, and its low-pass corner, Hz.
     periods : float
@@ -149,11 +152,15 @@ def build_design(
         method=method,
         solver=solver,
         allow_nonpassive=allow_nonpassive,
+        peak_db=peak_db,
     )
     pd, am, verdict, ddesign = bundle.pd, bundle.alpha_max, bundle.verdict, bundle.design
     chosen = ddesign.alpha
     c_files = render_export(bundle)
-    say(1, n, f"tuned PD for {bandwidth_hz:g} Hz, zd={damping:g}")
+    methods = _methods(
+        actuator, bandwidth_hz, damping, q_f, rate_hz, alpha, d_filter_hz, peak_db, pd
+    )
+    say(1, n, f"tuned PD for {bandwidth_hz:g} Hz, zd={damping:g} ({method})")
     say(2, n, "certified alpha_max (delay-free, exact)")
     delayed: dict[str, Any] = {"status": "actuator has no delays"}
     if actuator.has_delays:
@@ -223,7 +230,10 @@ def build_design(
     sampled: dict[str, Any] = dict(sample_rate_hz=rate_hz, d_filter_hz=ddesign.d_filter_hz)
     models = {
         "torque": model_response(actuator, pd, chosen, q_f, fine_t, **sampled),
-        "torque_free": model_response(actuator.without_delays(), pd, chosen, q_f, fine_t),
+        # the paper's model: delay-free, ideal PD (no D filter)
+        "torque_free": model_response(
+            actuator.without_delays(), PDGains(pd.kp, pd.kd), chosen, q_f, fine_t
+        ),
         "impedance": model_response(actuator, pd, chosen, q_f, fine_z, "impedance", **sampled),
         "impedance_ref": model_response(actuator, pd, 0.0, q_f, fine_z, "impedance", **sampled),
     }
@@ -240,11 +250,13 @@ def build_design(
             "alpha": alpha,
             "d_filter_hz": d_filter_hz,
             "method": method,
+            "peak_db": peak_db,
         },
         "gains": pd.to_dict(),
+        "methods": methods,
         "alpha": {
             "value": chosen,
-            "source": "alpha_max (delay-free)" if alpha is None else "user",
+            "source": bundle.provenance["alpha"]["source"],
             "passive_delay_free": verdict.passive,
         },
         "alpha_max_delay_free": am.to_dict(),
@@ -281,6 +293,24 @@ def build_design(
     }
     say(6, n, "assembled the results")
     return DesignRun(summary, step, torque, imped, ref, models, c_files, actuator, q_f, ())
+
+
+def _methods(actuator, bandwidth_hz, damping, q, rate_hz, alpha, d_filter_hz, peak_db, pd):
+    """The paper's (corrected) and the implemented gains side by side on the implemented loop."""
+    from .tuning.implemented import compare_methods
+
+    known = {pd.method: pd} if pd.method in ("corrected", "implemented") else {}
+    return compare_methods(
+        actuator,
+        bandwidth_hz,
+        damping,
+        q,
+        rate_hz=rate_hz,
+        alpha=alpha,
+        d_filter_hz=d_filter_hz,
+        peak_db=peak_db,
+        known=known,
+    )
 
 
 def check_design_dir(out: Path, force: bool) -> None:

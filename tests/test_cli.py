@@ -65,7 +65,8 @@ def test_bad_input_exits_2_one_line_no_traceback(args):
 
 
 def test_alpha_max_json_contract():
-    p = run("alpha-max", "--wd", "30", "--zd", "1", "--wq", "10", "--json")
+    # --no-delays: the delay-free model (the actuator default has Table I's delays)
+    p = run("alpha-max", "--wd", "30", "--zd", "1", "--wq", "10", "--no-delays", "--json")
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     for key in ("alpha_max", "certified", "omega_critical", "kp", "kd"):
@@ -77,12 +78,13 @@ def test_alpha_max_json_contract():
 
 
 def test_check_json_contract_and_verdicts(capsys):
-    rc = main(["check", "--wd", "30", "--zd", "1", "--wq", "10", "--alpha", "0.6", "--json"])
+    nd = ["--no-delays"]
+    rc = main(["check", "--wd", "30", "--zd", "1", "--wq", "10", "--alpha", "0.6", "--json", *nd])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["passive"] is True and out["certified"] is True
     for key in ("passive", "certified", "omega_worst", "kp", "kd"):
         assert key in out
-    rc = main(["check", "--wd", "30", "--zd", "1", "--wq", "10", "--alpha", "0.702", "--json"])
+    rc = main(["check", "--wd", "30", "--zd", "1", "--wq", "10", "--alpha", "0.702", "--json", *nd])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["passive"] is False and out["deficit"] > 0
 

@@ -43,17 +43,28 @@ def test_design_json_content(default_run):
     am = sd.alpha_max(free, d, 10.0).alpha
     assert s["tool"] == "sea-design design"
     assert s["actuator"]["ti"] == 1e-3 and s["actuator"]["to"] == 2e-3
-    assert s["gains"]["kp"] == pytest.approx(d.kp, rel=TOL.double_rel)
-    assert s["alpha_max_delay_free"]["alpha_max"] == pytest.approx(am, abs=TOL.alpha_abs)
-    assert s["alpha"]["value"] == s["alpha_max_delay_free"]["alpha_max"]
+    # the default method tunes on the implemented loop; the paper's gains are reported next to it
+    assert s["demands"]["method"] == "implemented" and s["gains"]["method"] == "implemented"
+    paper = s["methods"]["corrected"]
+    assert paper["kp"] == pytest.approx(d.kp, rel=TOL.double_rel)
+    assert paper["alpha"] == pytest.approx(am, abs=TOL.alpha_abs)
+    assert 57.0 < paper["bandwidth_hz"] < 60.0  # the gap: 30 Hz asked (tests/test_sampled_loop.py)
+    g = s["gains"]
+    assert g["bandwidth_hz_achieved"] == pytest.approx(30.0, rel=TOL.bandwidth_rel)
+    assert s["methods"]["implemented"]["kp"] == g["kp"]
+    # the exported alpha is the one the gains were tuned for, covered by their certificate
+    assert s["alpha"]["value"] == g["alpha"]
+    assert s["alpha"]["value"] <= s["alpha_max_delay_free"]["alpha_max"]
+    assert s["alpha"]["passive_delay_free"] is True
     assert (
         s["alpha_max_delayed"]["status"] in ("ok",)
         or "not available" in s["alpha_max_delayed"]["status"]
     )
     assert s["step"]["overshoot_pct"] > 0 and s["step"]["settling_time_s"] > 0
     assert s["bench"]["delays_samples"] == [1, 2]
-    assert s["torque_identification"]["model_bandwidth_hz_delay_free"] == pytest.approx(
-        30.0, rel=TOL.bandwidth_rel
+    # the bench (exact ZOH by expm, stepped sines, the paper's 31 frequencies) sees the demand
+    assert s["torque_identification"]["bandwidth_hz"] == pytest.approx(
+        30.0, rel=TOL.implemented_bandwidth_rel
     )
     assert len(s["torque_identification"]["frequencies_hz"]) == 31
     assert set(s["files"]) >= {"design.json", "step.png"}
@@ -81,7 +92,7 @@ def test_simulated_controller_is_the_exported_one(default_run):
 
 
 def test_summary_table_and_progress(tmp_path, capsys):
-    rc = main(["design", "--wd", "20", "--zd", "0.9", "--periods", "3", "-o", str(tmp_path / "d")])
+    rc = main(["design", "--wd", "20", "--zd", "0.7", "--periods", "3", "-o", str(tmp_path / "d")])
     cap = capsys.readouterr()
     assert rc == 0
     assert "alpha_max (delay-free)" in cap.out and "step overshoot" in cap.out
@@ -94,7 +105,7 @@ def test_summary_table_and_progress(tmp_path, capsys):
                 "--wd",
                 "20",
                 "--zd",
-                "0.9",
+                "0.7",
                 "--periods",
                 "3",
                 "-q",

@@ -45,6 +45,19 @@ class _Tolerances:
     zoh_rel = 1e-10
     # model torque transfer vs a settled stepped sine on the bench (same arithmetic, LTI)
     loop_phasor_rel = 1e-6
+    # Implemented tuning (sea_design.tuning.implemented), see docs/implemented_tuning.md:
+    # the acceptance target of issue 12 (bandwidth within 3 %, peak within 0.5 dB), used
+    # where the measurement itself is coarse (stepped sines at the paper's 2 Hz spacing,
+    # linear interpolation of the crossing)
+    implemented_bandwidth_rel = 0.03
+    implemented_peak_db_abs = 0.5
+    # the tuned loop measured by an independent simulation (impulse response of the
+    # closed loop, DTFT): agreement with the demand (IPOPT 1e-10 dB, DTFT truncation)
+    implemented_reference_rel = 1e-6
+    implemented_reference_db_abs = 1e-5
+    # NLP loop formula (Tustin blocks at s = j c tan(wT/2)) vs the realization read off
+    # the controller's step (SampledLoop): two computations of the same response
+    loop_formula_rel = 1e-9
 
 
 TOL = _Tolerances()

@@ -15,6 +15,8 @@ __all__ = [
     "Parser",
     "add_actuator_flags",
     "actuator_from_args",
+    "actuator_line",
+    "METHODS",
     "add_design_flags",
     "add_dob_flags",
     "emit_json",
@@ -53,10 +55,18 @@ def positive_number(text: str) -> float:
     return x
 
 
-def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = False) -> None:
-    """--jm --bm --k --ti --to --tau-max; defaults: Table I of the paper."""
+def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = True) -> None:
+    """--jm --bm --k --ti --to --tau-max --no-delays; defaults: Table I with its measured delays.
+
+    Every command has the same actuator defaults: the Symbitron SEA of Table I
+    with T_i = 1 ms, T_o = 2 ms (:meth:`~sea_design.Actuator.symbitron`);
+    ``--no-delays`` sets T_i = T_o = 0 (the earlier default of ``gains``,
+    ``alpha-max`` and ``check``). ``delays_default`` is accepted for
+    compatibility and ignored.
+    """
+    del delays_default
     t = Actuator.symbitron()
-    g = p.add_argument_group("actuator (defaults: Table I)")
+    g = p.add_argument_group("actuator (defaults: Table I with its measured delays)")
     g.add_argument(
         "--jm", type=number, default=t.jm, help=f"reflected motor inertia, kg*m^2 ({t.jm})"
     )
@@ -67,14 +77,19 @@ def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = Fal
     g.add_argument(
         "--ti",
         type=number,
-        default=t.ti if delays_default else 0.0,
-        help="delay controller->motor, s (default %(default)s)",
+        default=None,
+        help=f"delay controller->motor, s (default {t.ti:g}, Table I)",
     )
     g.add_argument(
         "--to",
         type=number,
-        default=t.to if delays_default else 0.0,
-        help="delay sensor->controller, s (default %(default)s)",
+        default=None,
+        help=f"delay sensor->controller, s (default {t.to:g}, Table I)",
+    )
+    g.add_argument(
+        "--no-delays",
+        action="store_true",
+        help="T_i = T_o = 0 unless --ti/--to are given (the delay-free model of the paper)",
     )
     g.add_argument(
         "--tau-max",
@@ -86,7 +101,23 @@ def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = Fal
 
 def actuator_from_args(a: argparse.Namespace) -> Actuator:
     """Build (and so validate) the actuator; InvalidParameter propagates as exit 2."""
-    return Actuator(jm=a.jm, bm=a.bm, k=a.k, ti=a.ti, to=a.to, tau_max=a.tau_max)
+    t = Actuator.symbitron(delays=not getattr(a, "no_delays", False))
+    ti = t.ti if a.ti is None else a.ti
+    to = t.to if a.to is None else a.to
+    return Actuator(jm=a.jm, bm=a.bm, k=a.k, ti=ti, to=to, tau_max=a.tau_max)
+
+
+def actuator_line(act: Actuator) -> str:
+    """One line naming the actuator used, delays included (printed by every command)."""
+    lim = "none" if act.tau_max is None else f"{act.tau_max:g} N*m"
+    return (
+        f"actuator: jm={act.jm:g} kg*m^2, bm={act.bm:g} N*m*s/rad, k={act.k:g} N*m/rad, "
+        f"T_i={act.ti * 1e3:g} ms, T_o={act.to * 1e3:g} ms, tau_max={lim}"
+    )
+
+
+#: --method choices: the paper's two equations and the tuning on the implemented loop.
+METHODS = ("corrected", "naive", "implemented")
 
 
 def add_design_flags(
@@ -95,8 +126,9 @@ def add_design_flags(
     wd_required: bool = True,
     wd_default: float | None = None,
     zd_default: float | None = None,
+    method_default: str = "corrected",
 ) -> None:
-    """--wd HZ --zd Z --method --solver."""
+    """--wd HZ --zd Z --method --solver --peak-db."""
     p.add_argument(
         "--wd",
         type=positive_number,
@@ -113,15 +145,24 @@ def add_design_flags(
     )
     p.add_argument(
         "--method",
-        choices=("corrected", "naive"),
-        default="corrected",
-        help="bandwidth equation: corrected (13) or naive (9)",
+        choices=METHODS,
+        default=method_default,
+        help="tuning: corrected (eq. 13) or naive (eq. 9) on the delay-free model, or "
+        "implemented: on the loop that runs (ZOH at --rate, the actuator's delays, the "
+        f"exported controller; CasADi/IPOPT) (default {method_default})",
     )
     p.add_argument(
         "--solver",
         choices=("root", "casadi"),
         default="root",
-        help="bracketed root or CasADi/IPOPT NLP",
+        help="bracketed root or CasADi/IPOPT NLP (corrected/naive)",
+    )
+    p.add_argument(
+        "--peak-db",
+        type=number,
+        default=None,
+        help="implemented: resonant peak to reach, dB (default: the peak of the paper's "
+        "delay-free design at --wd/--zd)",
     )
 
 

@@ -17,6 +17,7 @@ from ..model.gains import DobFilter
 from ._common import (
     UsageError,
     actuator_from_args,
+    actuator_line,
     add_actuator_flags,
     add_design_flags,
     add_dob_flags,
@@ -25,7 +26,38 @@ from ._common import (
     print_table,
 )
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "print_methods"]
+
+
+def print_methods(m: dict) -> None:
+    """The paper's (corrected) and the implemented gains side by side (on the implemented loop)."""
+    cols = [
+        ("paper (corrected)", m.get("corrected", {})),
+        ("implemented", m.get("implemented", {})),
+    ]
+
+    def cell(d: dict, key: str, fmt: str) -> str:
+        v = d.get(key)
+        return "-" if v is None else format(v, fmt)
+
+    rows = [
+        ("K_P", "kp", ".6g", "-"),
+        ("K_D", "kd", ".6g", "s"),
+        ("alpha", "alpha", ".4g", "-"),
+        ("bandwidth", "bandwidth_hz", ".4g", "Hz (implemented loop)"),
+        ("peak", "peak_db", "+.3f", "dB"),
+        ("stable", "stable", "", "exact Schur-Cohn"),
+    ]
+    w = max(len(c[0]) for c in cols)
+    print(f"  {'gains side by side':<12}  " + "  ".join(f"{c[0]:>{w}}" for c in cols))
+    for name, key, fmt, unit in rows:
+        vals = []
+        for _, d in cols:
+            vals.append(cell(d, key, fmt) if d.get("feasible") else "refused")
+        print(f"  {name:<18}  " + "  ".join(f"{v:>{w}}" for v in vals) + f"  {unit}")
+    for label, d in cols:
+        if not d.get("feasible", True):
+            print(f"  {label}: {d.get('reason')}")
 
 
 def _progress():
@@ -46,21 +78,25 @@ def register(sub: argparse._SubParsersAction) -> None:
         "step and identification, figures, design.json and the C "
         "export, into -o DIR (default ./sea-design-out).",
     )
-    add_actuator_flags(p, delays_default=True)
-    add_design_flags(p, wd_required=False, wd_default=30.0, zd_default=1.0)
+    add_actuator_flags(p)
+    add_design_flags(
+        p, wd_required=False, wd_default=30.0, zd_default=1.0, method_default="implemented"
+    )
     add_dob_flags(p, wq_required=False)
     p.add_argument(
         "--alpha",
         type=number,
         default=None,
-        help="DOB gain in [0, 1] (default: the certified delay-free alpha_max)",
+        help="DOB gain in [0, 1] (default: the certified delay-free alpha_max; with "
+        "--method implemented the fixed point alpha = alpha_max(gains))",
     )
     p.add_argument("--rate", type=positive_number, default=1000.0, help="control rate, Hz (1000)")
     p.add_argument(
         "--d-filter-hz",
         type=positive_number,
         default=None,
-        help="D-filter cutoff, Hz (default of sea_design.discrete)",
+        help="D-filter cutoff, Hz (default of sea_design.discrete; the implemented "
+        "tuning tunes for it)",
     )
     p.add_argument("--step-amplitude", type=number, default=70.0, help="step, N*m (70)")
     p.add_argument(
@@ -111,6 +147,7 @@ def run(a: argparse.Namespace) -> int:
         method=a.method,
         solver=a.solver,
         allow_nonpassive=a.allow_nonpassive,
+        peak_db=a.peak_db,
         step_amplitude=a.step_amplitude,
         step_filter_hz=a.step_filter_hz,
         periods=a.periods,
@@ -158,8 +195,10 @@ def run(a: argparse.Namespace) -> int:
             ),
             ("C export", "c/" if r.c_files is not None else "skipped", ""),
         ],
-        title=f"sea-design design -> {out}/",
+        title=f"sea-design design -> {out}/ (method {s['gains']['method']})",
     )
+    print_methods(s["methods"])
+    print(f"  {actuator_line(act)}")
     for note in r.notes:
         print(f"note: {note}")
     return 0

@@ -8,6 +8,7 @@ from ..export import check_output_dir, design_export, render_export, write_expor
 from ._common import (
     UsageError,
     actuator_from_args,
+    actuator_line,
     add_actuator_flags,
     add_design_flags,
     add_dob_flags,
@@ -100,6 +101,8 @@ def run(a: argparse.Namespace) -> int:
     check_output_dir(a.output, a.force)
     act = actuator_from_args(a)
     if getattr(a, "q_synth", False):
+        if a.method == "implemented":
+            raise UsageError("sea-design export-c: --method implemented does not model --q-synth")
         return _run_q_synth(a, act, prefix)
     bundle = design_export(
         act,
@@ -113,6 +116,7 @@ def run(a: argparse.Namespace) -> int:
         method=a.method,
         solver=a.solver,
         allow_nonpassive=a.allow_nonpassive,
+        peak_db=a.peak_db,
     )
     files = render_export(bundle, prefix, a.precision)
     written = write_export(a.output, files, force=a.force)
@@ -127,10 +131,24 @@ def run(a: argparse.Namespace) -> int:
             ("D filter", f"{d.d_filter_hz:.6g}", "Hz"),
             ("prewarp", f"{d.prewarp_hz:.6g}", "Hz"),
             ("precision", a.precision, ""),
+            *_implemented_rows(bundle.pd),
         ],
         title=f"exported {prefix} to {a.output}: " + ", ".join(p.name for p in written),
     )
+    print(f"  {actuator_line(act)}")
     return 0
+
+
+def _implemented_rows(pd) -> list[tuple[str, str, str]]:
+    if pd.method != "implemented":
+        return [
+            ("tuning", pd.method, "delay-free model (--method implemented: the loop that runs)")
+        ]
+    return [
+        ("tuning", "implemented", f"at {pd.rate_hz:g} Hz, T_i={pd.ti:g} s, T_o={pd.to:g} s"),
+        ("bandwidth", f"{pd.bandwidth_hz_achieved:.6g}", "Hz (implemented loop)"),
+        ("peak", f"{pd.peak_db_achieved:+.4f}", f"dB (target {pd.peak_db:+.4f})"),
+    ]
 
 
 def _run_q_synth(a: argparse.Namespace, act, prefix: str) -> int:

@@ -7,10 +7,13 @@ import math
 import sys
 
 from ..errors import InfeasibleDesign
+from ..model.gains import DobFilter
 from ..passivity.certify import alpha_max, check_passivity
 from ..tuning.pd import tune_pd
 from ._common import (
+    UsageError,
     actuator_from_args,
+    actuator_line,
     add_actuator_flags,
     add_design_flags,
     add_dob_flags,
@@ -57,6 +60,19 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _design(a: argparse.Namespace, command: str):
     act = actuator_from_args(a)
     try:
+        if a.method == "implemented":
+            if a.rate is None:
+                raise UsageError(f"sea-design {command}: --method implemented needs --rate")
+            return act, tune_pd(
+                act,
+                a.wd,
+                a.zd,
+                method="implemented",
+                rate_hz=a.rate,
+                alpha=getattr(a, "alpha", "max"),
+                q=DobFilter(a.wq, a.zq),
+                peak_db=a.peak_db,
+            )
         return act, tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
     except InfeasibleDesign as exc:
         if a.json:
@@ -82,6 +98,7 @@ def run_alpha_max(a: argparse.Namespace) -> int:
                 "omega_c": d.omega_c,
                 "q_cutoff_hz": a.wq,
                 "q_damping": a.zq,
+                "actuator": act.to_dict(),
             }
         )
         return 0 if r.certified else 1
@@ -98,6 +115,7 @@ def run_alpha_max(a: argparse.Namespace) -> int:
         title=f"alpha_max for wd={a.wd:g} Hz, zd={a.zd:g}, wq={a.wq:g} Hz, zq={a.zq:.4g}",
     )
     print(f"  {r.certificate.statement}")
+    print(f"  {actuator_line(act)}")
     return 0 if r.certified else 1
 
 
@@ -107,7 +125,9 @@ def run_check(a: argparse.Namespace) -> int:
         return 2
     r = check_passivity(act, d, a.alpha, a.wq, a.zq, sample_rate_hz=a.rate)
     if a.json:
-        emit_json({"feasible": True, **r.to_dict(), "omega_c": d.omega_c})
+        emit_json(
+            {"feasible": True, **r.to_dict(), "omega_c": d.omega_c, "actuator": act.to_dict()}
+        )
         return 0 if r.certified else 1
     print_table(
         [
@@ -126,4 +146,5 @@ def run_check(a: argparse.Namespace) -> int:
         title=f"passivity at alpha={a.alpha:g} (wd={a.wd:g} Hz, zd={a.zd:g}, wq={a.wq:g} Hz)",
     )
     print(f"  {r.certificate.statement}")
+    print(f"  {actuator_line(act)}")
     return 0 if r.certified else 1

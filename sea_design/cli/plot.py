@@ -15,7 +15,14 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ._common import UsageError, actuator_from_args, add_actuator_flags, number, positive_number
+from ._common import (
+    UsageError,
+    actuator_from_args,
+    actuator_line,
+    add_actuator_flags,
+    number,
+    positive_number,
+)
 
 __all__ = ["register", "run", "KINDS"]
 
@@ -33,7 +40,9 @@ def _alpha(text: str) -> float | str:
 
 
 def _common(p: argparse.ArgumentParser, *, delays: bool) -> None:
-    add_actuator_flags(p, delays_default=delays)
+    # the actuator defaults are those of every command (Table I with its delays);
+    # ``delays`` only says whether the figure uses them
+    add_actuator_flags(p)
     p.add_argument("--wq", type=positive_number, default=10.0, help="DOB filter cutoff, Hz (10)")
     p.add_argument(
         "--zq",
@@ -364,4 +373,5 @@ def run(a: argparse.Namespace) -> int:
         print(f"sea-design plot: failure: {out} was not written", file=sys.stderr)
         return 1
     print(f"wrote {out}")
+    print(f"  {actuator_line(act)}")
     return 0

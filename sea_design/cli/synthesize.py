@@ -15,7 +15,14 @@ from ..synthesis.synthesize import (
     synthesize_q,
 )
 from ..tuning.pd import tune_pd
-from ._common import actuator_from_args, add_actuator_flags, emit_json, number, positive_number
+from ._common import (
+    actuator_from_args,
+    actuator_line,
+    add_actuator_flags,
+    emit_json,
+    number,
+    positive_number,
+)
 
 __all__ = ["register", "KEEP_MARKER"]
 
@@ -52,7 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "model of the discrete controller; designed and float-checked, the exact "
         "certificate stays delay-free and continuous).",
     )
-    add_actuator_flags(p, delays_default=True)
+    add_actuator_flags(p)
     p.add_argument(
         "--wd", type=positive_number, nargs="+", required=True, help="demanded bandwidth(s), Hz"
     )
@@ -208,6 +215,7 @@ def run(a: argparse.Namespace) -> int:
         )
         for n in r.notes:
             print(f"  note: {n}")
+    print(f"\n{actuator_line(act)}")
     if a.markdown is not None:
         print(f"\nwrote {a.markdown}")
     return 0 if ok else 1

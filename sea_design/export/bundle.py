@@ -140,6 +140,7 @@ def design_export(
     allow_nonpassive: bool = False,
     band_hz: Sequence[float] = (0.1, 10.0),
     robustness: float = 0.5,
+    peak_db: float | None = None,
 ) -> ExportBundle:
     """Tune, certify and discretize; raise on any refusal.
 
@@ -166,7 +167,14 @@ def design_export(
     d_filter_hz : float, optional
         D-filter cutoff, Hz; default :func:`~sea_design.discrete.default_d_filter_hz`.
     method, solver : str
-        Passed to :func:`~sea_design.tuning.tune_pd`.
+        Passed to :func:`~sea_design.tuning.tune_pd`. ``"implemented"``: the
+        gains are tuned on the implemented loop at ``rate_hz`` with the
+        actuator's delays, for ``alpha`` (default: the certified fixed point
+        α = α_max(gains), which is then the α exported) and ``d_filter_hz``
+        (a cutoff, None for the default rule, or ``"free"``).
+    peak_db : float, optional
+        ``"implemented"`` only: the resonant peak to reach, dB (default: that of
+        the paper's delay-free design at the same demand).
     allow_nonpassive : bool
         Export even if alpha (alpha Q) is certified non-passive (not robust).
     band_hz, robustness : see :func:`sea_design.synthesis.synthesize_q` (``q="synthesize"``).
@@ -183,13 +191,33 @@ def design_export(
 
     q_f = _q_filter(q, zq)
     check_rate(rate_hz, bandwidth_hz)
-    pd = tune_pd(
-        actuator,
-        bandwidth_hz,
-        damping,
-        method=method,  # type: ignore[arg-type]
-        solver=solver,
-    )  # type: ignore[arg-type]
+    if method == "implemented":
+        if q_f == SYNTHESIZE:
+            raise InvalidParameter(
+                "method", method, "not available with a synthesized Q (the gain problem "
+                "models the Q of eq. 15); use --method corrected"
+            )  # fmt: skip
+        assert isinstance(q_f, DobFilter)
+        # tuned on the loop that runs, for the DOB gain it will run with
+        pd = tune_pd(
+            actuator,
+            bandwidth_hz,
+            damping,
+            method="implemented",
+            rate_hz=rate_hz,
+            alpha="max" if alpha is None else alpha,
+            q=q_f,
+            d_filter_hz=d_filter_hz,
+            peak_db=peak_db,
+        )
+    else:
+        pd = tune_pd(
+            actuator,
+            bandwidth_hz,
+            damping,
+            method=method,  # type: ignore[arg-type]
+            solver=solver,
+        )  # type: ignore[arg-type]
     demands: dict[str, Any] = {
         "wd_hz": bandwidth_hz,
         "zd": damping,
@@ -200,6 +228,8 @@ def design_export(
         "solver": solver,
         "allow_nonpassive": allow_nonpassive,
     }
+    if method == "implemented":
+        demands["peak_db"] = peak_db
     if q_f == SYNTHESIZE:
         return _synthesized(
             actuator,
@@ -221,13 +251,20 @@ def design_export(
     amax = alpha_max(certified_on, gains, q_f.cutoff_hz, q_f.damping)
     alpha_source = "alpha_max (certified)" if alpha is None else "user (--alpha)"
     chosen = amax.alpha if alpha is None else float(alpha)
+    if method == "implemented" and alpha is None:
+        # the alpha the gains were tuned for: the fixed point, at or below their alpha_max
+        alpha_source = "alpha the gains were tuned for (fixed point, <= certified alpha_max)"
+        chosen = float(pd.alpha)
     verdict = check_passivity(certified_on, gains, chosen, q_f.cutoff_hz, q_f.damping)
     if not verdict.passive and not allow_nonpassive:
         raise NonPassiveAlpha(
             f"alpha = {chosen:g} is not passive (certified on the delay-free model: "
             f"alpha_max = {amax.alpha:.6g}); lower --alpha or pass --allow-nonpassive"
         )
-    design = discretize(actuator, pd, chosen, q_f, rate_hz, d_filter_hz)
+    # "free": the cutoff the implemented tuning chose (recorded in pd.d_filter_tau)
+    design = discretize(
+        actuator, pd, chosen, q_f, rate_hz, None if d_filter_hz == "free" else d_filter_hz
+    )
     prov: dict[str, Any] = {
         "tool": _tool(),
         "actuator": actuator.to_dict(),
