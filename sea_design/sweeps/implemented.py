@@ -1,0 +1,304 @@
+"""Maps of the implemented loop: the paper's gains and the implemented tuning vs rate and delay.
+
+For every sample rate and total delay T_i + T_o (split with a fixed fraction
+``ti_fraction`` into T_i), and every demand (ω_d, ζ_d):
+
+* the paper's corrected gains (:func:`~sea_design.tuning.tune_pd_arrays`,
+  delay-free) on the implemented loop — bandwidth, its relative error
+  against the demand, and the peak — computed *vectorized* over the demands
+  and a frequency grid with :class:`~sea_design.tuning.loop_model.LoopModel`
+  (NumPy), the crossing refined by vectorized bisection, the peak by a
+  parabola through the grid maximum in log frequency; closed-loop stability
+  of each point is decided exactly (:func:`~sea_design.tuning.certify_loop_stability`);
+* optionally (``tune=True``) the implemented tuning itself at every point
+  (:func:`~sea_design.tuning.tune_implemented`, one IPOPT problem per point),
+  with its refusals (``lowest_peak_db``).
+
+The (rate, delay) pairs are the chunks of work, run in-process or on local
+processes (``workers``).
+"""
+
+from __future__ import annotations
+
+import math
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from .._units import TWO_PI
+from .._validate import in_range, nonnegative, positive
+from ..errors import InfeasibleDesign
+from ..model.actuator import Actuator
+from ..model.gains import DobFilter
+
+__all__ = ["ImplementedMapSpec", "implemented_map", "IMPLEMENTED_VARIABLES"]
+
+_LEVEL_DB = -10.0 * math.log10(2.0)
+
+#: output variables: name -> (long name, units); the ``implemented_*`` ones need ``tune``
+IMPLEMENTED_VARIABLES = {
+    "paper_kp": ("K_P of the paper's corrected tuning (delay-free)", "1"),
+    "paper_kd": ("K_D of the paper's corrected tuning (delay-free)", "s"),
+    "paper_alpha": ("DOB gain used with the paper's gains", "1"),
+    "target_peak_db": ("peak of the paper's delay-free design (the damping's meaning)", "dB"),
+    "paper_bandwidth_hz": ("-3 dB bandwidth of the paper's gains on the implemented loop", "Hz"),
+    "paper_bandwidth_error": ("paper_bandwidth_hz / wd_hz - 1", "1"),
+    "paper_peak_db": ("resonant peak of the paper's gains on the implemented loop", "dB"),
+    "paper_stable": ("the paper's gains stabilize the implemented loop (exact)", "1"),
+    "implemented_feasible": ("the implemented tuning meets the demand", "1"),
+    "implemented_kp": ("K_P tuned on the implemented loop", "1"),
+    "implemented_kd": ("K_D tuned on the implemented loop", "s"),
+    "implemented_alpha": ("DOB gain the implemented gains were tuned for", "1"),
+    "implemented_bandwidth_hz": ("bandwidth reached by the implemented gains", "Hz"),
+    "implemented_peak_db": ("peak reached by the implemented gains", "dB"),
+    "lowest_peak_db": ("refused demands: the lowest peak reachable at wd_hz", "dB"),
+}
+
+
+@dataclass(frozen=True)
+class ImplementedMapSpec:
+    """Axes and fixed parameters of an implemented-loop map."""
+
+    rate_hz: tuple[float, ...]
+    delay_s: tuple[float, ...]
+    wd_hz: tuple[float, ...]
+    zd: tuple[float, ...]
+    actuator: Actuator
+    ti_fraction: float
+    q: DobFilter
+    alpha: float | str
+    tune: bool
+
+    @property
+    def shape(self) -> tuple[int, int, int, int]:
+        return (len(self.rate_hz), len(self.delay_s), len(self.wd_hz), len(self.zd))
+
+    def actuator_at(self, delay_s: float) -> Actuator:
+        ti = self.ti_fraction * delay_s
+        return replace(self.actuator, ti=ti, to=delay_s - ti, tau_max=None)
+
+
+def _paper(spec: ImplementedMapSpec) -> dict[str, np.ndarray]:
+    """Paper's gains, α and target peak per (wd, zd) (shape (nW, nZ))."""
+    from ..passivity.vectorized import alpha_max_arrays
+    from ..tuning.loop_model import delay_free_peak_db
+    from ..tuning.vectorized import tune_pd_arrays
+
+    act = spec.actuator
+    wd, zd = np.meshgrid(spec.wd_hz, spec.zd, indexing="ij")
+    g = tune_pd_arrays(act.jm, act.bm, act.k, wd, zd)
+    ok = g.feasible
+    if spec.alpha == "max":
+        r = alpha_max_arrays(
+            act.jm / act.bm,
+            np.where(ok, g.omega_c, np.nan),
+            zd,
+            spec.q.omega_q,
+            spec.q.damping,
+        )
+        alpha = np.where(ok, r["alpha"], np.nan)
+    else:
+        alpha = np.where(ok, float(spec.alpha), np.nan)
+    peak = np.full(wd.shape, np.nan)
+    for i in zip(*np.nonzero(ok)):
+        peak[i] = delay_free_peak_db(act, float(g.kp[i]), float(g.kd[i]))
+    return {"kp": g.kp, "kd": g.kd, "alpha": alpha, "peak": peak, "ok": ok}
+
+
+def _measure(model: Any, kp: np.ndarray, kd: np.ndarray, alpha: np.ndarray, rate_hz: float):
+    """Vectorized bandwidth (Hz) and peak (dB) of the loop for 1-D arrays of gains and α."""
+    f = np.geomspace(1e-2, 0.499 * rate_hz, 1200)
+    grid = replace(model, alpha=alpha[:, None])
+    with np.errstate(all="ignore"):
+        h = grid.magnitude_db(kp[:, None], kd[:, None], TWO_PI * f[None, :])
+    below = h < _LEVEL_DB
+    has = below.any(axis=1)
+    i = np.maximum(np.where(has, np.argmax(below, axis=1), 1), 1)
+    lo, hi = np.log(f[i - 1]), np.log(f[i])
+    point = replace(model, alpha=alpha)
+    for _ in range(40):  # bisection on log f, all points at once
+        mid = 0.5 * (lo + hi)
+        with np.errstate(all="ignore"):
+            up = point.magnitude_db(kp, kd, TWO_PI * np.exp(mid)) >= _LEVEL_DB
+        lo, hi = np.where(up, mid, lo), np.where(up, hi, mid)
+    bw = np.where(has, np.exp(0.5 * (lo + hi)), np.inf)
+    idx = np.arange(kp.size)
+    j = np.clip(np.argmax(h, axis=1), 1, f.size - 2)
+    y0, y1, y2 = h[idx, j - 1], h[idx, j], h[idx, j + 1]
+    den = y0 - 2.0 * y1 + y2
+    with np.errstate(all="ignore"):
+        t = np.where(den < 0, 0.5 * (y0 - y2) / den, 0.0)
+    return bw, np.maximum(y1 - 0.25 * (y0 - y2) * t, h.max(axis=1))
+
+
+def _chunk(spec: ImplementedMapSpec, ir: int, idl: int) -> dict[str, np.ndarray]:
+    """All variables at one (rate, delay) pair, each of shape (nW, nZ)."""
+    from ..discrete.design import discretize
+    from ..model.gains import PDGains
+    from ..tuning.loop_model import LoopModel
+    from ..tuning.stability import certify_loop_stability
+
+    rate, delay = spec.rate_hz[ir], spec.delay_s[idl]
+    act = spec.actuator_at(delay)
+    pp = _paper(spec)
+    shape = pp["kp"].shape
+    wd = np.broadcast_to(np.asarray(spec.wd_hz)[:, None], shape)
+    ok = pp["ok"] & (rate >= 10.0 * wd)
+    out = {n: np.full(shape, np.nan) for n in IMPLEMENTED_VARIABLES}
+    out["paper_kp"], out["paper_kd"], out["paper_alpha"] = pp["kp"], pp["kd"], pp["alpha"]
+    out["target_peak_db"] = pp["peak"]
+    sel = np.nonzero(ok)
+    if sel[0].size:
+        kp, kd, al = pp["kp"][sel], pp["kd"][sel], pp["alpha"][sel]
+        model = replace(LoopModel.of(act, rate, 1.0, spec.q), dob=bool(np.any(al != 0.0)))
+        bw, pk = _measure(model, kp, kd, al, rate)
+        stable = np.array(
+            [
+                certify_loop_stability(
+                    discretize(act, PDGains(float(a), float(b)), float(c), spec.q, rate), act
+                ).stable
+                for a, b, c in zip(kp, kd, al)
+            ]
+        )
+        out["paper_stable"][sel] = stable
+        out["paper_bandwidth_hz"][sel] = np.where(stable, bw, np.nan)
+        out["paper_peak_db"][sel] = np.where(stable, pk, np.nan)
+        out["paper_bandwidth_error"][sel] = out["paper_bandwidth_hz"][sel] / wd[sel] - 1.0
+    if spec.tune:
+        _tune_chunk(spec, act, rate, ok, out)
+    return out
+
+
+def _tune_chunk(
+    spec: ImplementedMapSpec, act: Actuator, rate: float, ok: np.ndarray, out: dict
+) -> None:
+    from ..tuning.implemented import tune_implemented
+
+    out["implemented_feasible"][ok] = 0.0
+    for i, j in zip(*np.nonzero(ok)):
+        try:
+            d = tune_implemented(
+                act, spec.wd_hz[i], spec.zd[j], rate_hz=rate, alpha=spec.alpha, q=spec.q
+            )
+        except InfeasibleDesign as exc:
+            out["lowest_peak_db"][i, j] = exc.details.get("lowest_peak_db", math.nan)
+            continue
+        out["implemented_feasible"][i, j] = 1.0
+        out["implemented_kp"][i, j] = d.kp
+        out["implemented_kd"][i, j] = d.kd
+        out["implemented_alpha"][i, j] = d.alpha
+        out["implemented_bandwidth_hz"][i, j] = d.bandwidth_hz_achieved
+        out["implemented_peak_db"][i, j] = d.peak_db_achieved
+
+
+def _task(args: tuple[ImplementedMapSpec, int, int]) -> tuple[int, int, dict]:
+    spec, ir, idl = args
+    return ir, idl, _chunk(spec, ir, idl)
+
+
+def _axis(name: str, values: Any, *, allow_zero: bool = False) -> tuple[float, ...]:
+    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"{name}: must be a non-empty 1-D array")
+    check = nonnegative if allow_zero else positive
+    return tuple(check(name, float(v)) for v in arr)
+
+
+def implemented_map(
+    rate_hz: Any,
+    delay_s: Any,
+    wd_hz: Any,
+    zd: Any,
+    *,
+    actuator: Actuator | None = None,
+    ti_fraction: float = 1.0 / 3.0,
+    q: DobFilter | None = None,
+    alpha: float | str = "max",
+    tune: bool = False,
+    workers: int | None = None,
+):
+    """The paper's gains (and optionally the implemented tuning) on the implemented loop.
+
+    Parameters
+    ----------
+    rate_hz : array
+        Control rates, Hz.
+    delay_s : array
+        Total delays T_i + T_o, s (≥ 0).
+    wd_hz, zd : array
+        Demanded bandwidths (Hz) and damping ratios.
+    actuator : Actuator, optional
+        j_m, b_m, k (default Table I); its own delays are replaced by the axis.
+    ti_fraction : float
+        T_i / (T_i + T_o) (Table I: 1/3).
+    q : DobFilter, optional
+        DOB filter (default 10 Hz Butterworth).
+    alpha : float or "max"
+        DOB gain: fixed, or the certified α_max of the paper's gains (for the
+        implemented tuning: its fixed point).
+    tune : bool
+        Also run the implemented tuning at every point (one NLP each).
+    workers : int, optional
+        Local processes over the (rate, delay) pairs.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dims ``rate_hz``, ``delay_s``, ``wd_hz``, ``zd``; variables
+        :data:`IMPLEMENTED_VARIABLES` (NaN where not computed: infeasible
+        paper demand, rate below 10 wd, unstable loop, or ``tune=False``).
+    """
+    import xarray as xr
+
+    if not (alpha == "max" or isinstance(alpha, (int, float))):
+        raise ValueError(f"alpha={alpha!r}: a number in [0, 1) or 'max'")
+    spec = ImplementedMapSpec(
+        _axis("rate_hz", rate_hz),
+        _axis("delay_s", delay_s, allow_zero=True),
+        _axis("wd_hz", wd_hz),
+        _axis("zd", zd),
+        actuator or Actuator.symbitron(),
+        in_range("ti_fraction", ti_fraction, 0.0, 1.0),
+        q or DobFilter(),
+        alpha if alpha == "max" else in_range("alpha", float(alpha), 0.0, 1.0 - 1e-9),
+        bool(tune),
+    )
+    tasks = [(spec, i, j) for i in range(spec.shape[0]) for j in range(spec.shape[1])]
+    data = {n: np.full(spec.shape, np.nan) for n in IMPLEMENTED_VARIABLES}
+    if workers and workers > 1 and len(tasks) > 1:
+        with ProcessPoolExecutor(max_workers=int(workers)) as pool:
+            results = list(pool.map(_task, tasks))
+    else:
+        results = [_task(t) for t in tasks]
+    for i, j, chunk in results:
+        for n, v in chunk.items():
+            data[n][i, j] = v
+    dims = ("rate_hz", "delay_s", "wd_hz", "zd")
+    ds = xr.Dataset(
+        {
+            n: (dims, data[n], {"long_name": IMPLEMENTED_VARIABLES[n][0], "units": u})
+            for n, (_, u) in IMPLEMENTED_VARIABLES.items()
+            if spec.tune or not n.startswith(("implemented_", "lowest_"))
+        },
+        coords={
+            "rate_hz": ("rate_hz", list(spec.rate_hz), {"units": "Hz"}),
+            "delay_s": ("delay_s", list(spec.delay_s), {"units": "s"}),
+            "wd_hz": ("wd_hz", list(spec.wd_hz), {"units": "Hz"}),
+            "zd": ("zd", list(spec.zd), {"units": "1"}),
+        },
+    )
+    a = spec.actuator
+    ds.attrs.update(
+        title="sea-design: the paper's gains and the implemented tuning on the implemented loop",
+        jm=a.jm,
+        bm=a.bm,
+        k=a.k,
+        ti_fraction=spec.ti_fraction,
+        q_cutoff_hz=spec.q.cutoff_hz,
+        q_damping=spec.q.damping,
+        alpha=str(spec.alpha),
+        tuned=int(spec.tune),
+    )
+    return ds
