@@ -49,7 +49,7 @@ _LOG2_DB = 10.0 * math.log10(2.0)  # a −3.0103 dB crossing means 20 log10 |T| 
 _FIXED = ("jm", "bm", "k", "period", "alpha", "q0", "q1", "fd", "wd", "peak", "kds")
 
 DFilter = float | Literal["free"] | None
-Kind = Literal["match", "lowest"]
+Kind = Literal["match", "lowest", "highest"]
 
 
 @dataclass(frozen=True)
@@ -92,7 +92,7 @@ def _template(st: _Structure) -> GainProblem:
         return tuple(p[i] for i in range(sl[name].start, sl[name].stop))
 
     free = st.d_filter == "free"
-    n_x = 3 + int(free) + int(st.kind == "lowest")
+    n_x = 3 + int(free) + int(st.kind != "match")
     x = ca.SX.sym("x", n_x)
     kp, kd, wp = x[0], x[1] * par["kds"], x[2] * par["wd"]
     fd = x[3] / par["period"] if free else (par["fd"] if st.d_filter == "fixed" else None)
@@ -113,7 +113,7 @@ def _template(st: _Structure) -> GainProblem:
     def mag2(w: Any) -> Any:
         return model.response(kp, kd, w, ca).abs2()
 
-    level = x[n_x - 1] if st.kind == "lowest" else par["peak"]
+    level = x[n_x - 1] if st.kind != "match" else par["peak"]
     m2p = mag2(wp)
     g = [
         10.0 * ca.log10(mag2(par["wd"])) + _LOG2_DB,  # -3 dB at w_d
@@ -126,8 +126,8 @@ def _template(st: _Structure) -> GainProblem:
     n_g = len(g)
     lbg = [0.0, 0.0, 0.0] + [-math.inf] * (n_g - 3)
     ubg = [0.0] * n_g
-    if st.kind == "lowest":
-        objective: Any = level
+    if st.kind != "match":  # the lowest (highest) global peak with the -3 dB crossing at w_d
+        objective: Any = level if st.kind == "lowest" else -level
     elif free:
         # the controller's high-frequency (noise) gain C(s -> inf) = K_P + K_D / tau_f
         objective = (kp + kd * TWO_PI * model.d_filter(kp, kd, ca)) / (
@@ -306,7 +306,7 @@ def _bounds(dm: Demand, kind: Kind) -> tuple[list, list]:
         # between twice the demand (or 1 % of the rate) and the cap of the default rule
         lbx.append(min(max(2.0 * dm.bandwidth_hz / dm.rate_hz, 0.01), 0.39))
         ubx.append(0.4)
-    if kind == "lowest":
+    if kind != "match":
         lbx.append(-math.inf)
         ubx.append(math.inf)
     return lbx, ubx
@@ -327,7 +327,7 @@ def _solve(
     stats: dict = {}
     iters = 0
     for _ in range(N_GUARDS + 2):
-        level = x0[-1] if kind == "lowest" else dm.peak_db
+        level = x0[-1] if kind != "match" else dm.peak_db
         x, stats = prob.solve_x(
             x0=x0, p_value=_params(dm, model, level, tuple(guards)), lbx=lbx, ubx=ubx, tol=NLP_TOL
         )
@@ -337,7 +337,7 @@ def _solve(
         x = [min(max(v, lo), hi) for v, lo, hi in zip(x, lbx, ubx)]  # IPOPT relaxes bounds ~1e-8
         kp, kd, fp = x[0], x[1] * dm.kd_scale, x[2] * dm.bandwidth_hz
         fd_arg = x[3] * dm.rate_hz if dm.d_filter == "free" else None
-        lev = x[-1] if kind == "lowest" else dm.peak_db
+        lev = x[-1] if kind != "match" else dm.peak_db
         h = model.magnitude_db(kp, kd, TWO_PI * f, fd_arg)
         i = int(np.argmax(h))
         if h[i] <= lev + 1e-6 or abs(math.log(f[i] / fp)) < 0.02:
@@ -355,7 +355,7 @@ def _start(dm: Demand, sc: _Scan, n: int, kind: Kind, model: LoopModel) -> list[
     x0 = [float(sc.kp[n]), float(sc.kd[n]) / dm.kd_scale, float(sc.peak_hz[n]) / dm.bandwidth_hz]
     if dm.d_filter == "free":
         x0.append(float(model.d_filter(sc.kp[n], sc.kd[n])) / dm.rate_hz)
-    if kind == "lowest":
+    if kind != "match":
         x0.append(float(sc.peak_db[n]))
     return x0
 
@@ -378,24 +378,49 @@ def _binding(dm: Demand, sol: Solution) -> str:
     return "loop dynamics (no gain bound active)"
 
 
+def _stable(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> bool:
+    """Exact closed-loop stability of these gains as exported (see :mod:`.stability`)."""
+    from ..discrete.design import discretize
+    from ..model.gains import PDGains
+    from .stability import certify_loop_stability
+
+    gains = PDGains(kp, kd, 1.0 / (TWO_PI * fd))
+    design = discretize(dm.actuator, gains, float(model.alpha), dm.q, dm.rate_hz)
+    return certify_loop_stability(design, dm.actuator).stable
+
+
 def _refuse_peak(dm: Demand, model: LoopModel, sc: _Scan, alpha: float) -> None:
-    """The peak demand is not reachable: find the nearest reachable peak and raise."""
+    """The peak demand is not reachable: find the nearest reachable (stable) peak and raise."""
     high = bool(np.all(sc.peak_db < dm.peak_db))
-    n = int(np.argmax(sc.peak_db) if high else np.argmin(sc.peak_db))
-    best: float = float(sc.peak_db[n])
-    kp, kd = float(sc.kp[n]), float(sc.kd[n])
-    binding = "scan"
-    if not high:
-        sol, _ = _solve(dm, model, "lowest", _start(dm, sc, n, "lowest", model), sc.guards_hz[n])
-        if sol is not None:
-            best, binding, kp, kd = sol.level_db, _binding(dm, sol), sol.kp, sol.kd
     word, cmp = ("highest", "<=") if high else ("lowest", ">=")
+    sign = -1.0 if high else 1.0
+    n = int(np.argmin(sign * sc.peak_db))
+    cands: list[tuple[float, float, float, float, str]] = []
+    kind: Kind = word  # type: ignore[assignment]
+    sol, _ = _solve(dm, model, kind, _start(dm, sc, n, kind, model), sc.guards_hz[n])
+    if sol is not None:  # the optimum; the scan's points (grid peaks) only if it is unstable
+        cands.append((sol.level_db, sol.kp, sol.kd, sol.d_filter_hz, _binding(dm, sol)))
+    fd = dm.d_filter if isinstance(dm.d_filter, float) else None
+    for m in np.argsort(sign * sc.peak_db):
+        kp, kd = float(sc.kp[m]), float(sc.kd[m])
+        f_d = float(model.d_filter(kp, kd, np, fd))
+        cands.append((float(sc.peak_db[m]), kp, kd, f_d, "scan estimate"))
+    stable = next((c for c in cands if _stable(dm, model, c[1], c[2], c[3])), None)
+    if stable is None:
+        raise InfeasibleDesign(
+            f"{dm.where()} (alpha = {alpha:.4g}), no gains with the -3 dB crossing at "
+            f"{dm.bandwidth_hz:g} Hz stabilize the loop",
+            constraint="stability",
+            bandwidth_hz=dm.bandwidth_hz,
+            alpha=alpha,
+        )
+    best, kp, kd, _, binding = stable
     nearest = (math.floor if high else math.ceil)(best * 1e3) / 1e3
     raise InfeasibleDesign(
         f"{dm.where()} (alpha = {alpha:.4g}), the {word} peak reachable with a "
-        f"{dm.bandwidth_hz:g} Hz bandwidth is {best:+.4f} dB (binding: {binding}); the demand "
-        f"asks for {dm.peak_db:+.4f} dB ({dm.peak_source}); demand peak_db {cmp} "
-        f"{nearest:.3f} dB, or change the damping or the bandwidth",
+        f"{dm.bandwidth_hz:g} Hz bandwidth and a stable loop is {best:+.4f} dB (binding: "
+        f"{binding}); the demand asks for {dm.peak_db:+.4f} dB ({dm.peak_source}); demand "
+        f"peak_db {cmp} {nearest:.3f} dB, or change the damping or the bandwidth",
         constraint="peak",
         **{
             f"{word}_peak_db": best,
@@ -428,11 +453,16 @@ def solve_demand(dm: Demand, alpha: float, kp_hint: float, kd_hint: float) -> So
     # start from the contour point nearest the target, preferring the paper's side
     order = np.argsort(np.abs(diff) + 1e-3 * np.abs(np.log1p(sc.kp) - math.log1p(kp_hint)))
     last: dict = {}
+    unstable = False
     for n in order[:3]:
         x0 = _start(dm, sc, int(n), "match", model)
         sol, last = _solve(dm, model, "match", x0, sc.guards_hz[n])
         if sol is not None:
-            return sol
+            if _stable(dm, model, sol.kp, sol.kd, sol.d_filter_hz):
+                return sol
+            unstable = True
+    if unstable:  # the demand is met only by unstable loops: the nearest stable peak
+        _refuse_peak(dm, model, sc, alpha)
     raise InfeasibleDesign(
         f"{dm.where()} (alpha = {alpha:.4g}), IPOPT found no gains for {dm.bandwidth_hz:g} Hz "
         f"with a {dm.peak_db:+.3f} dB peak ({last.get('return_status')})",

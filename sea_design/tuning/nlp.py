@@ -121,7 +121,7 @@ def gain_problem(
     import casadi as ca
 
     if method == "implemented":
-        from .implemented import implemented_gain_problem
+        from .implemented_nlp import implemented_gain_problem
 
         return implemented_gain_problem(act, omega_d, zeta_d, **implemented)  # type: ignore[arg-type]
 
