@@ -8,6 +8,7 @@ import os
 import signal
 import sys
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -119,7 +120,7 @@ def _run_implemented(a: argparse.Namespace) -> int:
     wd = parse_range(a.wd, "wd", log=False, default_n=31)
     zd = parse_range(a.zd, "zd", log=False, default_n=5)
     if a.alpha == "max":
-        alpha: float | str = "max"
+        alpha: float | Literal["max"] = "max"
     else:
         try:
             alpha = float(a.alpha)

@@ -216,8 +216,8 @@ def design_export(
             bandwidth_hz,
             damping,
             method=method,  # type: ignore[arg-type]
-            solver=solver,
-        )  # type: ignore[arg-type]
+            solver=solver,  # type: ignore[arg-type]
+        )
     demands: dict[str, Any] = {
         "wd_hz": bandwidth_hz,
         "zd": damping,
@@ -254,7 +254,7 @@ def design_export(
     if method == "implemented" and alpha is None:
         # the alpha the gains were tuned for: the fixed point, at or below their alpha_max
         alpha_source = "alpha the gains were tuned for (fixed point, <= certified alpha_max)"
-        chosen = float(pd.alpha)
+        chosen = pd.alpha if pd.alpha is not None else chosen
     verdict = check_passivity(certified_on, gains, chosen, q_f.cutoff_hz, q_f.damping)
     if not verdict.passive and not allow_nonpassive:
         raise NonPassiveAlpha(

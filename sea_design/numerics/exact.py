@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any
 
 import flint
 
@@ -153,7 +154,7 @@ def hurwitz_stable(coeffs_high_first: Sequence[flint.fmpq]) -> bool:
     return all(row[0] > 0 for row in rows[: n + 1])
 
 
-def schur_stable(coeffs_high_first: Sequence[flint.fmpq | float | int]) -> bool:
+def schur_stable(coeffs_high_first: Sequence[Any]) -> bool:
     """Exact Schur–Cohn–Jury test: all roots of p(z) = Σ c_i z^{n−i} strictly inside |z| < 1.
 
     The recursion p_{m−1}(z) = (a_0 p_m(z) − a_m p_m^*(z))/z, p^* the

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -68,7 +68,7 @@ class ImplementedMapSpec:
     actuator: Actuator
     ti_fraction: float
     q: DobFilter
-    alpha: float | str
+    alpha: float | Literal["max"]
     tune: bool
 
     @property
@@ -215,7 +215,7 @@ def implemented_map(
     actuator: Actuator | None = None,
     ti_fraction: float = 1.0 / 3.0,
     q: DobFilter | None = None,
-    alpha: float | str = "max",
+    alpha: float | Literal["max"] = "max",
     tune: bool = False,
     workers: int | None = None,
 ):

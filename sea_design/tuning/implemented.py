@@ -184,9 +184,12 @@ def _finish(dm: Demand, sol: Solution, alpha: float, source: str, a_max: float, 
 
     act = dm.actuator
     tau_f = 1.0 / (TWO_PI * sol.d_filter_hz)
-    design = discretize(act, PDGains(sol.kp, sol.kd, tau_f), alpha, dm.q, dm.rate_hz)
-    loop = sampled_loop(design, act)
-    stab = certify_loop_stability(design, act, loop)
+    if sol.checked is not None and sol.checked[0].alpha == alpha:
+        design, loop, stab = sol.checked
+    else:
+        design = discretize(act, PDGains(sol.kp, sol.kd, tau_f), alpha, dm.q, dm.rate_hz)
+        loop = sampled_loop(design, act)
+        stab = certify_loop_stability(design, act, loop)
     if not stab.stable:
         raise InfeasibleDesign(
             f"{dm.where()}, the gains meeting {dm.bandwidth_hz:g} Hz with a {dm.peak_db:+.3f} dB "

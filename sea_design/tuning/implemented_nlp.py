@@ -242,7 +242,7 @@ def _scan(dm: Demand, model: LoopModel, kp_hint: float, kd_hint: float) -> _Scan
     i, j = np.nonzero(sg[:, :-1] * sg[:, 1:] < 0)
     if i.size == 0:
         above = bool(np.nanmedian(r) > 0)
-        return _Scan(*(np.zeros(0),) * 4, (), above)  # type: ignore[arg-type]
+        return _Scan(*(np.zeros(0),) * 4, (), above)
     t = r[i, j] / (r[i, j] - r[i, j + 1])
     kp_c = kp_axis[i]
     kd_c = kd_axis[j] + t * (kd_axis[j + 1] - kd_axis[j])
@@ -253,7 +253,7 @@ def _scan(dm: Demand, model: LoopModel, kp_hint: float, kd_hint: float) -> _Scan
     ok &= ~np.any(h[:, f < dm.bandwidth_hz * 0.999] < -_LOG2_DB - 1e-9, axis=1)  # first crossing
     h, kp_c, kd_c = h[ok], kp_c[ok], kd_c[ok]
     if kp_c.size == 0:
-        return _Scan(*(np.zeros(0),) * 4, (), False)  # type: ignore[arg-type]
+        return _Scan(*(np.zeros(0),) * 4, (), False)
     ip = np.argmax(h, axis=1)
     pk = h[np.arange(h.shape[0]), ip]
     guards = tuple(_other_maxima(f, h[n], f[ip[n]], pk[n] - 6.0) for n in range(h.shape[0]))
@@ -269,6 +269,7 @@ class Solution:
     level_db: float
     x: tuple[float, ...]
     iterations: int
+    checked: Any = None  # (design, loop, LoopStability) once stability was decided
 
 
 def _params(dm: Demand, model: LoopModel, level: float, guards_hz: tuple[float, ...]) -> list:
@@ -378,15 +379,22 @@ def _binding(dm: Demand, sol: Solution) -> str:
     return "loop dynamics (no gain bound active)"
 
 
-def _stable(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> bool:
-    """Exact closed-loop stability of these gains as exported (see :mod:`.stability`)."""
+def _check(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> tuple:
+    """(design as exported, its SampledLoop, exact LoopStability) for these gains."""
     from ..discrete.design import discretize
     from ..model.gains import PDGains
+    from ..model.sampled import sampled_loop
     from .stability import certify_loop_stability
 
     gains = PDGains(kp, kd, 1.0 / (TWO_PI * fd))
     design = discretize(dm.actuator, gains, float(model.alpha), dm.q, dm.rate_hz)
-    return certify_loop_stability(design, dm.actuator).stable
+    loop = sampled_loop(design, dm.actuator)
+    return design, loop, certify_loop_stability(design, dm.actuator, loop)
+
+
+def _stable(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> bool:
+    """Exact closed-loop stability of these gains as exported (see :mod:`.stability`)."""
+    return bool(_check(dm, model, kp, kd, fd)[2].stable)
 
 
 def _refuse_peak(dm: Demand, model: LoopModel, sc: _Scan, alpha: float) -> None:
@@ -458,8 +466,9 @@ def solve_demand(dm: Demand, alpha: float, kp_hint: float, kd_hint: float) -> So
         x0 = _start(dm, sc, int(n), "match", model)
         sol, last = _solve(dm, model, "match", x0, sc.guards_hz[n])
         if sol is not None:
-            if _stable(dm, model, sol.kp, sol.kd, sol.d_filter_hz):
-                return sol
+            checked = _check(dm, model, sol.kp, sol.kd, sol.d_filter_hz)
+            if checked[2].stable:
+                return replace(sol, checked=checked)
             unstable = True
     if unstable:  # the demand is met only by unstable loops: the nearest stable peak
         _refuse_peak(dm, model, sc, alpha)

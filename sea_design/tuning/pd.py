@@ -306,7 +306,7 @@ def tune_pd(
             raise InvalidParameter("rate_hz", None, "method='implemented' needs the control rate")
         from .implemented import tune_implemented
 
-        return tune_implemented(actuator, bandwidth_hz, damping, **implemented)  # type: ignore[no-any-return]
+        return tune_implemented(actuator, bandwidth_hz, damping, **implemented)
     if implemented:
         raise InvalidParameter(
             "keywords", sorted(implemented), "only method='implemented' takes them"

@@ -1,0 +1,91 @@
+"""Benchmark (issue 12): one implemented tuning against the corrected root tuning.
+
+``tune_pd(..., method="implemented")`` = contour scan (NumPy) + IPOPT on the
+cached parametric NLP + re-measurement on SampledLoop + exact stability; with
+``alpha="max"`` the fixed point repeats the tuning and the certified α_max a
+few times. Baseline: ``tune_pd(...)`` (corrected, bracketed root, delay-free).
+The first implemented call of a process also builds the NLP's CasADi graph and
+IPOPT solver (reported as "cold"). Target: median of one implemented tuning
+(fixed α) ≤ 50 ms.
+
+Run: ``python benchmarks/bench_implemented_tuning.py [--repeat N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+import sea_design as sd
+
+TABLE_I = sd.Actuator.symbitron()
+DEMANDS = [(20.0, 0.7), (30.0, 0.9), (30.0, 1.0), (40.0, 0.7), (50.0, 0.7)]
+
+
+def _median_ms(fn, repeat: int) -> float:
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(ts)
+
+
+def _cold_ms() -> float:
+    """First implemented tuning in a fresh process (imports excluded)."""
+    code = (
+        "import time, sea_design as sd\n"
+        "import casadi, scipy.optimize, flint\n"
+        "a = sd.Actuator.symbitron()\n"
+        "sd.tune_pd(a, 30, 1.0)\n"
+        "t = time.perf_counter()\n"
+        "sd.tune_pd(a, 30, 1.0, method='implemented', rate_hz=1000.0, alpha=0.7)\n"
+        "print(1e3 * (time.perf_counter() - t))\n"
+    )
+    env = dict(os.environ)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--repeat", type=int, default=15)
+    a = p.parse_args()
+    # warm up: imports and the cached NLP structures
+    sd.tune_pd(TABLE_I, 30.0, 1.0, method="implemented", rate_hz=1000.0, alpha=0.7)
+    sd.tune_pd(TABLE_I, 30.0, 1.0, method="implemented", rate_hz=1000.0, alpha="max")
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; {a.repeat} repeats")
+    print(
+        f"{'demand':<16} {'corrected root':>15} {'implemented a=0.7':>18} "
+        f"{'implemented a=max':>18} {'ratio':>7}"
+    )
+    fixed = []
+    for wd, zd in DEMANDS:
+        base = _median_ms(lambda wd=wd, zd=zd: sd.tune_pd(TABLE_I, wd, zd), a.repeat)
+        impl = _median_ms(
+            lambda wd=wd, zd=zd: sd.tune_pd(
+                TABLE_I, wd, zd, method="implemented", rate_hz=1000.0, alpha=0.7
+            ),
+            a.repeat,
+        )
+        fp = _median_ms(
+            lambda wd=wd, zd=zd: sd.tune_pd(
+                TABLE_I, wd, zd, method="implemented", rate_hz=1000.0, alpha="max"
+            ),
+            max(3, a.repeat // 3),
+        )
+        fixed.append(impl)
+        print(
+            f"{wd:g} Hz, zd {zd:<6g} {base:>12.3f} ms {impl:>15.1f} ms {fp:>15.1f} ms "
+            f"{impl / base:>6.0f}x"
+        )
+    print(f"median of one implemented tuning (alpha fixed): {statistics.median(fixed):.1f} ms")
+    print(f"cold (first call in a process, NLP build included): {_cold_ms():.0f} ms")
+
+
+if __name__ == "__main__":
+    main()
