@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import sys
 import time
 from dataclasses import dataclass, field
@@ -53,8 +54,11 @@ _LEVEL = 1.0 / math.sqrt(2.0)
 def bench_metrics(design, act=TABLE_I) -> tuple[float, float]:
     """Bandwidth (Hz) and peak (dB) of a design by stepped sines on the virtual bench.
 
-    Each sine runs for max(20 periods, 1 s) from rest (the first period and the
-    last quarter dropped by ``identify``). Coarse: 28 log-spaced frequencies
+    Each sine of 0.1 N·m (small enough that the command never reaches the
+    torque limit, checked: the loop's linear response, not the paper's
+    amplitudes, which saturate the motor near the sharp peaks of the paper's
+    gains) runs for max(20 periods, 1 s) from rest (the first period and the
+    last quarter dropped by ``identify``). Coarse: 36 log-spaced frequencies
     from 2 Hz to 0.3 rate; the first −3 dB crossing (re 0 dB: T(1) = 1 with
     C_ff = 1) by 14 bisection steps of single sines; the peak by 16
     golden-section steps around the largest coarse sine.
@@ -71,12 +75,14 @@ def bench_metrics(design, act=TABLE_I) -> tuple[float, float]:
             Q,
             rate_hz=rate,
             frequencies_hz=[f],
+            amplitudes=[0.1],
             periods=max(20.0, math.ceil(f)),
             controller=ctl,
         )
+        assert r.meta["max_saturation_fraction"] == 0.0
         return float(abs(r.response[0]))
 
-    f = np.geomspace(2.0, 0.3 * rate, 28)  # >= 3 samples per period for the phasor fit
+    f = np.geomspace(2.0, 0.3 * rate, 36)  # >= 3 samples per period for the phasor fit
     m = np.array([mag(x) for x in f])
     below = np.flatnonzero(m < _LEVEL)
     if below.size == 0 or below[0] == 0:
@@ -203,11 +209,17 @@ def _f(x: float, fmt: str) -> str:
 
 
 def table(rows: list[Row], alpha: float | str) -> str:
+    bench = "bench_bw" in rows[0].paper
+    b_p = " paper bench: bw Hz, peak dB |" if bench else ""
+    b_i = " implemented bench: bw Hz, peak dB |" if bench else ""
     head = (
-        "| ω_d Hz | ζ_d | target peak dB | paper K_P / K_D / α | paper bench: bw Hz, peak dB "
-        "| paper ref: bw Hz, peak dB | implemented K_P / K_D / α | implemented bench: bw Hz, "
-        "peak dB | implemented ref: bw Hz, peak dB |\n"
-        "|---:|---:|---:|---|---|---|---|---|---|\n"
+        f"| ω_d Hz | ζ_d | target peak dB | paper K_P / K_D / α |{b_p} paper ref: bw Hz, peak dB "
+        f"| implemented K_P / K_D / α |{b_i} implemented ref: bw Hz, peak dB |\n"
+        "|---:|---:|---:|---|"
+        + ("---|" if bench else "")
+        + "---|---|"
+        + ("---|" if bench else "")
+        + "---|\n"
     )
     lines = []
     for r in rows:
@@ -217,37 +229,40 @@ def table(rows: list[Row], alpha: float | str) -> str:
             f"{r.zd:g}",
             f"{r.target_db:+.3f}",
             f"{p['kp']:.4g} / {p['kd']:.4g} / {p['alpha']:.3f}",
-            f"{_f(p.get('bench_bw'), '.2f')}, {_f(p.get('bench_peak'), '+.2f')}",
-            f"{p['ref_bw']:.2f}, {p['ref_peak']:+.2f}",
         ]
+        if bench:
+            cells.append(f"{_f(p['bench_bw'], '.2f')}, {_f(p['bench_peak'], '+.2f')}")
+        cells.append(f"{p['ref_bw']:.2f}, {p['ref_peak']:+.2f}")
         if im["feasible"]:
-            cells += [
-                f"{im['kp']:.4g} / {im['kd']:.4g} / {im['alpha']:.3f}",
-                f"{_f(im.get('bench_bw'), '.3f')}, {_f(im.get('bench_peak'), '+.3f')}",
-                f"{im['ref_bw']:.4f}, {im['ref_peak']:+.4f}",
-            ]
+            cells.append(f"{im['kp']:.4g} / {im['kd']:.4g} / {im['alpha']:.3f}")
+            if bench:
+                cells.append(f"{_f(im['bench_bw'], '.3f')}, {_f(im['bench_peak'], '+.3f')}")
+            cells.append(f"{im['ref_bw']:.4f}, {im['ref_peak']:+.4f}")
         else:
-            cells += [
+            binding = re.search(r"binding: ([^)]*)\)", im["reason"])
+            cells.append(
                 f"refused (α = {im['alpha']:.3f}): lowest reachable peak "
-                f"{im['lowest_peak_db']:+.3f} dB, K_P = 0 binding",
-                "–",
-                "–",
-            ]
+                f"{im['lowest_peak_db']:+.3f} dB, binding {binding.group(1) if binding else '?'}"
+            )
+            cells += ["–"] * (2 if bench else 1)
         lines.append("| " + " | ".join(cells) + " |")
     feas = [r for r in rows if r.implemented["feasible"]]
     note = (
         f"\n{len(feas)} of {len(rows)} conditions feasible with α = "
         f"{'the certified fixed point α = α_max(gains)' if alpha == 'max' else alpha}."
     )
-    if feas and "bench_bw" in feas[0].implemented:
-        e_bw = max(abs(r.implemented["bench_bw"] / r.wd - 1) for r in feas) * 100
-        e_pk = max(abs(r.implemented["bench_peak"] - r.target_db) for r in feas)
+    if feas:
         e_rbw = max(abs(r.implemented["ref_bw"] / r.wd - 1) for r in feas)
         e_rpk = max(abs(r.implemented["ref_peak"] - r.target_db) for r in feas)
         note += (
-            f" Largest deviation of the implemented gains: bench {e_bw:.2f} % bandwidth, "
-            f"{e_pk:.3f} dB peak; reference {e_rbw:.1e} relative bandwidth, {e_rpk:.1e} dB peak."
+            f" Largest deviation of the implemented gains from the demand: reference "
+            f"{e_rbw:.1e} relative bandwidth, {e_rpk:.1e} dB peak"
         )
+        if bench:
+            e_bw = max(abs(r.implemented["bench_bw"] / r.wd - 1) for r in feas) * 100
+            e_pk = max(abs(r.implemented["bench_peak"] - r.target_db) for r in feas)
+            note += f"; bench {e_bw:.2f} % bandwidth, {e_pk:.3f} dB peak"
+        note += "."
     return head + "\n".join(lines) + note + "\n"
 
 
