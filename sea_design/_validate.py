@@ -133,6 +133,7 @@ PHYSICAL_RANGES: dict[str, Range] = {
     "time_constant": Range(1e-9, 1e9, "s", "time constant j_m/b_m"),
     "angular_frequency": Range(1e-4, 1e10, "rad/s", "angular frequency"),
     "duration": Range(1e-6, 1e5, "s", "simulated duration"),
+    "fraction": Range(0.0, 1.0, "", "fraction"),
 }
 
 

@@ -22,7 +22,19 @@ BOX = {"jm": 0.10, "bm": 0.30, "k": 0.05}
 
 def test_alpha_max_uncertainty_json_matches_api(capsys):
     rc = main(
-        ["alpha-max", "--wd", "30", "--zd", "1", "--wq", "10", "--uncertainty", SPEC, "--json"]
+        [
+            "alpha-max",
+            "--no-delays",
+            "--wd",
+            "30",
+            "--zd",
+            "1",
+            "--wq",
+            "10",
+            "--uncertainty",
+            SPEC,
+            "--json",
+        ]
     )
     out = json.loads(capsys.readouterr().out)
     assert rc == 0
@@ -34,7 +46,9 @@ def test_alpha_max_uncertainty_json_matches_api(capsys):
 
 
 def test_alpha_max_uncertainty_table(capsys):
-    rc = main(["alpha-max", "--wd", "30", "--zd", "1", "--wq", "10", "--uncertainty", SPEC])
+    rc = main(
+        ["alpha-max", "--no-delays", "--wd", "30", "--zd", "1", "--wq", "10", "--uncertainty", SPEC]
+    )
     text = capsys.readouterr().out
     assert rc == 0
     assert "robust alpha_max" in text and "worst plant" in text and "sampled estimate" in text
@@ -44,6 +58,7 @@ def test_absolute_interval_on_the_cli(capsys):
     rc = main(
         [
             "alpha-max",
+            "--no-delays",
             "--wd",
             "30",
             "--zd",
@@ -66,7 +81,7 @@ def test_absolute_interval_on_the_cli(capsys):
 
 
 def test_check_uncertainty_verdicts(capsys):
-    base = ["check", "--wd", "30", "--zd", "1", "--wq", "10", "--json"]
+    base = ["check", "--no-delays", "--wd", "30", "--zd", "1", "--wq", "10", "--json"]
     rc = main([*base, "--alpha", "0.64"])
     assert rc == 0 and json.loads(capsys.readouterr().out)["passive"] is True
     rc = main([*base, "--alpha", "0.64", "--uncertainty", SPEC])
@@ -83,9 +98,18 @@ def test_check_uncertainty_verdicts(capsys):
     ["jm=10", "jm=abc%", "mass=10%", "jm=10%,jm=20%", "jm=-5%", "jm=1:x", "jm", ",", "jm=100%"],
 )
 def test_bad_uncertainty_exits_2_one_line(spec, capsys):
-    rc = main(["alpha-max", "--wd", "30", "--zd", "1", "--wq", "10", "--uncertainty", spec])
+    rc = main(
+        ["alpha-max", "--no-delays", "--wd", "30", "--zd", "1", "--wq", "10", "--uncertainty", spec]
+    )
     err = capsys.readouterr().err
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_default_delays_with_uncertainty_exit_2(capsys):
+    # the default actuator is Table I with its measured delays: the robust map refuses it
+    rc = main(["alpha-max", "--wd", "30", "--zd", "1", "--wq", "10", "--uncertainty", SPEC])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--no-delays" in err and len(err.strip().splitlines()) == 1
 
 
 def test_delays_with_uncertainty_exit_2(capsys):

@@ -338,7 +338,7 @@ def test_export_huge_rate_refused(tmp_path, capsys):
 
 # -- item 12: exit codes of verdicts --------------------------------------------------
 
-CHECK = ["check", "--wd", "30", "--zd", "1", "--wq", "10"]
+CHECK = ["check", "--no-delays", "--wd", "30", "--zd", "1", "--wq", "10"]  # ACT: delay-free
 
 
 @pytest.mark.parametrize("json_flag", [[], ["--json"]])

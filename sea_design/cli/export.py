@@ -9,6 +9,7 @@ from ..model.gains import DobFilter
 from ._common import (
     UsageError,
     actuator_from_args,
+    actuator_line,
     add_actuator_flags,
     add_design_flags,
     add_dob_flags,
@@ -98,6 +99,8 @@ def run(a: argparse.Namespace) -> int:
     check_output_dir(a.output, a.force)
     act = actuator_from_args(a)
     q_synth = getattr(a, "q_synth", False)
+    if q_synth and a.method == "implemented":
+        raise UsageError("sea-design export-c: --method implemented does not model --q-synth")
     bundle = design_export(
         act,
         a.wd,
@@ -109,6 +112,7 @@ def run(a: argparse.Namespace) -> int:
         method=a.method,
         solver=a.solver,
         allow_nonpassive=a.allow_nonpassive,
+        peak_db=a.peak_db,
     )
     files = render_export(bundle, prefix, a.precision)
     written = write_export(a.output, files, force=a.force)
@@ -134,11 +138,25 @@ def run(a: argparse.Namespace) -> int:
         ("D filter", f"{d.d_filter_hz:.6g}", "Hz"),
         ("prewarp", f"{d.prewarp_hz:.6g}", "Hz"),
         ("precision", a.precision, ""),
+        *_implemented_rows(bundle.pd),
     ]
     what = " (synthesized Q)" if q_synth else ""
     print_table(
         rows, title=f"exported {prefix}{what} to {a.output}: " + ", ".join(p.name for p in written)
     )
+    print(f"  {actuator_line(act)}")
     for note in prov["passivity"].get("notes", []):
         print(f"  note: {note}")
     return 0
+
+
+def _implemented_rows(pd) -> list[tuple[str, str, str]]:
+    if pd.method != "implemented":
+        return [
+            ("tuning", pd.method, "delay-free model (--method implemented: the loop that runs)")
+        ]
+    return [
+        ("tuning", "implemented", f"at {pd.rate_hz:g} Hz, T_i={pd.ti:g} s, T_o={pd.to:g} s"),
+        ("bandwidth", f"{pd.bandwidth_hz_achieved:.6g}", "Hz (implemented loop)"),
+        ("peak", f"{pd.peak_db_achieved:+.4f}", f"dB (target {pd.peak_db:+.4f})"),
+    ]

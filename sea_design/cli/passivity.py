@@ -5,10 +5,13 @@ from __future__ import annotations
 import argparse
 import math
 
+from ..model.gains import DobFilter
 from ..passivity.certify import alpha_max, check_passivity
 from ..tuning.pd import tune_pd
 from ._common import (
+    UsageError,
     actuator_from_args,
+    actuator_line,
     add_actuator_flags,
     add_design_flags,
     add_dob_flags,
@@ -85,6 +88,20 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _design(a: argparse.Namespace, command: str):
     """The actuator and the tuned PD; an infeasible demand raises (main() reports it, exit 2)."""
     act = actuator_from_args(a)
+    # an infeasible demand raises InfeasibleDesign: main() reports it (exit 2)
+    if a.method == "implemented":
+        if a.rate is None:
+            raise UsageError(f"sea-design {command}: --method implemented needs --rate")
+        return act, tune_pd(
+            act,
+            a.wd,
+            a.zd,
+            method="implemented",
+            rate_hz=a.rate,
+            alpha=getattr(a, "alpha", "max"),
+            q=DobFilter(a.wq, a.zq),
+            peak_db=a.peak_db,
+        )
     return act, tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
 
 
@@ -107,6 +124,7 @@ def run_alpha_max(a: argparse.Namespace) -> int:
                 "omega_c": d.omega_c,
                 "q_cutoff_hz": a.wq,
                 "q_damping": a.zq,
+                "actuator": act.to_dict(),
             }
         )
         return rc
@@ -126,6 +144,7 @@ def run_alpha_max(a: argparse.Namespace) -> int:
         f"wq={a.wq:g} Hz, zq={a.zq:.4g}",
     )
     print(f"  {r.certificate.statement}")
+    print(f"  {actuator_line(act)}")
     return rc
 
 
@@ -134,7 +153,9 @@ def run_check(a: argparse.Namespace) -> int:
     act, d = _design(a, "check")
     r = check_passivity(act, d, a.alpha, a.wq, a.zq, sample_rate_hz=a.rate, uncertainty=unc)
     if a.json:
-        emit_json({"feasible": True, **r.to_dict(), "omega_c": d.omega_c})
+        emit_json(
+            {"feasible": True, **r.to_dict(), "omega_c": d.omega_c, "actuator": act.to_dict()}
+        )
         return verdict_exit_code(passive=r.passive, certified=r.certified)
     print_table(
         [
@@ -155,4 +176,5 @@ def run_check(a: argparse.Namespace) -> int:
         f"(wd={a.wd:g} Hz, zd={a.zd:g}, wq={a.wq:g} Hz)",
     )
     print(f"  {r.certificate.statement}")
+    print(f"  {actuator_line(act)}")
     return verdict_exit_code(passive=r.passive, certified=r.certified)

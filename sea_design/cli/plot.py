@@ -26,6 +26,7 @@ from ..plotting.experiments import (
 )
 from ._common import (
     actuator_from_args,
+    actuator_line,
     add_actuator_flags,
     add_allow_large_flag,
     count,
@@ -53,7 +54,9 @@ def _alpha(text: str) -> float | str:
 
 
 def _common(p: argparse.ArgumentParser, *, delays: bool) -> None:
-    add_actuator_flags(p, delays_default=delays)
+    # the actuator defaults are those of every command (Table I with its delays);
+    # ``delays`` only says whether the figure uses them
+    add_actuator_flags(p)
     p.add_argument("--wq", type=_FREQ, default=10.0, help="DOB filter cutoff, Hz (10)")
     p.add_argument(
         "--zq",
@@ -297,4 +300,5 @@ def run(a: argparse.Namespace) -> int:
         print(f"sea-design plot: failure: {out} was not written", file=sys.stderr)
         return 1
     print(f"wrote {out}")
+    print(f"  {actuator_line(act)}")
     return 0

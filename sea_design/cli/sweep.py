@@ -8,6 +8,7 @@ import signal
 import sys
 import warnings
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -19,8 +20,13 @@ __all__ = ["register", "parse_range"]
 _KINDS = {"jm-bm": "time_constant", "wd": "frequency", "zd": "damping_ratio"}
 
 
-def _range_spec(text: str, name: str, default_n: int) -> tuple[float, float, int]:
-    """``START:STOP[:N]`` or a single number -> (start, stop, n), validated, nothing allocated."""
+def _range_spec(
+    text: str, name: str, default_n: int, allow_zero: bool = False
+) -> tuple[float, float, int]:
+    """``START:STOP[:N]`` or a single number -> (start, stop, n), validated, nothing allocated.
+
+    Bounds must be > 0 (``allow_zero``: >= 0).
+    """
     field = name.replace("-", "_")
 
     def bad(why: str) -> UsageError:
@@ -35,8 +41,8 @@ def _range_spec(text: str, name: str, default_n: int) -> tuple[float, float, int
         raise bad("not a number") from None
     if not all(math.isfinite(v) for v in vals):
         raise bad("bounds must be finite")
-    if any(v <= 0 for v in vals):
-        raise bad("bounds must be > 0")
+    if any(v < 0 or (v == 0 and not allow_zero) for v in vals):
+        raise bad("bounds must be >= 0" if allow_zero else "bounds must be > 0")
     kind = _KINDS.get(name)
     if kind is not None:
         from .._validate import PHYSICAL_RANGES
@@ -69,18 +75,22 @@ def _build(spec: tuple[float, float, int], *, log: bool) -> np.ndarray:
     return np.geomspace(start, stop, n) if log else np.linspace(start, stop, n)
 
 
-def parse_range(text: str, name: str, *, log: bool, default_n: int) -> np.ndarray:
-    """``START:STOP[:N]`` or a single number; log-spaced when ``log``."""
-    return _build(_range_spec(text, name, default_n), log=log)
+def parse_range(
+    text: str, name: str, *, log: bool, default_n: int, allow_zero: bool = False
+) -> np.ndarray:
+    """``START:STOP[:N]`` or a single number; log-spaced when ``log``; ``allow_zero``: >= 0."""
+    return _build(_range_spec(text, name, default_n, allow_zero), log=log)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "sweep",
-        help="certified alpha_max maps over jm/bm, wd, zd (Fig. 6)",
+        help="certified alpha_max maps (Fig. 6); --map implemented: the implemented loop",
         description="Certified alpha_max (eq. 28) on a grid. Ranges are "
         "START:STOP[:N]; jm/bm log-spaced, the others linear. The data format "
-        "follows the extension of -o (.nc NetCDF, .csv CSV).",
+        "follows the extension of -o (.nc NetCDF, .csv CSV). --map implemented: the "
+        "bandwidth and peak of the paper's gains on the implemented loop (and with --tune "
+        "the implemented tuning) over rate x delay x wd x zd.",
     )
     p.add_argument("--jm-bm", default="0.1:10:25", help="j_m/b_m range, s (default %(default)s)")
     p.add_argument("--wd", default="20:50:31", help="bandwidth range, Hz (default %(default)s)")
@@ -97,7 +107,38 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="natural frequency sqrt(k/jm) for K_P > 0, rad/s (default Table I)",
     )
-    p.add_argument("-o", "--output", default="alpha_map.nc", help="NetCDF (.nc) or CSV (.csv)")
+    p.add_argument(
+        "--map",
+        choices=("alpha", "implemented"),
+        default="alpha",
+        help="alpha: certified alpha_max (Fig. 6); implemented: the paper's gains (and with "
+        "--tune the implemented tuning) on the implemented loop over --rate x --delay-ms x "
+        "--wd x --zd (see docs/implemented_tuning.md)",
+    )
+    g = p.add_argument_group("--map implemented")
+    g.add_argument("--rate", default="500:4000:7", help="control rates, Hz (log; %(default)s)")
+    g.add_argument(
+        "--delay-ms", default="0:4:5", help="total delay T_i + T_o, ms (linear; %(default)s)"
+    )
+    g.add_argument(
+        "--ti-fraction",
+        type=quantity("fraction"),
+        default=1.0 / 3.0,
+        help="T_i / (T_i + T_o) (Table I: 1/3)",
+    )
+    g.add_argument(
+        "--alpha",
+        default="max",
+        help="DOB gain, or max: certified alpha_max of the paper's gains / the implemented "
+        "fixed point (default max)",
+    )
+    g.add_argument("--tune", action="store_true", help="also tune on the loop at every point")
+    p.add_argument(
+        "-o",
+        "--output",
+        default=None,
+        help="NetCDF (.nc) or CSV (.csv) (default alpha_map.nc; implemented_map.nc)",
+    )
     p.add_argument("--plot", default=None, help="map image (PNG/SVG); default: next to -o")
     p.add_argument("--no-plot", action="store_true", help="do not write the map image")
     p.add_argument("--workers", type=count(1, 4096), default=None, help="local worker processes")
@@ -159,6 +200,57 @@ def _report(log: list[warnings.WarningMessage]) -> None:
         print(f"sea-design sweep: {kind}: {text}", file=sys.stderr)
 
 
+def _run_implemented(a: argparse.Namespace) -> int:
+    from .._outputs import check_file
+    from ..model.gains import DobFilter
+    from ..sweeps.implemented import implemented_map
+    from ..sweeps.store import DATA_FORMATS, write_dataset
+
+    rates = parse_range(a.rate, "rate", log=True, default_n=7)
+    delays = parse_range(a.delay_ms, "delay-ms", log=False, default_n=5, allow_zero=True)
+    wd = parse_range(a.wd, "wd", log=False, default_n=31)
+    zd = parse_range(a.zd, "zd", log=False, default_n=5)
+    if a.alpha == "max":
+        alpha: float | Literal["max"] = "max"
+    else:
+        try:
+            alpha = float(a.alpha)
+        except ValueError:
+            raise UsageError(f"sea-design sweep: --alpha {a.alpha!r}: a number or max") from None
+    out = check_file(
+        "implemented_map.nc" if a.output is None else a.output,
+        field="output",
+        suffixes=DATA_FORMATS,
+    )
+    ds = implemented_map(
+        rates,
+        delays * 1e-3,
+        wd,
+        zd,
+        ti_fraction=a.ti_fraction,
+        q=DobFilter(a.wq, a.zq),
+        alpha=alpha,
+        tune=a.tune,
+        workers=a.workers,
+    )
+    write_dataset(ds, out)
+    if not a.quiet:
+        err = ds["paper_bandwidth_error"]
+        print("paper's gains on the implemented loop: median bandwidth error over wd x zd, %")
+        print("  rate Hz \\ delay ms " + " ".join(f"{d:>7.3g}" for d in delays))
+        for i, r in enumerate(rates):
+            med = [float(np.nanmedian(err.values[i, j])) * 100 for j in range(len(delays))]
+            print(f"  {r:>17.6g} " + " ".join(f"{m:>+7.1f}" for m in med))
+        if a.tune:
+            ok = ds["implemented_feasible"]
+            print(
+                f"implemented tuning: {int(np.nansum(ok.values))} of "
+                f"{int(np.sum(np.isfinite(ok.values)))} demands feasible"
+            )
+        print(f"-> {out}")
+    return 0
+
+
 def run(a: argparse.Namespace) -> int:
     from .._limits import check_sweep
     from .._outputs import check_distinct, check_file, check_folder
@@ -166,6 +258,10 @@ def run(a: argparse.Namespace) -> int:
     from ..sweeps.engine import sweep_spec
     from ..sweeps.store import DATA_FORMATS, ChunkStore, remove_checkpoint, write_dataset
 
+    if a.map == "implemented":
+        return _run_implemented(a)
+    if a.output is None:
+        a.output = "alpha_map.nc"
     ranges = {
         "jm-bm": _range_spec(a.jm_bm, "jm-bm", 25),
         "wd": _range_spec(a.wd, "wd", 31),

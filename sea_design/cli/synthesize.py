@@ -17,6 +17,7 @@ from ..synthesis import (
 from ..tuning.pd import tune_pd
 from ._common import (
     actuator_from_args,
+    actuator_line,
     add_actuator_flags,
     emit_json,
     number,
@@ -62,7 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "model of the discrete controller; designed and float-checked, the exact "
         "certificate stays delay-free and continuous).",
     )
-    add_actuator_flags(p, delays_default=True)
+    add_actuator_flags(p)
     p.add_argument(
         "--wd",
         type=quantity("frequency"),
@@ -224,6 +225,7 @@ def run(a: argparse.Namespace) -> int:
         )
         for n in r.notes:
             print(f"  note: {n}")
+    print(f"\n{actuator_line(act)}")
     if a.markdown is not None:
         print(f"\nwrote {a.markdown}")
     return 0 if ok else 1

@@ -132,16 +132,18 @@ class RobustPassivityResult(PassivityResult):
 def _prepare(actuator: Actuator, gains: Gains, q_filter: DobFilter, spec: UncertaintySpec):
     box = UncertaintyBox.from_spec(actuator, spec)
     if actuator.has_delays or gains.d_filter_tau or box.has_delay:
-        what = (
-            f"T_d = {box.delay[0]:g}..{box.delay[1]:g} s"
-            if box.has_delay
-            else f"d_filter_tau = {gains.d_filter_tau:g} s"
-        )
+        if box.has_delay:
+            what = f"T_d = {box.delay[0]:g}..{box.delay[1]:g} s"
+        elif actuator.has_delays:
+            what = f"T_i = {actuator.ti:g} s, T_o = {actuator.to:g} s"
+        else:
+            what = f"d_filter_tau = {gains.d_filter_tau:g} s"
         raise InvalidParameter(
             "uncertainty",
             what,
             "the robust certificate covers the delay-free model only (T_i = T_o = 0, "
-            "no D filter, no delay interval); drop the delays or the uncertainty",
+            "no D filter, no delay interval); drop the delays (CLI: --no-delays) or the "
+            "uncertainty",
         )
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
     model = rational_model(

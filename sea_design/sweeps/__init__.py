@@ -1,8 +1,10 @@
-"""Certified alpha_max maps over j_m/b_m, omega_d and zeta_d (Fig. 6), chunked and resumable."""
+"""Certified alpha_max maps over j_m/b_m, omega_d and zeta_d (Fig. 6), chunked and resumable;
+maps of the implemented loop (the paper's gains and the implemented tuning) over rate and delay."""
 
 from __future__ import annotations
 
 from .engine import compute_chunk, sweep, sweep_spec
+from .implemented import IMPLEMENTED_VARIABLES, ImplementedMapSpec, implemented_map
 from .spec import VARIABLES, SweepSpec
 from .store import (
     CheckpointMismatch,
@@ -25,4 +27,7 @@ __all__ = [
     "CheckpointMismatch",
     "CheckpointWarning",
     "remove_checkpoint",
+    "implemented_map",
+    "ImplementedMapSpec",
+    "IMPLEMENTED_VARIABLES",
 ]
