@@ -1,0 +1,483 @@
+"""Vectorized complex ball arithmetic (midpoint–radius) with outward rounding.
+
+A :class:`CBall` is a pair (mid, rad) of numpy arrays: every complex number
+within ``rad`` of ``mid`` (a disk). Operations return a ball that contains
+every result of the operation on members of the operand balls, *including*
+the floating-point rounding of the midpoint computation (the midpoint–radius
+arithmetic of Rump, BIT 39, 1999, with generous constants and no directed
+rounding):
+
+* an operation's rounding error in ``mid`` is at most a few units of
+  u = 2⁻⁵³ of the magnitudes involved; it is covered by :data:`REL` = 2⁻⁵⁰
+  times those magnitudes, added to the radius;
+* the radius itself is computed in round-to-nearest and then inflated by a
+  factor (1 + REL) plus :data:`TINY` = 2⁻¹⁰⁷⁰ (underflow), which dominates
+  the rounding of the few nonnegative terms it sums.
+
+Elementary functions: ``exp(j x)`` of a real or complex ball uses
+|e^{ja} − e^{jb}| ≤ |a − b|·max|e^{jy}| on the segment; libm's ``exp``,
+``cos``, ``sin`` are accurate to a few ulps (glibc), covered by REL.
+A divisor ball that contains 0 gives an infinite radius (never a wrong value).
+Balls are built from python-flint ``arb``/``acb`` (rigorous) or from exact
+floats; intervals [lo, hi] of reals become balls by :func:`from_interval`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import flint
+import numpy as np
+
+__all__ = [
+    "REL",
+    "TINY",
+    "CBall",
+    "CJet",
+    "ball",
+    "from_interval",
+    "from_acb",
+    "exp_i",
+    "polyval_ball",
+    "adaptive_lower_bound",
+    "LowerBoundResult",
+]
+
+REL = 2.0**-50
+TINY = 2.0**-1070
+
+
+def _up(x: np.ndarray) -> np.ndarray:
+    return x * (1.0 + REL) + TINY
+
+
+class CBall:
+    """Complex balls {z : |z − mid| ≤ rad}, elementwise over numpy arrays."""
+
+    __slots__ = ("_abs", "mid", "rad")
+
+    def __init__(self, mid: np.ndarray, rad: np.ndarray) -> None:
+        self.mid = mid
+        self.rad = rad
+        self._abs = None
+
+    @property
+    def absmid(self) -> np.ndarray:
+        """|mid| (cached; np.abs is correctly rounded to within an ulp, covered by REL)."""
+        a = self._abs
+        if a is None:
+            a = self._abs = np.abs(self.mid)
+        return a
+
+    # -- construction helpers -----------------------------------------------------------
+    @staticmethod
+    def exact(x: complex | float | np.ndarray) -> CBall:
+        """Balls of radius 0 around exactly representable values."""
+        m = np.asarray(x, dtype=complex)
+        return CBall(m, np.zeros(m.shape))
+
+    @property
+    def real_lo(self) -> np.ndarray:
+        """Lower bound of the real part."""
+        return self.mid.real - _up(self.rad)
+
+    @property
+    def real_hi(self) -> np.ndarray:
+        """Upper bound of the real part."""
+        return self.mid.real + _up(self.rad)
+
+    @property
+    def imag_lo(self) -> np.ndarray:
+        return self.mid.imag - _up(self.rad)
+
+    @property
+    def imag_hi(self) -> np.ndarray:
+        return self.mid.imag + _up(self.rad)
+
+    def abs_hi(self) -> np.ndarray:
+        """Upper bound of |z|."""
+        return _up(self.absmid * (1.0 + REL) + self.rad)
+
+    def abs_lo(self) -> np.ndarray:
+        """Lower bound of |z| (≥ 0)."""
+        return np.maximum(self.absmid * (1.0 - REL) - _up(self.rad), 0.0)
+
+    def real(self) -> CBall:
+        """The real part as a (real-centred) ball."""
+        return CBall(self.mid.real.astype(complex), self.rad)
+
+    def conj(self) -> CBall:
+        out = CBall(np.conj(self.mid), self.rad)
+        out._abs = self._abs
+        return out
+
+    def __getitem__(self, idx) -> CBall:
+        return CBall(self.mid[idx], self.rad[idx])
+
+    # -- arithmetic ---------------------------------------------------------------------
+    def _coerce(self, other: CBall | complex | float | np.ndarray) -> CBall:
+        return other if isinstance(other, CBall) else CBall.exact(other)
+
+    def __add__(self, other):
+        if isinstance(other, CJet):
+            return NotImplemented
+        if not isinstance(other, CBall):
+            c = np.asarray(other)
+            m = self.mid + c
+            return CBall(m, _up(self.rad + REL * (self.absmid + np.abs(c))))
+        m = self.mid + other.mid
+        return CBall(m, _up(self.rad + other.rad + REL * (self.absmid + other.absmid)))
+
+    __radd__ = __add__
+
+    def __neg__(self) -> CBall:
+        return CBall(-self.mid, self.rad)
+
+    def __sub__(self, other):
+        if isinstance(other, CJet):
+            return NotImplemented
+        return self + (-self._coerce(other))
+
+    def __rsub__(self, other):
+        return self._coerce(other) + (-self)
+
+    def __mul__(self, other):
+        if isinstance(other, CJet):
+            return NotImplemented
+        if not isinstance(other, CBall):
+            c = np.asarray(other)
+            ac = np.abs(c)
+            return CBall(self.mid * c, _up((self.rad + REL * self.absmid) * ac))
+        am, bm = self.absmid, other.absmid
+        r = am * other.rad + self.rad * (bm + other.rad) + REL * (am * bm)
+        return CBall(self.mid * other.mid, _up(r))
+
+    __rmul__ = __mul__
+
+    def inv(self) -> CBall:
+        """1/z; infinite radius where the ball contains 0."""
+        am = self.absmid
+        gap = (am * (1.0 - REL) - TINY) - self.rad * (1.0 + REL)
+        gap = gap * (1.0 - REL) - TINY
+        ok = gap > 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            m = np.where(ok, 1.0 / np.where(ok, self.mid, 1.0), 0.0)
+            inv_am = 1.0 / np.where(ok, am, 1.0)
+            r = np.where(
+                ok, _up(self.rad * inv_am / np.where(ok, gap, 1.0) + 2 * REL * inv_am), np.inf
+            )
+        return CBall(m.astype(complex), r)
+
+    def __truediv__(self, other):
+        if isinstance(other, CJet):
+            return NotImplemented
+        return self * self._coerce(other).inv()
+
+    def __rtruediv__(self, other):
+        return self._coerce(other) * self.inv()
+
+    def sum(self, axis: int = 0) -> CBall:
+        """Σ along ``axis`` (rounding of the float sum covered: n·REL·Σ|mid|)."""
+        n = self.mid.shape[axis]
+        m = np.sum(self.mid, axis=axis)
+        r = np.sum(self.rad, axis=axis) + (n + 1) * REL * np.sum(self.absmid, axis=axis)
+        return CBall(m, _up(r))
+
+    def reshape(self, *shape: int) -> CBall:
+        return CBall(self.mid.reshape(*shape), self.rad.reshape(*shape))
+
+    def abs2(self) -> CBall:
+        """|z|² as a real ball."""
+        return (self * self.conj()).real()
+
+    def sqrt_real(self) -> CBall:
+        """√x of a real ball with x ≥ 0 (lower end clipped at 0), as a real ball."""
+        lo = np.maximum(self.real_lo, 0.0)
+        hi = np.maximum(self.real_hi, 0.0)
+        slo = np.sqrt(lo) * (1.0 - REL)
+        shi = _up(np.sqrt(hi))
+        return from_interval(slo, shi)
+
+
+def ball(mid: np.ndarray | complex | float, rad: np.ndarray | float = 0.0) -> CBall:
+    """A ball from a midpoint and a radius (broadcast)."""
+    m = np.asarray(mid, dtype=complex)
+    r = np.broadcast_to(np.asarray(rad, dtype=float), m.shape).copy()
+    return CBall(m, r)
+
+
+def from_interval(lo: np.ndarray | float, hi: np.ndarray | float) -> CBall:
+    """The smallest float ball containing the real interval [lo, hi]."""
+    lo = np.asarray(lo, dtype=float)
+    hi = np.asarray(hi, dtype=float)
+    m = 0.5 * lo + 0.5 * hi
+    r = np.maximum(hi - m, m - lo)
+    return CBall(m.astype(complex), _up(r + REL * np.abs(m)))
+
+
+def from_acb(values: Sequence[flint.acb | flint.arb]) -> CBall:
+    """Float balls containing python-flint balls (rigorous radii, rounded outward)."""
+    mids, rads = [], []
+    for v in values:
+        a = v if isinstance(v, flint.acb) else flint.acb(v)
+        re, im = a.real, a.imag
+        m = complex(float(re.mid()), float(im.mid()))
+        r = float(re.rad()) + float(im.rad())  # radius bounds are upper bounds already
+        if not (math.isfinite(m.real) and math.isfinite(m.imag) and math.isfinite(r)):
+            mids.append(0.0)
+            rads.append(math.inf)
+            continue
+        mids.append(m)
+        rads.append(r * (1.0 + REL) + REL * abs(m) + TINY)
+    return CBall(np.array(mids, dtype=complex), np.array(rads, dtype=float))
+
+
+class CJet:
+    """A first-order Taylor model of a function of real variables x_i ∈ [c_i − r_i, c_i + r_i].
+
+    ``v`` encloses the value at the centre c (a thin ball); ``ds[i]`` encloses
+    ∂f/∂x_i over the whole box. The range over the box follows from the
+    mean-value form, f(box) ⊆ f(c) + Σ_i ∂_i f(box)·[−r_i, r_i] (valid for
+    complex f: the integral of f' lies in the convex ball), and is what the
+    derivative rules use for the operands — so intermediate ranges stay
+    first-order tight instead of accumulating the overestimation of ball
+    arithmetic (which adds absolute values along every path).
+    """
+
+    __slots__ = ("ds", "r", "v")
+
+    def __init__(self, v: CBall, ds: tuple[CBall, ...], r: tuple[np.ndarray, ...]) -> None:
+        self.v = v
+        self.ds = ds
+        self.r = r
+
+    @staticmethod
+    def variable(centre: np.ndarray, radius: np.ndarray, index: int = 0, n: int = 1) -> CJet:
+        """The independent variable number ``index`` of ``n`` on [centre ± radius]."""
+        c = np.asarray(centre, dtype=float)
+        r = np.asarray(radius, dtype=float)
+        one = CBall.exact(np.ones(c.shape))
+        zero = CBall.exact(np.zeros(c.shape))
+        rr = tuple(r if i == index else np.zeros(c.shape) for i in range(n))
+        return CJet(CBall.exact(c), tuple(one if i == index else zero for i in range(n)), rr)
+
+    @staticmethod
+    def box(centres: list[np.ndarray], radii: list[np.ndarray]) -> list[CJet]:
+        """Independent variables of a box (one per dimension, shared radii)."""
+        n = len(centres)
+        rr = tuple(np.asarray(r, dtype=float) for r in radii)
+        out = []
+        for i, c in enumerate(centres):
+            c = np.asarray(c, dtype=float)
+            one = CBall.exact(np.ones(c.shape))
+            zero = CBall.exact(np.zeros(c.shape))
+            out.append(CJet(CBall.exact(c), tuple(one if k == i else zero for k in range(n)), rr))
+        return out
+
+    def range(self) -> CBall:
+        """A ball containing every value on the box."""
+        rad = self.v.rad
+        for d, r in zip(self.ds, self.r):
+            rad = rad + d.abs_hi() * r
+        return CBall(self.v.mid, _up(rad))
+
+    def _co(self, o) -> CJet:
+        if isinstance(o, CJet):
+            return o
+        b = o if isinstance(o, CBall) else CBall.exact(o)
+        z = CBall.exact(np.zeros(np.shape(b.mid)))
+        return CJet(b, tuple(z for _ in self.ds), self.r)
+
+    @property
+    def mid(self) -> np.ndarray:
+        return self.v.mid
+
+    @property
+    def rad(self) -> np.ndarray:
+        return self.range().rad
+
+    def __add__(self, o) -> CJet:
+        o = self._co(o)
+        return CJet(self.v + o.v, tuple(a + b for a, b in zip(self.ds, o.ds)), self.r)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> CJet:
+        return CJet(-self.v, tuple(-a for a in self.ds), self.r)
+
+    def __sub__(self, o) -> CJet:
+        return self + (-self._co(o))
+
+    def __rsub__(self, o) -> CJet:
+        return self._co(o) + (-self)
+
+    def __mul__(self, o) -> CJet:
+        o = self._co(o)
+        ra, rb = self.range(), o.range()
+        ds = tuple(ra * b + a * rb for a, b in zip(self.ds, o.ds))
+        return CJet(self.v * o.v, ds, self.r)
+
+    __rmul__ = __mul__
+
+    def inv(self) -> CJet:
+        rg = self.range().inv()
+        m = -(rg * rg)
+        return CJet(self.v.inv(), tuple(a * m for a in self.ds), self.r)
+
+    def __truediv__(self, o) -> CJet:
+        return self * self._co(o).inv()
+
+    def __rtruediv__(self, o) -> CJet:
+        return self._co(o) * self.inv()
+
+    def conj(self) -> CJet:
+        return CJet(self.v.conj(), tuple(a.conj() for a in self.ds), self.r)
+
+    def real(self) -> CJet:
+        return CJet(self.v.real(), tuple(a.real() for a in self.ds), self.r)
+
+    def abs2(self) -> CJet:
+        return (self * self.conj()).real()
+
+    def sum(self, axis: int = 0) -> CJet:
+        r = tuple(np.take(x, 0, axis=axis) if x.ndim > 1 else x for x in self.r)
+        return CJet(self.v.sum(axis), tuple(a.sum(axis) for a in self.ds), r)
+
+    def reshape(self, *shape: int) -> CJet:
+        r = tuple(x.reshape(*shape) for x in self.r)
+        return CJet(self.v.reshape(*shape), tuple(a.reshape(*shape) for a in self.ds), r)
+
+    def __getitem__(self, idx) -> CJet:
+        return CJet(self.v[idx], tuple(a[idx] for a in self.ds), tuple(x[idx] for x in self.r))
+
+    @property
+    def real_lo(self) -> np.ndarray:
+        return self.range().real_lo
+
+    @property
+    def real_hi(self) -> np.ndarray:
+        return self.range().real_hi
+
+    def abs_hi(self) -> np.ndarray:
+        return self.range().abs_hi()
+
+
+def exp_i(x):
+    """e^{j x} for complex balls (or jets) x (for real x, |e^{jx}| = 1)."""
+    if isinstance(x, CJet):
+        er = exp_i(x.range())
+        return CJet(exp_i(x.v), tuple(er * a * 1j for a in x.ds), x.r)
+    m = np.exp(1j * x.mid)
+    am = np.exp(-x.mid.imag)  # |e^{jx}|
+    # |e^{jy} - e^{jx_m}| <= |e^{jx_m}| (e^{r} - 1) for |y - x_m| <= r
+    r = am * (np.expm1(np.minimum(x.rad, 700.0)) + 4.0 * REL)
+    out = CBall(m, _up(r))
+    return out
+
+
+def polyval_ball(coeffs: CBall, x):
+    """Σ_i c_i x^i (Horner; ``coeffs`` lowest degree first, a 1-D ball array; x ball or jet)."""
+    n = coeffs.mid.size
+    shape = x.mid.shape
+    if isinstance(x, CJet):
+        # value at the centre, derivative p'(range) by the chain rule (two ball Horner passes)
+        val = polyval_ball(coeffs, x.v)
+        if n == 1:
+            return x._co(val)
+        k = np.arange(1, n)
+        dco = CBall(coeffs.mid[1:] * k, _up(coeffs.rad[1:] * k))
+        dp = polyval_ball(dco, x.range())
+        return CJet(val, tuple(dp * d for d in x.ds), x.r)
+    acc = CBall(np.full(shape, coeffs.mid[n - 1]), np.full(shape, coeffs.rad[n - 1]))
+    for i in range(n - 2, -1, -1):
+        acc = acc * x + CBall(np.full(shape, coeffs.mid[i]), np.full(shape, coeffs.rad[i]))
+    return acc
+
+
+@dataclass(frozen=True)
+class LowerBoundResult:
+    """Outcome of :func:`adaptive_lower_bound`.
+
+    Attributes
+    ----------
+    status : str
+        ``"proven"`` (g ≥ threshold on the whole interval), ``"counterexample"``
+        (g < threshold proven at a point) or ``"budget"`` (undecided).
+    x_cex : float or None
+        The point with g(x) < threshold proven.
+    value_cex : float or None
+        A rigorous upper bound of g(x_cex).
+    evaluated : int
+        Enclosures computed.
+    pieces : int
+        Intervals of the final partition.
+    """
+
+    status: str
+    x_cex: float | None
+    value_cex: float | None
+    evaluated: int
+    pieces: int
+
+
+def adaptive_lower_bound(
+    enclose,
+    lo: float,
+    hi: float,
+    *,
+    threshold: float = 0.0,
+    n0: int = 64,
+    max_evaluated: int = 200_000,
+    min_rel_width: float = 2.0**-40,
+    edges: np.ndarray | None = None,
+    max_split: int = 64,
+) -> LowerBoundResult:
+    """Prove g(x) ≥ threshold on [lo, hi] by subdivision, or find a proven counterexample.
+
+    ``enclose(a, b)`` returns ``(lower, point_upper)``: for each interval
+    [a_i, b_i] a rigorous lower bound of g over the interval, and a rigorous
+    upper bound of g at the centre (a_i + b_i)/2. An interval whose lower
+    bound is ≥ threshold is done; a centre whose upper bound is below the
+    threshold is a counterexample; every other interval is split into
+    k ∈ [2, ``max_split``] equal parts, k from the shortfall (a first-order
+    enclosure shrinks linearly with the width), so that few rounds suffice.
+    """
+    if edges is None:
+        edges = np.linspace(lo, hi, n0 + 1)
+        edges[0], edges[-1] = lo, hi
+    a, b = edges[:-1].copy(), edges[1:].copy()
+    done = evaluated = 0
+    floor = min_rel_width * max(abs(hi), abs(lo), 1e-300)
+    while a.size:
+        evaluated += a.size
+        low, up_c = enclose(a, b)
+        cex = up_c < threshold
+        if np.any(cex):
+            i = int(np.argmin(np.where(cex, up_c, np.inf)))
+            return LowerBoundResult(
+                "counterexample", float(0.5 * (a[i] + b[i])), float(up_c[i]), evaluated, done
+            )
+        ok = low >= threshold
+        done += int(np.count_nonzero(ok))
+        keep = ~ok
+        a, b, low, up_c = a[keep], b[keep], low[keep], up_c[keep]
+        if a.size == 0:
+            break
+        if np.any(b - a < floor):
+            return LowerBoundResult("budget", None, None, evaluated, done)
+        margin = up_c - threshold
+        with np.errstate(divide="ignore", invalid="ignore"):
+            need = np.where(np.isfinite(low) & (margin > 0), 2.0 * (up_c - low) / margin, max_split)
+        k = np.clip(np.ceil(np.sqrt(need)) + 1, 2, max_split).astype(int)
+        if evaluated + int(k.sum()) > max_evaluated:
+            return LowerBoundResult("budget", None, None, evaluated, done)
+        idx = np.repeat(np.arange(a.size), k)
+        pos = np.concatenate([np.arange(n) for n in k])
+        kk = k[idx].astype(float)
+        w = (b - a)[idx]
+        na = a[idx] + w * (pos / kk)
+        nb = np.where(pos + 1 == k[idx], b[idx], a[idx] + w * ((pos + 1) / kk))
+        a, b = na, nb
+    return LowerBoundResult("proven", None, None, evaluated, done)

@@ -1,0 +1,581 @@
+"""The frequency-response operator of a sampled port and its passivity criterion.
+
+Lifting (Yamamoto & Khargonekar 1996; Fardad & Bamieh, IEEE TAC 54(3), 2009)
+turns the sampled-data loop of a :class:`~.sampled_port.SampledPort` into a
+multiplication operator: at each baseband frequency θ ∈ [0, π/T] the input
+components V_k at the aliases ω_k = θ + k ω_s map to the outputs
+
+    F̂ = Ĝ(θ) V̂,    Ĝ(θ) = diag(Z_p(jω_k)) − κ(θ) a bᵀ,
+
+    a_k = P(jω_k) H(jω_k) e^{−jω_k T_i},   H(jω) = (1 − e^{−jωT})/(jω)   (ZOH)
+    b_k = M(jω_k) e^{−jω_k T_o} / T                                       (sampler)
+    κ = K_y/(1 + P_d K_y),   P_d(θ) = (1/T) Σ_k P_y H e^{−jω_k T_d}  (the sampled plant)
+
+(derivation in ``docs/sampled_passivity.md``). The loop (with an environment
+damper B in parallel) is passive iff the closed loop is stable and
+M(θ) = Ĝ + Ĝ* + 2B·I ⪰ 0 for every θ. M = Δ − W C W* with Δ = diag(d_k),
+d_k = 2(Re Z_p(jω_k) + B), W = [a, b̄], C = [[0, κ], [κ̄, 0]]. For B > 0,
+Δ^{−1/2} W has square-summable columns, and I − (rank 2) ⪰ 0 reduces to a
+2 × 2 determinant: with the Gram sums
+
+    g_aa = Σ |a_k|²/d_k,   g_bb = Σ |b_k|²/d_k,   g_ab = Σ conj(a_k b_k)/d_k,
+
+    M(θ) ⪰ 0  ⇔  f(θ) = |1 − κ conj(g_ab)|² − |κ|² g_aa g_bb ≥ 0
+
+(necessary and sufficient: the nonzero eigenvalues of W C W* relative to Δ
+are those of C Γ, Γ the Gram matrix, one ≤ 0 and one ≥ 0; f = det(I − CΓ)).
+Only the total delay T_d = T_i + T_o enters (moving delay from input to
+output is the unitary similarity diag(e^{−jω_k δ})). The sums are the closed
+forms of :mod:`.harmonic`; every quantity is enclosed in float balls.
+
+For B = 0 and a plant with Re Z_p → 0 faster than |M|² (the SEA: ω⁻⁴ against
+ω⁻²), g_bb = ∞: a load vibration near an alias of the baseband is almost
+lossless at the port but is sampled undiminished, so *no* controller with
+κ ≠ 0 is passive; :meth:`SampledOperator.minor` exhibits the proof as a 2 × 2
+principal minor of M(θ) on the harmonics {0, K} that is proven negative.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import flint
+import numpy as np
+
+from ..errors import CertificationError
+from ..numerics.balls import CBall, CJet, ball, exp_i, from_acb, from_interval, polyval_ball
+from ..numerics.exact import q as qx
+from .harmonic import (
+    PREC,
+    HarmonicSum,
+    at_jw,
+    gabs2,
+    gmul,
+    harmonic_sum,
+    harmonic_sum_float,
+    partial_fractions,
+)
+from .harmonic_kernels import SINC_MAX, sinc_half
+from .sampled_port import SampledPort
+
+__all__ = ["SampledOperator", "Stability", "schur_cohn", "GramSums", "poly_ball"]
+
+Poly = flint.fmpq_poly
+_S = Poly([0, 1])
+
+
+def _cpoly(g: tuple[Poly, Poly]) -> CBall:
+    """Ball coefficients (lowest first) of a Gaussian polynomial."""
+    re, im = g[0].coeffs(), g[1].coeffs()
+    n = max(len(re), len(im), 1)
+    old = flint.ctx.prec
+    flint.ctx.prec = PREC
+    try:
+        vals = [
+            flint.acb(re[i] if i < len(re) else 0, im[i] if i < len(im) else 0) for i in range(n)
+        ]
+        return from_acb(vals)
+    finally:
+        flint.ctx.prec = old
+
+
+def poly_ball(p: Poly) -> CBall:
+    """Ball coefficients (lowest first) of an exact real polynomial."""
+    return _cpoly((p, Poly([])))
+
+
+def schur_cohn(coeffs: list) -> bool | None:
+    """Are all roots of Σ a_i z^i (real arb coefficients, a_n ≠ 0) in |z| < 1?
+
+    The Schur–Cohn recursion: ρ = a_0/a_n, a ← (a − ρ·reverse(a))/z; stable iff
+    every |ρ| < 1. True/False are proofs (ball arithmetic); None: undecided.
+    """
+    a = list(coeffs)
+    while len(a) > 1:
+        lead = a[-1]
+        if lead.contains(0):
+            return None
+        rho = a[0] / lead
+        m = abs(rho)
+        if m > 1 or m == 1:
+            return False
+        if not m < 1:
+            return None
+        k = len(a) - 1
+        a = [a[i + 1] - rho * a[k - 1 - i] for i in range(k)]
+    return True
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Closed-loop stability (environment: locked port, v = 0).
+
+    Attributes
+    ----------
+    stable : bool or None
+        Proven by the Schur–Cohn test of the characteristic polynomial
+        χ(w) = D_Pd D_K + N_Pd N_K in Arb (None: undecided).
+    spectral_radius : float
+        Largest |closed-loop pole| (float estimate).
+    degree : int
+    """
+
+    stable: bool | None
+    spectral_radius: float
+    degree: int
+
+
+@dataclass(frozen=True, eq=False)
+class GramSums:
+    """g_aa, g_bb, g_ab at one environment damping B (closed forms)."""
+
+    damping: float
+    aa: HarmonicSum
+    bb: HarmonicSum
+    ab: HarmonicSum
+
+
+@dataclass(eq=False)
+class SampledOperator:
+    """Ĝ(θ) of a :class:`SampledPort`, evaluated on θ-balls (see the module docstring).
+
+    Parameters
+    ----------
+    port : SampledPort
+    variable_delay : int, optional
+        N: prepare for total delays T_d = (N + φ) T, φ ∈ [0, 1] given per
+        evaluation as balls (delay margins); default: the port's fixed delay.
+    """
+
+    port: SampledPort
+    variable_delay: int | None = None
+    _gram: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        p = self.port
+        self.T = p.period
+        self.t = float(self.T)
+        self.nz_j, self.d_j = at_jw(p.n_z), at_jw(p.d)
+        self.np_j, self.nm_j, self.dy_j = at_jw(p.n_p), at_jw(p.n_m), at_jw(p.d_y)
+        self.re_zd = self.nz_j[0] * self.d_j[0] + self.nz_j[1] * self.d_j[1]  # Re(n_z conj d)
+        self.d2 = gabs2(self.d_j)
+        self.td = qx(p.total_delay) if self.variable_delay is None else None
+        # the port measures its own output (M = Z_p, P_y = P): Ĝ_00 has a product form
+        self.self_measured = (p.n_m == p.n_z) and (p.d_y == p.d) and (p.n_py == p.n_p)
+        dy2 = gabs2(self.dy_j)
+        g = self.d2.gcd(dy2)
+        self.dy2_red = _exact_div(dy2, g)
+        self.num_bb = gabs2(self.nm_j) * _exact_div(self.d2, g) * (1 / (2 * self.T * self.T))
+        t_over = 1 / self.T
+        # P_d = (1 - w)/T Σ_k P_y(jω_k) e^{-jω_k T_d}/(jω_k)
+        if p.n_py.degree() < 0:
+            self.pd: HarmonicSum | None = None
+        else:
+            self.pd = harmonic_sum(
+                (at_jw(p.n_py)[0] * t_over, at_jw(p.n_py)[1] * t_over),
+                [("s", _S, 1), ("s", p.d_y, 1)],
+                self.T,
+                None if self.td is None else -self.td,
+                "hold-",
+                shift=None if self.variable_delay is None else -self.variable_delay - 1,
+            )
+        self.z_num, self.z_den = _cpoly(self.nz_j), _cpoly(self.d_j)
+        self.p_num = _cpoly(self.np_j)
+        self.m_num, self.m_den = _cpoly(self.nm_j), _cpoly(self.dy_j)
+
+    # -- the B-independent parts ------------------------------------------------------
+    def _phi_pd(self, phi: CBall | None) -> CBall | None:
+        return None if phi is None else 1.0 - phi  # −T_d/T = −N−1 + (1 − φ)
+
+    @staticmethod
+    def _eval(hs: HarmonicSum, theta, phi, cache: dict | None, high: bool):
+        if high and phi is None and hs.rational is not None:
+            return hs.rational_at(theta, cache)
+        return hs(theta, phi, cache)
+
+    def sampled_plant(self, theta, phi=None, high: bool = False):
+        """P_d(e^{jθT}), the sampled plant with the total delay (``high``: rational form)."""
+        if self.pd is None:
+            return CBall.exact(np.zeros(theta.mid.shape, dtype=complex))
+        return self._eval(self.pd, theta, self._phi_pd(phi), None, high)
+
+    def kappa(self, theta, phi=None, beta: CBall | None = None, high: bool = False):
+        """κ = K_y/(1 + P_d K_y) = N/(D + P_d N) at e^{jθT}, K_y = N/D as the controller
+        evaluates it; ``beta`` (a ball) overrides the DOB's β = α L."""
+        w = exp_i(theta * (-self.t))
+        nk, dk = self.port.controller.evaluate(w, beta)
+        return nk / (dk + self.sampled_plant(theta, phi, high) * nk)
+
+    def switch_frequency(self, damping: float) -> float:
+        """θ above which the rational forms are used: max(4 |p|_max, 0.3 π/T) ≤ π/T, rad/s."""
+        gs = self.gram(damping)
+        mods = [0.0]
+        for hs in (gs.aa, gs.bb, gs.ab) + ((self.pd,) if self.pd is not None else ()):
+            for g, _ in hs.groups:
+                mods.append(float(np.max(np.abs(g.poles.mid))))
+        return min(max(4.0 * max(mods), 0.3 * np.pi / self.t), np.pi / self.t)
+
+    def port_values(self, omega: CBall) -> tuple[CBall, CBall, CBall]:
+        """(Z_p, P, M) at jω (ω-balls)."""
+        zp = polyval_ball(self.z_num, omega) / polyval_ball(self.z_den, omega)
+        pp = polyval_ball(self.p_num, omega) / polyval_ball(self.z_den, omega)
+        mm = polyval_ball(self.m_num, omega) / polyval_ball(self.m_den, omega)
+        return zp, pp, mm
+
+    def hold(self, omega):
+        """H(jω)/T = (1 − e^{−jωT})/(jωT) (a ball or a Taylor model in ω ≥ 0).
+
+        For 0 ≤ ω ≤ 4/T as e^{−jωT/2} sinc(ωT/2) (:func:`~.harmonic.sinc_half`);
+        beyond, by the quotient.
+        """
+        rng = omega.range() if isinstance(omega, CJet) else omega
+        base = (rng.real_hi * (0.5 * self.t) <= SINC_MAX) & (rng.mid.imag == 0)
+        base &= rng.real_lo >= -1e-12  # sinc even; sinc'(x) <= |x|/3 is inside the margin
+        if not np.all(base):
+            if np.any(base):
+                raise ValueError("hold: mixed near/far frequency balls")
+            return (1.0 - exp_i(omega * (-self.t))) / (omega * (1j * self.t))
+        return exp_i(omega * (-0.5 * self.t)) * sinc_half(omega, self.t)
+
+    def delay_phase(self, omega: CBall, phi: CBall | None = None) -> CBall:
+        """e^{−jωT_d}."""
+        if phi is None:
+            lo, hi = _enclose(self.td)
+            return exp_i(omega * from_interval(-hi, -lo))
+        td = (phi + float(self.variable_delay)) * self.t
+        return exp_i(omega * (-td))
+
+    def first_harmonic(self, theta, phi: CBall | None = None):
+        """Ĝ_00(θ) = Z_p(jθ) − κ a_0 b_0: the apparent impedance a single sinusoid sees.
+
+        For a self-measured port (the SEA: M = Z_p, P_y = P) in the product form
+        Z_p (D + N P_d,r)/(D + N P_d) (no cancellation; P_d,r the aliases of P_d).
+        """
+        zp, pp, mm = self.port_values(theta)
+        if phi is None and self.self_measured and self.pd is not None:
+            high = theta.real_lo >= self.switch_frequency_plant()
+            out = []
+            for sel, h in ((~high, False), (high, True)):
+                if np.any(sel):
+                    th = theta[sel]
+                    _, nk, dk, pdr, den = self.kappa_split(th, h)
+                    out.append((sel, self.port_values(th)[0] * (dk + nk * pdr) / den))
+            if len(out) == 1:
+                return out[0][1]
+            mid = np.zeros(theta.mid.shape, dtype=complex)
+            rad = np.zeros(theta.mid.shape)
+            for sel, v in out:
+                mid[sel], rad[sel] = v.mid, v.rad
+            return CBall(mid, rad)
+        ab = pp * mm * self.hold(theta) * self.delay_phase(theta, phi)
+        return zp - self.kappa(theta, phi) * ab
+
+    def plant_float(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(P_d, its k = 0 term) in float64 at real θ (estimates)."""
+        th = np.asarray(theta, dtype=float)
+        if self.pd is None:
+            z = np.zeros(th.shape, dtype=complex)
+            return z, z
+        pd = self.pd.values(th)
+        p0 = self.pd.term0(ball(th, 0.0)).mid if th.size else pd
+        return pd, p0
+
+    def first_harmonic_float(self, theta: np.ndarray) -> np.ndarray:
+        """Ĝ_00 in float64 at real θ (estimates; the product form for self-measured ports)."""
+        th = np.asarray(theta, dtype=float)
+        w = np.exp(-1j * th * self.t)
+        nk, dk = self.port.controller.evaluate_float(w)
+        s = 1j * th
+        p = self.port
+
+        def ev(q: Poly) -> np.ndarray:
+            return np.polyval(np.array([float(c) for c in q.coeffs()] or [0.0])[::-1], s)
+
+        zp = ev(p.n_z) / ev(p.d)
+        pd, p0 = self.plant_float(th)
+        if self.self_measured:
+            return zp * (dk + nk * (pd - p0)) / (dk + nk * pd)
+        hold = np.where(th == 0, 1.0, (1 - w) / (1j * np.where(th == 0, 1.0, th) * self.t))
+        ab = (
+            ev(p.n_p)
+            / ev(p.d)
+            * ev(p.n_m)
+            / ev(p.d_y)
+            * hold
+            * np.exp(-1j * th * float(self.td or 0))
+        )
+        return zp - nk / (dk + pd * nk) * ab
+
+    def kappa_float(self, theta: np.ndarray) -> np.ndarray:
+        """κ in float64 at real θ (estimates)."""
+        th = np.asarray(theta, dtype=float)
+        w = np.exp(-1j * th * self.t)
+        nk, dk = self.port.controller.evaluate_float(w)
+        return nk / (dk + self.plant_float(th)[0] * nk)
+
+    def switch_frequency_plant(self) -> float:
+        """θ above which the rational form of P_d is used, rad/s."""
+        mods = [0.0]
+        if self.pd is not None:
+            for g, _ in self.pd.groups:
+                mods.append(float(np.max(np.abs(g.poles.mid))))
+        return min(max(4.0 * max(mods), 0.3 * np.pi / self.t), np.pi / self.t)
+
+    def ab(self, theta: CBall, k: int, phi: CBall | None = None) -> tuple[CBall, CBall]:
+        """(a_k, b_k) at ω_k = θ + k ω_s (the delay put on the output side)."""
+        om = theta + (2.0 * np.pi / self.t) * k
+        om = CBall(om.mid, om.rad + 4 * 2.0**-52 * np.abs(om.mid))  # rounding of k ω_s
+        _, pp, mm = self.port_values(om)
+        a = pp * self.hold(om) * self.t
+        b = mm * self.delay_phase(om, phi) * (1.0 / self.t)
+        return a, b
+
+    # -- the Gram sums at a damping B ---------------------------------------------------
+    def gram(self, damping: float) -> GramSums:
+        """The closed forms of g_aa, g_bb, g_ab at environment damping B > 0 (cached)."""
+        bq = qx(float(damping))
+        key = (bq.p, bq.q)
+        if key in self._gram:
+            return self._gram[key]
+        if not damping > 0:
+            raise CertificationError("the Gram sums need B > 0")
+        p, T = self.port, self.T
+        rb = self.re_zd + bq * self.d2  # R_B(ω) = Re(n_z conj d) + B |d|²
+        aa = harmonic_sum(
+            (gabs2(self.np_j), Poly([])), [("w", Poly([0, 0, 1])), ("w", rb)], T, qx(0), "cos"
+        )
+        bb = harmonic_sum((self.num_bb, Poly([])), [("w", self.dy2_red), ("w", rb)], T, qx(0))
+        num_ab = gmul(gmul(at_jw(p.n_p, -1), at_jw(p.n_m, -1)), self.d_j)
+        scale = 1 / (2 * T)
+        ab = harmonic_sum(
+            (num_ab[0] * scale, num_ab[1] * scale),
+            [("s", _S, -1), ("s", p.d_y, -1), ("w", rb)],
+            T,
+            self.td,
+            "hold+",
+            shift=self.variable_delay,
+        )
+        out = GramSums(float(damping), aa, bb, ab)
+        self._gram[key] = out
+        return out
+
+    def gram_float(self, damping: float) -> GramSums:
+        """:meth:`gram` with float64 poles and residues (estimates; not enclosures)."""
+        bq = qx(float(damping))
+        rb = self.re_zd + bq * self.d2
+        T, p = self.T, self.port
+        aa = harmonic_sum_float(
+            (gabs2(self.np_j), Poly([])), [("w", Poly([0, 0, 1])), ("w", rb)], T, qx(0), "cos"
+        )
+        bb = harmonic_sum_float((self.num_bb, Poly([])), [("w", self.dy2_red), ("w", rb)], T, qx(0))
+        num_ab = gmul(gmul(at_jw(p.n_p, -1), at_jw(p.n_m, -1)), self.d_j)
+        scale = 1 / (2 * T)
+        ab = harmonic_sum_float(
+            (num_ab[0] * scale, num_ab[1] * scale),
+            [("s", _S, -1), ("s", p.d_y, -1), ("w", rb)],
+            T,
+            self.td if self.td is not None else qx(0),
+            "hold+",
+        )
+        return GramSums(float(damping), aa, bb, ab)
+
+    def criterion_float(
+        self, theta: np.ndarray, damping: float, kappa: np.ndarray, gs: GramSums | None = None
+    ) -> np.ndarray:
+        """Float f(θ) (estimate) given κ(θ) (float) at real θ."""
+        gs = gs or self.gram_float(damping)
+        gaa, gbb = gs.aa.values(theta).real, gs.bb.values(theta).real
+        gab = gs.ab.values(theta)
+        return np.abs(1.0 - kappa * np.conj(gab)) ** 2 - np.abs(kappa) ** 2 * gaa * gbb
+
+    def criterion_full(self, theta, damping: float, phi=None, high: bool = False):
+        """f(θ) = |1 − κ ḡ_ab|² − |κ|² g_aa g_bb from the full sums (any delay, φ-balls).
+
+        f ≥ 0 ⇔ M(θ) ⪰ 0. Poorly conditioned where the k = 0 harmonic dominates
+        Γ (its part cancels in det Γ); :meth:`criterion` avoids that.
+        """
+        gs = self.gram(damping)
+        kap = self.kappa(theta, phi, high=high)
+        cache: dict = {}
+        gaa = self._eval(gs.aa, theta, None, cache, high).real()
+        gbb = self._eval(gs.bb, theta, None, cache, high).real()
+        gab = self._eval(gs.ab, theta, phi, cache, high)
+        u = 1.0 - kap * gab.conj()
+        return u.abs2() - kap.abs2() * gaa * gbb
+
+    def _rests(self, hs: HarmonicSum, theta, cache: dict, high: bool):
+        if high:
+            return hs.rational_at(theta, cache) - hs.term0(theta, cache)
+        return hs.rest(theta, cache)
+
+    def kappa_split(self, theta, high: bool = False):
+        """(κ, N, D, P_d,r, D + N P_d): κ with P_d = (k = 0 term) + (the aliases) P_d,r,
+        or from the rational P_d when ``high`` (then P_d,r = P_d − k = 0 term)."""
+        w = exp_i(theta * (-self.t))
+        nk, dk = self.port.controller.evaluate(w)
+        if self.pd is None:
+            zero = CBall.exact(np.zeros(theta.mid.shape, dtype=complex))
+            return nk / dk, nk, dk, zero, dk
+        cache: dict = {}
+        p0 = self.pd.term0(theta, cache)
+        if high:
+            pdv = self.pd.rational_at(theta, cache)
+            pdr = pdv - p0
+        else:
+            pdr = self.pd.rest(theta, cache)
+            pdv = p0 + pdr
+        den = dk + pdv * nk
+        return nk / den, nk, dk, pdr, den
+
+    def criterion(self, theta, damping: float, high: bool = False):
+        """φ(θ) = (d_0/2) f(θ), N·m·s/rad, with the k = 0 harmonic split off (fixed delay).
+
+        With Γ = Γ_0 + Γ_r (Γ_0 = w_0 w_0*/d_0 the baseband part), the matrix
+        determinant lemma gives det Γ = det Γ_r + w_0* adj(Γ_r) w_0/d_0, so
+
+            φ = Re Ĝ_00 + B − d_0 Re(κ ḡ_ab,r)
+                − |κ|²/2 [|a_0|² g_bb,r + |b_0|² g_aa,r − 2 Re(g_ab,r conj(a_0 b_0)) + d_0 det Γ_r]
+
+        (sums ",r" over k ≠ 0): the first-harmonic damping minus what aliasing
+        costs. φ ≥ 0 ⇔ M(θ) ⪰ 0. ``high``: rational forms (above
+        :meth:`switch_frequency`).
+        """
+        gs = self.gram(damping)
+        cache: dict = {}
+        gaa = self._rests(gs.aa, theta, cache, high).real()
+        gbb = self._rests(gs.bb, theta, cache, high).real()
+        gab = self._rests(gs.ab, theta, cache, high)
+        kap, nk, dk, pdr, den = self.kappa_split(theta, high)
+        zp, pp, mm = self.port_values(theta)
+        a0 = pp * self.hold(theta) * self.t
+        b0 = mm * self.delay_phase(theta) * (1.0 / self.t)
+        ab0 = a0 * b0
+        re_z = zp.real() + damping
+        d0 = re_z * 2.0
+        if self.self_measured:
+            # Ĝ_00 = Z_p (1 − κ P H e^{−jθT_d}/T) = Z_p (D + N P_d,r)/(D + N P_d): no cancellation
+            g00 = zp * (dk + nk * pdr) / den
+        else:
+            g00 = zp - kap * ab0
+        k2 = kap.abs2()
+        det_r = gaa * gbb - gab.abs2()
+        bracket = a0.abs2() * gbb + b0.abs2() * gaa - (gab * ab0.conj()).real() * 2.0 + d0 * det_r
+        return g00.real() + damping - d0 * (kap * gab.conj()).real() - k2 * bracket * 0.5
+
+    def criterion_box(
+        self, a: np.ndarray, b: np.ndarray, damping: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(lower bound of f on [a_i, b_i], upper bound of f at the centres).
+
+        The range is the mean-value form of a first-order Taylor model
+        (:class:`~sea_design.numerics.balls.CJet`) propagated through the whole
+        computation.
+        """
+        c = 0.5 * (a + b)
+        r = np.maximum(b - c, c - a) * (1.0 + 2.0**-50)
+        high = a >= self.switch_frequency(damping)
+        lo, hi = np.empty(a.shape), np.empty(a.shape)
+        for sel, h in ((~high, False), (high, True)):
+            if np.any(sel):
+                f = self.criterion(CJet.variable(c[sel], r[sel]), damping, high=h)
+                lo[sel], hi[sel] = f.real_lo, f.v.real_hi
+        return lo, hi
+
+    def minor(self, theta: float, k: int, damping: float) -> tuple[float, float, float]:
+        """Upper bounds of the 2 × 2 principal minor of M(θ) on the harmonics {0, k}.
+
+        Returns (upper bound of M_00, upper bound of M_kk, upper bound of the
+        determinant); any of them < 0 proves M(θ) is not ⪰ 0 (not passive).
+        """
+        th = ball(np.array([theta]), 0.0)
+        kap = self.kappa(th)
+        a0, b0 = self.ab(th, 0)
+        ak, bk = self.ab(th, k)
+        zp0 = self.port_values(th)[0]
+        omk = th + (2.0 * np.pi / self.t) * k
+        omk = CBall(omk.mid, omk.rad + 4 * 2.0**-52 * np.abs(omk.mid))
+        zpk = self.port_values(omk)[0]
+        m00 = (zp0 + damping) * 2.0 - (kap * a0 * b0) * 2.0
+        mkk = (zpk + damping) * 2.0 - (kap * ak * bk) * 2.0
+        m0k = -(kap * a0 * bk) - kap.conj() * b0.conj() * ak.conj()
+        det = m00.real() * mkk.real() - m0k.abs2()
+        return float(m00.real_hi[0]), float(mkk.real_hi[0]), float(det.real_hi[0])
+
+    # -- stability -------------------------------------------------------------------------
+    def stability(self) -> Stability:
+        """Schur–Cohn test of χ(w) = D_Pd D_K + N_Pd N_K (roots |w| > 1 ⇔ stable)."""
+        p = self.port
+        if self.variable_delay is not None:
+            raise ValueError("stability is decided for a fixed delay")
+        old = flint.ctx.prec
+        flint.ctx.prec = PREC
+        try:
+            num_k, den_k = p.controller.polynomials()
+            nk = flint.acb_poly([flint.acb(c) for c in num_k.coeffs()])
+            dk = flint.acb_poly([flint.acb(c) for c in den_k.coeffs()])
+            if p.n_py.degree() < 0:
+                chi = dk
+            else:
+                n_pd, d_pd = self._pd_rational()
+                chi = d_pd * dk + n_pd * nk
+            coeffs = [c.real for c in chi.coeffs()]
+            for c in chi.coeffs():
+                if not c.imag.contains(0):
+                    raise CertificationError("complex characteristic polynomial")
+            while coeffs and coeffs[-1].is_zero():
+                coeffs.pop()
+            # roots in w outside the unit disk <=> roots of z^n chi(1/z) inside
+            rev = coeffs[::-1]
+            verdict = schur_cohn(rev) if rev and not rev[-1].contains(0) else None
+            floats = np.array([float(c.mid()) for c in coeffs])
+        finally:
+            flint.ctx.prec = old
+        roots_w = np.roots(floats[::-1]) if floats.size > 1 else np.zeros(0)
+        with np.errstate(divide="ignore"):
+            rho = float(np.max(1.0 / np.abs(roots_w))) if roots_w.size else 0.0
+        return Stability(verdict, rho, max(len(coeffs) - 1, 0))
+
+    def _pd_rational(self) -> tuple[flint.acb_poly, flint.acb_poly]:
+        """N_Pd(w), D_Pd(w): P_d = w^{−M} j [c1 + (1 − w) Σ r_p E_p/(1 − w e_p)] (Arb)."""
+        p = self.port
+        pf = partial_fractions(at_jw(p.n_py), [("s", _S, 1), ("s", p.d_y, 1)])
+        if pf.order0 != 1:
+            raise CertificationError("the sampled plant needs a simple pole of F at 0")
+        x = -self.td / self.T
+        m = int(x.floor())
+        phi = flint.arb(x - m)
+        t = flint.arb(self.T)
+        j = flint.acb(0, 1)
+        one = flint.acb_poly([1])
+        w = flint.acb_poly([0, 1])
+        den = one
+        facs = []
+        for pole in pf.poles:
+            f = one - w * (j * pole * t).exp()
+            facs.append(f)
+            den = den * f
+        num = den * pf.c1
+        for i, (pole, r) in enumerate(zip(pf.poles, pf.residues)):
+            part = (one - w) * (r * (j * pole * phi * t).exp())
+            for k, f in enumerate(facs):
+                if k != i:
+                    part = part * f
+            num = num + part
+        num = num * j
+        if m > 0:
+            raise CertificationError("negative loop delay")
+        num = num * flint.acb_poly([0] * (-m) + [1])
+        return num, den
+
+
+def _exact_div(a: Poly, b: Poly) -> Poly:
+    qq, rr = divmod(a, b)
+    if rr != 0:
+        raise CertificationError("inexact polynomial division")
+    return qq
+
+
+def _enclose(x: flint.fmpq) -> tuple[float, float]:
+    from ..numerics.interval import enclose_q
+
+    return enclose_q(x)
