@@ -582,16 +582,19 @@ def harmonic_sum_float(
     if order0 < 0:
         nc, order0 = np.concatenate([np.zeros(-order0), nc]), 0
     hi = den[::-1]
-    dd = np.polyder(hi)
+    dd = np.polyder(hi) if hi.size > 1 else np.zeros(1)
     p = np.array(poles, dtype=complex)
-    res = np.polyval(nc[::-1], p) / (np.polyval(dd, p) * p**order0) if p.size else p
-    g0 = np.polyval(nc[::-1], 0.0) / hi[-1]
+    nhi = nc[::-1]
+    res = np.polyval(nhi, p) / (np.polyval(dd, p) * p**order0) if p.size else p
+    den0, dden0 = np.polyval(hi, 0.0), np.polyval(dd, 0.0)
+    g0 = np.polyval(nhi, 0.0) / den0
     c1 = c2 = 0.0
     if order0 == 1:
         c1 = g0
     elif order0 == 2:
         c2 = g0
-        c1 = (np.polyval(np.polyder(nc[::-1]), 0.0) * hi[-1] - nc[0] * dd[-1]) / hi[-1] ** 2
+        dn0 = np.polyval(np.polyder(nhi), 0.0) if nhi.size > 1 else 0.0
+        c1 = (dn0 * den0 - nc[0] * dden0) / den0**2
     x = tau / period
     m_shift = int(x.floor())
     phi = CBall.exact(np.array([float(x - m_shift)]))

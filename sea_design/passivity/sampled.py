@@ -186,16 +186,22 @@ class DampingBracket:
 
 
 def band_edges(op: SampledOperator, n: int = 256) -> np.ndarray:
-    """Initial partition of [0, π/T]: 0, then geometric from 1e-3 π/T (rad/s)."""
-    top = math.pi / op.t
-    e = np.concatenate([[0.0], np.geomspace(1e-3 * top, top, n)])
-    e[-1] = top
-    return e
+    """Initial partition of the band (``op.band``): its start, then geometric (rad/s)."""
+    lo, top = op.band
+    first = max(1e-3 * top, lo)
+    e = (
+        np.concatenate([[lo], np.geomspace(first, top, n)])
+        if lo < first
+        else np.geomspace(lo, top, n + 1)
+    )
+    e[0], e[-1] = lo, top
+    return np.unique(e)
 
 
 def _grid(op: SampledOperator, n: int = 1200) -> np.ndarray:
-    top = math.pi / op.t
-    g = np.unique(np.concatenate([np.geomspace(1e-4 * top, top, n), np.linspace(0, top, n // 4)]))
+    lo, top = op.band
+    g = np.concatenate([np.geomspace(max(1e-4 * top, lo), top, n), np.linspace(lo, top, n // 4)])
+    g = np.unique(g[g >= lo])
     g[-1] = top
     return g
 
@@ -268,8 +274,8 @@ def _prove(op: SampledOperator, damping: float, budget: int):
     def enclose(a: np.ndarray, b: np.ndarray):
         return op.criterion_box(a, b, damping)
 
-    top = math.pi / op.t
-    return adaptive_lower_bound(enclose, 0.0, top, edges=band_edges(op), max_evaluated=budget)
+    lo, top = op.band
+    return adaptive_lower_bound(enclose, lo, top, edges=band_edges(op), max_evaluated=budget)
 
 
 def check_sampled(
@@ -299,7 +305,7 @@ def check_sampled(
     """
     b = nonnegative("env_damping", env_damping)
     op = operator or SampledOperator(port)
-    band = (0.0, math.pi / op.t)
+    band = op.band
     st = op.stability()
     min_re, w_worst, up = first_harmonic_min(op)
     details: dict = {
@@ -353,7 +359,8 @@ def check_sampled(
     if res.status == "proven":
         txt = (
             f"passive with environment damping B = {b:.6g} N*m*s/rad: M(theta) >= 0 proven on "
-            f"[0, {band[1]:.6g}] rad/s ({res.evaluated} ball enclosures), closed loop stable"
+            f"[{band[0]:.6g}, {band[1]:.6g}] rad/s ({res.evaluated} ball enclosures), "
+            f"closed loop stable"
         )
         return done(True, True, None, txt, evaluated=res.evaluated)
     if res.status == "counterexample":

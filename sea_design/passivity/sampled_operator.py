@@ -160,6 +160,11 @@ class SampledOperator:
         self.re_zd = self.nz_j[0] * self.d_j[0] + self.nz_j[1] * self.d_j[1]  # Re(n_z conj d)
         self.d2 = gabs2(self.d_j)
         self.td = qx(p.total_delay) if self.variable_delay is None else None
+        # the band: [0, π/T], except when the measurement integrates the port velocity
+        # (M has a pole at 0, e.g. a position sensor): Ĝ is singular at θ = 0
+        top = float(np.pi / self.t)
+        singular = p.d_y.degree() >= 0 and p.d_y.coeffs()[0] == 0
+        self.band = (1e-3 * top if singular else 0.0, top)
         # the port measures its own output (M = Z_p, P_y = P): Ĝ_00 has a product form
         self.self_measured = (p.n_m == p.n_z) and (p.d_y == p.d) and (p.n_py == p.n_p)
         dy2 = gabs2(self.dy_j)
@@ -430,11 +435,11 @@ class SampledOperator:
     def criterion(self, theta, damping: float, high: bool = False):
         """φ(θ) = (d_0/2) f(θ), N·m·s/rad, with the k = 0 harmonic split off (fixed delay).
 
-        With Γ = Γ_0 + Γ_r (Γ_0 = w_0 w_0*/d_0 the baseband part), the matrix
+        With Γ = Γ_0 + Γ_r (Γ_0 = w_0 w_0*/d_0, w_0 = [ā_0, b_0]ᵀ, the baseband part), the matrix
         determinant lemma gives det Γ = det Γ_r + w_0* adj(Γ_r) w_0/d_0, so
 
             φ = Re Ĝ_00 + B − d_0 Re(κ ḡ_ab,r)
-                − |κ|²/2 [|a_0|² g_bb,r + |b_0|² g_aa,r − 2 Re(g_ab,r conj(a_0 b_0)) + d_0 det Γ_r]
+                − |κ|²/2 [|a_0|² g_bb,r + |b_0|² g_aa,r − 2 Re(g_ab,r a_0 b_0) + d_0 det Γ_r]
 
         (sums ",r" over k ≠ 0): the first-harmonic damping minus what aliasing
         costs. φ ≥ 0 ⇔ M(θ) ⪰ 0. ``high``: rational forms (above
@@ -459,7 +464,7 @@ class SampledOperator:
             g00 = zp - kap * ab0
         k2 = kap.abs2()
         det_r = gaa * gbb - gab.abs2()
-        bracket = a0.abs2() * gbb + b0.abs2() * gaa - (gab * ab0.conj()).real() * 2.0 + d0 * det_r
+        bracket = a0.abs2() * gbb + b0.abs2() * gaa - (gab * ab0).real() * 2.0 + d0 * det_r
         return g00.real() + damping - d0 * (kap * gab.conj()).real() - k2 * bracket * 0.5
 
     def criterion_box(
