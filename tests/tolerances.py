@@ -45,6 +45,13 @@ class _Tolerances:
     zoh_rel = 1e-10
     # model torque transfer vs a settled stepped sine on the bench (same arithmetic, LTI)
     loop_phasor_rel = 1e-6
+    # Sampled-data passivity (sea_design.passivity.sampled):
+    # K_y / kappa from the exact coefficients vs the realization read off the float
+    # controller step (its unit-state steps round; the DOB loop near z = 1 amplifies it)
+    sampled_kappa_rel = 1e-9
+    # Colgate & Schenkel's boundary K T/2 + |B| vs the certified bracket of b*
+    # (the requirement: within 1 %)
+    sampled_colgate_rel = 0.01
 
 
 TOL = _Tolerances()

@@ -53,6 +53,11 @@ def _up(x: np.ndarray) -> np.ndarray:
     return x * (1.0 + REL) + TINY
 
 
+def _safe(r: np.ndarray) -> np.ndarray:
+    """A radius with NaN (0·∞ of an unbounded operand) replaced by ∞."""
+    return np.where(np.isnan(r), np.inf, r)
+
+
 class CBall:
     """Complex balls {z : |z − mid| ≤ rad}, elementwise over numpy arrays."""
 
@@ -98,7 +103,8 @@ class CBall:
 
     def abs_hi(self) -> np.ndarray:
         """Upper bound of |z|."""
-        return _up(self.absmid * (1.0 + REL) + self.rad)
+        with np.errstate(invalid="ignore", over="ignore"):
+            return _safe(_up(self.absmid * (1.0 + REL) + self.rad))
 
     def abs_lo(self) -> np.ndarray:
         """Lower bound of |z| (≥ 0)."""
@@ -123,12 +129,14 @@ class CBall:
     def __add__(self, other):
         if isinstance(other, CJet):
             return NotImplemented
-        if not isinstance(other, CBall):
-            c = np.asarray(other)
-            m = self.mid + c
-            return CBall(m, _up(self.rad + REL * (self.absmid + np.abs(c))))
-        m = self.mid + other.mid
-        return CBall(m, _up(self.rad + other.rad + REL * (self.absmid + other.absmid)))
+        with np.errstate(invalid="ignore", over="ignore"):
+            if not isinstance(other, CBall):
+                c = np.asarray(other)
+                m = self.mid + c
+                return CBall(m, _safe(_up(self.rad + REL * (self.absmid + np.abs(c)))))
+            m = self.mid + other.mid
+            r = self.rad + other.rad + REL * (self.absmid + other.absmid)
+            return CBall(m, _safe(_up(r)))
 
     __radd__ = __add__
 
@@ -146,13 +154,14 @@ class CBall:
     def __mul__(self, other):
         if isinstance(other, CJet):
             return NotImplemented
-        if not isinstance(other, CBall):
-            c = np.asarray(other)
-            ac = np.abs(c)
-            return CBall(self.mid * c, _up((self.rad + REL * self.absmid) * ac))
-        am, bm = self.absmid, other.absmid
-        r = am * other.rad + self.rad * (bm + other.rad) + REL * (am * bm)
-        return CBall(self.mid * other.mid, _up(r))
+        with np.errstate(invalid="ignore", over="ignore"):
+            if not isinstance(other, CBall):
+                c = np.asarray(other)
+                ac = np.abs(c)
+                return CBall(self.mid * c, _safe(_up((self.rad + REL * self.absmid) * ac)))
+            am, bm = self.absmid, other.absmid
+            r = am * other.rad + self.rad * (bm + other.rad) + REL * (am * bm)
+            return CBall(self.mid * other.mid, _safe(_up(r)))
 
     __rmul__ = __mul__
 
@@ -279,9 +288,10 @@ class CJet:
     def range(self) -> CBall:
         """A ball containing every value on the box."""
         rad = self.v.rad
-        for d, r in zip(self.ds, self.r):
-            rad = rad + d.abs_hi() * r
-        return CBall(self.v.mid, _up(rad))
+        with np.errstate(invalid="ignore", over="ignore"):
+            for d, r in zip(self.ds, self.r):
+                rad = rad + d.abs_hi() * r
+            return CBall(self.v.mid, _safe(_up(rad)))
 
     def _co(self, o) -> CJet:
         if isinstance(o, CJet):
@@ -370,11 +380,11 @@ def exp_i(x):
         er = exp_i(x.range())
         return CJet(exp_i(x.v), tuple(er * a * 1j for a in x.ds), x.r)
     m = np.exp(1j * x.mid)
-    am = np.exp(-x.mid.imag)  # |e^{jx}|
-    # |e^{jy} - e^{jx_m}| <= |e^{jx_m}| (e^{r} - 1) for |y - x_m| <= r
-    r = am * (np.expm1(np.minimum(x.rad, 700.0)) + 4.0 * REL)
-    out = CBall(m, _up(r))
-    return out
+    with np.errstate(invalid="ignore", over="ignore"):
+        am = np.exp(-x.mid.imag)  # |e^{jx}|
+        # |e^{jy} - e^{jx_m}| <= |e^{jx_m}| (e^{r} - 1) for |y - x_m| <= r
+        r = am * (np.expm1(np.minimum(x.rad, 700.0)) + 4.0 * REL)
+        return CBall(m, _safe(_up(r)))
 
 
 def polyval_ball(coeffs: CBall, x):
