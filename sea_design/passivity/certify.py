@@ -1,24 +1,38 @@
 """Certified passivity of the DOB-controlled apparent impedance (Sections II-D/E, App. B).
 
-Two models:
+Three models (``model=``; default: the first two chosen by the actuator):
 
 * delay-free (T_i = T_o = 0, no D filter): eq. (28), decided exactly in rational
   arithmetic for every ω ∈ [0, ∞) (:mod:`sea_design.passivity.rational`);
 * with delays and/or a D filter: eq. (7), certified on a stated band
   [0, ω_max] by an adaptive grid with rigorous interval enclosures
-  (:mod:`sea_design.passivity.delayed`).
+  (:mod:`sea_design.passivity.delayed`);
+* ``"implemented"``: the exported controller (its exact coefficients at a
+  sample rate) on the zero-order-hold plant with the loop delays, at the
+  continuous port — a necessary and sufficient sampled-data criterion proven
+  on [0, π/T] (:mod:`sea_design.passivity.sampled`).
+
+Every result also reports the numbers a designer can act on: the least
+environment damping for a passive coupling (``env_damping_needed``), the delay
+margin (``delay_margin_s``) at the given environment damping, and the witness.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
-from .._validate import finite, in_range, positive
+from .._validate import finite, in_range, nonnegative, positive
+from ..errors import InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, Gains
 
+#: ``"auto"``: delay-free eq. (28) when the actuator has no delays and no D filter, else eq. (7).
+Model = Literal["auto", "delay-free", "delayed", "implemented"]
+
 __all__ = [
+    "Model",
     "Certificate",
     "AlphaMaxResult",
     "PassivityResult",
@@ -124,6 +138,23 @@ class PassivityResult:
         with which coupling is still guaranteed stable (Z + deficit is
         positive real); certified as an upper bound when ``deficit_certified``.
     certificate : Certificate
+    model : str
+        ``"delay-free"``, ``"delayed"`` or ``"implemented"``.
+    env_damping : float
+        B, N·m·s/rad: the environment damping the verdict assumes (in parallel).
+    env_damping_needed : float or None
+        b*: the least environment damping for a passive coupling, a proven upper
+        bound (``deficit`` for the continuous models, the bracket's upper end for
+        the implemented loop); inf when unstable.
+    env_damping_needed_lower : float or None
+        A lower bound of b* (proven for the implemented loop by a witness).
+    env_damping_certified : bool
+    delay_margin_s : float or None
+        The largest total loop delay for which the loop stays passive with B
+        (None: none, or not computed); see ``delay_margin`` for the bracket.
+    delay_margin : dict or None
+    witness : dict or None
+        The implemented loop's proof of "not passive" (kind, frequency, ...).
     """
 
     passive: bool
@@ -136,15 +167,31 @@ class PassivityResult:
     alpha: float
     kp: float
     kd: float
+    model: str = ""
+    env_damping: float = 0.0
+    env_damping_needed: float | None = None
+    env_damping_needed_lower: float | None = None
+    env_damping_certified: bool = False
+    delay_margin_s: float | None = None
+    delay_margin: dict | None = None
+    witness: dict | None = None
 
     def to_dict(self) -> dict:
         return {
             "passive": self.passive,
             "certified": self.certified,
+            "model": self.model,
             "min_re": self.min_re,
             "omega_worst": self.omega_worst,
             "deficit": self.deficit,
             "deficit_certified": self.deficit_certified,
+            "env_damping": self.env_damping,
+            "env_damping_needed": self.env_damping_needed,
+            "env_damping_needed_lower": self.env_damping_needed_lower,
+            "env_damping_certified": self.env_damping_certified,
+            "delay_margin_s": self.delay_margin_s,
+            "delay_margin": self.delay_margin,
+            "witness": self.witness,
             "alpha": self.alpha,
             "kp": self.kp,
             "kd": self.kd,
@@ -183,6 +230,10 @@ def alpha_max(
     *,
     sample_rate_hz: float | None = None,
     omega_max: float | None = None,
+    model: Model = "auto",
+    env_damping: float = 0.0,
+    d_filter_hz: float | None = None,
+    precision: str = "double",
 ) -> AlphaMaxResult:
     """Certified largest DOB gain α ∈ [0, 1] with a passive apparent impedance.
 
@@ -197,7 +248,16 @@ def alpha_max(
     q_damping : float
         DOB filter damping ζ_q.
     sample_rate_hz, omega_max : float, optional
-        Band of the delayed-model certificate (see :func:`default_band`).
+        Band of the delayed-model certificate (see :func:`default_band`); the
+        implemented model needs the rate.
+    model : {"auto", "delay-free", "delayed", "implemented"}
+        ``"implemented"``: the exported controller at ``sample_rate_hz`` on the
+        sampled plant with the actuator's delays, passive with an environment
+        damping ``env_damping`` (:func:`~sea_design.passivity.implemented.alpha_max_sampled`).
+    env_damping : float
+        B ≥ 0, N·m·s/rad (implemented model; with B = 0 no α is passive).
+    d_filter_hz, precision
+        Discretization of the implemented model (see :func:`sea_design.discretize`).
 
     Returns
     -------
@@ -205,7 +265,14 @@ def alpha_max(
     """
     q = _filter(q_cutoff_hz, q_damping)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
-    if _delay_free(actuator, gains):
+    model = _model(model)
+    if model == "implemented":
+        return _alpha_max_implemented(
+            actuator, gains, q, sample_rate_hz, env_damping, d_filter_hz, precision, kp, kd
+        )
+    if model == "delay-free":
+        actuator, gains = actuator.without_delays(), _no_filter(gains)
+    if model != "delayed" and _delay_free(actuator, gains):
         from .rational import alpha_max_rational, rational_model
 
         m = rational_model(actuator.jm, actuator.bm, actuator.k, kp, kd, q.omega_q, q.damping)
@@ -244,15 +311,31 @@ def check_passivity(
     *,
     sample_rate_hz: float | None = None,
     omega_max: float | None = None,
+    model: Model = "auto",
+    env_damping: float = 0.0,
+    d_filter_hz: float | None = None,
+    precision: str = "double",
+    margins: bool = True,
 ) -> PassivityResult:
     """Certified verdict on the passivity of Z_DOB at DOB gain ``alpha``.
 
     See :func:`alpha_max` for the parameters; ``alpha`` must lie in [0, 1].
+    ``env_damping`` B: the verdict is about Z + B (an environment damper in
+    parallel). ``margins``: also compute b* (``env_damping_needed``) and the
+    delay margin at B.
     """
     alpha = in_range("alpha", alpha, 0.0, 1.0)
     q = _filter(q_cutoff_hz, q_damping)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
-    if _delay_free(actuator, gains):
+    b = nonnegative("env_damping", env_damping)
+    model = _model(model)
+    if model == "implemented":
+        return _check_implemented(
+            actuator, gains, alpha, q, sample_rate_hz, b, d_filter_hz, precision, margins
+        )
+    if model == "delay-free":
+        actuator, gains = actuator.without_delays(), _no_filter(gains)
+    if model != "delayed" and _delay_free(actuator, gains):
         from .rational import check_rational, rational_model
 
         m = rational_model(actuator.jm, actuator.bm, actuator.k, kp, kd, q.omega_q, q.damping)
@@ -265,7 +348,7 @@ def check_passivity(
             None,
             {"stable": c.stable, "touches_zero": c.touch, "omega_q": q.omega_q},
         )
-        return PassivityResult(
+        res = PassivityResult(
             c.passive,
             True,
             c.min_re,
@@ -277,6 +360,8 @@ def check_passivity(
             kp,
             kd,
         )
+        band = default_band(actuator, q, sample_rate_hz, omega_max)
+        return _continuous_extras(res, "delay-free", actuator, gains, q, None, band, b, margins)
     from .delayed import check_delay
 
     w_max = default_band(actuator, q, sample_rate_hz, omega_max)
@@ -284,7 +369,7 @@ def check_passivity(
     cert = Certificate(
         c.method, (0.0, w_max), c.statement, "eq. (7) with delays", None, dict(c.details)
     )
-    return PassivityResult(
+    res = PassivityResult(
         c.passive,
         c.certified,
         c.min_re,
@@ -296,3 +381,156 @@ def check_passivity(
         kp,
         kd,
     )
+    return _continuous_extras(res, "delayed", actuator, gains, q, w_max, w_max, b, margins)
+
+
+# -- model dispatch (the implemented loop, env damping, delay margins) --------------------
+
+
+def _model(model: str) -> str:
+    if model not in ("auto", "delay-free", "delayed", "implemented"):
+        raise InvalidParameter(
+            "model", model, "must be 'auto', 'delay-free', 'delayed' or 'implemented'"
+        )
+    return model
+
+
+def _no_filter(gains: Gains) -> Gains:
+    from ..model.gains import PDGains
+
+    return PDGains(gains.kp, gains.kd, 0.0)
+
+
+def _continuous_extras(
+    res: PassivityResult,
+    model: str,
+    actuator: Actuator,
+    gains: Gains,
+    q: DobFilter,
+    w_cert: float | None,
+    w_band: float,
+    b: float,
+    margins: bool,
+) -> PassivityResult:
+    """Add B, b* and the delay margin to a continuous-model result."""
+    from dataclasses import replace
+
+    from .margins import continuous_with_damping, delay_margin_continuous
+
+    passive, certified, cert = res.passive, res.certified, res.certificate
+    if b > 0:
+        passive, certified, txt = continuous_with_damping(actuator, gains, res.alpha, q, w_cert, b)
+        cert = replace(cert, statement=f"{cert.statement}; with B = {b:g}: {txt}")
+    mg = None
+    if margins:
+        mg = delay_margin_continuous(actuator, gains, res.alpha, q, w_band, b)
+    return replace(
+        res,
+        passive=passive,
+        certified=certified,
+        certificate=cert,
+        model=model,
+        env_damping=b,
+        env_damping_needed=res.deficit,
+        env_damping_needed_lower=max(0.0, -res.min_re),
+        env_damping_certified=res.deficit_certified,
+        delay_margin_s=None if mg is None else mg.lower,
+        delay_margin=None if mg is None else mg.to_dict(),
+    )
+
+
+def _discrete(actuator, gains, alpha, q, rate, d_filter_hz):
+    from ..discrete.design import discretize
+
+    if rate is None:
+        raise InvalidParameter(
+            "sample_rate_hz", rate, "the implemented model needs the controller's sample rate"
+        )
+    return discretize(actuator, gains, alpha, q, positive("sample_rate_hz", rate), d_filter_hz)
+
+
+def _check_implemented(actuator, gains, alpha, q, rate, b, d_filter_hz, precision, margins):
+    from .implemented import check_design
+
+    design = _discrete(actuator, gains, alpha, q, rate, d_filter_hz)
+    return implemented_result(
+        check_design(design, actuator, b, precision=precision, bracket=margins, margin=margins),
+        alpha,
+        gains.kp,
+        gains.kd,
+    )
+
+
+def implemented_result(v, alpha: float, kp: float = 0.0, kd: float = 0.0) -> PassivityResult:
+    """A :class:`PassivityResult` from an :class:`~.implemented.ImplementedVerdict`."""
+    c = v.check
+    br, mg = v.bracket, v.margin
+    design_rate = v.port.rate_hz
+    cert = Certificate(
+        c.details["method"],
+        c.band,
+        c.statement,
+        f"implemented: exported coefficients at {design_rate:g} Hz, ZOH plant, "
+        f"total loop delay {v.port.total_delay:g} s, continuous port",
+        None,
+        {
+            **c.details,
+            **v.details,
+            "stable": c.stable,
+            "spectral_radius": c.spectral_radius,
+            "env_damping_bracket": None if br is None else br.to_dict(),
+            "conservatism": "none: the criterion is necessary and sufficient",
+        },
+    )
+    needed = None if br is None else br.upper
+    lower = None if br is None else br.lower
+    deficit = max(0.0, needed - c.env_damping) if needed is not None else math.nan
+    return PassivityResult(
+        c.passive,
+        c.certified,
+        c.min_re,
+        c.omega_worst,
+        deficit,
+        bool(br is not None and br.certified),
+        cert,
+        alpha,
+        float(kp),
+        float(kd),
+        model="implemented",
+        env_damping=c.env_damping,
+        env_damping_needed=needed,
+        env_damping_needed_lower=lower,
+        env_damping_certified=bool(br is not None and br.certified),
+        delay_margin_s=None if mg is None else mg.lower,
+        delay_margin=None if mg is None else mg.to_dict(),
+        witness=None if c.witness is None else c.witness.to_dict(),
+    )
+
+
+def _alpha_max_implemented(actuator, gains, q, rate, b, d_filter_hz, precision, kp, kd):
+    from .implemented import alpha_max_sampled
+
+    if rate is None:
+        raise InvalidParameter(
+            "sample_rate_hz", rate, "the implemented model needs the controller's sample rate"
+        )
+    b = nonnegative("env_damping", b)
+    r = alpha_max_sampled(
+        actuator,
+        gains,
+        q,
+        positive("sample_rate_hz", rate),
+        b,
+        d_filter_hz=d_filter_hz,
+        precision=precision,  # type: ignore[arg-type]
+    )
+    cert = Certificate(
+        "bisection in alpha with the implemented-loop certificate at both ends",
+        (0.0, math.pi * rate),
+        r.note,
+        f"implemented: exported coefficients at {rate:g} Hz, ZOH plant, loop delays, "
+        f"environment damping {b:g} N*m*s/rad",
+        None if r.alpha_upper is None else r.alpha_upper - r.alpha,
+        {"env_damping": b, "no_alpha_passive": r.none_passive, "precision": precision},
+    )
+    return AlphaMaxResult(r.alpha, r.alpha_upper, r.omega_critical, r.certified, cert, kp, kd)

@@ -44,6 +44,7 @@ __all__ = [
     "env_damping_bracket",
     "first_harmonic_min",
     "band_edges",
+    "theta_grid",
 ]
 
 METHOD = (
@@ -198,7 +199,8 @@ def band_edges(op: SampledOperator, n: int = 256) -> np.ndarray:
     return np.unique(e)
 
 
-def _grid(op: SampledOperator, n: int = 1200) -> np.ndarray:
+def theta_grid(op: SampledOperator, n: int = 1200) -> np.ndarray:
+    """A dense estimation grid of the band: geometric plus uniform, rad/s."""
     lo, top = op.band
     g = np.concatenate([np.geomspace(max(1e-4 * top, lo), top, n), np.linspace(lo, top, n // 4)])
     g = np.unique(g[g >= lo])
@@ -212,7 +214,7 @@ def first_harmonic_min(op: SampledOperator) -> tuple[float, float, float]:
     A dense float grid, three rounds of local refinement (64 points each), then
     one ball evaluation at the minimizer (the proof of the witness).
     """
-    g = _grid(op)
+    g = theta_grid(op)
     re = op.first_harmonic_float(g).real
     i = int(np.argmin(re))
     lo, hi = g[max(i - 1, 0)], g[min(i + 1, g.size - 1)]
@@ -415,7 +417,7 @@ def env_damping_bracket(
     b1 = max(0.0, -up)  # proven: Re G00 + B < 0 at w_worst for every B < -up
     if st.stable is not True:
         return DampingBracket(0.0, math.inf, math.nan, False, b1, 0, "closed loop not stable")
-    theta = _grid(op, 600)
+    theta = theta_grid(op, 600)
     kap = op.kappa_float(theta)
     lo = b1 if b1 > 0 else 0.0
     hi = max(2.0 * lo, 1e-6)
