@@ -479,7 +479,9 @@ def adaptive_lower_bound(
             return LowerBoundResult("budget", None, None, evaluated, done)
         margin = up_c - threshold
         with np.errstate(divide="ignore", invalid="ignore"):
-            need = np.where(np.isfinite(low) & (margin > 0), 2.0 * (up_c - low) / margin, max_split)
+            need = 2.0 * (up_c - low) / margin
+        need = np.where(np.isfinite(low) & np.isfinite(up_c) & (margin > 0), need, 1.0)
+        need = np.where(np.isfinite(up_c) & ~np.isfinite(low), float(max_split) ** 2, need)
         k = np.clip(np.ceil(np.sqrt(need)) + 1, 2, max_split).astype(int)
         if evaluated + int(k.sum()) > max_evaluated:
             return LowerBoundResult("budget", None, None, evaluated, done)
