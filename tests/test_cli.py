@@ -84,7 +84,9 @@ def test_check_json_contract_and_verdicts(capsys):
         assert key in out
     rc = main(["check", "--wd", "30", "--zd", "1", "--wq", "10", "--alpha", "0.702", "--json"])
     out = json.loads(capsys.readouterr().out)
-    assert rc == 0 and out["passive"] is False and out["deficit"] > 0
+    # issue 13: check exits 1 when the (certified) verdict is "not passive"
+    assert rc == 1 and out["passive"] is False and out["deficit"] > 0
+    assert out["certified"] is True
 
 
 def test_infeasible_alpha_max_exits_2(capsys):

@@ -10,12 +10,14 @@ from ..errors import InfeasibleDesign
 from ..passivity.certify import alpha_max, check_passivity
 from ..tuning.pd import tune_pd
 from ._common import (
+    UsageError,
     actuator_from_args,
     add_actuator_flags,
     add_design_flags,
     add_dob_flags,
     emit_json,
     number,
+    positive_number,
     print_table,
 )
 
@@ -28,9 +30,35 @@ def _common(p: argparse.ArgumentParser) -> None:
     add_dob_flags(p)
     p.add_argument(
         "--rate",
-        type=number,
+        type=positive_number,
         default=None,
-        help="controller sample rate, Hz: with delays the band is [0, Nyquist]",
+        help="controller sample rate, Hz: with delays the band is [0, Nyquist]; "
+        "the implemented model needs it",
+    )
+    p.add_argument(
+        "--model",
+        choices=("auto", "delay-free", "delayed", "implemented"),
+        default="auto",
+        help="auto: eq. (28) without delays, eq. (7) with; implemented: the exported "
+        "controller at --rate on the sampled plant with the delays (sampled-data criterion)",
+    )
+    p.add_argument(
+        "--env-damping",
+        type=nonnegative_number,
+        default=0.0,
+        help="environment damping in parallel with the port, N*m*s/rad (default 0)",
+    )
+    p.add_argument(
+        "--d-filter-hz",
+        type=positive_number,
+        default=None,
+        help="D-filter cutoff of the implemented controller, Hz (default of sea_design.discrete)",
+    )
+    p.add_argument(
+        "--precision",
+        choices=("double", "float"),
+        default="double",
+        help="coefficients of the implemented controller as C double or float",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -51,6 +79,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     _common(c)
     c.add_argument("--alpha", type=number, required=True, help="DOB gain in [0, 1]")
+    c.add_argument(
+        "--env",
+        type=_env_family,
+        default=None,
+        metavar="m=LO:HI,b=LO:HI,k=LO:HI",
+        help="coupled stability against an environment family (implemented model): "
+        "mass kg*m^2, damping N*m*s/rad, stiffness N*m/rad, e.g. m=0:0.5,b=0.5:5,k=0:1e5",
+    )
+    c.add_argument(
+        "--no-margins",
+        action="store_true",
+        help="skip b* and the delay margin (faster)",
+    )
     c.set_defaults(run=run_check)
 
 
@@ -69,11 +110,38 @@ def _fmt(x: float | None) -> str:
     return "-" if x is None else f"{x:.10g}"
 
 
+def _env_family(text: str):
+    from ..errors import InvalidParameter
+    from ..passivity.environments import parse_environment_family
+
+    try:
+        return parse_environment_family(text)
+    except InvalidParameter as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def nonnegative_number(text: str) -> float:
+    x = number(text)
+    if x < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return x
+
+
 def run_alpha_max(a: argparse.Namespace) -> int:
     act, d = _design(a, "alpha-max")
     if d is None:
         return 2
-    r = alpha_max(act, d, a.wq, a.zq, sample_rate_hz=a.rate)
+    r = alpha_max(
+        act,
+        d,
+        a.wq,
+        a.zq,
+        sample_rate_hz=a.rate,
+        model=a.model,
+        env_damping=a.env_damping,
+        d_filter_hz=a.d_filter_hz,
+        precision=a.precision,
+    )
     if a.json:
         emit_json(
             {
@@ -82,6 +150,8 @@ def run_alpha_max(a: argparse.Namespace) -> int:
                 "omega_c": d.omega_c,
                 "q_cutoff_hz": a.wq,
                 "q_damping": a.zq,
+                "model": _model_name(a, act, d),
+                "env_damping": a.env_damping,
             }
         )
         return 0 if r.certified else 1
@@ -94,6 +164,7 @@ def run_alpha_max(a: argparse.Namespace) -> int:
             ("omega_critical", _fmt(r.omega_critical), "rad/s"),
             ("model", r.certificate.model, ""),
             ("band", f"[{r.certificate.band[0]:g}, {r.certificate.band[1]:g}]", "rad/s"),
+            ("env damping", f"{a.env_damping:g}", "N*m*s/rad (in parallel with the port)"),
         ],
         title=f"alpha_max for wd={a.wd:g} Hz, zd={a.zd:g}, wq={a.wq:g} Hz, zq={a.zq:.4g}",
     )
@@ -101,29 +172,95 @@ def run_alpha_max(a: argparse.Namespace) -> int:
     return 0 if r.certified else 1
 
 
+def _model_name(a: argparse.Namespace, act, d) -> str:
+    if a.model != "auto":
+        return a.model
+    return "delay-free" if not act.has_delays and not d.d_filter_tau else "delayed"
+
+
 def run_check(a: argparse.Namespace) -> int:
     act, d = _design(a, "check")
     if d is None:
         return 2
-    r = check_passivity(act, d, a.alpha, a.wq, a.zq, sample_rate_hz=a.rate)
+    if a.env is not None and a.model != "implemented":
+        raise UsageError("sea-design check: --env needs --model implemented")
+    r = check_passivity(
+        act,
+        d,
+        a.alpha,
+        a.wq,
+        a.zq,
+        sample_rate_hz=a.rate,
+        model=a.model,
+        env_damping=a.env_damping,
+        d_filter_hz=a.d_filter_hz,
+        precision=a.precision,
+        margins=not a.no_margins,
+    )
+    coupled = None
+    if a.env is not None:
+        coupled = _coupled(act, d, a)
     if a.json:
-        emit_json({"feasible": True, **r.to_dict(), "omega_c": d.omega_c})
-        return 0 if r.certified else 1
-    print_table(
-        [
-            ("K_P", f"{d.kp:.6g}", "-"),
-            ("K_D", f"{d.kd:.6g}", "s"),
-            ("alpha", f"{a.alpha:g}", "-"),
-            ("passive", str(r.passive), "certified" if r.certified else "NOT certified"),
-            ("min Re Z", f"{r.min_re:.6g}", "N*m*s/rad"),
-            (
-                "omega_worst",
-                "inf" if math.isinf(r.omega_worst) else f"{r.omega_worst:.6g}",
-                "rad/s",
+        emit_json(
+            {
+                "feasible": True,
+                **r.to_dict(),
+                "omega_c": d.omega_c,
+                **({} if coupled is None else {"coupled_stability": coupled.to_dict()}),
+            }
+        )
+        return _exit(r)
+    mg = r.delay_margin or {}
+    rows = [
+        ("K_P", f"{d.kp:.6g}", "-"),
+        ("K_D", f"{d.kd:.6g}", "s"),
+        ("alpha", f"{a.alpha:g}", "-"),
+        ("model", r.model, r.certificate.model),
+        ("env damping B", f"{r.env_damping:g}", "N*m*s/rad (in parallel with the port)"),
+        ("passive", str(r.passive), "certified" if r.certified else "NOT certified"),
+        ("min Re Z", f"{r.min_re:.6g}", "N*m*s/rad (first harmonic for implemented)"),
+        (
+            "omega_worst",
+            "inf" if math.isinf(r.omega_worst) else f"{r.omega_worst:.6g}",
+            "rad/s",
+        ),
+        (
+            "b* (env damping needed)",
+            _fmt(r.env_damping_needed),
+            "N*m*s/rad, proven upper bound"
+            + (
+                f" (> {r.env_damping_needed_lower:.6g} proven)"
+                if r.model == "implemented" and r.env_damping_needed_lower is not None
+                else ""
             ),
-            ("deficit", f"{r.deficit:.6g}", "N*m*s/rad of environment damping needed"),
-        ],
+        ),
+        ("delay margin", _fmt(r.delay_margin_s), f"s ({mg.get('note', 'not computed')})"),
+    ]
+    if coupled is not None:
+        rows.append(("coupled stability", coupled.verdict, coupled.family.label()))
+    print_table(
+        rows,
         title=f"passivity at alpha={a.alpha:g} (wd={a.wd:g} Hz, zd={a.zd:g}, wq={a.wq:g} Hz)",
     )
     print(f"  {r.certificate.statement}")
-    return 0 if r.certified else 1
+    if coupled is not None:
+        print(f"  coupled: {coupled.statement}")
+    return _exit(r)
+
+
+def _exit(r) -> int:
+    """0 passive (proven), 1 not passive or not certified."""
+    return 0 if (r.passive and r.certified) else 1
+
+
+def _coupled(act, d, a: argparse.Namespace):
+    from ..discrete.design import discretize
+    from ..model.gains import DobFilter
+    from ..passivity.environments import coupled_stability
+    from ..passivity.sampled import env_damping_bracket
+    from ..passivity.sampled_port import actuator_port
+
+    design = discretize(act, d, a.alpha, DobFilter(a.wq, a.zq), a.rate, a.d_filter_hz)
+    port = actuator_port(design, act, a.precision)
+    br = env_damping_bracket(port) if not a.no_margins else None
+    return coupled_stability(port, a.env, bracket=br, actuator=act, design=design)

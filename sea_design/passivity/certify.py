@@ -315,14 +315,15 @@ def check_passivity(
     env_damping: float = 0.0,
     d_filter_hz: float | None = None,
     precision: str = "double",
-    margins: bool = True,
+    margins: bool = False,
 ) -> PassivityResult:
     """Certified verdict on the passivity of Z_DOB at DOB gain ``alpha``.
 
     See :func:`alpha_max` for the parameters; ``alpha`` must lie in [0, 1].
     ``env_damping`` B: the verdict is about Z + B (an environment damper in
-    parallel). ``margins``: also compute b* (``env_damping_needed``) and the
-    delay margin at B.
+    parallel). ``margins``: also compute the delay margin at B (and, for the
+    implemented model, b*: ``env_damping_needed``; for the continuous models it
+    is the deficit, always reported). Seconds instead of milliseconds.
     """
     alpha = in_range("alpha", alpha, 0.0, 1.0)
     q = _filter(q_cutoff_hz, q_damping)
