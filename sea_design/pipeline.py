@@ -8,7 +8,11 @@ For an actuator (default Table I with T_i = 1 ms, T_o = 2 ms) and demands
    :func:`sea_design.export.design_export`, so the simulated controller *is*
    the exported one;
 2. if the actuator has delays, asks the delayed certificate (eq. 7 on the
-   Nyquist band, with the controller's D filter);
+   Nyquist band, with the controller's D filter); and certifies the deployed
+   loop itself (``"implemented"``: the exported coefficients on the sampled
+   plant with the delays): passive or not with its witness, b*, the delay
+   margin with a human contact's least damping, and the coupled stability
+   with the default human-contact family;
 3. simulates the 70 N·m locked-output step and the stepped-sine
    identification of τ_k/τ_d and of the apparent impedance;
 
@@ -134,7 +138,7 @@ def build_design(
     from .passivity.certify import alpha_max
 
     say = progress or (lambda i, n, what: None)
-    n = 6
+    n = 7
     q_f = q if isinstance(q, DobFilter) else DobFilter(10.0 if q is None else q, zq)
     # each step is announced once it has succeeded, so that bad input (an
     # infeasible demand, a refused alpha) ends in a single line
@@ -171,6 +175,8 @@ def build_design(
         except (SeaDesignError, ArithmeticError) as exc:  # reported, not fatal for the design
             delayed = {"status": f"failed: {type(exc).__name__}: {exc}"}
     say(3, n, "discretized and exported the controller; delayed certificate")
+    implemented = _deployed(ddesign, actuator)
+    say(4, n, "certified the deployed (sampled) loop: b*, delay margin, human contact")
     ctrl = DiscreteController(ddesign)
     step = step_response(
         actuator,
@@ -182,7 +188,7 @@ def build_design(
         filter_hz=step_filter_hz,
         controller=ctrl,
     )
-    say(4, n, f"simulated the {step_amplitude:g} N*m step (locked output, saturation)")
+    say(5, n, f"simulated the {step_amplitude:g} N*m step (locked output, saturation)")
     f_t = paper_torque_frequencies()
     torque = identify_torque_transfer(
         actuator,
@@ -217,7 +223,7 @@ def build_design(
             discretize(actuator, pd, 0.0, q_f, rate_hz, ddesign.d_filter_hz)
         ),
     )
-    say(5, n, "stepped-sine identification: torque transfer and impedance")
+    say(6, n, "stepped-sine identification: torque transfer and impedance")
     fine_t = np.linspace(f_t[0], f_t[-1], 600)
     fine_z = np.geomspace(f_z[0], f_z[-1], 300)
     sampled: dict[str, Any] = dict(sample_rate_hz=rate_hz, d_filter_hz=ddesign.d_filter_hz)
@@ -249,6 +255,7 @@ def build_design(
         },
         "alpha_max_delay_free": am.to_dict(),
         "alpha_max_delayed": delayed,
+        "implemented_loop": implemented,
         "controller": ddesign.to_dict(),
         "step": {
             "amplitude_Nm": step_amplitude,
@@ -279,8 +286,18 @@ def build_design(
         },
         "notes": [],
     }
-    say(6, n, "assembled the results")
+    say(7, n, "assembled the results")
     return DesignRun(summary, step, torque, imped, ref, models, c_files, actuator, q_f, ())
+
+
+def _deployed(ddesign, actuator: Actuator) -> dict[str, Any]:
+    """The implemented-loop certificate of the exported controller (reported, not fatal)."""
+    from .passivity.implemented import deployed_report
+
+    try:
+        return deployed_report(ddesign, actuator)
+    except (SeaDesignError, ArithmeticError) as exc:
+        return {"status": f"failed: {type(exc).__name__}: {exc}"}
 
 
 def check_design_dir(out: Path, force: bool) -> None:

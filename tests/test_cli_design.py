@@ -57,6 +57,13 @@ def test_design_json_content(default_run):
     )
     assert len(s["torque_identification"]["frequencies_hz"]) == 31
     assert set(s["files"]) >= {"design.json", "step.png"}
+    # issue 13: the deployed (sampled, delayed) loop is certified, with the numbers to act on
+    im = s["implemented_loop"]
+    assert im["status"] == "ok" and im["certified"] is True and im["passive"] is False
+    assert im["witness"]["kind"] in ("sinusoid", "two-tone", "aliased")
+    assert 0 < im["env_damping_needed_lower"] < im["env_damping_needed"]
+    assert im["env_damping_needed"] <= 1.01 * im["env_damping_needed_lower"]
+    assert im["coupled_stability"]["verdict"] in ("stable", "unstable", "undecided")
 
 
 def test_simulated_controller_is_the_exported_one(default_run):
@@ -85,7 +92,8 @@ def test_summary_table_and_progress(tmp_path, capsys):
     cap = capsys.readouterr()
     assert rc == 0
     assert "alpha_max (delay-free)" in cap.out and "step overshoot" in cap.out
-    assert "[1/6" in cap.err and "[6/6" in cap.err
+    assert "[1/7" in cap.err and "[7/7" in cap.err
+    assert "deployed loop" in cap.out and "b* (env damping needed)" in cap.out
     # rerunning into our own output folder is allowed
     assert (
         main(

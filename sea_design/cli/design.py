@@ -89,6 +89,33 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+def _deployed_rows(im: dict) -> list[tuple[str, str, str]]:
+    """The deployed loop's certificate: verdict, b*, delay margin, human contact."""
+    if im.get("status") != "ok":
+        return [("deployed loop", im.get("status", "not computed"), "")]
+    w = im.get("witness") or {}
+    verdict = "passive" if im["passive"] else "not passive"
+    why = f"{w.get('kind', '')} witness at {w.get('omega', float('nan')):.4g} rad/s" if w else ""
+    mg = im.get("delay_margin") or {}
+    dm = im.get("delay_margin_s")
+    cs = im.get("coupled_stability", {})
+    fh = im["env_damping_needed_first_harmonic"]
+    return [
+        ("deployed loop", verdict, f"sampled, with delays ({why})" if why else "sampled"),
+        (
+            "b* (env damping needed)",
+            f"{im['env_damping_needed']:.4g}",
+            f"N*m*s/rad, proven (first harmonic alone: {fh:.3g})",
+        ),
+        (
+            "delay margin",
+            f"{dm * 1e3:.3g}" if dm is not None else "none",
+            f"ms with b >= {mg.get('env_damping', 0):g} N*m*s/rad",
+        ),
+        ("human contact", cs.get("verdict", "-"), cs.get("family", {}).get("name", "")),
+    ]
+
+
 def run(a: argparse.Namespace) -> int:
     if a.periods < 2.25:
         raise UsageError(
@@ -139,6 +166,7 @@ def run(a: argparse.Namespace) -> int:
             ),
             ("alpha_max (with delays)", dl_txt, "eq. (7), T_i/T_o + D filter"),
             ("alpha used", f"{s['alpha']['value']:.6g}", s["alpha"]["source"]),
+            *_deployed_rows(s.get("implemented_loop", {})),
             ("step overshoot", f"{st['overshoot_pct']:.2f}", "%"),
             (
                 "step 2% settling",
