@@ -47,6 +47,9 @@ _EXPORTS: dict[str, str] = {
     "AlphaMaxResult": "passivity.certify",
     "PassivityResult": "passivity.certify",
     "Certificate": "passivity.certify",
+    "check_design": "passivity.implemented",
+    "coupled_stability": "passivity.environments",
+    "EnvironmentFamily": "passivity.environments",
     # sweeps
     "sweep": "sweeps.engine",
     # discrete controller and C export

@@ -74,11 +74,59 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--checkpoint", default=None, help="checkpoint folder (default: OUTPUT.chunks)")
     p.add_argument("--resume", action="store_true", help="finish an interrupted sweep")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    g = p.add_argument_group("implemented loop (sampled, delayed; seconds per point)")
+    g.add_argument(
+        "--implemented",
+        choices=("env-damping", "alpha-max"),
+        default=None,
+        help="map b* (env-damping) or alpha_max with --env-damping (alpha-max) of the "
+        "exported controller at --rate on the sampled plant with --ti/--to",
+    )
+    g.add_argument("--rate", type=positive_number, default=1000.0, help="sample rate, Hz (1000)")
+    g.add_argument(
+        "--env-damping", type=float, default=0.0, help="environment damping, N*m*s/rad (0)"
+    )
+    g.add_argument("--ti", type=float, default=1e-3, help="delay controller->motor, s (0.001)")
+    g.add_argument("--to", type=float, default=2e-3, help="delay sensor->controller, s (0.002)")
     p.set_defaults(run=run)
 
 
 def _sigterm(signum, frame):  # finished chunks are already on disk
     raise KeyboardInterrupt
+
+
+def _run_implemented(a: argparse.Namespace, jm_bm, wd, zd, out: Path) -> int:
+    from ..model.actuator import Actuator
+    from ..sweeps.implemented import sweep_implemented
+    from ..sweeps.store import write_dataset
+
+    if not (a.env_damping >= 0 and a.ti >= 0 and a.to >= 0):
+        raise UsageError("sea-design sweep: --env-damping, --ti and --to must be >= 0")
+    t = Actuator.symbitron()
+    act = Actuator(t.jm, t.bm, t.k, a.ti, a.to, t.tau_max)
+    ds = sweep_implemented(
+        jm_bm,
+        wd,
+        zd,
+        a.wq,
+        a.zq,
+        rate_hz=a.rate,
+        actuator=act,
+        metric=a.implemented,
+        env_damping=a.env_damping,
+        workers=a.workers,
+    )
+    write_dataset(ds, out)
+    n = int(ds["feasible"].size)
+    ok = int(ds["feasible"].sum())
+    cert = int(ds["certified"].sum())
+    var = "env_damping_needed" if a.implemented == "env-damping" else "alpha_max"
+    if not a.quiet:
+        print(
+            f"sweep (implemented, {var}): {n} points, {ok} feasible, {cert} certified; "
+            f"{var} in [{float(ds[var].min()):.4g}, {float(ds[var].max()):.4g}] -> {out}"
+        )
+    return 0 if cert == ok else 1
 
 
 def run(a: argparse.Namespace) -> int:
@@ -88,6 +136,13 @@ def run(a: argparse.Namespace) -> int:
     jm_bm = parse_range(a.jm_bm, "jm-bm", log=True, default_n=25)
     wd = parse_range(a.wd, "wd", log=False, default_n=31)
     zd = parse_range(a.zd, "zd", log=False, default_n=5)
+    if a.implemented is not None:
+        out = Path(a.output)
+        if not out.parent.exists():
+            raise UsageError(
+                f"sea-design sweep: -o {a.output}: folder {str(out.parent)!r} does not exist"
+            )
+        return _run_implemented(a, jm_bm, wd, zd, out)
     if a.workers is not None and a.workers < 1:
         raise UsageError(f"sea-design sweep: --workers {a.workers}: must be >= 1")
     if a.chunk_size < 1:

@@ -1,4 +1,5 @@
-"""Certified passivity of the apparent impedance: exact (eq. 28), delayed (eq. 7), vectorized."""
+"""Certified passivity of the apparent impedance: exact (eq. 28), delayed (eq. 7), vectorized,
+and of the implemented (sampled, delayed) loop."""
 
 from __future__ import annotations
 
@@ -19,6 +20,22 @@ from .delayed import (
     check_delay,
     delay_model,
 )
+from .environments import (
+    HUMAN_CONTACT,
+    CoupledStability,
+    EnvironmentFamily,
+    coupled_stability,
+    parse_environment_family,
+)
+from .implemented import (
+    DelayMargin,
+    ImplementedVerdict,
+    SampledAlphaMax,
+    alpha_max_sampled,
+    check_design,
+    delay_margin_sampled,
+)
+from .margins import delay_margin_continuous
 from .rational import (
     RationalAlphaMax,
     RationalCheck,
@@ -28,6 +45,14 @@ from .rational import (
     normalized_model,
     rational_model,
 )
+from .sampled import (
+    DampingBracket,
+    SampledCheck,
+    SampledWitness,
+    check_sampled,
+    env_damping_bracket,
+)
+from .sampled_port import SampledPort, actuator_port, virtual_wall_port
 from .vectorized import EPS_BRACKET, alpha_max_arrays
 
 __all__ = [
@@ -53,4 +78,24 @@ __all__ = [
     "ALPHA_TOL",
     "alpha_max_arrays",
     "EPS_BRACKET",
+    "SampledPort",
+    "actuator_port",
+    "virtual_wall_port",
+    "SampledCheck",
+    "SampledWitness",
+    "DampingBracket",
+    "check_sampled",
+    "env_damping_bracket",
+    "DelayMargin",
+    "ImplementedVerdict",
+    "SampledAlphaMax",
+    "check_design",
+    "delay_margin_sampled",
+    "alpha_max_sampled",
+    "delay_margin_continuous",
+    "EnvironmentFamily",
+    "HUMAN_CONTACT",
+    "CoupledStability",
+    "coupled_stability",
+    "parse_environment_family",
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .engine import VARIABLES, SweepSpec, compute_chunk, sweep
+from .implemented import IMPLEMENTED_VARIABLES, sweep_implemented
 from .store import CheckpointMismatch, ChunkStore, assemble, write_dataset
 
 __all__ = [
@@ -14,4 +15,6 @@ __all__ = [
     "assemble",
     "write_dataset",
     "CheckpointMismatch",
+    "sweep_implemented",
+    "IMPLEMENTED_VARIABLES",
 ]
