@@ -542,6 +542,20 @@ def _float_gpoly(g: GPoly) -> np.ndarray:
     return np.pad(re, (0, n - re.size)) + 1j * np.pad(im, (0, n - im.size))
 
 
+_FROOTS: dict = {}
+
+
+def _froots(c: np.ndarray) -> np.ndarray:
+    """np.roots of a real polynomial (lowest degree first), cached."""
+    key = c.tobytes()
+    r = _FROOTS.get(key)
+    if r is None:
+        if len(_FROOTS) > 256:
+            _FROOTS.clear()
+        r = _FROOTS[key] = np.roots(c[::-1]) if c.size > 1 else np.zeros(0)
+    return r
+
+
 def harmonic_sum_float(
     num: GPoly,
     factors: Sequence[Factor],
@@ -565,13 +579,13 @@ def harmonic_sum_float(
         order0 += m
         if f[0] == "w":
             fac = c.astype(complex)
-            roots = np.roots(c[::-1]) if c.size > 1 else np.zeros(0)
+            roots = _froots(c)
         else:
             sig = f[2]
             fac = c * (sig * 1j) ** np.arange(c.size)
             if m:
                 den = den * (sig * 1j) ** m
-            roots = (-1j * sig) * np.roots(c[::-1]) if c.size > 1 else np.zeros(0)
+            roots = (-1j * sig) * _froots(c)
         den = np.polymul(den[::-1], fac[::-1])[::-1]
         poles.extend(roots.tolist())
     nc = _float_gpoly(num)

@@ -383,6 +383,32 @@ def _fgrid(op: SampledOperator, theta: np.ndarray, kap: np.ndarray, b: float) ->
     return op.criterion_float(theta, b, kap)
 
 
+def _illinois(fun, lo: float, f_lo: float, hi: float, f_hi: float, rel: float):
+    """Bracket [lo, hi] of the sign change of a continuous increasing-sign function
+    (regula falsi, Illinois variant); bisection where a value is infinite."""
+    side = 0
+    for _ in range(60):
+        if hi - lo <= rel * hi:
+            break
+        if math.isfinite(f_lo) and math.isfinite(f_hi) and f_hi > f_lo:
+            x = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+            x = min(max(x, lo + 1e-3 * (hi - lo)), hi - 1e-3 * (hi - lo))
+        else:
+            x = 0.5 * (lo + hi)
+        fx = fun(x)
+        if fx >= 0:
+            hi, f_hi = x, fx
+            if side == 1:
+                f_lo *= 0.5
+            side = 1
+        else:
+            lo, f_lo = x, fx
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
+    return lo, hi
+
+
 def env_damping_bracket(
     port: SampledPort,
     *,
@@ -421,33 +447,25 @@ def env_damping_bracket(
     kap = op.kappa_float(theta)
     lo = b1 if b1 > 0 else 0.0
     hi = max(2.0 * lo, 1e-6)
+    f_lo = float(np.min(_fgrid(op, theta, kap, lo))) if lo > 0 else -math.inf
     for _ in range(80):
-        if np.min(_fgrid(op, theta, kap, hi)) >= 0:
+        f_hi = float(np.min(_fgrid(op, theta, kap, hi)))
+        if f_hi >= 0:
             break
-        lo, hi = hi, 2.0 * hi
+        lo, f_lo, hi = hi, f_hi, 2.0 * hi
     else:
         return DampingBracket(lo, math.inf, math.nan, False, b1, 0, "no passive damping found")
-    for _ in range(60):
-        if hi - lo <= 1e-5 * hi:
-            break
-        mid = 0.5 * (lo + hi)
-        if np.min(_fgrid(op, theta, kap, mid)) >= 0:
-            hi = mid
-        else:
-            lo = mid
+    lo, hi = _illinois(lambda b: float(np.min(_fgrid(op, theta, kap, b))), lo, f_lo, hi, f_hi, 1e-4)
     i = int(np.argmin(_fgrid(op, theta, kap, hi)))
-    # refine: a local grid around the critical frequency, bisection again
+    # refine: a local grid around the critical frequency
     loc = np.linspace(theta[max(i - 2, 0)], theta[min(i + 2, theta.size - 1)], 201)
     kl = op.kappa_float(loc)
     lo = lo * (1 - 1e-3)
-    for _ in range(40):
-        if hi - lo <= 1e-6 * hi:
-            break
-        mid = 0.5 * (lo + hi)
-        if np.min(_fgrid(op, loc, kl, mid)) >= 0:
-            hi = mid
-        else:
-            lo = mid
+    f_lo, f_hi = (float(np.min(_fgrid(op, loc, kl, b))) for b in (lo, hi))
+    if f_lo < 0 <= f_hi:
+        lo, hi = _illinois(
+            lambda b: float(np.min(_fgrid(op, loc, kl, b))), lo, f_lo, hi, f_hi, 1e-6
+        )
     b_est = hi
     w_star = float(loc[int(np.argmin(_fgrid(op, loc, kl, b_est)))])
     evaluated = 0
