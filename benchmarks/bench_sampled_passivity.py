@@ -1,0 +1,189 @@
+"""Benchmark (issue 13): the implemented-loop certificate side by side with the baselines.
+
+For the paper's 19 conditions of Table I (deployed α = delay-free α_max, 1 kHz),
+on the delay-free actuator and with the measured delays (38 designs):
+
+* **implemented verdict** — ``check_sampled(port)`` (B = 0: stability, the
+  first-harmonic witness or the aliasing minor; target ≤ 20 ms median);
+* **b*** — ``env_damping_bracket(port)`` (estimate, band proof of the upper
+  end, witness of the lower end; target ≤ 100 ms);
+* **continuous delayed certificate** — ``check_passivity(..., sample_rate_hz=1000)``
+  (eq. 7 on [0, Nyquist], interval grid and argument principle);
+* **python-control ``ispassive``** on a discretized model: the loop closed in
+  discrete time with the load velocity *held* between samples (ZOH on both
+  plant inputs, the delays as whole samples, the controller's realization),
+  mapped to continuous time by the bilinear transform (which preserves
+  positive realness; ``ispassive`` itself ignores ``dt``) and checked with
+  the cvxopt LMI. It cannot see the aliases or the intersample motion.
+
+Times are CPU seconds (``time.process_time``; the machine is shared, wall
+times vary). Run: ``python benchmarks/bench_sampled_passivity.py [--designs N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+
+import numpy as np
+from scipy.linalg import expm
+
+import sea_design as sd
+from sea_design.model.gains import DobFilter
+from sea_design.model.sampled import controller_state_space
+from sea_design.passivity.sampled import check_sampled, env_damping_bracket
+from sea_design.passivity.sampled_port import actuator_port
+
+CONDITIONS = [
+    (wd, zd)
+    for wd in (20.0, 30.0, 40.0, 50.0)
+    for zd in (0.7, 0.9, 1.1, 1.3, 1.5)
+    if not (wd == 20.0 and zd == 1.5)
+]
+
+
+def discretized_impedance(design, act):
+    """(A, B, C, D) of v[n] = −ω_l (held) → τ_k[n], the loop closed in discrete time."""
+    rate = design.rate_hz
+    jm, bm, k = act.jm, act.bm, act.k
+    a = np.array([[0.0, 1.0], [-k / jm, -bm / jm]])
+    b = np.array([[0.0, 1.0], [1.0 / jm, 0.0]])  # columns: motor torque u, port velocity v
+    m = np.zeros((4, 4))
+    m[:2, :2], m[:2, 2:] = a / rate, b / rate
+    e = expm(m)
+    ad, bu, bv = e[:2, :2], e[:2, 2], e[:2, 3]
+    ni, no = round(act.ti * rate), round(act.to * rate)
+    ss = controller_state_space(design)
+    nc = ss.a.shape[0]
+    n = 2 + nc + ni + no
+    big = np.zeros((n, n))
+    bin_ = np.zeros(n)
+    ck = np.array([k, 0.0])
+    yr = np.zeros(n)
+    if no == 0:
+        yr[:2] = ck
+    else:
+        yr[2 + nc + ni + no - 1] = 1.0
+    ur = np.zeros(n)
+    ur[2 : 2 + nc] = ss.c[0]
+    ur += ss.d[0, 1] * yr
+    um = ur if ni == 0 else np.eye(n)[2 + nc + ni - 1]
+    big[:2, :2] = ad
+    big[:2] += np.outer(bu, um)
+    bin_[:2] = bv
+    big[2 : 2 + nc, 2 : 2 + nc] = ss.a
+    big[2 : 2 + nc] += np.outer(ss.b[:, 1], yr)
+    if ni:
+        big[2 + nc] = ur
+        for i in range(1, ni):
+            big[2 + nc + i, 2 + nc + i - 1] = 1.0
+    if no:
+        big[2 + nc + ni, :2] = ck
+        for i in range(1, no):
+            big[2 + nc + ni + i, 2 + nc + ni + i - 1] = 1.0
+    c = np.zeros((1, n))
+    c[0, :2] = ck
+    return big, bin_.reshape(-1, 1), c, np.zeros((1, 1))
+
+
+def control_verdict(design, act) -> bool:
+    """python-control ispassive of the bilinear (Cayley) image of the discretized model."""
+    import control
+
+    ad, bd, cd, dd = discretized_impedance(design, act)
+    n = ad.shape[0]
+    inv = np.linalg.inv(ad + np.eye(n))
+    ac = inv @ (ad - np.eye(n))
+    bc = math.sqrt(2.0) * inv @ bd
+    cc = math.sqrt(2.0) * cd @ inv
+    dc = dd - cd @ inv @ bd
+    return bool(control.ispassive(control.ss(ac, bc, cc, dc)))
+
+
+def cpu(fun):
+    t0 = time.process_time()
+    out = fun()
+    return out, time.process_time() - t0
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--designs", type=int, default=38, help="how many of the 38 designs")
+    p.add_argument("--no-control", action="store_true", help="skip python-control")
+    a = p.parse_args()
+    t_act = sd.Actuator.symbitron()
+    cases = []
+    for act in (t_act.without_delays(), t_act):
+        for wd, zd in CONDITIONS:
+            cases.append((act, wd, zd))
+    cases = cases[: a.designs]
+    rows = []
+    for act, wd, zd in cases:
+        free = act.without_delays()
+        pd = sd.tune_pd(free, wd, zd)
+        alpha = sd.alpha_max(free, pd, 10.0).alpha
+        design = sd.discretize(act, pd, alpha, DobFilter(10.0), 1000.0)
+        port = actuator_port(design, act)
+        chk, t_v = cpu(lambda port=port: check_sampled(port))
+        br, t_b = cpu(lambda port=port: env_damping_bracket(port))
+        gains = sd.model.gains.PDGains(pd.kp, pd.kd, design.d_filter_tau)
+        act_d = act if act.has_delays else sd.Actuator(act.jm, act.bm, act.k, 0.0, 1e-9)
+        cont, t_c = cpu(
+            lambda g=gains, a_=act_d, al=alpha: sd.check_passivity(
+                a_, g, al, 10.0, sample_rate_hz=1000.0
+            )
+        )
+        pc, t_p = (None, math.nan)
+        if not a.no_control:
+            pc, t_p = cpu(lambda d=design, a_=act: control_verdict(d, a_))
+        rows.append((act.has_delays, wd, zd, chk, br, cont, pc, t_v, t_b, t_c, t_p))
+
+    def med(i):
+        v = [r[i] for r in rows if not math.isnan(r[i])]
+        return (statistics.median(v), max(v)) if v else (math.nan, math.nan)
+
+    print(f"{len(rows)} designs (Table I conditions x {{delay-free, 1+2 ms delays}}), 1 kHz")
+    print("| what | median CPU | max CPU | target | verdicts |")
+    print("|---|---|---|---|---|")
+    n_np = sum(not r[3].passive for r in rows)
+    n_cert = sum(r[3].certified for r in rows)
+    print(
+        f"| implemented verdict (check_sampled, B = 0) | {med(7)[0] * 1e3:.1f} ms | "
+        f"{med(7)[1] * 1e3:.1f} ms | <= 20 ms | {n_np}/{len(rows)} not passive, "
+        f"{n_cert} certified |"
+    )
+    tight = sum(r[4].certified and r[4].tight for r in rows)
+    print(
+        f"| b* bracket (env_damping_bracket) | {med(8)[0] * 1e3:.0f} ms | {med(8)[1] * 1e3:.0f} ms"
+        f" | <= 100 ms | {tight}/{len(rows)} certified within 1 % |"
+    )
+    cp = sum(r[5].passive for r in rows)
+    print(
+        f"| continuous delayed certificate (eq. 7, check_passivity) | {med(9)[0] * 1e3:.0f} ms | "
+        f"{med(9)[1] * 1e3:.0f} ms | - | {cp}/{len(rows)} passive |"
+    )
+    if not a.no_control:
+        pcp = sum(bool(r[6]) for r in rows)
+        print(
+            f"| python-control ispassive, discretized model (bilinear image, LMI) | "
+            f"{med(10)[0] * 1e3:.0f} ms | {med(10)[1] * 1e3:.0f} ms | - | "
+            f"{pcp}/{len(rows)} passive |"
+        )
+    print()
+    print("| delays | wd | zd | implemented | b* | eq. (7) | python-control (discretized) |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        d, wd, zd, chk, br, cont, pc = r[:7]
+        kind = chk.witness.kind if chk.witness else "-"
+        print(
+            f"| {'1+2 ms' if d else 'none'} | {wd:g} | {zd:g} | "
+            f"{'passive' if chk.passive else 'not passive'} ({kind}) | "
+            f"{br.upper:.4g} | {'passive' if cont.passive else 'not passive'} | "
+            f"{'-' if pc is None else ('passive' if pc else 'not passive')} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
