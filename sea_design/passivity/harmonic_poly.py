@@ -110,7 +110,12 @@ def _factor_roots(f: Factor) -> list[flint.acb]:
     p: Poly = f[1]
     if p.degree() <= 0:
         return []
-    key = (f[0], f[2] if f[0] == "s" else 0, tuple((c.p, c.q) for c in p.coeffs()))
+    key = (
+        f[0],
+        f[2] if f[0] == "s" else 0,
+        tuple((c.p, c.q) for c in p.coeffs()),
+        flint.ctx.prec,
+    )
     hit = _ROOTS.get(key)
     if hit is not None:
         return hit

@@ -211,22 +211,22 @@ def theta_grid(op: SampledOperator, n: int = 1200) -> np.ndarray:
 def first_harmonic_min(op: SampledOperator) -> tuple[float, float, float]:
     """(min Re Ĝ_00, ω, rigorous upper bound of Re Ĝ_00(ω)) over [0, π/T].
 
-    A dense float grid, three rounds of local refinement (64 points each), then
+    A dense float grid, two rounds of local refinement (41 points each), then
     one ball evaluation at the minimizer (the proof of the witness).
     """
-    g = theta_grid(op)
+    g = theta_grid(op, 600)
     re = op.first_harmonic_float(g).real
     i = int(np.argmin(re))
     lo, hi = g[max(i - 1, 0)], g[min(i + 1, g.size - 1)]
     x, v = float(g[i]), float(re[i])
-    for _ in range(3):
-        loc = np.linspace(lo, hi, 65)
+    for _ in range(2):
+        loc = np.linspace(lo, hi, 41)
         rl = op.first_harmonic_float(loc).real
         j = int(np.argmin(rl))
         if rl[j] < v:
             x, v = float(loc[j]), float(rl[j])
         lo, hi = loc[max(j - 1, 0)], loc[min(j + 1, loc.size - 1)]
-    up = float(op.first_harmonic(ball(np.array([x]), 0.0)).real_hi[0])
+    up = float(op.first_harmonic(ball(np.array([x]), 0.0), product=False).real_hi[0])
     return v, x, up
 
 

@@ -37,6 +37,7 @@ principal minor of M(θ) on the harmonics {0, K} that is proven negative.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import flint
@@ -250,14 +251,15 @@ class SampledOperator:
         td = (phi + float(self.variable_delay)) * self.t
         return exp_i(omega * (-td))
 
-    def first_harmonic(self, theta, phi: CBall | None = None):
+    def first_harmonic(self, theta, phi: CBall | None = None, product: bool = True):
         """Ĝ_00(θ) = Z_p(jθ) − κ a_0 b_0: the apparent impedance a single sinusoid sees.
 
         For a self-measured port (the SEA: M = Z_p, P_y = P) in the product form
-        Z_p (D + N P_d,r)/(D + N P_d) (no cancellation; P_d,r the aliases of P_d).
+        Z_p (D + N P_d,r)/(D + N P_d) (no cancellation; P_d,r the aliases of P_d);
+        ``product=False``: the direct form (cheaper; fine for point balls).
         """
         zp, pp, mm = self.port_values(theta)
-        if phi is None and self.self_measured and self.pd is not None:
+        if product and phi is None and self.self_measured and self.pd is not None:
             high = theta.real_lo >= self.switch_frequency_plant()
             out = []
             for sel, h in ((~high, False), (high, True)):
@@ -282,8 +284,16 @@ class SampledOperator:
             z = np.zeros(th.shape, dtype=complex)
             return z, z
         pd = self.pd.values(th)
-        p0 = self.pd.term0(ball(th, 0.0)).mid if th.size else pd
+        p = self.port
+        s = 1j * th
+        ev = self._fpoly
+        hold = np.exp(-0.5j * th * self.t) * np.sinc(th * self.t / (2 * np.pi))
+        p0 = ev(p.n_py, s) / ev(p.d_y, s) * hold * np.exp(-1j * th * float(self.td or 0))
         return pd, p0
+
+    @staticmethod
+    def _fpoly(q: Poly, s: np.ndarray) -> np.ndarray:
+        return np.polyval(np.array([float(c) for c in q.coeffs()] or [0.0])[::-1], s)
 
     def first_harmonic_float(self, theta: np.ndarray) -> np.ndarray:
         """Ĝ_00 in float64 at real θ (estimates; the product form for self-measured ports)."""
@@ -508,37 +518,50 @@ class SampledOperator:
 
     # -- stability -------------------------------------------------------------------------
     def stability(self) -> Stability:
-        """Schur–Cohn test of χ(w) = D_Pd D_K + N_Pd N_K (roots |w| > 1 ⇔ stable)."""
-        p = self.port
+        """Schur–Cohn test of χ(w) = D_Pd D_K + N_Pd N_K (roots |w| > 1 ⇔ stable).
+
+        χ is built in Arb at 200 bits and, while the test is undecided (high
+        degree, roots near the unit circle), again at 400, 800 and 1600 bits.
+        The spectral radius is from the roots of χ (Arb root isolation at the
+        deciding precision; a float estimate when that fails).
+        """
         if self.variable_delay is not None:
             raise ValueError("stability is decided for a fixed delay")
         old = flint.ctx.prec
-        flint.ctx.prec = PREC
+        verdict: bool | None = None
+        rho = math.nan
+        degree = 0
         try:
-            num_k, den_k = p.controller.polynomials()
-            nk = flint.acb_poly([flint.acb(c) for c in num_k.coeffs()])
-            dk = flint.acb_poly([flint.acb(c) for c in den_k.coeffs()])
-            if p.n_py.degree() < 0:
-                chi = dk
-            else:
-                n_pd, d_pd = self._pd_rational()
-                chi = d_pd * dk + n_pd * nk
-            coeffs = [c.real for c in chi.coeffs()]
-            for c in chi.coeffs():
-                if not c.imag.contains(0):
-                    raise CertificationError("complex characteristic polynomial")
-            while coeffs and coeffs[-1].is_zero():
-                coeffs.pop()
-            # roots in w outside the unit disk <=> roots of z^n chi(1/z) inside
-            rev = coeffs[::-1]
-            verdict = schur_cohn(rev) if rev and not rev[-1].contains(0) else None
-            floats = np.array([float(c.mid()) for c in coeffs])
+            for prec in (PREC, 400, 800, 1600):
+                flint.ctx.prec = prec
+                chi = self._chi()
+                coeffs = [c.real for c in chi.coeffs()]
+                while coeffs and coeffs[-1].is_zero():
+                    coeffs.pop()
+                degree = max(len(coeffs) - 1, 0)
+                # roots in w outside the unit disk <=> roots of z^n chi(1/z) inside
+                rev = coeffs[::-1]
+                verdict = schur_cohn(rev) if rev and not rev[-1].contains(0) else None
+                if verdict is not None:
+                    break
+            rho = _spectral_radius(coeffs)
         finally:
             flint.ctx.prec = old
-        roots_w = np.roots(floats[::-1]) if floats.size > 1 else np.zeros(0)
-        with np.errstate(divide="ignore"):
-            rho = float(np.max(1.0 / np.abs(roots_w))) if roots_w.size else 0.0
-        return Stability(verdict, rho, max(len(coeffs) - 1, 0))
+        return Stability(verdict, rho, degree)
+
+    def _chi(self) -> flint.acb_poly:
+        p = self.port
+        num_k, den_k = p.controller.polynomials()
+        nk = flint.acb_poly([flint.acb(c) for c in num_k.coeffs()])
+        dk = flint.acb_poly([flint.acb(c) for c in den_k.coeffs()])
+        if p.n_py.degree() < 0:
+            return dk
+        n_pd, d_pd = self._pd_rational()
+        chi = d_pd * dk + n_pd * nk
+        for c in chi.coeffs():
+            if not c.imag.contains(0):
+                raise CertificationError("complex characteristic polynomial")
+        return chi
 
     def _pd_rational(self) -> tuple[flint.acb_poly, flint.acb_poly]:
         """N_Pd(w), D_Pd(w): P_d = w^{−M} j [c1 + (1 − w) Σ r_p E_p/(1 − w e_p)] (Arb)."""
@@ -571,6 +594,19 @@ class SampledOperator:
             raise CertificationError("negative loop delay")
         num = num * flint.acb_poly([0] * (-m) + [1])
         return num, den
+
+
+def _spectral_radius(coeffs: list) -> float:
+    """max 1/|w| over the roots of Σ c_i w^i (Arb isolation; float fallback)."""
+    if len(coeffs) <= 1:
+        return 0.0
+    try:
+        roots = flint.arb_poly(coeffs).complex_roots()
+        return float(max(1.0 / abs(complex(r.mid())) for r in roots))
+    except (ValueError, ZeroDivisionError, ArithmeticError):
+        fl = np.array([float(c.mid()) for c in coeffs])
+        r = np.roots(fl[::-1])
+        return float(np.max(1.0 / np.abs(r))) if r.size else 0.0
 
 
 def _exact_div(a: Poly, b: Poly) -> Poly:
