@@ -228,7 +228,8 @@ def from_interval(lo: np.ndarray | float, hi: np.ndarray | float) -> CBall:
 
 def from_acb(values: Sequence[flint.acb | flint.arb]) -> CBall:
     """Float balls containing python-flint balls (rigorous radii, rounded outward)."""
-    mids, rads = [], []
+    mids: list[complex] = []
+    rads: list[float] = []
     for v in values:
         a = v if isinstance(v, flint.acb) else flint.acb(v)
         re, im = a.real, a.imag

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 from .._validate import finite, in_range, nonnegative, positive
 from ..errors import InvalidParameter
@@ -388,12 +388,12 @@ def check_passivity(
 # -- model dispatch (the implemented loop, env damping, delay margins) --------------------
 
 
-def _model(model: str) -> str:
+def _model(model: str) -> Model:
     if model not in ("auto", "delay-free", "delayed", "implemented"):
         raise InvalidParameter(
             "model", model, "must be 'auto', 'delay-free', 'delayed' or 'implemented'"
         )
-    return model
+    return model  # type: ignore[return-value]
 
 
 def _no_filter(gains: Gains) -> Gains:
@@ -508,7 +508,7 @@ def implemented_result(v, alpha: float, kp: float = 0.0, kd: float = 0.0) -> Pas
     )
 
 
-def _alpha_max_implemented(actuator, gains, q, rate, b, d_filter_hz, precision, kp, kd):
+def _alpha_max_implemented(actuator, gains, q, rate, b, d_filter_hz, precision: Any, kp, kd):
     from .implemented import alpha_max_sampled
 
     if rate is None:
@@ -523,7 +523,7 @@ def _alpha_max_implemented(actuator, gains, q, rate, b, d_filter_hz, precision, 
         positive("sample_rate_hz", rate),
         b,
         d_filter_hz=d_filter_hz,
-        precision=precision,  # type: ignore[arg-type]
+        precision=precision,
     )
     cert = Certificate(
         "bisection in alpha with the implemented-loop certificate at both ends",

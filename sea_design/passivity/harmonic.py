@@ -34,7 +34,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import flint
 import numpy as np
@@ -281,7 +281,7 @@ class HarmonicSum:
         n = theta.mid.shape[0]
         acc = CBall.exact(np.zeros(n, dtype=complex))
         for g, r in self.groups:
-            key = ("E", id(g), pkey)  # shared by the sums with the same poles and delay phase
+            key: tuple = ("E", id(g), pkey)  # shared by the sums with the same poles and phase
             ker = cache.get(key)
             if ker is None:
                 y = (theta.reshape(1, -1) - g.poles) * t
@@ -355,6 +355,7 @@ class HarmonicSum:
         acc = acc * lead * pref[self.pref]
         c1 = complex(np.ravel(self.c1.mid)[0]) * 1j * t
         c2 = complex(np.ravel(self.c2.mid)[0]) * t * t
+        pre: Any = pref[self.pref]
         if self.order0 >= 1:
             if self.pref == "hold-":
                 acc = acc + c1 * lead
@@ -368,7 +369,7 @@ class HarmonicSum:
             if self.pref == "cos":
                 acc = acc + 0.5 * c2
             else:
-                acc = acc + c2 / np.abs(1.0 - w) ** 2 * pref[self.pref]
+                acc = acc + c2 / np.abs(1.0 - w) ** 2 * pre
         return acc
 
 
@@ -440,6 +441,7 @@ def harmonic_sum(
         if tau is not None:
             phq = tau / period - m_shift
             rational = _rational_form(pf, sc, period, phq, m_shift, pref)
+            assert pf.num is not None and pf.den is not None and pf.const is not None
             nb = _cpoly_ball(pf.num)
             db = _cpoly_ball(pf.den, pf.const / sc)
             tlo, thi = enclose_q(tau)
@@ -602,7 +604,8 @@ def harmonic_sum_float(
     res = np.polyval(nhi, p) / (np.polyval(dd, p) * p**order0) if p.size else p
     den0, dden0 = np.polyval(hi, 0.0), np.polyval(dd, 0.0)
     g0 = np.polyval(nhi, 0.0) / den0
-    c1 = c2 = 0.0
+    c1: Any = 0.0
+    c2: Any = 0.0
     if order0 == 1:
         c1 = g0
     elif order0 == 2:

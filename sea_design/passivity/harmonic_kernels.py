@@ -202,16 +202,19 @@ def e_kernel(y, coef: CBall, phi: CBall | None):
     return _piecewise(y, near, series, closed)
 
 
+_D2_COEF: dict[str, CBall] = {}
+
+
 def d2_kernel(y):
     """Σ_{k≠0} 1/(y + 2πk)² for real y ∈ [0, π] (series near 0, closed form beyond)."""
     rng = y.range() if isinstance(y, CJet) else y
     near = rng.abs_hi() <= E_RADIUS
     # −E_0'(y) = −Σ_{n≥2} a_n (n−1) y^{n−2}, a_n = B_n(0)(−j)^n/n!
-    if not hasattr(d2_kernel, "_coef"):
+    coef = _D2_COEF.get("c")
+    if coef is None:
         c0 = e_coefficients(flint.fmpq(0))
         n = np.arange(2, c0.mid.size + 1)
-        d2_kernel._coef = CBall(-c0.mid[1:] * (n - 1), c0.rad[1:] * (n - 1) * (1 + 2.0**-50))
-    coef = d2_kernel._coef
+        coef = _D2_COEF["c"] = CBall(-c0.mid[1:] * (n - 1), c0.rad[1:] * (n - 1) * (1 + 2.0**-50))
     q = E_RADIUS / (2 * math.pi)
     nt = coef.mid.size + 1
     e0 = 2 * 1.65 / (2 * math.pi) ** 2 * (nt + 1) * q ** (nt - 1) / (1 - q) ** 2

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import flint
 
@@ -120,7 +121,8 @@ def _factor_roots(f: Factor) -> list[flint.acb]:
     if hit is not None:
         return hit
     roots = []
-    for r, mult in p.complex_roots():
+    pairs: Any = p.complex_roots()  # [(acb, multiplicity), ...]
+    for r, mult in pairs:
         if mult != 1:
             raise CertificationError("a multiple pole in a harmonic sum")
         roots.append(r if f[0] == "w" else flint.acb(0, -f[2]) * r)  # σ j ω = s -> ω = −jσ s

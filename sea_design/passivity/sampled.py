@@ -344,16 +344,16 @@ def check_sampled(
         )
         return done(False, st.stable is True, w, txt)
     if not _gram_converges(op, b):
-        w = _alias_witness(op, b, [w_worst, 0.25 * band[1], 0.5 * band[1], 0.05 * band[1]])
-        if w is not None:
+        wa = _alias_witness(op, b, [w_worst, 0.25 * band[1], 0.5 * band[1], 0.05 * band[1]])
+        if wa is not None:
             txt = (
                 f"not passive for any controller with kappa != 0 without environment damping "
                 f"(B = 0): the port's loss Re Z_p decays faster than the sampled response, so a "
-                f"load motion at {w.omega:.6g} rad/s plus one at the alias "
-                f"{w.omega:.6g} + {w.harmonic} x {2 * math.pi / op.t:.6g} rad/s extracts energy "
-                f"(2x2 minor <= {w.bound:.3g}, proven)"
+                f"load motion at {wa.omega:.6g} rad/s plus one at the alias "
+                f"{wa.omega:.6g} + {wa.harmonic} x {2 * math.pi / op.t:.6g} rad/s extracts energy "
+                f"(2x2 minor <= {wa.bound:.3g}, proven)"
             )
-            return done(False, st.stable is True, w, txt)
+            return done(False, st.stable is True, wa, txt)
         return done(False, False, None, "B = 0: aliasing witness not found (undecided)")
     if st.stable is None:
         return done(False, False, None, "closed-loop stability undecided")

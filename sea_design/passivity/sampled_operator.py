@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import flint
 import numpy as np
@@ -221,7 +222,7 @@ class SampledOperator:
                 mods.append(float(np.max(np.abs(g.poles.mid))))
         return min(max(4.0 * max(mods), 0.3 * np.pi / self.t), np.pi / self.t)
 
-    def port_values(self, omega: CBall) -> tuple[CBall, CBall, CBall]:
+    def port_values(self, omega: Any) -> tuple[Any, Any, Any]:
         """(Z_p, P, M) at jω (ω-balls)."""
         zp = polyval_ball(self.z_num, omega) / polyval_ball(self.z_den, omega)
         pp = polyval_ball(self.p_num, omega) / polyval_ball(self.z_den, omega)
@@ -243,11 +244,13 @@ class SampledOperator:
             return (1.0 - exp_i(omega * (-self.t))) / (omega * (1j * self.t))
         return exp_i(omega * (-0.5 * self.t)) * sinc_half(omega, self.t)
 
-    def delay_phase(self, omega: CBall, phi: CBall | None = None) -> CBall:
+    def delay_phase(self, omega: Any, phi: CBall | None = None) -> Any:
         """e^{−jωT_d}."""
         if phi is None:
+            assert self.td is not None
             lo, hi = _enclose(self.td)
             return exp_i(omega * from_interval(-hi, -lo))
+        assert self.variable_delay is not None
         td = (phi + float(self.variable_delay)) * self.t
         return exp_i(omega * (-td))
 
@@ -569,6 +572,7 @@ class SampledOperator:
         pf = partial_fractions(at_jw(p.n_py), [("s", _S, 1), ("s", p.d_y, 1)])
         if pf.order0 != 1:
             raise CertificationError("the sampled plant needs a simple pole of F at 0")
+        assert self.td is not None
         x = -self.td / self.T
         m = int(x.floor())
         phi = flint.arb(x - m)
