@@ -57,6 +57,9 @@ _EXPORTS: dict[str, str] = {
     "UncertaintyBox": "passivity.robust_box",
     "RobustAlphaMaxResult": "passivity.robust",
     "RobustPassivityResult": "passivity.robust",
+    "check_design": "passivity.implemented",
+    "coupled_stability": "passivity.environments",
+    "EnvironmentFamily": "passivity.environments",
     # sweeps
     "sweep": "sweeps.engine",
     # discrete controller and C export

@@ -134,6 +134,7 @@ PHYSICAL_RANGES: dict[str, Range] = {
     "angular_frequency": Range(1e-4, 1e10, "rad/s", "angular frequency"),
     "duration": Range(1e-6, 1e5, "s", "simulated duration"),
     "fraction": Range(0.0, 1.0, "", "fraction"),
+    "environment_damping": Range(0.0, 1e7, "N*m*s/rad", "environment damping"),
 }
 
 

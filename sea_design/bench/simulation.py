@@ -30,17 +30,26 @@ to the spring, with an optional impact velocity). Coupled-stability studies
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Protocol, cast
+from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
-from scipy.linalg import expm
 
 from .._limits import check_simulation
-from .._validate import finite, nonnegative, positive
+from .._validate import positive
 from ..errors import InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
+from ..model.plant import (
+    LOCKED,
+    DiscretePlant,
+    Environment,
+    LoadModel,
+    Locked,
+    PrescribedMotion,
+    delay_samples,
+    discretize_plant,
+)
 
 __all__ = [
     "Locked",
@@ -63,117 +72,6 @@ __all__ = [
 ]
 
 
-# ---------------------------------------------------------------------------
-# load models
-# ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Locked:
-    """Locked output, ω_l = 0 (the paper's brake)."""
-
-    name: str = "locked"
-
-
-@dataclass(frozen=True)
-class PrescribedMotion:
-    """Prescribed load velocity ω_l(t) = Σ_i A_i sin(2π f_i t + p_i).
-
-    Parameters
-    ----------
-    amplitudes : tuple of float
-        A_i, rad/s.
-    frequencies_hz : tuple of float
-        f_i, Hz (> 0).
-    phases : tuple of float, optional
-        p_i, rad (default 0).
-    """
-
-    amplitudes: tuple[float, ...]
-    frequencies_hz: tuple[float, ...]
-    phases: tuple[float, ...] = ()
-    name: str = "prescribed motion"
-
-    def __post_init__(self) -> None:
-        amps = tuple(finite("amplitude", a) for a in np.atleast_1d(self.amplitudes))
-        freqs = tuple(positive("frequency_hz", f) for f in np.atleast_1d(self.frequencies_hz))
-        phases = (
-            tuple(finite("phase", p) for p in np.atleast_1d(self.phases))
-            if len(self.phases)
-            else (0.0,) * len(freqs)
-        )
-        if not (len(amps) == len(freqs) == len(phases)) or not freqs:
-            raise InvalidParameter(
-                "frequencies_hz",
-                len(freqs),
-                "amplitudes, frequencies_hz and phases need the same (> 0) length",
-            )
-        object.__setattr__(self, "amplitudes", amps)
-        object.__setattr__(self, "frequencies_hz", freqs)
-        object.__setattr__(self, "phases", phases)
-
-    @classmethod
-    def sine(cls, amplitude: float, frequency_hz: float, phase: float = 0.0) -> PrescribedMotion:
-        """A single sine of ``amplitude`` rad/s at ``frequency_hz`` Hz."""
-        return cls((amplitude,), (frequency_hz,), (phase,))
-
-    def velocity(self, t: np.ndarray) -> np.ndarray:
-        """ω_l(t), rad/s."""
-        t = np.asarray(t, dtype=float)
-        terms = (
-            a * np.sin(2 * math.pi * f * t + p)
-            for a, f, p in zip(self.amplitudes, self.frequencies_hz, self.phases)
-        )
-        return cast(np.ndarray, sum(terms))  # at least one term (checked in __post_init__)
-
-
-@dataclass(frozen=True)
-class Environment:
-    """A mass–spring–damper on the load side: m ω̇_l = τ_k − b ω_l − k_e θ_l.
-
-    Parameters
-    ----------
-    mass : float
-        Load inertia m, kg·m² (> 0; use a small value for a "pure" spring).
-    damping : float
-        b, N·m·s/rad (≥ 0).
-    stiffness : float
-        k_e, N·m/rad (≥ 0; 0: a free mass).
-    velocity0 : float
-        Initial load velocity, rad/s — an impact of the mass at that speed.
-    position0 : float
-        Initial load angle θ_l(0), rad (the spring is relaxed at θ_l = 0).
-    """
-
-    mass: float
-    damping: float = 0.0
-    stiffness: float = 0.0
-    velocity0: float = 0.0
-    position0: float = 0.0
-    name: str = field(default="", compare=False)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", positive("mass", self.mass))
-        object.__setattr__(self, "damping", nonnegative("damping", self.damping))
-        object.__setattr__(self, "stiffness", nonnegative("stiffness", self.stiffness))
-        object.__setattr__(self, "velocity0", finite("velocity0", self.velocity0))
-        object.__setattr__(self, "position0", finite("position0", self.position0))
-
-    @property
-    def label(self) -> str:
-        """A short human-readable description."""
-        if self.name:
-            return self.name
-        parts = [f"m={self.mass:g} kg*m^2"]
-        if self.stiffness:
-            parts.append(f"k={self.stiffness:g} N*m/rad")
-        if self.damping:
-            parts.append(f"b={self.damping:g} N*m*s/rad")
-        return ", ".join(parts)
-
-
-LoadModel = Locked | PrescribedMotion | Environment
-LOCKED = Locked()
-
-
 class ControllerLike(Protocol):
     """What the bench needs of a controller (e.g. ``sea_design.discrete.DiscreteController``)."""
 
@@ -182,116 +80,6 @@ class ControllerLike(Protocol):
     def step(self, tau_desired: float, tau_measured: float) -> float: ...
 
 
-# ---------------------------------------------------------------------------
-# exact ZOH discretization of plant + load
-# ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class DiscretePlant:
-    """Exact ZOH discretization x⁺ = A_d x + B_d τ_m of the SEA and its load.
-
-    Attributes
-    ----------
-    ad, bd : ndarray
-        Discrete state matrices (state: deflection φ rad, motor velocity ω_m
-        rad/s, then load/exosystem states).
-    c_out, c_off : ndarray
-        Outputs y = c_out x + c_off, rows (τ_k N·m, ω_m rad/s, ω_l rad/s, θ_l rad).
-    x0 : ndarray
-        Initial state.
-    rate_hz : float
-    load : LoadModel
-    """
-
-    ad: np.ndarray
-    bd: np.ndarray
-    c_out: np.ndarray
-    c_off: np.ndarray
-    x0: np.ndarray
-    rate_hz: float
-    load: LoadModel
-
-
-def _continuous(act: Actuator, load: LoadModel):
-    jm, bm, k = act.jm, act.bm, act.k
-    if isinstance(load, Locked):
-        a = np.array([[0.0, 1.0], [-k / jm, -bm / jm]])
-        c = np.array([[k, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]])
-        return a, np.array([0.0, 1.0 / jm]), c, np.zeros(4), np.zeros(2)
-    if isinstance(load, Environment):
-        m = load.mass
-        a = np.array(
-            [
-                [0.0, 1.0, 0.0, -1.0],
-                [-k / jm, -bm / jm, 0.0, 0.0],
-                [0.0, 0.0, 0.0, 1.0],
-                [k / m, 0.0, -load.stiffness / m, -load.damping / m],
-            ]
-        )
-        c = np.array([[k, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 1], [0, 0, 1, 0]], dtype=float)
-        x0 = np.array([0.0, 0.0, load.position0, load.velocity0])
-        return a, np.array([0.0, 1.0 / jm, 0.0, 0.0]), c, np.zeros(4), x0
-    if isinstance(load, PrescribedMotion):
-        ns = len(load.frequencies_hz)
-        n = 2 + 2 * ns
-        a = np.zeros((n, n))
-        a[0, 1] = 1.0
-        a[1, 0], a[1, 1] = -k / jm, -bm / jm
-        c = np.zeros((4, n))
-        c[0, 0], c[1, 1] = k, 1.0
-        off = np.zeros(4)
-        x0 = np.zeros(n)
-        for i, (amp, f, p) in enumerate(zip(load.amplitudes, load.frequencies_hz, load.phases)):
-            w, ic, js = 2 * math.pi * f, 2 + 2 * i, 3 + 2 * i  # (cos, sin) of (w t + p)
-            a[ic, js], a[js, ic] = -w, w
-            a[0, js] = -amp  # φ̇ = ω_m − ω_l
-            c[2, js] = amp  # ω_l = Σ A sin
-            c[3, ic] = -amp / w  # θ_l = Σ A/w (cos p − cos(w t + p))
-            off[3] += amp / w * math.cos(p)
-            x0[ic], x0[js] = math.cos(p), math.sin(p)
-        b = np.zeros(n)
-        b[1] = 1.0 / jm
-        return a, b, c, off, x0
-    raise TypeError(f"unknown load model {load!r}")
-
-
-def discretize_plant(actuator: Actuator, rate_hz: float, load: LoadModel = LOCKED) -> DiscretePlant:
-    """Exact zero-order-hold discretization of eq. (1) plus load, by the matrix exponential.
-
-    Parameters
-    ----------
-    actuator : Actuator
-    rate_hz : float
-        Control (and hold) rate, Hz.
-    load : LoadModel
-
-    Returns
-    -------
-    DiscretePlant
-    """
-    rate_hz = positive("rate_hz", rate_hz)
-    a, b, c, off, x0 = _continuous(actuator, load)
-    n = a.shape[0]
-    m = np.zeros((n + 1, n + 1))
-    m[:n, :n] = a / rate_hz
-    m[:n, n] = b / rate_hz
-    e = expm(m)
-    return DiscretePlant(e[:n, :n].copy(), e[:n, n].copy(), c, off, x0, rate_hz, load)
-
-
-def delay_samples(delay_s: float, rate_hz: float) -> tuple[int, float]:
-    """Round a delay to whole samples: ``(N, N/rate − delay)``.
-
-    Nearest integer, halves rounded up; the second value is the rounding
-    error in seconds (0 for the paper's 1 ms / 2 ms at 1 kHz).
-    """
-    x = nonnegative("delay_s", delay_s) * positive("rate_hz", rate_hz)
-    n = math.floor(x + 0.5 + 1e-9)
-    return n, n / rate_hz - delay_s
-
-
-# ---------------------------------------------------------------------------
-# closed-loop simulation
-# ---------------------------------------------------------------------------
 @dataclass(frozen=True)
 class SimulationResult:
     """Sampled closed-loop signals at t_n = n / rate (values at the sample instants).

@@ -109,14 +109,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--map",
-        choices=("alpha", "implemented"),
+        choices=("alpha", "implemented", "env-damping", "alpha-implemented"),
         default="alpha",
         help="alpha: certified alpha_max (Fig. 6); implemented: the paper's gains (and with "
         "--tune the implemented tuning) on the implemented loop over --rate x --delay-ms x "
-        "--wd x --zd (see docs/implemented_tuning.md)",
+        "--wd x --zd (see docs/implemented_tuning.md); env-damping: b*, the environment "
+        "damping the implemented loop needs, and alpha-implemented: its alpha_max with "
+        "--env-damping, over --jm-bm x --wd x --zd at one --rate (docs/sampled_passivity.md)",
     )
     g = p.add_argument_group("--map implemented")
-    g.add_argument("--rate", default="500:4000:7", help="control rates, Hz (log; %(default)s)")
+    g.add_argument(
+        "--rate",
+        default=None,
+        help="control rates, Hz (log; default 500:4000:7; one rate for env-damping and "
+        "alpha-implemented, default 1000)",
+    )
     g.add_argument(
         "--delay-ms", default="0:4:5", help="total delay T_i + T_o, ms (linear; %(default)s)"
     )
@@ -158,6 +165,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_allow_large_flag(p)
     add_uncertainty_flag(p)
+    g = p.add_argument_group(
+        "--map env-damping | alpha-implemented (sampled-data certificate; seconds per point)"
+    )
+    g.add_argument(
+        "--env-damping",
+        type=quantity("environment_damping"),
+        default=0.0,
+        help="environment damping for --map alpha-implemented, N*m*s/rad (0)",
+    )
+    g.add_argument(
+        "--ti", type=quantity("delay"), default=1e-3, help="delay controller->motor, s (0.001)"
+    )
+    g.add_argument(
+        "--to", type=quantity("delay"), default=2e-3, help="delay sensor->controller, s (0.002)"
+    )
     p.set_defaults(run=run)
 
 
@@ -186,6 +208,52 @@ def _sigterm(signum, frame):  # finished chunks are already on disk
     raise KeyboardInterrupt
 
 
+def _run_sampled(a: argparse.Namespace) -> int:
+    """``--map env-damping|alpha-implemented``: b* or alpha_max(B) of the implemented loop."""
+    from .._outputs import check_file
+    from ..model.actuator import Actuator
+    from ..sweeps.sampled import sampled_map
+    from ..sweeps.store import DATA_FORMATS, write_dataset
+
+    jm_bm = parse_range(a.jm_bm, "jm-bm", log=True, default_n=25)
+    wd = parse_range(a.wd, "wd", log=False, default_n=31)
+    zd = parse_range(a.zd, "zd", log=False, default_n=5)
+    rate = parse_range("1000" if a.rate is None else a.rate, "rate", log=True, default_n=1)
+    if rate.size != 1:
+        raise UsageError(f"sea-design sweep: --rate {a.rate!r}: one rate for --map {a.map}")
+    out = check_file(
+        "sampled_map.nc" if a.output is None else a.output, field="output", suffixes=DATA_FORMATS
+    )
+    t = Actuator.symbitron()
+    act = Actuator(t.jm, t.bm, t.k, a.ti, a.to, t.tau_max)
+    metric: Literal["env-damping", "alpha-max"] = (
+        "env-damping" if a.map == "env-damping" else "alpha-max"
+    )
+    ds = sampled_map(
+        jm_bm,
+        wd,
+        zd,
+        a.wq,
+        a.zq,
+        rate_hz=float(rate[0]),
+        actuator=act,
+        metric=metric,
+        env_damping=a.env_damping,
+        workers=a.workers,
+    )
+    write_dataset(ds, out)
+    n = int(ds["feasible"].size)
+    ok = int(ds["feasible"].sum())
+    cert = int(ds["certified"].sum())
+    var = "env_damping_needed" if metric == "env-damping" else "alpha_max"
+    if not a.quiet:
+        print(
+            f"sweep (implemented loop, {var}): {n} points, {ok} feasible, {cert} certified; "
+            f"{var} in [{float(ds[var].min()):.4g}, {float(ds[var].max()):.4g}] -> {out}"
+        )
+    return 0 if cert == ok else 1
+
+
 def _report(log: list[warnings.WarningMessage]) -> None:
     """One stderr line per distinct warning of the run (checkpoint notes first)."""
     from ..sweeps.store import CheckpointWarning
@@ -206,7 +274,7 @@ def _run_implemented(a: argparse.Namespace) -> int:
     from ..sweeps.implemented import implemented_map
     from ..sweeps.store import DATA_FORMATS, write_dataset
 
-    rates = parse_range(a.rate, "rate", log=True, default_n=7)
+    rates = parse_range("500:4000:7" if a.rate is None else a.rate, "rate", log=True, default_n=7)
     delays = parse_range(a.delay_ms, "delay-ms", log=False, default_n=5, allow_zero=True)
     wd = parse_range(a.wd, "wd", log=False, default_n=31)
     zd = parse_range(a.zd, "zd", log=False, default_n=5)
@@ -260,6 +328,8 @@ def run(a: argparse.Namespace) -> int:
 
     if a.map == "implemented":
         return _run_implemented(a)
+    if a.map in ("env-damping", "alpha-implemented"):
+        return _run_sampled(a)
     if a.output is None:
         a.output = "alpha_map.nc"
     ranges = {

@@ -53,6 +53,7 @@ from .._validate import finite, in_range, positive
 from ..errors import InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
+from ..model.transfer import measured_bandwidth
 from .bilinear import check_rate_rule, default_d_filter_hz, tustin, tustin_constant
 from .sections import butterworth_sos, check_q_sos, pair_sections, qhinv_factors, section_pole_hz
 
@@ -355,8 +356,6 @@ def _stages(rows: np.ndarray, c: float, order: int) -> tuple[FilterStage, ...]:
 
 def _bandwidth_hz(actuator: Actuator, gains: Gains) -> float:
     """-3 dB bandwidth of H_n (eq. 4, T = 0, ideal PD), Hz."""
-    from ..tuning.pd import measured_bandwidth
-
     return measured_bandwidth(actuator, gains.kp, gains.kd) / TWO_PI
 
 

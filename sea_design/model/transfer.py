@@ -7,9 +7,11 @@ return complex responses at s = jω. Delay-free models are also available as
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..errors import InvalidParameter
 from .actuator import Actuator
@@ -27,6 +29,7 @@ __all__ = [
     "normalized_parameters",
     "as_control",
     "as_scipy",
+    "measured_bandwidth",
 ]
 
 Which = Literal["H", "Z", "H_c", "Z_c", "Z_dob", "H_n", "Q"]
@@ -220,3 +223,29 @@ def as_scipy(
         )
     num, den = _polynomials(act, gains, which, alpha, q)
     return signal.TransferFunction(num, den)
+
+
+def measured_bandwidth(act: Actuator, kp: float, kd: float) -> float:
+    """The −3 dB frequency of |H_c(jω)|/|H_c(0)| with T = 0, rad/s, by a direct search.
+
+    Uses complex evaluation of eq. (4), not eq. (13): |H_c|² − ½|H_c(0)|² has a
+    single sign change on (0, ∞) (a quadratic in ω² with negative leading
+    coefficient), so a bracketed root on log ω finds it.
+    """
+
+    def h(w: float) -> complex:
+        s = 1j * w
+        return (
+            act.k
+            * (1 + kp + kd * s)
+            / (act.jm * s * s + (act.bm + act.k * kd) * s + act.k * (1 + kp))
+        )
+
+    h0 = abs(h(0.0)) ** 2
+    f = lambda logw: abs(h(math.exp(logw))) ** 2 - 0.5 * h0
+    lo, hi = math.log(1e-9), math.log(1e9)
+    while f(lo) < 0:
+        lo -= 10.0
+    while f(hi) > 0:
+        hi += 10.0
+    return math.exp(brentq(f, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=500))

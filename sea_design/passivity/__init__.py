@@ -1,5 +1,5 @@
 """Certified passivity of the apparent impedance: exact (eq. 28), delayed (eq. 7), vectorized,
-robust over a box of true plants."""
+robust over a box of true plants, and of the implemented (sampled, delayed) loop."""
 
 from __future__ import annotations
 
@@ -13,6 +13,22 @@ from .delayed import (
     check_delay,
     delay_model,
 )
+from .environments import (
+    HUMAN_CONTACT,
+    CoupledStability,
+    EnvironmentFamily,
+    coupled_stability,
+    parse_environment_family,
+)
+from .implemented import (
+    DelayMargin,
+    ImplementedVerdict,
+    SampledAlphaMax,
+    alpha_max_sampled,
+    check_design,
+    delay_margin_sampled,
+)
+from .margins import delay_margin_continuous
 from .rational import (
     RationalAlphaMax,
     RationalCheck,
@@ -31,6 +47,14 @@ from .robust import (
     robust_check,
 )
 from .robust_box import UncertaintyBox
+from .sampled import (
+    DampingBracket,
+    SampledCheck,
+    SampledWitness,
+    check_sampled,
+    env_damping_bracket,
+)
+from .sampled_port import SampledPort, actuator_port, virtual_wall_port
 from .vectorized import EPS_BRACKET, NOT_COMPUTED, alpha_max_arrays
 
 __all__ = [
@@ -65,4 +89,24 @@ __all__ = [
     "robust_check",
     "robust_alpha_max_normalized",
     "NOT_COMPUTED",
+    "SampledPort",
+    "actuator_port",
+    "virtual_wall_port",
+    "SampledCheck",
+    "SampledWitness",
+    "DampingBracket",
+    "check_sampled",
+    "env_damping_bracket",
+    "DelayMargin",
+    "ImplementedVerdict",
+    "SampledAlphaMax",
+    "check_design",
+    "delay_margin_sampled",
+    "alpha_max_sampled",
+    "delay_margin_continuous",
+    "EnvironmentFamily",
+    "HUMAN_CONTACT",
+    "CoupledStability",
+    "coupled_stability",
+    "parse_environment_family",
 ]

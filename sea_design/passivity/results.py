@@ -149,6 +149,23 @@ class PassivityResult:
         with which coupling is still guaranteed stable (Z + deficit is
         positive real); certified as an upper bound when ``deficit_certified``.
     certificate : Certificate
+    model : str
+        ``"delay-free"``, ``"delayed"`` or ``"implemented"``.
+    env_damping : float
+        B, N·m·s/rad: the environment damping the verdict assumes (in parallel).
+    env_damping_needed : float or None
+        b*: the least environment damping for a passive coupling, a proven upper
+        bound (``deficit`` for the continuous models, the bracket's upper end for
+        the implemented loop); inf when unstable.
+    env_damping_needed_lower : float or None
+        A lower bound of b* (proven for the implemented loop by a witness).
+    env_damping_certified : bool
+    delay_margin_s : float or None
+        The largest total loop delay for which the loop stays passive with B
+        (None: none, or not computed); see ``delay_margin`` for the bracket.
+    delay_margin : dict or None
+    witness : dict or None
+        The implemented loop's proof of "not passive" (kind, frequency, ...).
     """
 
     passive: bool
@@ -161,15 +178,31 @@ class PassivityResult:
     alpha: float
     kp: float
     kd: float
+    model: str = ""
+    env_damping: float = 0.0
+    env_damping_needed: float | None = None
+    env_damping_needed_lower: float | None = None
+    env_damping_certified: bool = False
+    delay_margin_s: float | None = None
+    delay_margin: dict | None = None
+    witness: dict | None = None
 
     def to_dict(self) -> dict:
         return {
             "passive": self.passive,
             "certified": self.certified,
+            "model": self.model,
             "min_re": self.min_re,
             "omega_worst": self.omega_worst,
             "deficit": self.deficit,
             "deficit_certified": self.deficit_certified,
+            "env_damping": self.env_damping,
+            "env_damping_needed": self.env_damping_needed,
+            "env_damping_needed_lower": self.env_damping_needed_lower,
+            "env_damping_certified": self.env_damping_certified,
+            "delay_margin_s": self.delay_margin_s,
+            "delay_margin": self.delay_margin,
+            "witness": self.witness,
             "alpha": self.alpha,
             "kp": self.kp,
             "kd": self.kd,

@@ -102,7 +102,7 @@ class RobustAlphaMaxResult(AlphaMaxResult):
         return d
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RobustPassivityResult(PassivityResult):
     """Verdict on passivity at α for every true plant in an uncertainty box.
 
@@ -475,8 +475,9 @@ def robust_check(
         float(alpha),
         kp,
         kd,
-        worst,
-        box,
+        model="delay-free",
+        worst_params=worst,
+        uncertainty=box,
     )
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from .engine import compute_chunk, sweep, sweep_spec
 from .implemented import IMPLEMENTED_VARIABLES, ImplementedMapSpec, implemented_map
+from .sampled import SAMPLED_VARIABLES, sampled_map
 from .spec import VARIABLES, SweepSpec
 from .store import (
     CheckpointMismatch,
@@ -29,5 +30,7 @@ __all__ = [
     "remove_checkpoint",
     "implemented_map",
     "ImplementedMapSpec",
+    "sampled_map",
+    "SAMPLED_VARIABLES",
     "IMPLEMENTED_VARIABLES",
 ]

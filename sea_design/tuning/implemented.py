@@ -160,7 +160,7 @@ def tune_implemented(
         ``constraint`` "peak" (with the lowest/highest reachable peak),
         "bandwidth", "stability", "alpha" (no fixed point) or "nlp".
     """
-    from .pd import tune_pd
+    from .paper import tune_paper as tune_pd
 
     dm = make_demand(
         actuator, bandwidth_hz, damping, rate_hz, q, d_filter_hz, peak_db, kp_max, kd_max
@@ -183,7 +183,7 @@ def _finish(dm: Demand, sol: Solution, alpha: float, source: str, a_max: float, 
     """Discretize as exported, re-measure on SampledLoop, prove stability: the PDDesign."""
     from ..discrete.design import discretize
     from ..model.sampled import sampled_loop
-    from .pd import PDDesign
+    from .paper import PDDesign
     from .stability import certify_loop_stability
 
     act = dm.actuator
@@ -297,7 +297,7 @@ def compare_methods(
     """
     from ..passivity.certify import alpha_max
     from .loop_model import delay_free_peak_db
-    from .pd import tune_pd
+    from .paper import tune_paper as tune_pd
 
     known = known or {}
     out: dict[str, dict[str, Any]] = {}
@@ -318,11 +318,10 @@ def compare_methods(
     except InfeasibleDesign as exc:
         out["corrected"] = {"feasible": False, "reason": str(exc), "constraint": exc.constraint}
     try:
-        d = known.get("implemented") or tune_pd(
+        d = known.get("implemented") or tune_implemented(
             actuator,
             bandwidth_hz,
             damping,
-            method="implemented",
             rate_hz=rate_hz,
             alpha="max" if alpha is None else alpha,
             q=q,

@@ -24,7 +24,7 @@ from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter
 from .loop_model import LoopModel, PlantPolynomial, delay_free_peak_db
-from .nlp import GainProblem
+from .problem import GainProblem
 
 __all__ = [
     "Demand",
@@ -194,7 +194,7 @@ def target_peak_db(actuator: Actuator, bandwidth_hz: float, damping: float) -> f
     Raises :class:`InfeasibleDesign` when the corrected tuning itself is
     infeasible (it defines what the damping means).
     """
-    from .pd import tune_pd
+    from .paper import tune_paper as tune_pd
 
     d = tune_pd(actuator.without_delays(), bandwidth_hz, damping)
     return delay_free_peak_db(actuator, d.kp, d.kd)
@@ -500,7 +500,7 @@ def implemented_gain_problem(
         actuator, omega_d / TWO_PI, zeta_d, rate_hz, q, d_filter_hz, peak_db, None, None
     )
     model = dm.model(alpha)
-    from .pd import tune_pd
+    from .paper import tune_paper as tune_pd
 
     paper = tune_pd(actuator.without_delays(), dm.bandwidth_hz, zeta_d)
     sc = _scan(dm, model, paper.kp, paper.kd)

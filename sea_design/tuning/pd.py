@@ -1,23 +1,26 @@
-"""Inner-loop PD tuning: eqs. (9)–(11) (naive) and (10), (11), (13), (14) (corrected).
-
-The bandwidth formulas are the generated ones (``sea_design._generated``),
-derived by ``python -m derivations``; this module only solves them.
+"""Inner-loop PD tuning, the public entry :func:`tune_pd`: the paper's equations
+(:mod:`sea_design.tuning.paper`) or the gain problem on the implemented loop
+(:mod:`sea_design.tuning.implemented`).
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
-import numpy as np
-from scipy.optimize import brentq
-
-from .._generated import formulas as gen
-from .._units import TWO_PI
-from .._validate import instance, physical
-from ..errors import InfeasibleDesign, InvalidParameter
+from .._validate import instance
+from ..errors import InvalidParameter
 from ..model.actuator import Actuator
+from .implemented import tune_implemented
+from .paper import (
+    TWO_PI,
+    Method,
+    PDDesign,
+    Solver,
+    gains_from_omega_c,
+    lowest_bandwidth,
+    measured_bandwidth,
+    tune_paper,
+)
 
 __all__ = [
     "PDDesign",
@@ -29,231 +32,6 @@ __all__ = [
     "lowest_bandwidth",
     "TWO_PI",
 ]
-
-Method = Literal["corrected", "naive", "implemented"]
-Solver = Literal["root", "casadi"]
-
-
-@dataclass(frozen=True)
-class PDDesign:
-    """A tuned inner PD loop.
-
-    Attributes
-    ----------
-    kp, kd : float
-        Gains K_P (–) and K_D (s).
-    omega_c : float
-        Natural frequency of the controlled plant, sqrt(k(1+K_P)/j_m), rad/s.
-    bandwidth_hz : float
-        The demanded bandwidth ω_d/2π, Hz.
-    bandwidth_hz_achieved : float
-        Measured, independently of the tuning equations, on the model tuned
-        for: ``corrected``/``naive``: the −3 dB crossing of |H_c(jω)| (eq. 4,
-        T = 0) located on H_c itself; ``implemented``: the first −3 dB
-        crossing of |τ_k/τ_d(e^{jωT})| of the discretized design on the ZOH
-        plant with the delays (:class:`~sea_design.model.sampled.SampledLoop`), Hz.
-    damping : float
-        Demanded damping ratio ζ_d.
-    delta_zeta : float
-        Damping generalization factor of eq. (14) (nan for ``implemented``).
-    method, solver : str
-        How the gains were found.
-    actuator : Actuator
-        The actuator tuned for.
-    d_filter_tau : float
-        D-filter time constant, s (0: none recorded; ``implemented``: the one
-        tuned for, which :func:`~sea_design.discrete.discretize` then uses).
-
-    The remaining fields are set by ``method="implemented"`` only (None otherwise):
-    ``rate_hz`` (Hz), ``ti``/``to`` (delays tuned for, s), ``d_filter_hz``
-    (Hz), ``alpha`` (the DOB gain tuned for), ``alpha_source``, ``alpha_max``
-    (certified delay-free α_max of the gains), ``q_cutoff_hz``/``q_damping``,
-    ``peak_db`` (target, dB), ``peak_db_achieved`` (measured like the
-    bandwidth, dB), ``peak_hz``, ``stability``
-    (:class:`~sea_design.tuning.stability.LoopStability`), ``iterations``
-    (IPOPT) and ``alpha_iterations`` (fixed point).
-    """
-
-    kp: float
-    kd: float
-    omega_c: float
-    bandwidth_hz: float
-    bandwidth_hz_achieved: float
-    damping: float
-    delta_zeta: float
-    method: str
-    solver: str
-    actuator: Actuator
-    d_filter_tau: float = 0.0
-    rate_hz: float | None = None
-    ti: float | None = None
-    to: float | None = None
-    d_filter_hz: float | None = None
-    alpha: float | None = None
-    alpha_source: str | None = None
-    alpha_max: float | None = None
-    q_cutoff_hz: float | None = None
-    q_damping: float | None = None
-    peak_db: float | None = None
-    peak_db_achieved: float | None = None
-    peak_hz: float | None = None
-    stability: Any = None
-    iterations: int = 0
-    alpha_iterations: int = 0
-
-    @property
-    def omega_d(self) -> float:
-        """Demanded bandwidth, rad/s."""
-        return TWO_PI * self.bandwidth_hz
-
-    def to_dict(self) -> dict[str, object]:
-        d: dict[str, object] = {
-            "kp": self.kp,
-            "kd": self.kd,
-            "omega_c": self.omega_c,
-            "bandwidth_hz": self.bandwidth_hz,
-            "bandwidth_hz_achieved": self.bandwidth_hz_achieved,
-            "damping": self.damping,
-            "delta_zeta": self.delta_zeta,
-            "method": self.method,
-            "solver": self.solver,
-        }
-        if self.method == "implemented":
-            d.update(
-                bandwidth_model="implemented loop (SampledLoop: ZOH plant, delays, exported "
-                "controller)",
-                rate_hz=self.rate_hz,
-                ti=self.ti,
-                to=self.to,
-                d_filter_hz=self.d_filter_hz,
-                alpha=self.alpha,
-                alpha_source=self.alpha_source,
-                alpha_max=self.alpha_max,
-                q_cutoff_hz=self.q_cutoff_hz,
-                q_damping=self.q_damping,
-                peak_db=self.peak_db,
-                peak_db_achieved=self.peak_db_achieved,
-                peak_hz=self.peak_hz,
-                stability=None if self.stability is None else self.stability.to_dict(),
-                iterations=self.iterations,
-                alpha_iterations=self.alpha_iterations,
-            )
-        return d
-
-
-def gains_from_omega_c(act: Actuator, omega_c: float | np.ndarray, zeta_d: float | np.ndarray):
-    """Eqs. (10) and (11): K_P = ω_c² j_m/k − 1, K_D = (2 ζ_d ω_c j_m − b_m)/k."""
-    kp = omega_c * omega_c * act.jm / act.k - 1.0
-    kd = (2.0 * zeta_d * omega_c * act.jm - act.bm) / act.k
-    return kp, kd
-
-
-def measured_bandwidth(act: Actuator, kp: float, kd: float) -> float:
-    """The −3 dB frequency of |H_c(jω)|/|H_c(0)| with T = 0, rad/s, by a direct search.
-
-    Uses complex evaluation of eq. (4), not eq. (13): |H_c|² − ½|H_c(0)|² has a
-    single sign change on (0, ∞) (a quadratic in ω² with negative leading
-    coefficient), so a bracketed root on log ω finds it.
-    """
-
-    def h(w: float) -> complex:
-        s = 1j * w
-        return (
-            act.k
-            * (1 + kp + kd * s)
-            / (act.jm * s * s + (act.bm + act.k * kd) * s + act.k * (1 + kp))
-        )
-
-    h0 = abs(h(0.0)) ** 2
-    f = lambda logw: abs(h(math.exp(logw))) ** 2 - 0.5 * h0
-    lo, hi = math.log(1e-9), math.log(1e9)
-    while f(lo) < 0:
-        lo -= 10.0
-    while f(hi) > 0:
-        hi += 10.0
-    return math.exp(brentq(f, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=500))
-
-
-def _omega_c_floor(act: Actuator, zeta_d: float) -> tuple[float, str]:
-    """Smallest admissible ω_c and the constraint that sets it.
-
-    K_D ≥ 0 ⇔ ω_c ≥ σ_n/ζ_d; K_P > 0 ⇔ ω_c > ω_n.
-    """
-    w_kd = act.sigma_n / zeta_d
-    return (w_kd, "kd >= 0") if w_kd >= act.omega_n else (act.omega_n, "kp > 0")
-
-
-def _bandwidth_at(omega_c: float, zeta_d: float, act: Actuator, method: Method) -> float:
-    if method == "naive":
-        return float(gen.bandwidth_naive(omega_c, zeta_d))
-    return float(
-        gen.bandwidth_corrected(omega_c, zeta_d, gen.delta_zeta(omega_c, zeta_d, act.sigma_n))
-    )
-
-
-def lowest_bandwidth(act: Actuator, damping: float, method: Method = "corrected") -> float:
-    """Lowest bandwidth (rad/s) reachable at damping ζ_d with K_P ≥ 0 and K_D ≥ 0.
-
-    The bandwidth grows strictly with ω_c on the admissible set (ω_c times an
-    increasing function of δ_ζ), so it is the bandwidth at the floor of ω_c.
-    """
-    w_floor, _ = _omega_c_floor(act, damping)
-    return _bandwidth_at(w_floor, damping, act, method)
-
-
-def _raise_infeasible(act: Actuator, bandwidth_hz: float, damping: float, method: Method) -> None:
-    w_floor, constraint = _omega_c_floor(act, damping)
-    low_hz = _bandwidth_at(w_floor, damping, act, method) / TWO_PI
-    if constraint == "kd >= 0":
-        why = (
-            f"needs K_D < 0 (violates kd >= 0): at damping {damping:g} the lowest "
-            f"bandwidth with K_D >= 0 is {low_hz:.4g} Hz; demand at least that, "
-            f"or lower the damping"
-        )
-    else:
-        why = (
-            f"needs K_P <= 0 (violates kp > 0): at damping {damping:g} the lowest "
-            f"bandwidth with K_P > 0 is {low_hz:.4g} Hz; demand more than that, "
-            f"or lower the damping"
-        )
-    raise InfeasibleDesign(
-        f"{bandwidth_hz:g} Hz at damping {damping:g} {why}",
-        constraint=constraint,
-        lowest_bandwidth_hz=low_hz,
-    )
-
-
-def _omega_c_root(act: Actuator, omega_d: float, zeta_d: float, method: Method) -> float:
-    if method == "naive":
-        # eq. (9) is explicit in ω_c: ω_d = ω_c g(ζ_d)
-        return omega_d / float(gen.bandwidth_naive(1.0, zeta_d))
-    sig = act.sigma_n
-
-    def r(w: float) -> float:
-        return float(gen.bandwidth_residual(w, omega_d, zeta_d, sig))
-
-    lo = max(sig / zeta_d, 0.0)
-    hi = max(2.0 * omega_d, 2.0 * lo, 1e-300)
-    while r(hi) <= 0.0:
-        hi *= 2.0
-    if r(lo) > 0.0:
-        raise InfeasibleDesign(
-            "no admissible omega_c: the demand is below the floor", constraint="kd >= 0"
-        )
-    return brentq(r, lo, hi, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
-
-
-def _check_demand(act: Actuator, bandwidth_hz: float, damping: float, method: Method) -> None:
-    w_floor, constraint = _omega_c_floor(act, damping)
-    bw_floor = _bandwidth_at(w_floor, damping, act, method)
-    # K_P > 0 is strict, K_D >= 0 is not
-    infeasible = (
-        TWO_PI * bandwidth_hz <= bw_floor
-        if constraint == "kp > 0"
-        else TWO_PI * bandwidth_hz < bw_floor
-    )
-    if infeasible:
-        _raise_infeasible(act, bandwidth_hz, damping, method)
 
 
 def tune_pd(
@@ -307,40 +85,11 @@ def tune_pd(
     if method == "implemented":
         if "rate_hz" not in implemented:
             raise InvalidParameter("rate_hz", None, "method='implemented' needs the control rate")
-        from .implemented import tune_implemented
-
         return tune_implemented(actuator, bandwidth_hz, damping, **implemented)
     if implemented:
         raise InvalidParameter(
             "keywords", sorted(implemented), "only method='implemented' takes them"
         )
-    bandwidth_hz = physical("bandwidth_hz", bandwidth_hz, "frequency")
-    damping = physical("damping", damping, "damping_ratio")
     if method not in ("corrected", "naive"):
         raise InvalidParameter("method", method, "must be 'corrected', 'naive' or 'implemented'")
-    if solver not in ("root", "casadi"):
-        raise InvalidParameter("solver", solver, "must be 'root' or 'casadi'")
-    omega_d = TWO_PI * bandwidth_hz
-    _check_demand(actuator, bandwidth_hz, damping, method)
-    if solver == "root":
-        omega_c = _omega_c_root(actuator, omega_d, damping, method)
-        kp, kd = gains_from_omega_c(actuator, omega_c, damping)
-    else:
-        from .nlp import solve_gains_nlp
-
-        kp, kd = solve_gains_nlp(actuator, omega_d, damping, method)
-        omega_c = math.sqrt(actuator.k * (1.0 + kp) / actuator.jm)
-    achieved = measured_bandwidth(actuator, kp, kd) / TWO_PI
-    return PDDesign(
-        kp=float(kp),
-        kd=float(kd),
-        omega_c=float(omega_c),
-        bandwidth_hz=bandwidth_hz,
-        bandwidth_hz_achieved=achieved,
-        damping=damping,
-        delta_zeta=float(gen.delta_zeta(omega_c, damping, actuator.sigma_n)),
-        method=method,
-        solver=solver,
-        actuator=actuator,
-        d_filter_tau=float(d_filter_tau),
-    )
+    return tune_paper(actuator, bandwidth_hz, damping, method, solver, d_filter_tau=d_filter_tau)
