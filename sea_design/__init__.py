@@ -20,6 +20,7 @@ _install_aliases()
 _EXPORTS: dict[str, str] = {
     # model
     "Actuator": "model.actuator",
+    "ActuatorFile": "model.actuator_file",
     "PDGains": "model.gains",
     "DobFilter": "model.gains",
     "BUTTERWORTH_DAMPING": "model.gains",
@@ -34,6 +35,8 @@ _EXPORTS: dict[str, str] = {
     "InvalidParameter": "errors",
     "InfeasibleDesign": "errors",
     "CertificationError": "errors",
+    "InvalidData": "errors",
+    "NotIdentifiable": "errors",
     # tuning
     "PDDesign": "tuning.pd",
     "tune_pd": "tuning.pd",
@@ -70,6 +73,12 @@ _EXPORTS: dict[str, str] = {
     "coupling_study": "bench.coupling",
     "identify_torque_transfer": "bench.identify",
     "identify_impedance": "bench.identify",
+    # parameter estimation from measured data, actuator files
+    "identify_actuator": "estimation.fit",
+    "Identification": "estimation.result",
+    "read_record": "estimation.records",
+    "read_actuator_file": "model.actuator_file",
+    "write_actuator_file": "model.actuator_file",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

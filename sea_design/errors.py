@@ -6,7 +6,14 @@ and from :class:`ValueError`, so callers may catch either.
 
 from __future__ import annotations
 
-__all__ = ["SeaDesignError", "InvalidParameter", "InfeasibleDesign", "CertificationError"]
+__all__ = [
+    "SeaDesignError",
+    "InvalidParameter",
+    "InfeasibleDesign",
+    "CertificationError",
+    "InvalidData",
+    "NotIdentifiable",
+]
 
 
 class SeaDesignError(Exception):
@@ -38,3 +45,19 @@ class InfeasibleDesign(SeaDesignError, ValueError):
 
 class CertificationError(SeaDesignError, RuntimeError):
     """A certificate could not be established (e.g. numerical breakdown)."""
+
+
+class InvalidData(SeaDesignError, ValueError):
+    """A data or parameter file is malformed; the message names the file, line and column or key."""
+
+
+class NotIdentifiable(SeaDesignError, ValueError):
+    """The data do not determine a parameter (too little excitation, a missing channel).
+
+    ``parameters`` names what is not identifiable; the message says what
+    excitation or measurement would make it so.
+    """
+
+    def __init__(self, message: str, parameters: tuple[str, ...] = ()) -> None:
+        self.parameters = tuple(parameters)
+        super().__init__(message)

@@ -45,6 +45,22 @@ class _Tolerances:
     zoh_rel = 1e-10
     # model torque transfer vs a settled stepped sine on the bench (same arithmetic, LTI)
     loop_phasor_rel = 1e-6
+    # Identification from bench data (sea_design.estimation), issue 14:
+    # the fitter's ZOH + fractional-delay prediction vs solve_ivp of eq. (1) with the
+    # held, shifted input (DOP853 at rtol 1e-11; relative to the record's peak)
+    identify_reference_rel = 1e-9
+    # ... and vs the aliasing sum of H(jw) (3000 terms each side)
+    identify_aliasing_rel = 1e-8
+    # estimates from 100 noisy simulated records: the issue's acceptance limits
+    identify_jm_k_rel = 0.01
+    identify_bm_rel = 0.05
+    identify_delay_abs = 1e-4  # s
+    # least fraction of records whose 95 % intervals (and box) cover the truth
+    identify_coverage_min = 0.90
+    # alpha_max re-designed from the estimates vs from the truth (relative)
+    identify_alpha_rel = 0.01
+    # noise-free data: the fit reproduces the truth to the optimizer's tolerance
+    identify_exact_rel = 1e-6
 
 
 TOL = _Tolerances()

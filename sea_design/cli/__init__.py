@@ -26,6 +26,7 @@ _COMMANDS = (
     "design",
     "synthesize",
     "generate",
+    "identify",
 )
 
 

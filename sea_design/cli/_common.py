@@ -15,6 +15,7 @@ __all__ = [
     "Parser",
     "add_actuator_flags",
     "actuator_from_args",
+    "actuator_file_from_args",
     "add_design_flags",
     "add_dob_flags",
     "emit_json",
@@ -54,39 +55,66 @@ def positive_number(text: str) -> float:
 
 
 def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = False) -> None:
-    """--jm --bm --k --ti --to --tau-max; defaults: Table I of the paper."""
+    """--actuator FILE --jm --bm --k --ti --to --tau-max; defaults: the file, else Table I.
+
+    A flag given explicitly overrides the file's value (see :func:`actuator_from_args`).
+    """
     t = Actuator.symbitron()
-    g = p.add_argument_group("actuator (defaults: Table I)")
+    g = p.add_argument_group("actuator (defaults: --actuator FILE, else Table I)")
     g.add_argument(
-        "--jm", type=number, default=t.jm, help=f"reflected motor inertia, kg*m^2 ({t.jm})"
+        "--actuator",
+        metavar="FILE",
+        default=None,
+        help="actuator TOML (name, jm, bm, k, ti/to or delay, tau_max, [uncertainty]), "
+        "e.g. written by 'sea-design identify -o'",
     )
     g.add_argument(
-        "--bm", type=number, default=t.bm, help=f"reflected motor damping, N*m*s/rad ({t.bm})"
+        "--jm", type=number, default=None, help=f"reflected motor inertia, kg*m^2 ({t.jm})"
     )
-    g.add_argument("--k", type=number, default=t.k, help=f"spring stiffness, N*m/rad ({t.k})")
+    g.add_argument(
+        "--bm", type=number, default=None, help=f"reflected motor damping, N*m*s/rad ({t.bm})"
+    )
+    g.add_argument("--k", type=number, default=None, help=f"spring stiffness, N*m/rad ({t.k})")
     g.add_argument(
         "--ti",
         type=number,
-        default=t.ti if delays_default else 0.0,
-        help="delay controller->motor, s (default %(default)s)",
+        default=None,
+        help=f"delay controller->motor, s (default {t.ti if delays_default else 0.0})",
     )
     g.add_argument(
         "--to",
         type=number,
-        default=t.to if delays_default else 0.0,
-        help="delay sensor->controller, s (default %(default)s)",
+        default=None,
+        help=f"delay sensor->controller, s (default {t.to if delays_default else 0.0})",
     )
     g.add_argument(
         "--tau-max",
         type=number,
-        default=t.tau_max,
-        help="motor torque limit, N*m (default %(default)s)",
+        default=None,
+        help=f"motor torque limit, N*m (default {t.tau_max})",
     )
+    p.set_defaults(actuator_delays_default=delays_default)
+
+
+def actuator_file_from_args(a: argparse.Namespace):
+    """The :class:`~sea_design.model.actuator_file.ActuatorFile` of ``--actuator`` (or None)."""
+    if getattr(a, "actuator", None) is None:
+        return None
+    from ..model.actuator_file import read_actuator_file
+
+    return read_actuator_file(a.actuator)
 
 
 def actuator_from_args(a: argparse.Namespace) -> Actuator:
-    """Build (and so validate) the actuator; InvalidParameter propagates as exit 2."""
-    return Actuator(jm=a.jm, bm=a.bm, k=a.k, ti=a.ti, to=a.to, tau_max=a.tau_max)
+    """Build (and so validate) the actuator: explicit flags over ``--actuator FILE`` over Table I.
+
+    InvalidParameter / InvalidData propagate as exit 2.
+    """
+    f = actuator_file_from_args(a)
+    base = f.actuator if f else Actuator.symbitron(delays=a.actuator_delays_default)
+    kw = {n: getattr(a, n) for n in ("jm", "bm", "k", "ti", "to", "tau_max")}
+    kw = {n: (getattr(base, n) if v is None else v) for n, v in kw.items()}
+    return Actuator(**kw, name=base.name if f else "")
 
 
 def add_design_flags(

@@ -1,8 +1,9 @@
-"""The SEA model: actuator (eqs. 1-3), gains and DOB filter, frequency responses (eqs. 2-7)."""
+"""The SEA model: actuator (eqs. 1-3) and its TOML file, gains, DOB filter, responses (2-7)."""
 
 from __future__ import annotations
 
 from .actuator import Actuator
+from .actuator_file import ActuatorFile, actuator_file_text, read_actuator_file, write_actuator_file
 from .gains import BUTTERWORTH_DAMPING, DobFilter, Gains, PDGains
 from .transfer import (
     as_control,
@@ -20,6 +21,10 @@ from .transfer import (
 
 __all__ = [
     "Actuator",
+    "ActuatorFile",
+    "read_actuator_file",
+    "write_actuator_file",
+    "actuator_file_text",
     "Gains",
     "PDGains",
     "DobFilter",

@@ -1,0 +1,204 @@
+"""``sea-design identify``: j_m, b_m, k and the total delay from bench data, with uncertainty."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from ..errors import SeaDesignError
+from ._common import actuator_file_from_args, emit_json, number, positive_number
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "identify",
+        help="estimate jm, bm, k and the delay from bench data (CSV), with uncertainty",
+        description="Grey-box least-squares fit of eq. (1) with the 1 kHz hold and the "
+        "delay to a CSV: a time series t,u,tau_k[,theta_m] (output locked, any "
+        "excitation) or a frequency response f_hz,mag_db,phase_deg (tau_k/u open loop, "
+        "or tau_k/tau_d closed loop with --controller). Without a theta_m column only "
+        "jm/k and bm/k are identifiable: give the known stiffness with --k.",
+    )
+    p.add_argument("data", metavar="DATA.csv", help="the measured record (header row required)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "-o",
+        "--output",
+        default=None,
+        help="write the actuator TOML here (name, jm, bm, k, "
+        "delay, tau_max, [uncertainty] = the box)",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite an existing --output file")
+    p.add_argument(
+        "--confidence",
+        type=number,
+        default=0.95,
+        help="level of the intervals and of the box (default %(default)s)",
+    )
+    p.add_argument(
+        "--controller",
+        metavar="design.json",
+        default=None,
+        help="controller of a closed-loop frequency response (an export's or a design "
+        "folder's design.json)",
+    )
+    p.add_argument(
+        "--fit-d-filter",
+        action="store_true",
+        help="also fit the D-filter cutoff (closed-loop response with --controller)",
+    )
+    p.add_argument(
+        "--k", type=positive_number, default=None, help="known spring stiffness, N*m/rad (held)"
+    )
+    p.add_argument(
+        "--rate",
+        type=positive_number,
+        default=None,
+        help="control rate, Hz (a time series: from t; open-loop response: default 1000)",
+    )
+    p.add_argument(
+        "--max-delay",
+        type=positive_number,
+        default=0.02,
+        help="largest admissible total delay, s (default %(default)s)",
+    )
+    p.add_argument(
+        "--actuator",
+        metavar="FILE",
+        default=None,
+        help="actuator TOML: its name and tau_max go into --output, its values are "
+        "shown next to the estimates",
+    )
+    p.add_argument("--name", default=None, help="actuator name for --output")
+    p.add_argument("--tau-max", type=positive_number, default=None, help="torque limit, N*m")
+    p.set_defaults(run=run)
+
+
+def _fail(a: argparse.Namespace, exc: SeaDesignError) -> int:
+    msg = " ".join(str(exc).split())
+    if a.json:
+        emit_json(
+            {
+                "identified": False,
+                "error": msg,
+                "not_identifiable": list(getattr(exc, "parameters", ())),
+            }
+        )
+    print(f"sea-design identify: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def _provenance(a: argparse.Namespace, r: Any, ignored: tuple[str, ...]) -> dict[str, Any]:
+    from .._version import __version__
+
+    return {
+        "tool": f"sea-design {__version__} identify",
+        "source": str(a.data),
+        "kind": r.kind,
+        "rate_hz": r.rate_hz,
+        "n_data": r.n_data,
+        "fixed": list(r.fixed),
+        "box": "simultaneous (Bonferroni) Wald intervals at the stated confidence",
+        "std_error": dict(r.std_error),
+        "noise_std": dict(r.noise_std),
+        **({"whiteness_p": r.whiteness_p} if r.whiteness_p is not None else {}),
+        **({"ignored_columns": list(ignored)} if ignored else {}),
+        **({"d_filter_hz": r.estimate["d_filter_hz"]} if "d_filter_hz" in r.parameters else {}),
+    }
+
+
+def run(a: argparse.Namespace) -> int:
+    from ..estimation.fit import identify_actuator
+    from ..estimation.predict import load_controller_design
+    from ..estimation.records import TimeSeriesRecord, read_record
+    from ..model.actuator_file import write_actuator_file
+
+    try:
+        prior = actuator_file_from_args(a)
+        record, ignored = read_record(a.data)
+        controller = None if a.controller is None else load_controller_design(a.controller)
+        rate = a.rate
+        if rate is None and controller is None and not isinstance(record, TimeSeriesRecord):
+            rate = 1000.0
+        r = identify_actuator(
+            record,
+            k=a.k,
+            controller=controller,
+            fit_d_filter=a.fit_d_filter,
+            rate_hz=rate,
+            confidence=a.confidence,
+            max_delay_s=a.max_delay,
+        )
+        name = a.name if a.name is not None else (prior.actuator.name if prior else "")
+        tau_max = (
+            a.tau_max if a.tau_max is not None else (prior.actuator.tau_max if prior else None)
+        )
+        act = r.actuator(name=name or f"identified from {a.data}", tau_max=tau_max)
+        written = None
+        if a.output is not None:
+            written = write_actuator_file(
+                a.output,
+                act,
+                force=a.force,
+                uncertainty=r.uncertainty(),
+                confidence=r.confidence,
+                total_delay=True,
+                identification=_provenance(a, r, ignored),
+                comment=f"sea-design identify {a.data}: estimates; [uncertainty] is the "
+                f"{100 * r.confidence:g} % simultaneous box",
+            )
+    except SeaDesignError as exc:
+        return _fail(a, exc)
+    if a.json:
+        emit_json(
+            {
+                "identified": True,
+                "source": str(a.data),
+                **r.to_dict(),
+                "actuator": act.to_dict(),
+                "prior": prior.actuator.to_dict() if prior else None,
+                "ignored_columns": list(ignored),
+                "output": None if written is None else str(written),
+            }
+        )
+        return 0
+    _print(a, r, prior, ignored, written)
+    return 0
+
+
+def _print(a: argparse.Namespace, r: Any, prior: Any, ignored: tuple, written: Any) -> None:
+    from ..estimation.result import UNITS
+
+    pct = f"{100 * r.confidence:g}%"
+    print(f"identified from {a.data} ({r.kind}, {r.n_data} residuals, rate {r.rate_hz:g} Hz)")
+    head = ["parameter", "estimate", "std error", f"{pct} interval", f"{pct} box", "unit"]
+    if prior:
+        head.insert(1, "file")
+    rows = [head]
+    pv = prior.actuator.to_dict() if prior else {}
+    pv["delay"] = prior.actuator.total_delay if prior else None
+    for n in r.parameters:
+        lo, hi = r.intervals[n]
+        blo, bhi = r.box[n]
+        se = "fixed" if n in r.fixed else f"{r.std_error[n]:.3g}"
+        row = [n, f"{r.estimate[n]:.6g}", se, f"[{lo:.6g}, {hi:.6g}]", f"[{blo:.6g}, {bhi:.6g}]"]
+        row.append(UNITS[n])
+        if prior:
+            row.insert(1, "-" if pv.get(n) is None else f"{pv[n]:.6g}")
+        rows.append(row)
+    widths = [max(len(row[i]) for row in rows) for i in range(len(head))]
+    for row in rows:
+        print("  " + "  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip())
+    noise = ", ".join(f"{ch} {s:.3g}" for ch, s in r.noise_std.items())
+    print(f"  noise std: {noise}")
+    if r.whiteness_p is not None:
+        print(f"  residual whiteness (Ljung-Box, 20 lags): p = {r.whiteness_p:.3g}")
+    if ignored:
+        print(f"  ignored columns: {', '.join(ignored)}")
+    for note in r.notes:
+        print(f"  note: {note}")
+    if written is not None:
+        print(f"wrote {written}")

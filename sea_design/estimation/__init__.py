@@ -1,0 +1,51 @@
+"""Parameter estimation from measured bench data: j_m, b_m, k, T_d with their uncertainty.
+
+Distinct from :mod:`sea_design.bench.identify`, which *measures* frequency
+responses on the virtual bench by running simulations: this package *fits*
+the model of eq. (1) (with the hardware's hold and delay) to data measured
+anywhere and returns estimates, covariance and an uncertainty box for the
+design (records → predict → fit → result).
+"""
+
+from __future__ import annotations
+
+from .fit import DEFAULT_MAX_DELAY_S, DEFAULT_MAX_RELATIVE_SE, identify_actuator
+from .predict import (
+    ClosedLoopModel,
+    free_response_basis,
+    load_controller_design,
+    open_loop_response,
+    torque_prediction,
+)
+from .records import (
+    FREQUENCY_COLUMNS,
+    JITTER_MAX,
+    MIN_SAMPLES,
+    TIME_SERIES_COLUMNS,
+    FrequencyRecord,
+    TimeSeriesRecord,
+    read_record,
+)
+from .result import PARAMETERS, PLANT_PARAMETERS, UNITS, Identification
+
+__all__ = [
+    "identify_actuator",
+    "Identification",
+    "TimeSeriesRecord",
+    "FrequencyRecord",
+    "read_record",
+    "load_controller_design",
+    "ClosedLoopModel",
+    "torque_prediction",
+    "free_response_basis",
+    "open_loop_response",
+    "PARAMETERS",
+    "PLANT_PARAMETERS",
+    "UNITS",
+    "TIME_SERIES_COLUMNS",
+    "FREQUENCY_COLUMNS",
+    "MIN_SAMPLES",
+    "JITTER_MAX",
+    "DEFAULT_MAX_DELAY_S",
+    "DEFAULT_MAX_RELATIVE_SE",
+]

@@ -1,0 +1,447 @@
+"""Grey-box estimation of j_m, b_m, k and the total delay T_d from measured bench data.
+
+:mod:`sea_design.bench.identify` *measures* frequency responses on the
+virtual bench (it runs simulations); this module *estimates the parameters*
+of eq. (1) from data measured anywhere (a CSV of the real bench, or a
+simulation), by weighted least squares with ``scipy.optimize.least_squares``
+on the hardware's sampled model (:mod:`sea_design.estimation.predict`: the
+1 kHz zero-order hold and the delay, whole samples plus a fraction).
+
+What the data determine
+-----------------------
+With the output locked, τ_k/u = k/(j_m s² + b_m s + k) = 1/((j_m/k) s² +
+(b_m/k) s + 1): from the torque alone only the ratios j_m/k, b_m/k and T_d
+are identifiable. The scale comes from a second channel, the motor angle
+re the locked output θ_m (= the deflection, τ_k = k θ_m), or from a known
+k (a static calibration). PD tuning (eqs. 9–14) and α_max (eq. 7/28) depend
+on the ratios only, so a wrong known k scales j_m, b_m without changing the
+design. Closed-loop frequency responses with the known controller add the
+D-filter cutoff as an optional parameter.
+
+Fit
+---
+Internal coordinates are ln j_m, ln b_m, ln k, ln f_d and T_d in samples
+(bounded to [0, ``max_delay_s``]). A time series is fitted as an output-error
+model: residual τ_k[n] − τ̂_k[n] (and θ_m[n] − τ̂_k[n]/k), where the free
+response of an unknown initial state and a constant offset per channel are
+projected out linearly (variable projection); the first samples up to the
+largest admissible delay are not fitted (they may still see the command
+before the record started). Two channels are weighted by their noise level,
+estimated from a first fit. A frequency response is fitted on
+log(H_model/H_measured) (relative magnitude and phase error). Start values:
+Steiglitz–McBride iterations of a linear ARX fit (time series) or Levy's
+linear fit (frequency response) on a grid of delays; if those fail, several
+starts over the natural frequency. The covariance is σ̂² (JᵀJ)⁻¹ with J by
+central differences at the optimum (see :mod:`sea_design.estimation.result`).
+
+Too little excitation is reported as :class:`~sea_design.errors.NotIdentifiable`
+naming the parameter: a (near) rank-deficient Jacobian, or a relative
+standard error above ``max_relative_se`` (T_d: a standard error above half a
+sample).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._validate import in_range, positive
+from ..errors import InvalidData, InvalidParameter, NotIdentifiable
+from .predict import ClosedLoopModel
+from .problem import (
+    FrequencyResidual,
+    ParameterSpace,
+    TimeSeriesResidual,
+    bounds,
+    central_jacobian,
+    solve,
+)
+from .records import JITTER_MAX, FrequencyRecord, TimeSeriesRecord
+from .result import Identification
+from .start import best_start, delay_grid, levy, multistart, steiglitz_mcbride
+
+__all__ = ["identify_actuator", "DEFAULT_MAX_DELAY_S", "DEFAULT_MAX_RELATIVE_SE"]
+
+#: Largest total delay the fit admits by default, s.
+DEFAULT_MAX_DELAY_S = 0.02
+#: A relative standard error above this makes a parameter "not identifiable".
+DEFAULT_MAX_RELATIVE_SE = 0.25
+#: Condition number of the column-normalized Jacobian above which the fit is rank deficient.
+_COND_MAX = 1e8
+
+
+def _hint(name: str, v: dict[str, float]) -> str:
+    fn = math.sqrt(v["k"] / v["jm"]) / (2.0 * math.pi)
+    return {
+        "jm": f"excite at several frequencies around and above the resonance f_n = {fn:.3g} Hz",
+        "bm": f"excite at several frequencies across the resonance f_n = {fn:.3g} Hz "
+        "(a chirp or multisine), where the damping shows",
+        "k": "add a theta_m column (deflection) or give the known stiffness k",
+        "delay": "excite at several frequencies up to well above the resonance (the delay "
+        "shows as a phase lag 360 f T_d degrees growing with f)",
+        "d_filter_hz": "measure the closed loop near and above the D-filter cutoff",
+    }[name]
+
+
+def _check_identifiable(
+    jac: np.ndarray, space: ParameterSpace, v: dict, se: dict, max_rel: float
+) -> None:
+    """Raise NotIdentifiable for a (near) rank-deficient Jacobian or too large errors."""
+    norms = np.linalg.norm(jac, axis=0)
+    if np.any(norms == 0):
+        bad = tuple(n for n, c in zip(space.free, norms) if c == 0)
+        raise NotIdentifiable(
+            f"not identifiable from these data: {', '.join(bad)} has no effect on the fit; "
+            + "; ".join(_hint(n, v) for n in bad),
+            bad,
+        )
+    sv, vt = np.linalg.svd(jac / norms, full_matrices=False)[1:]
+    if sv[-1] <= sv[0] / _COND_MAX:
+        weak = vt[-1] / np.max(np.abs(vt[-1]))
+        bad = tuple(n for n, c in zip(space.free, weak) if abs(c) > 0.3)
+        raise NotIdentifiable(
+            f"not identifiable from these data: {', '.join(bad)} (only a combination is "
+            f"determined, Jacobian condition {sv[0] / sv[-1]:.2g}); "
+            + "; ".join(_hint(n, v) for n in bad),
+            bad,
+        )
+    bad_l = [
+        n
+        for n in space.free
+        if not se[n] <= (0.5 / space.rate if n == "delay" else max_rel * abs(v[n]))
+    ]
+    if bad_l:
+        what = ", ".join(
+            f"delay (standard error {1e3 * se[n]:.3g} ms)"
+            if n == "delay"
+            else f"{n} (standard error {100 * se[n] / abs(v[n]):.3g} %)"
+            for n in bad_l
+        )
+        raise NotIdentifiable(
+            f"too little excitation: {what} not identifiable; "
+            + "; ".join(_hint(n, v) for n in bad_l),
+            tuple(bad_l),
+        )
+
+
+def _ljung_box(r: np.ndarray, lags: int = 20) -> float:
+    """p-value of the Ljung–Box test that ``r`` is white (``lags`` autocorrelations)."""
+    from scipy.stats import chi2
+
+    r = r - r.mean()
+    n = r.size
+    c0 = float(r @ r)
+    if c0 == 0 or n <= lags + 1:
+        return 1.0
+    rho = np.array([float(r[: n - j] @ r[j:]) / c0 for j in range(1, lags + 1)])
+    q = n * (n + 2) * float(np.sum(rho**2 / (n - np.arange(1, lags + 1))))
+    return float(chi2.sf(q, lags))
+
+
+@dataclass(frozen=True)
+class _Covariance:
+    values: dict[str, float]
+    std_error: dict[str, float]
+    covariance: np.ndarray
+    dof: int
+    q_marginal: float
+    q_box: float
+    condition: float
+    at_bound: tuple[str, ...]
+
+
+def _covariance(
+    fun: Any,
+    z: np.ndarray,
+    space: ParameterSpace,
+    confidence: float,
+    max_rel: float,
+    lo: np.ndarray,
+    hi: np.ndarray,
+) -> _Covariance:
+    """σ̂² (JᵀJ)⁻¹ in value units, the t quantiles, and the identifiability check."""
+    from scipy.stats import t as student
+
+    v = space.values(z)
+    r = fun(z)
+    m, p = r.size, len(space.free)
+    dof = m - p - fun.nuisance
+    if dof < 1:
+        raise NotIdentifiable(
+            f"{m} residuals for {p + fun.nuisance} unknowns: too few data", space.free
+        )
+    s2 = float(r @ r) / dof
+    jac = central_jacobian(fun, z, space, lo)
+    d = space.dvalue_dz(v)
+    cov_free = s2 * np.linalg.pinv(jac.T @ jac) * np.outer(d, d)
+    se = {n: 0.0 for n in space.names}
+    for i, n in enumerate(space.free):
+        se[n] = math.sqrt(max(float(cov_free[i, i]), 0.0))
+    _check_identifiable(jac, space, v, se, max_rel)
+    cov = np.zeros((len(space.names), len(space.names)))
+    idx = [space.names.index(n) for n in space.free]
+    cov[np.ix_(idx, idx)] = cov_free
+    tol = 1e-6 * (hi - lo)
+    at_bound = tuple(
+        n for i, n in enumerate(space.free) if not lo[i] + tol[i] < z[i] < hi[i] - tol[i]
+    )
+    return _Covariance(
+        v,
+        se,
+        cov,
+        dof,
+        float(student.ppf(0.5 + 0.5 * confidence, dof)),
+        float(student.ppf(1.0 - (1.0 - confidence) / (2.0 * p), dof)),
+        float(np.linalg.cond(jac / np.linalg.norm(jac, axis=0))),
+        at_bound,
+    )
+
+
+def _intervals(v: dict, se: dict, q: float) -> dict[str, tuple[float, float]]:
+    return {
+        n: (max(x - q * se[n], 0.0) if n == "delay" else x - q * se[n], x + q * se[n])
+        for n, x in v.items()
+    }
+
+
+def _record_rate(
+    record: TimeSeriesRecord | FrequencyRecord, rate_hz: Any, controller: Any
+) -> float:
+    ctl_rate = None if controller is None else float(controller.rate_hz)
+    given = None if rate_hz is None else positive("rate_hz", rate_hz)
+    if isinstance(record, TimeSeriesRecord):
+        rate = record.rate_hz
+        if given is not None and abs(given - rate) > JITTER_MAX * rate:
+            raise InvalidParameter("rate_hz", given, f"the record is sampled at {rate:.6g} Hz")
+        return rate
+    if ctl_rate is not None:
+        if given is not None and abs(given - ctl_rate) > 1e-9 * ctl_rate:
+            raise InvalidParameter("rate_hz", given, f"the controller runs at {ctl_rate:g} Hz")
+        return ctl_rate
+    if given is None:
+        raise InvalidParameter("rate_hz", None, "a frequency response needs the control rate")
+    return given
+
+
+def _time_series_fit(record: TimeSeriesRecord, space: ParameterSpace, max_delay_s: float):
+    u, y = record.u, record.tau_k
+    if float(np.ptp(u)) <= 1e-12 * max(1.0, float(np.max(np.abs(u)))):
+        raise NotIdentifiable(
+            "u is constant (no excitation): jm, bm, k and delay are not identifiable; "
+            "excite with steps, a chirp or a multisine",
+            ("jm", "bm", "k", "delay"),
+        )
+    if float(np.ptp(y)) == 0.0:
+        raise NotIdentifiable(
+            "tau_k is constant: the record shows no response (is the sensor read?)",
+            ("jm", "bm", "k", "delay"),
+        )
+    rate = record.rate_hz
+    n0 = math.ceil(max_delay_s * rate) + 3
+    if record.n_samples < n0 + 20:
+        raise InvalidData(
+            f"{record.source or 'record'}: {record.n_samples} samples, fewer than the "
+            f"{n0 + 20} needed with a max delay of {1e3 * max_delay_s:g} ms"
+        )
+    if "k" in space.fixed:
+        k0 = space.fixed["k"]
+    else:
+        th = record.theta_m - record.theta_m.mean()  # type: ignore[union-attr]
+        k0 = float(th @ (y - y.mean())) / float(th @ th) if float(th @ th) > 0 else math.nan
+        if not k0 > 0:
+            raise NotIdentifiable(
+                f"k from theta_m: tau_k/theta_m = {k0:.3g} is not positive (theta_m constant "
+                "or of the opposite sign to tau_k; check the sign convention)",
+                ("k",),
+            )
+    chans = [y] + ([record.theta_m] if record.theta_m is not None else [])
+    fun = TimeSeriesResidual(
+        record, space, n0, [1.0 / max(float(np.std(c)), 1e-300) for c in chans]
+    )
+    ratios = steiglitz_mcbride(u, y, rate, n0)
+    z0 = best_start(space, fun, ratios, k0, {}, delay_grid(rate, max_delay_s))[0]
+    if z0 is None:
+        z0 = multistart(space, fun, k0, {}, max_delay_s)
+    lo, hi = bounds(space, z0, max_delay_s)
+    res = solve(fun, z0, lo, hi)
+    if len(chans) > 1:  # weight the channels by their estimated noise and refit
+        fun.weights = [1.0 / max(float(np.sqrt(np.mean(p**2))), 1e-300) for p in fun.parts(res.x)]
+        res = solve(fun, res.x, lo, hi)
+    return fun, res, lo, hi
+
+
+def _frequency_fit(
+    record: FrequencyRecord,
+    space: ParameterSpace,
+    closed: ClosedLoopModel | None,
+    extra: dict[str, float],
+    max_delay_s: float,
+):
+    rate = space.rate
+    record.check_below_nyquist(rate)
+    fun = FrequencyResidual(record, space, closed)
+    k0 = space.fixed["k"]
+    w = record.omega
+    h = record.response if closed is None else closed.plant_from(record.response, w)
+    best, best_cost = None, math.inf
+    for d in delay_grid(rate, max_delay_s, 0.25):
+        ratios = levy(h * np.exp(1j * w * (d + 0.5 / rate)), w)
+        z, c = best_start(space, fun, ratios, k0, extra, np.array([d]))
+        if c < best_cost:
+            best, best_cost = z, c
+    if best is None:
+        best = multistart(space, fun, k0, extra, max_delay_s)
+    lo, hi = bounds(space, best, max_delay_s)
+    return fun, solve(fun, best, lo, hi), lo, hi
+
+
+def identify_actuator(
+    record: TimeSeriesRecord | FrequencyRecord,
+    *,
+    k: float | None = None,
+    controller: Any = None,
+    fit_d_filter: bool = False,
+    rate_hz: float | None = None,
+    confidence: float = 0.95,
+    max_delay_s: float = DEFAULT_MAX_DELAY_S,
+    max_relative_se: float = DEFAULT_MAX_RELATIVE_SE,
+) -> Identification:
+    """Estimate j_m, b_m, k and T_d (and the D-filter cutoff) with their covariance.
+
+    Parameters
+    ----------
+    record : TimeSeriesRecord or FrequencyRecord
+        Format A (u → τ_k [and θ_m], any excitation, output locked) or B
+        (τ_k/u open loop; τ_k/τ_d closed loop with ``controller``).
+    k : float, optional
+        Known spring stiffness, N·m/rad, held fixed. Required unless the
+        record has a ``theta_m`` channel (see the module docstring).
+    controller : DiscreteControllerDesign, optional
+        The controller that closed the loop of a frequency response
+        (:func:`~sea_design.estimation.predict.load_controller_design`).
+    fit_d_filter : bool
+        Also estimate the D-filter cutoff (closed-loop response only), Hz.
+    rate_hz : float, optional
+        Control (hold) rate, Hz: required for an open-loop frequency response;
+        checked against the time series / the controller otherwise.
+    confidence : float
+        Level of the intervals and the box, in (0, 1).
+    max_delay_s : float
+        Largest admissible T_d, s.
+    max_relative_se : float
+        Relative standard error above which a parameter is reported as not
+        identifiable.
+
+    Returns
+    -------
+    Identification
+
+    Raises
+    ------
+    NotIdentifiable
+        Naming the parameter(s): constant input, no scale (no θ_m and no k),
+        too little excitation.
+    InvalidParameter
+        Bad options (rate mismatch, ``fit_d_filter`` without a closed loop, ...).
+    """
+    confidence = in_range("confidence", confidence, 0.0, 1.0, lo_open=True, hi_open=True)
+    max_delay_s = positive("max_delay_s", max_delay_s)
+    max_rel = positive("max_relative_se", max_relative_se)
+    series = isinstance(record, TimeSeriesRecord)
+    if controller is not None and series:
+        raise InvalidParameter(
+            "controller",
+            "given",
+            "a time series records u, so it is fitted open loop (u -> tau_k) whatever "
+            "closed the loop; the controller applies to a frequency response",
+        )
+    if fit_d_filter and (controller is None or series):
+        raise InvalidParameter(
+            "fit_d_filter", True, "needs a closed-loop frequency response and its controller"
+        )
+    rate = _record_rate(record, rate_hz, controller)
+    if k is None and not (series and record.theta_m is not None):  # type: ignore[union-attr]
+        src = "t,u,tau_k" if series else "a frequency response"
+        raise NotIdentifiable(
+            f"k is not identifiable from {src} alone: tau_k/u = k/(jm s^2 + bm s + k) "
+            "depends on jm/k and bm/k only; add a theta_m column (motor angle re the "
+            "locked output, rad) or give the known stiffness k",
+            ("k",),
+        )
+    names = ("jm", "bm", "k", "delay") + (("d_filter_hz",) if fit_d_filter else ())
+    fixed = {} if k is None else {"k": positive("k", k)}
+    space = ParameterSpace(names, tuple(n for n in names if n not in fixed), fixed, rate)
+    fun: TimeSeriesResidual | FrequencyResidual
+    if isinstance(record, TimeSeriesRecord):
+        kind = "time series"
+        fun, res, lo, hi = _time_series_fit(record, space, max_delay_s)
+    else:
+        closed = None if controller is None else ClosedLoopModel(controller)
+        extra = {"d_filter_hz": float(controller.d_filter_hz)} if fit_d_filter else {}
+        kind = "frequency response" if closed is None else "closed-loop frequency response"
+        fun, res, lo, hi = _frequency_fit(record, space, closed, extra, max_delay_s)
+    c = _covariance(fun, res.x, space, confidence, max_rel, lo, hi)
+    notes = []
+    if c.at_bound:
+        notes.append(
+            f"{', '.join(c.at_bound)} at the bound of its range (delay in [0, max_delay]): "
+            "the interval is one-sided and the covariance approximate"
+        )
+    r_all = fun(res.x)
+    white = None
+    if isinstance(fun, TimeSeriesResidual):
+        parts = fun.parts(res.x)
+        per = len(space.free) / len(parts) + 3
+        rms = {ch: float(np.sqrt(np.mean(p**2))) for ch, p in zip(fun.channels, parts)}
+        noise = {
+            ch: float(np.sqrt(float(p @ p) / max(p.size - per, 1.0)))
+            for ch, p in zip(fun.channels, parts)
+        }
+        white = _ljung_box(parts[0])
+        if white < 0.01:
+            notes.append(
+                f"the tau_k residual is not white (Ljung-Box p = {white:.2g}): unmodelled "
+                "dynamics (friction, backlash, output not locked) or coloured noise; the "
+                "standard errors are then optimistic"
+            )
+    else:
+        rms = {"log_response": float(np.sqrt(np.mean(r_all**2)))}
+        noise = {"log_response": float(np.sqrt(float(r_all @ r_all) / c.dof))}
+    if "k" in fixed:
+        notes.append(
+            f"k = {fixed['k']:g} N*m/rad held fixed (given): jm and bm scale with it; "
+            "the PD tuning and alpha_max depend on jm/k and bm/k only"
+        )
+    notes.append("only the total delay T_d = T_i + T_o is observable (actuator(): T_i = T_d)")
+    v = {n: float(c.values[n]) for n in names}
+    return Identification(
+        kind=kind,
+        parameters=names,
+        estimate=v,
+        std_error=c.std_error,
+        fixed=tuple(fixed),
+        covariance=c.covariance,
+        confidence=confidence,
+        intervals=_intervals(v, c.std_error, c.q_marginal),
+        box=_intervals(v, c.std_error, c.q_box),
+        rate_hz=rate,
+        n_data=int(r_all.size),
+        dof=c.dof,
+        noise_std=noise,
+        residual_rms=rms,
+        whiteness_p=white,
+        notes=tuple(notes),
+        details={
+            "cost": float(res.cost),
+            "nfev": int(res.nfev),
+            "status": int(res.status),
+            "message": str(res.message),
+            "jacobian_condition": c.condition,
+            "quantile_marginal": c.q_marginal,
+            "quantile_box": c.q_box,
+            "solver": "scipy.optimize.least_squares (trf)",
+        },
+    )

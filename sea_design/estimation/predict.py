@@ -1,0 +1,222 @@
+"""The grey-box model the fit compares with measured data: the hardware's hold and delay.
+
+The plant is eq. (1) with locked output, H(s) = k/(j_m s² + b_m s + k) from
+motor torque to spring torque. On hardware the drive holds the command for a
+sample (zero-order hold) and the spring torque the controller reads lags the
+command by the total delay T_d = T_i + T_o. Both are in the one exact
+discretization of the project, :func:`sea_design.model.sampled.zoh_plant`
+(modified z-transform: whole samples plus a fractional remainder), so the
+prediction is continuous and piecewise smooth in T_d — the delay is a
+continuous fit parameter, not rounded to samples.
+
+* time series (format A): τ̂_k[n] = P(z) u[n] from rest, plus a free response
+  of P's modes (unknown initial state) and a constant (sensor offset), the
+  last two solved linearly inside the fit;
+* frequency response (format B): P(e^{jωT_s}) open loop, or the measured
+  closed loop P K_r/(1 + P K_y) with the controller of a design.json read off
+  the realization the C runs (:func:`sea_design.model.sampled.controller_state_space`).
+
+Only T_d is observable in these data, not its split into T_i and T_o.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.signal import lfilter
+
+from ..errors import InvalidData
+from ..model.actuator import Actuator
+from ..model.sampled import SampledLoop, StateSpace, controller_state_space, zoh_plant
+
+__all__ = [
+    "torque_prediction",
+    "free_response_basis",
+    "open_loop_response",
+    "ClosedLoopModel",
+    "load_controller_design",
+]
+
+
+def _plant(jm: float, bm: float, k: float, delay: float, rate_hz: float):
+    return zoh_plant(Actuator(jm, bm, k), rate_hz, delay)
+
+
+def torque_prediction(
+    jm: float, bm: float, k: float, delay: float, u: np.ndarray, rate_hz: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Spring torque read at the samples for the held command ``u``, from rest.
+
+    Parameters
+    ----------
+    jm, bm, k : float
+        kg·m², N·m·s/rad, N·m/rad.
+    delay : float
+        Total delay T_d from command to reading, s.
+    u : ndarray
+        Command u[n], N·m.
+    rate_hz : float
+
+    Returns
+    -------
+    tau_hat : ndarray
+        τ̂_k[n], N·m.
+    den : ndarray
+        Denominator of P in powers of z⁻¹ (its modes span the free response).
+    """
+    p = _plant(jm, bm, k, delay, rate_hz)
+    return lfilter(p.num, p.den, u), np.asarray(p.den)
+
+
+def free_response_basis(den: np.ndarray, n: int) -> np.ndarray:
+    """(n, 2) basis of the homogeneous solutions of ``den`` (an unknown initial state)."""
+    imp = np.zeros((2, n))
+    imp[0, 0] = imp[1, 1] = 1.0
+    return lfilter([1.0], den, imp, axis=1).T
+
+
+def open_loop_response(
+    jm: float, bm: float, k: float, delay: float, omega: np.ndarray, rate_hz: float
+) -> np.ndarray:
+    """P(e^{jωT_s}) = τ_k read / u, the ZOH plant with the total delay (ω in rad/s)."""
+    return _plant(jm, bm, k, delay, rate_hz).response(omega, rate_hz)
+
+
+@dataclass
+class ClosedLoopModel:
+    """τ_k/τ_d measured in closed loop with a known discrete controller.
+
+    The measured spring torque is the one the controller reads, so both the
+    output and the feedback see the plant with the total delay:
+    T = P K_r/(1 + P K_y) (u = K_r τ_d − K_y y, the realization of the C). With
+    ``d_filter_hz`` the controller is re-discretized (:func:`sea_design.discretize`)
+    with that D-filter cutoff, everything else as designed.
+
+    Parameters
+    ----------
+    design : DiscreteControllerDesign
+    """
+
+    design: Any
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def rate_hz(self) -> float:
+        return float(self.design.rate_hz)
+
+    def _controller(self, d_filter_hz: float | None) -> StateSpace:
+        key = None if d_filter_hz is None else float(d_filter_hz)
+        if key not in self._cache:
+            if len(self._cache) > 16:  # keep the nominal controller, drop refits
+                self._cache = {None: self._cache[None]} if None in self._cache else {}
+            design = self.design if key is None else _rediscretize(self.design, key)
+            self._cache[key] = controller_state_space(design)
+        return self._cache[key]
+
+    def response(
+        self,
+        jm: float,
+        bm: float,
+        k: float,
+        delay: float,
+        omega: np.ndarray,
+        d_filter_hz: float | None = None,
+    ) -> np.ndarray:
+        """T(e^{jωT_s}) for the true plant (jm, bm, k, delay) (ω in rad/s)."""
+        p = _plant(jm, bm, k, delay, self.rate_hz)
+        loop = SampledLoop(self.rate_hz, p, p, self._controller(d_filter_hz))
+        return loop.torque_response(omega)
+
+    def plant_from(self, t_meas: np.ndarray, omega: np.ndarray) -> np.ndarray:
+        """Invert T = P K_r/(1 + P K_y) for P at the nominal controller (an initial guess)."""
+        p = _plant(self.design.jm, self.design.bm, self.design.k, 0.0, self.rate_hz)
+        kr, ky = SampledLoop(self.rate_hz, p, p, self._controller(None)).controller_response(omega)
+        return t_meas / (kr - t_meas * ky)
+
+
+def _rediscretize(design: Any, d_filter_hz: float):
+    from ..discrete.design import discretize
+    from ..model.gains import DobFilter, PDGains
+
+    act = Actuator(design.jm, design.bm, design.k, tau_max=design.tau_max)
+    if design.q_cutoff_hz is not None and design.realization == "direct":
+        q: Any = DobFilter(design.q_cutoff_hz, design.q_damping)
+    else:
+        q = np.asarray(design.q_sos_continuous, dtype=float)
+    return discretize(
+        act,
+        PDGains(design.kp, design.kd),
+        design.alpha,
+        q,
+        design.rate_hz,
+        d_filter_hz,
+        realization=design.realization,
+    )
+
+
+def load_controller_design(path: str | Path):
+    """The :class:`~sea_design.discrete.DiscreteControllerDesign` stored in a design.json.
+
+    Reads the ``"discretization"`` entry of an export's design.json
+    (``sea-design export``) or the ``"controller"`` entry of a
+    ``sea-design design`` folder's design.json; a folder is searched for
+    ``design.json`` and ``c/design.json``.
+
+    Raises
+    ------
+    InvalidData
+        Unreadable file, no controller entry, or a missing/ill-typed field (named).
+    """
+    from ..discrete.design import DiscreteControllerDesign, FilterStage
+
+    p = Path(path)
+    if p.is_dir():
+        cands = [p / "design.json", p / "c" / "design.json"]
+        p = next((c for c in cands if c.is_file()), cands[0])
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InvalidData(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except ValueError as exc:
+        raise InvalidData(f"{path}: not JSON ({exc})") from None
+    entry = None
+    if isinstance(doc, dict):
+        entry = doc.get("discretization") or doc.get("controller")
+    if not isinstance(entry, dict):
+        raise InvalidData(
+            f"{p}: no controller coefficients (a 'discretization' or 'controller' entry)"
+        )
+    kw: dict[str, Any] = {}
+    for f in fields(DiscreteControllerDesign):
+        if f.name not in entry:
+            raise InvalidData(f"{p}: controller entry lacks the field {f.name!r}")
+        v = entry[f.name]
+        try:
+            if f.name in ("q_stages", "qhinv_stages"):
+                v = tuple(
+                    FilterStage(
+                        tuple(map(float, s["b"])),
+                        tuple(map(float, s["a"])),
+                        tuple(map(float, s["num_s"])),
+                        tuple(map(float, s["den_s"])),
+                    )
+                    for s in v
+                )
+            elif f.name in ("pd_b", "pd_a"):
+                v = tuple(map(float, v))
+            elif f.name == "realization":
+                v = str(v)
+            elif v is not None:
+                v = float(v)
+        except (TypeError, ValueError, KeyError):
+            raise InvalidData(f"{p}: controller field {f.name!r} is malformed") from None
+        kw[f.name] = v
+    design = DiscreteControllerDesign(**kw)
+    if not (design.rate_hz > 0 and math.isfinite(design.rate_hz)):
+        raise InvalidData(f"{p}: controller field 'rate_hz' = {design.rate_hz!r} must be > 0")
+    return design

@@ -1,0 +1,186 @@
+"""The least-squares problem of a fit: coordinates, residuals, Jacobian, the solver call.
+
+Internal coordinates z: ln j_m, ln b_m, ln k, ln f_d (positive by
+construction, relative steps) and T_d in samples (bounded to
+[0, max delay]). The residual of a time series is output error with the
+nuisance (a constant per channel and the free response of an unknown initial
+state) projected out linearly — variable projection: the nonlinear solver
+sees only the physical parameters and the covariance of the projected
+residual is the marginal one. The solver is ``scipy.optimize.least_squares``
+(trust-region reflective, bounds).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .predict import ClosedLoopModel, free_response_basis, open_loop_response, torque_prediction
+from .records import FrequencyRecord, TimeSeriesRecord
+
+__all__ = [
+    "LOG_PARAMETERS",
+    "ParameterSpace",
+    "TimeSeriesResidual",
+    "FrequencyResidual",
+    "central_jacobian",
+    "solve",
+    "bounds",
+]
+
+#: Parameters fitted on a log scale (the others: the delay, in samples).
+LOG_PARAMETERS = ("jm", "bm", "k", "d_filter_hz")
+
+
+@dataclass(frozen=True)
+class ParameterSpace:
+    """Map between the fitted coordinates z and the parameter values.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Every parameter of the fit (fitted and fixed).
+    free : tuple of str
+        The fitted ones, in the order of z.
+    fixed : dict
+        name → value held fixed.
+    rate : float
+        Control rate, Hz (the delay's coordinate is T_d · rate).
+    """
+
+    names: tuple[str, ...]
+    free: tuple[str, ...]
+    fixed: dict[str, float]
+    rate: float
+
+    def values(self, z: np.ndarray) -> dict[str, float]:
+        v = dict(self.fixed)
+        for n, zi in zip(self.free, z):
+            v[n] = math.exp(zi) if n in LOG_PARAMETERS else float(zi) / self.rate
+        return v
+
+    def coords(self, v: dict[str, float]) -> np.ndarray:
+        return np.array(
+            [math.log(v[n]) if n in LOG_PARAMETERS else v[n] * self.rate for n in self.free]
+        )
+
+    def dvalue_dz(self, v: dict[str, float]) -> np.ndarray:
+        """d value / d z of each free parameter (for the covariance in value units)."""
+        return np.array([v[n] if n in LOG_PARAMETERS else 1.0 / self.rate for n in self.free])
+
+
+@dataclass
+class TimeSeriesResidual:
+    """Weighted output error of a time series, the nuisance projected out.
+
+    ``n0`` leading samples are not fitted (they may see the command before
+    the record started).
+    """
+
+    record: TimeSeriesRecord
+    space: ParameterSpace
+    n0: int
+    weights: list[float]
+    channels: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.channels = ["tau_k"] + (["theta_m"] if self.record.theta_m is not None else [])
+
+    @property
+    def nuisance(self) -> int:
+        """Linear parameters projected out (offset + 2 initial-state modes per channel)."""
+        return 3 * len(self.channels)
+
+    def parts(self, z: np.ndarray) -> list[np.ndarray]:
+        """Unweighted residual per channel (τ_k in N·m, θ_m in rad)."""
+        v = self.space.values(z)
+        r = self.record
+        yhat, den = torque_prediction(v["jm"], v["bm"], v["k"], v["delay"], r.u, r.rate_hz)
+        modes = free_response_basis(den, r.n_samples)[self.n0 :]
+        cols = [np.ones(r.n_samples - self.n0), modes[:, 0].copy(), modes[:, 1].copy()]
+        # normal equations of the three nuisance columns by dot products: a LAPACK
+        # least squares per call would cost more than the whole model evaluation
+        gram = np.array([[a @ b for b in cols] for a in cols])
+        out = []
+        for ch in self.channels:
+            if ch == "tau_k":
+                e = r.tau_k - yhat
+            else:
+                e = r.theta_m - yhat / v["k"]  # type: ignore[operator]
+            e0 = e[self.n0 :]
+            beta = np.linalg.lstsq(gram, np.array([c @ e0 for c in cols]), rcond=1e-13)[0]
+            out.append(e0 - beta[0] * cols[0] - beta[1] * cols[1] - beta[2] * cols[2])
+        return out
+
+    def __call__(self, z: np.ndarray) -> np.ndarray:
+        return np.concatenate([w * p for w, p in zip(self.weights, self.parts(z))])
+
+
+@dataclass
+class FrequencyResidual:
+    """log(H_model / H_measured) as (Re, Im) = (relative magnitude error, phase error in rad)."""
+
+    record: FrequencyRecord
+    space: ParameterSpace
+    closed: ClosedLoopModel | None = None
+
+    @property
+    def nuisance(self) -> int:
+        return 0
+
+    def model(self, v: dict[str, float]) -> np.ndarray:
+        w = self.record.omega
+        if self.closed is None:
+            return open_loop_response(v["jm"], v["bm"], v["k"], v["delay"], w, self.space.rate)
+        return self.closed.response(v["jm"], v["bm"], v["k"], v["delay"], w, v.get("d_filter_hz"))
+
+    def __call__(self, z: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            r = np.log(self.model(self.space.values(z)) / self.record.response)
+        r = np.where(np.isfinite(r), r, 1e3)  # an unstable or degenerate trial point
+        return np.concatenate([r.real, r.imag])
+
+
+def central_jacobian(fun: Any, z: np.ndarray, space: ParameterSpace, lo: np.ndarray) -> np.ndarray:
+    """Second-order finite differences of ``fun`` at ``z`` (for the covariance).
+
+    Steps 1e-6 in the log coordinates, 1e-4 samples in the delay; central, or
+    one-sided forward where the central stencil would leave the lower bound
+    (a delay at 0).
+    """
+    cols = []
+    f0 = None
+    for i, name in enumerate(space.free):
+        h = 1e-6 if name in LOG_PARAMETERS else 1e-4
+        e = np.zeros_like(z)
+        e[i] = h
+        if z[i] - h >= lo[i]:
+            cols.append((fun(z + e) - fun(z - e)) / (2.0 * h))
+        else:
+            f0 = fun(z) if f0 is None else f0
+            cols.append((-3.0 * f0 + 4.0 * fun(z + e) - fun(z + 2.0 * e)) / (2.0 * h))
+    return np.column_stack(cols)
+
+
+def bounds(
+    space: ParameterSpace, z0: np.ndarray, max_delay_s: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Box of the solver: ±12 around the start in the log coordinates, the delay in [0, max]."""
+    lo, hi = z0 - 12.0, z0 + 12.0
+    for i, n in enumerate(space.free):
+        if n == "delay":
+            lo[i], hi[i] = 0.0, max_delay_s * space.rate
+    return lo, hi
+
+
+def solve(fun: Any, z0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Any:
+    """``scipy.optimize.least_squares`` (TRF, bounds, Jacobian scaling) from ``z0``."""
+    from scipy.optimize import least_squares
+
+    z0 = np.clip(z0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
+    return least_squares(
+        fun, z0, bounds=(lo, hi), method="trf", x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12
+    )

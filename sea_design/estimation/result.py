@@ -1,0 +1,155 @@
+"""The result of a grey-box fit: estimates, covariance, intervals and the uncertainty box.
+
+Intervals are Wald intervals from the Gauss–Newton covariance
+σ̂² (JᵀJ)⁻¹ of the (weighted) least-squares fit, with Student-t quantiles
+on the residual degrees of freedom:
+
+* ``intervals``: marginal, each covers its parameter with probability
+  ``confidence``;
+* ``box``: simultaneous (Bonferroni over the fitted parameters), the whole
+  box covers the true (j_m, b_m, k, T_d) with probability ≥ ``confidence``.
+  This is the set to design against: :meth:`Identification.uncertainty` gives
+  it as the absolute intervals that the robust α_max's ``uncertainty=`` takes.
+
+Both are asymptotic (first order in the noise) and assume the model structure
+is right and the residuals white; the fit reports a whiteness test
+(Ljung–Box) so that a violated assumption is visible.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model.actuator import Actuator
+
+__all__ = ["PARAMETERS", "PLANT_PARAMETERS", "UNITS", "Identification"]
+
+#: Every parameter a fit may estimate, in this order.
+PARAMETERS = ("jm", "bm", "k", "delay", "d_filter_hz")
+#: The plant parameters of eq. (1) plus the total delay: the uncertainty box.
+PLANT_PARAMETERS = ("jm", "bm", "k", "delay")
+#: Units of :data:`PARAMETERS`.
+UNITS = {"jm": "kg*m^2", "bm": "N*m*s/rad", "k": "N*m/rad", "delay": "s", "d_filter_hz": "Hz"}
+
+
+@dataclass(frozen=True)
+class Identification:
+    """Estimated actuator parameters with their uncertainty.
+
+    Attributes
+    ----------
+    kind : str
+        ``"time series"``, ``"frequency response"`` or
+        ``"closed-loop frequency response"``.
+    parameters : tuple of str
+        Names, a subset of :data:`PARAMETERS` in that order.
+    estimate : dict
+        name → value (units :data:`UNITS`; ``delay`` is T_d = T_i + T_o).
+    std_error : dict
+        name → standard error (0 for a parameter held fixed).
+    fixed : tuple of str
+        Parameters held at a given value (e.g. ``k`` known), not fitted.
+    covariance : ndarray
+        Covariance of ``parameters`` in their units (rows/columns of fixed
+        parameters are zero).
+    confidence : float
+        Level of ``intervals`` and ``box``.
+    intervals, box : dict
+        name → (lo, hi): marginal and simultaneous intervals (see module docstring).
+    rate_hz : float
+        Control (hold) rate the model used, Hz.
+    n_data : int
+        Residuals fitted (samples × channels, or 2 × frequencies).
+    dof : int
+        Residual degrees of freedom (n_data − fitted parameters − nuisance).
+    noise_std : dict
+        Estimated white-noise standard deviation per channel (units of the channel).
+    residual_rms : dict
+        RMS of the residual per channel.
+    whiteness_p : float or None
+        Ljung–Box p-value of the τ_k residual (20 lags; time series only).
+    notes : tuple of str
+        Warnings and what was assumed.
+    details : dict
+        Optimizer figures (cost, evaluations, status), condition number.
+    """
+
+    kind: str
+    parameters: tuple[str, ...]
+    estimate: dict[str, float]
+    std_error: dict[str, float]
+    fixed: tuple[str, ...]
+    covariance: np.ndarray
+    confidence: float
+    intervals: dict[str, tuple[float, float]]
+    box: dict[str, tuple[float, float]]
+    rate_hz: float
+    n_data: int
+    dof: int
+    noise_std: dict[str, float]
+    residual_rms: dict[str, float]
+    whiteness_p: float | None
+    notes: tuple[str, ...] = ()
+    details: dict = field(default_factory=dict)
+
+    @property
+    def relative_std_error(self) -> dict[str, float]:
+        """name → std_error / |estimate| (–)."""
+        return {
+            n: (self.std_error[n] / abs(v) if v != 0 else math.inf)
+            for n, v in self.estimate.items()
+        }
+
+    @property
+    def correlation(self) -> np.ndarray:
+        """Correlation matrix of ``parameters`` (0 rows/columns for fixed ones)."""
+        s = np.sqrt(np.diag(self.covariance))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = self.covariance / np.outer(s, s)
+        return np.where(np.isfinite(c), c, 0.0)
+
+    def uncertainty(self) -> dict[str, tuple[float, float]]:
+        """The simultaneous box of the plant: {"jm", "bm", "k", "delay"} → absolute (lo, hi).
+
+        The form the robust α_max's ``uncertainty=`` accepts; a fixed
+        parameter is a point interval.
+        """
+        return {n: self.box[n] for n in PLANT_PARAMETERS}
+
+    def actuator(self, *, name: str = "", tau_max: float | None = None) -> Actuator:
+        """The estimated actuator; the total delay is put at the input (T_i = T_d, T_o = 0).
+
+        Only T_d is observable from u → τ_k data; passivity (eq. 7) and the
+        measured loop depend on T_d alone.
+        """
+        e = self.estimate
+        return Actuator(e["jm"], e["bm"], e["k"], e["delay"], 0.0, tau_max, name)
+
+    def to_dict(self) -> dict:
+        """JSON-ready (units in :data:`UNITS`)."""
+        return {
+            "kind": self.kind,
+            "parameters": list(self.parameters),
+            "units": {n: UNITS[n] for n in self.parameters},
+            "estimate": dict(self.estimate),
+            "std_error": dict(self.std_error),
+            "relative_std_error": self.relative_std_error,
+            "fixed": list(self.fixed),
+            "confidence": self.confidence,
+            "intervals": {n: list(v) for n, v in self.intervals.items()},
+            "box": {n: list(v) for n, v in self.box.items()},
+            "uncertainty": {n: list(v) for n, v in self.uncertainty().items()},
+            "covariance": self.covariance.tolist(),
+            "correlation": self.correlation.tolist(),
+            "rate_hz": self.rate_hz,
+            "n_data": self.n_data,
+            "dof": self.dof,
+            "noise_std": dict(self.noise_std),
+            "residual_rms": dict(self.residual_rms),
+            "whiteness_p": self.whiteness_p,
+            "notes": list(self.notes),
+            "details": dict(self.details),
+        }
