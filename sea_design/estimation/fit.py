@@ -437,6 +437,7 @@ def identify_actuator(
         details={
             "cost": float(res.cost),
             "nfev": int(res.nfev),
+            "model_evaluations": int(fun.calls),
             "status": int(res.status),
             "message": str(res.message),
             "jacobian_condition": c.condition,

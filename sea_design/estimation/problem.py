@@ -85,6 +85,7 @@ class TimeSeriesResidual:
     n0: int
     weights: list[float]
     channels: list[str] = field(default_factory=list)
+    calls: int = 0
 
     def __post_init__(self) -> None:
         self.channels = ["tau_k"] + (["theta_m"] if self.record.theta_m is not None else [])
@@ -96,6 +97,7 @@ class TimeSeriesResidual:
 
     def parts(self, z: np.ndarray) -> list[np.ndarray]:
         """Unweighted residual per channel (τ_k in N·m, θ_m in rad)."""
+        self.calls += 1
         v = self.space.values(z)
         r = self.record
         yhat, den = torque_prediction(v["jm"], v["bm"], v["k"], v["delay"], r.u, r.rate_hz)
@@ -126,6 +128,7 @@ class FrequencyResidual:
     record: FrequencyRecord
     space: ParameterSpace
     closed: ClosedLoopModel | None = None
+    calls: int = 0
 
     @property
     def nuisance(self) -> int:
@@ -138,6 +141,7 @@ class FrequencyResidual:
         return self.closed.response(v["jm"], v["bm"], v["k"], v["delay"], w, v.get("d_filter_hz"))
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
+        self.calls += 1
         with np.errstate(all="ignore"):
             r = np.log(self.model(self.space.values(z)) / self.record.response)
         r = np.where(np.isfinite(r), r, 1e3)  # an unstable or degenerate trial point

@@ -56,7 +56,9 @@ def _floats(name: str, x: object) -> np.ndarray:
     a = np.array(x, dtype=float).ravel()
     bad = np.flatnonzero(~np.isfinite(a))
     if bad.size:
-        raise InvalidData(f"{name}[{int(bad[0])}] = {a[bad[0]]!r}: every value must be finite")
+        raise InvalidData(
+            f"{name}[{int(bad[0])}] = {float(a[bad[0]])!r}: every value must be finite"
+        )
     return a
 
 
@@ -113,7 +115,7 @@ class TimeSeriesRecord:
             i = int(bad[0]) + 1
             raise InvalidData(
                 f"{where}t is not strictly increasing at sample {i} "
-                f"(t = {arrays['t'][i]!r} after {arrays['t'][i - 1]!r})"
+                f"(t = {float(arrays['t'][i])!r} after {float(arrays['t'][i - 1])!r})"
             )
         step = float(np.median(dt))
         jitter = float(np.max(np.abs(dt - step)) / step)
@@ -171,11 +173,13 @@ class FrequencyRecord:
         if np.any(h == 0):
             raise InvalidData(f"{where}a response of magnitude 0 (-inf dB) cannot be fitted")
         if f[0] <= 0:
-            raise InvalidData(f"{where}f_hz must be > 0 (got {f[0]!r})")
+            raise InvalidData(f"{where}f_hz must be > 0 (got {float(f[0])!r})")
         bad = np.flatnonzero(np.diff(f) <= 0)
         if bad.size:
             i = int(bad[0]) + 1
-            raise InvalidData(f"{where}f_hz is not strictly increasing at point {i} ({f[i]!r})")
+            raise InvalidData(
+                f"{where}f_hz is not strictly increasing at point {i} ({float(f[i])!r})"
+            )
         object.__setattr__(self, "f_hz", f)
         object.__setattr__(self, "response", h)
 
@@ -302,14 +306,14 @@ def read_record(path: str | Path) -> tuple[TimeSeriesRecord | FrequencyRecord, t
                     f"remove or repair the row)"
                 )
             data[c][r] = x
-    if kind == "time series" and lines.size > 1:
-        bad = np.flatnonzero(np.diff(data["t"]) <= 0)
-        if bad.size:
-            i = int(bad[0]) + 1
-            raise InvalidData(
-                f"{name} line {lines[i]}: t = {data['t'][i]!r} does not increase "
-                f"(previous row t = {data['t'][i - 1]!r}); time must be strictly increasing"
-            )
+    x = "t" if kind == "time series" else "f_hz"
+    bad = np.flatnonzero(np.diff(data[x]) <= 0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        raise InvalidData(
+            f"{name} line {lines[i]}: {x} = {float(data[x][i])!r} does not increase "
+            f"(previous row {x} = {float(data[x][i - 1])!r}); {x} must be strictly increasing"
+        )
     if kind == "time series":
         rec: TimeSeriesRecord | FrequencyRecord = TimeSeriesRecord(
             data["t"], data["u"], data["tau_k"], data.get("theta_m"), source=name
