@@ -141,12 +141,13 @@ def one_record():
     """One chirp record (solve_ivp) with a deflection channel and its fit."""
     rng = np.random.default_rng(99)
     tr = {"jm": 0.7, "bm": 2.5, "k": 2100.0, "delay": 2.7e-3}
-    u = 30.0 * excitation("chirp", N_SAMPLES, RATE, rng)
+    n = 1000
+    u = 30.0 * excitation("chirp", n, RATE, rng)
     y = simulate_locked(tr["jm"], tr["bm"], tr["k"], tr["delay"], u[None], RATE)[0]
     level = 0.01 * np.std(y)
-    t = np.arange(N_SAMPLES) / RATE
-    tau = y + level * rng.standard_normal(N_SAMPLES)
-    theta = (y + level * rng.standard_normal(N_SAMPLES)) / tr["k"]
+    t = np.arange(n) / RATE
+    tau = y + level * rng.standard_normal(n)
+    theta = (y + level * rng.standard_normal(n)) / tr["k"]
     rec = {"truth": tr, "t": t, "u": u, "tau": tau, "theta": theta}
     return rec, identify_actuator(TimeSeriesRecord(t, u, tau, theta))
 

@@ -106,16 +106,22 @@ class TimeSeriesResidual:
         # normal equations of the three nuisance columns by dot products: a LAPACK
         # least squares per call would cost more than the whole model evaluation
         gram = np.array([[a @ b for b in cols] for a in cols])
-        out = []
+        errors = []
         for ch in self.channels:
             if ch == "tau_k":
                 e = r.tau_k - yhat
             else:
                 e = r.theta_m - yhat / v["k"]  # type: ignore[operator]
-            e0 = e[self.n0 :]
-            beta = np.linalg.lstsq(gram, np.array([c @ e0 for c in cols]), rcond=1e-13)[0]
-            out.append(e0 - beta[0] * cols[0] - beta[1] * cols[1] - beta[2] * cols[2])
-        return out
+            errors.append(e[self.n0 :])
+        rhs = np.array([[c @ e0 for e0 in errors] for c in cols])
+        try:
+            beta = np.linalg.solve(gram, rhs)
+        except np.linalg.LinAlgError:  # degenerate modes (e.g. a pole at 0): least squares
+            beta = np.linalg.lstsq(gram, rhs, rcond=1e-13)[0]
+        return [
+            e0 - beta[0, j] * cols[0] - beta[1, j] * cols[1] - beta[2, j] * cols[2]
+            for j, e0 in enumerate(errors)
+        ]
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
         return np.concatenate([w * p for w, p in zip(self.weights, self.parts(z))])

@@ -53,8 +53,9 @@ __all__ = [
 
 
 def _trim_back(p: np.ndarray) -> np.ndarray:
-    p = np.trim_zeros(np.asarray(p, dtype=complex if np.iscomplexobj(p) else float), "b")
-    return p if p.size else np.zeros(1)
+    p = np.asarray(p, dtype=complex if np.iscomplexobj(p) else float)
+    nz = np.flatnonzero(p)  # (np.trim_zeros costs ~10x more; this is on the fit's hot path)
+    return p[: nz[-1] + 1] if nz.size else np.zeros(1)
 
 
 @dataclass(frozen=True)
@@ -115,6 +116,16 @@ def split_delay(delay_s: float, rate_hz: float) -> tuple[int, float]:
     return n, (0.0 if f < 1e-9 else f)
 
 
+def _quadratic_roots(a: float, b: float, c: float) -> np.ndarray:
+    """Roots of a s² + b s + c (a, c > 0, b ≥ 0), the numerically stable closed form."""
+    disc = b * b - 4.0 * a * c
+    if disc < 0.0:
+        re, im = -b / (2.0 * a), math.sqrt(-disc) / (2.0 * a)
+        return np.array([complex(re, im), complex(re, -im)])
+    q = -0.5 * (b + math.sqrt(disc))  # no cancellation: b >= 0
+    return np.array([q / a, c / q])
+
+
 def zoh_plant(actuator: Actuator, rate_hz: float, delay_s: float = 0.0) -> ZTransfer:
     """Exact ZOH discretization of eq. (2) with a loop delay, from u[n] to τ_k(nT_s − ...).
 
@@ -136,7 +147,7 @@ def zoh_plant(actuator: Actuator, rate_hz: float, delay_s: float = 0.0) -> ZTran
     ts = 1.0 / positive("rate_hz", rate_hz)
     n_whole, frac = split_delay(delay_s, rate_hz)
     jm, bm, k = actuator.jm, actuator.bm, actuator.k
-    poles = np.roots([jm, bm, k])
+    poles = _quadratic_roots(jm, bm, k)
     # H(s)/s = k/(jm s (s - p1)(s - p2)): residues at p_i (the one at 0 is 1, DC gain)
     res = [k / (jm * p * (p - poles[1 - i])) for i, p in enumerate(poles)]
     shift = 1.0 - frac if frac > 0 else 0.0
