@@ -111,7 +111,9 @@ def actuator_from_args(a: argparse.Namespace) -> Actuator:
     InvalidParameter / InvalidData propagate as exit 2.
     """
     f = actuator_file_from_args(a)
-    base = f.actuator if f else Actuator.symbitron(delays=a.actuator_delays_default)
+    base = (
+        f.actuator if f else Actuator.symbitron(delays=getattr(a, "actuator_delays_default", False))
+    )
     kw = {n: getattr(a, n) for n in ("jm", "bm", "k", "ti", "to", "tau_max")}
     kw = {n: (getattr(base, n) if v is None else v) for n, v in kw.items()}
     return Actuator(**kw, name=base.name if f else "")

@@ -368,7 +368,7 @@ def identify_actuator(
         raise NotIdentifiable(
             f"k is not identifiable from {src} alone: tau_k/u = k/(jm s^2 + bm s + k) "
             "depends on jm/k and bm/k only; add a theta_m column (motor angle re the "
-            "locked output, rad) or give the known stiffness k",
+            "locked output, rad) or give the known stiffness (k=..., sea-design identify --k)",
             ("k",),
         )
     names = ("jm", "bm", "k", "delay") + (("d_filter_hz",) if fit_d_filter else ())

@@ -306,13 +306,13 @@ def read_record(path: str | Path) -> tuple[TimeSeriesRecord | FrequencyRecord, t
                     f"remove or repair the row)"
                 )
             data[c][r] = x
-    x = "t" if kind == "time series" else "f_hz"
-    bad = np.flatnonzero(np.diff(data[x]) <= 0)
+    col = "t" if kind == "time series" else "f_hz"
+    bad = np.flatnonzero(np.diff(data[col]) <= 0)
     if bad.size:
         i = int(bad[0]) + 1
         raise InvalidData(
-            f"{name} line {lines[i]}: {x} = {float(data[x][i])!r} does not increase "
-            f"(previous row {x} = {float(data[x][i - 1])!r}); {x} must be strictly increasing"
+            f"{name} line {lines[i]}: {col} = {float(data[col][i])!r} does not increase "
+            f"(previous row {col} = {float(data[col][i - 1])!r}); {col} must be strictly increasing"
         )
     if kind == "time series":
         rec: TimeSeriesRecord | FrequencyRecord = TimeSeriesRecord(
