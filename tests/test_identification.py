@@ -300,6 +300,8 @@ def test_closed_loop_frequency_response_with_the_d_filter():
         lo, hi = fit.box[p]
         assert lo <= v <= hi, p
     assert fit.kind == "closed-loop frequency response"
+    assert fit.d_filter_tau == pytest.approx(1 / (2 * np.pi * fit.estimate["d_filter_hz"]))
+    assert fit.to_dict()["d_filter_tau_s"] == fit.d_filter_tau
     # the D filter matters here: the true plant with design.json's 250 Hz misses the data
     # by far more than the refit does
     from sea_design.estimation import ClosedLoopModel

@@ -128,9 +128,16 @@ class Identification:
         e = self.estimate
         return Actuator(e["jm"], e["bm"], e["k"], e["delay"], 0.0, tau_max, name)
 
+    @property
+    def d_filter_tau(self) -> float | None:
+        """Fitted D-filter time constant τ_f = 1/(2π f_d), s (None unless fitted)."""
+        f = self.estimate.get("d_filter_hz")
+        return None if f is None else 1.0 / (2.0 * math.pi * f)
+
     def to_dict(self) -> dict:
         """JSON-ready (units in :data:`UNITS`)."""
         return {
+            **({"d_filter_tau_s": self.d_filter_tau} if self.d_filter_tau is not None else {}),
             "kind": self.kind,
             "parameters": list(self.parameters),
             "units": {n: UNITS[n] for n in self.parameters},
