@@ -135,6 +135,7 @@ PHYSICAL_RANGES: dict[str, Range] = {
     "duration": Range(1e-6, 1e5, "s", "simulated duration"),
     "fraction": Range(0.0, 1.0, "", "fraction"),
     "environment_damping": Range(0.0, 1e7, "N*m*s/rad", "environment damping"),
+    "confidence": Range(0.0, 0.999999, "", "confidence level", lo_open=True),
 }
 
 

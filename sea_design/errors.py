@@ -17,6 +17,8 @@ __all__ = [
     "InfeasibleDesign",
     "CertificationError",
     "SimulationError",
+    "InvalidData",
+    "NotIdentifiable",
 ]
 
 
@@ -76,3 +78,19 @@ class CertificationError(SeaDesignError, RuntimeError):
 
 class SimulationError(SeaDesignError, RuntimeError):
     """A virtual-bench run cannot deliver its result (e.g. the closed loop diverged)."""
+
+
+class InvalidData(SeaDesignError, ValueError):
+    """A data or parameter file is malformed; the message names the file, line and column or key."""
+
+
+class NotIdentifiable(SeaDesignError, ValueError):
+    """The data do not determine a parameter (too little excitation, a missing channel).
+
+    ``parameters`` names what is not identifiable; the message says what
+    excitation or measurement would make it so.
+    """
+
+    def __init__(self, message: str, parameters: tuple[str, ...] = ()) -> None:
+        self.parameters = tuple(parameters)
+        super().__init__(message)

@@ -49,6 +49,7 @@ BASE = {
     "design": ["-o", "{tmp}/d"],
     "synthesize-q": ["--wd", "30", "--zd", "1"],
     "generate": [],
+    "identify": ["{tmp}/data.csv"],
 }
 
 

@@ -30,6 +30,7 @@ _COMMANDS = (
     "design",
     "synthesize",
     "generate",
+    "identify",
 )
 
 

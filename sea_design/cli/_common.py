@@ -23,6 +23,7 @@ __all__ = [
     "actuator_from_args",
     "actuator_line",
     "METHODS",
+    "actuator_file_from_args",
     "add_design_flags",
     "add_dob_flags",
     "emit_json",
@@ -169,31 +170,41 @@ def verdict_exit_code(*, passive: bool, certified: bool) -> int:
 
 
 def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = True) -> None:
-    """--jm --bm --k --ti --to --tau-max --no-delays; defaults: Table I with its measured delays.
+    """--actuator FILE --jm --bm --k --ti --to --tau-max --no-delays.
 
-    Every command has the same actuator defaults: the Symbitron SEA of Table I
-    with T_i = 1 ms, T_o = 2 ms (:meth:`~sea_design.Actuator.symbitron`);
-    ``--no-delays`` sets T_i = T_o = 0 (the earlier default of ``gains``,
-    ``alpha-max`` and ``check``). ``delays_default`` is accepted for
+    Every command has the same actuator defaults: ``--actuator FILE`` if given,
+    else the Symbitron SEA of Table I with T_i = 1 ms, T_o = 2 ms
+    (:meth:`~sea_design.Actuator.symbitron`); a flag given explicitly overrides
+    the file's value; ``--no-delays`` sets T_i = T_o = 0 unless --ti/--to are
+    given (see :func:`actuator_from_args`). ``delays_default`` is accepted for
     compatibility and ignored.
     """
     del delays_default
     t = Actuator.symbitron()
-    g = p.add_argument_group("actuator (defaults: Table I with its measured delays)")
+    g = p.add_argument_group(
+        "actuator (defaults: --actuator FILE, else Table I with its measured delays)"
+    )
+    g.add_argument(
+        "--actuator",
+        metavar="FILE",
+        default=None,
+        help="actuator TOML (name, jm, bm, k, ti/to or delay, tau_max, [uncertainty]), "
+        "e.g. written by 'sea-design identify -o'",
+    )
     g.add_argument(
         "--jm",
         type=quantity("inertia"),
-        default=t.jm,
+        default=None,
         help=f"reflected motor inertia, kg*m^2 ({t.jm})",
     )
     g.add_argument(
         "--bm",
         type=quantity("motor_damping"),
-        default=t.bm,
+        default=None,
         help=f"reflected motor damping, N*m*s/rad ({t.bm})",
     )
     g.add_argument(
-        "--k", type=quantity("stiffness"), default=t.k, help=f"spring stiffness, N*m/rad ({t.k})"
+        "--k", type=quantity("stiffness"), default=None, help=f"spring stiffness, N*m/rad ({t.k})"
     )
     g.add_argument(
         "--ti",
@@ -215,24 +226,42 @@ def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = Tru
     g.add_argument(
         "--tau-max",
         type=quantity("torque_limit"),
-        default=t.tau_max,
-        help="motor torque limit, N*m (default %(default)s)",
+        default=None,
+        help=f"motor torque limit, N*m (default {t.tau_max})",
     )
 
 
+def actuator_file_from_args(a: argparse.Namespace):
+    """The :class:`~sea_design.model.actuator_file.ActuatorFile` of ``--actuator`` (or None)."""
+    if getattr(a, "actuator", None) is None:
+        return None
+    from ..model.actuator_file import read_actuator_file
+
+    return read_actuator_file(a.actuator)
+
+
 def actuator_from_args(a: argparse.Namespace) -> Actuator:
-    """Build (and so validate) the actuator; InvalidParameter propagates as exit 2."""
-    t = Actuator.symbitron(delays=not getattr(a, "no_delays", False))
-    ti = t.ti if a.ti is None else a.ti
-    to = t.to if a.to is None else a.to
-    return Actuator(jm=a.jm, bm=a.bm, k=a.k, ti=ti, to=to, tau_max=a.tau_max)
+    """Build (and so validate) the actuator: explicit flags over ``--actuator FILE`` over Table I.
+
+    Table I comes with its measured delays; ``--no-delays`` zeroes the delays
+    that are not given explicitly (also a file's). InvalidParameter /
+    InvalidData propagate as exit 2.
+    """
+    f = actuator_file_from_args(a)
+    base = f.actuator if f else Actuator.symbitron()
+    kw = {n: getattr(a, n) for n in ("jm", "bm", "k", "ti", "to", "tau_max")}
+    if getattr(a, "no_delays", False):
+        kw = {n: (0.0 if n in ("ti", "to") and v is None else v) for n, v in kw.items()}
+    kw = {n: (getattr(base, n) if v is None else v) for n, v in kw.items()}
+    return Actuator(**kw, name=base.name if f else "")
 
 
 def actuator_line(act: Actuator) -> str:
     """One line naming the actuator used, delays included (printed by every command)."""
     lim = "none" if act.tau_max is None else f"{act.tau_max:g} N*m"
+    name = f"{act.name}: " if getattr(act, "name", "") else ""
     return (
-        f"actuator: jm={act.jm:g} kg*m^2, bm={act.bm:g} N*m*s/rad, k={act.k:g} N*m/rad, "
+        f"actuator: {name}jm={act.jm:g} kg*m^2, bm={act.bm:g} N*m*s/rad, k={act.k:g} N*m/rad, "
         f"T_i={act.ti * 1e3:g} ms, T_o={act.to * 1e3:g} ms, tau_max={lim}"
     )
 
