@@ -32,15 +32,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import tempfile
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import InvalidData, InvalidParameter
+from ..errors import InvalidData, InvalidParameter, OutputRefused
 from .actuator import Actuator
 
 __all__ = [
@@ -317,42 +315,21 @@ def write_actuator_file(
 ) -> Path:
     """Write :func:`actuator_file_text` to ``path`` atomically; never overwrite unless ``force``.
 
-    The text goes to a temporary file in the same folder first, which is then
-    linked (no overwrite) or renamed (``force``) into place, so a reader never
+    The one safe writer of the package (:func:`sea_design._outputs.write_text`):
+    a temporary file in the same folder, renamed into place, so a reader never
     sees a partial file.
 
     Raises
     ------
-    OutputExists
-        ``path`` exists and ``force`` is false.
+    OutputRefused
+        ``path`` exists and ``force`` is false, or it cannot be written.
     """
-    from ..export.files import OutputExists
+    from .._outputs import write_text
 
     target = Path(path)
     text = actuator_file_text(actuator, **kwargs)
-    if target.exists() and not force:
-        raise OutputExists(f"{str(target)!r} exists (pass --force / force=True to overwrite)")
-    folder = target.parent if str(target.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        if force:
-            os.replace(tmp, target)
-        else:
-            try:
-                os.link(tmp, target)  # fails if the target appeared meanwhile
-            except FileExistsError:
-                raise OutputExists(
-                    f"{str(target)!r} exists (pass --force / force=True to overwrite)"
-                ) from None
-            except OSError:  # no hard links here: check-then-rename
-                if target.exists():
-                    raise OutputExists(f"{str(target)!r} exists") from None
-                os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return target
+    if (target.exists() or target.is_symlink()) and not force:
+        raise OutputRefused(
+            "output", str(target), "exists (pass --force / force=True to overwrite)"
+        )
+    return write_text(target, text)
