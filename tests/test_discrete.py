@@ -261,7 +261,18 @@ def test_reset_and_state(amax30):
     ctl = DiscreteController(_design(amax30))
     first = [ctl.step(1.0, 0.5) for _ in range(5)]
     st = ctl.state
-    assert set(st) == {"qhinv", "q", "pd", "tau_r", "dhat", "saturated"}
+    assert set(st) == {
+        "qhinv",
+        "q",
+        "pd",
+        "tau_r",
+        "dhat",
+        "saturated",
+        "fault",
+        "fault_count",
+        "tau_desired_held",
+        "tau_measured_held",
+    }
     assert any(v != 0 for v in st["qhinv"] + st["q"] + st["pd"])
     st["q"][0] = 1e9  # a copy: the controller is unaffected
     assert ctl.state["q"][0] != 1e9

@@ -37,11 +37,12 @@ from sea_design.discrete import (
     discretize,
     discretize_general,
     float_coefficient_error,
+    float_precision_report,
     pair_sections,
     sos_response,
 )
 from sea_design.errors import InvalidParameter
-from sea_design.export import render_all_sos, render_source_sos, write_export
+from sea_design.export import render_all_sos, write_export
 from sea_design.model.transfer import nominal_plant
 from sea_design.synthesis import synthesize_q
 from sea_design.synthesis.basis import polyval_jw
@@ -337,32 +338,38 @@ def test_symbols_comments_and_no_mutable_globals(cc, c_syn, tmp_path):
     assert len(rows) == 21  # 10 + 11 sections, each commented
 
 
-def test_float_is_refused_for_the_synthesized_q_and_kept_for_butterworth(pd, d_syn, cc, tmp_path):
-    assert float_coefficient_error(d_syn) > FLOAT_MAX_ERROR
-    with pytest.raises(ValueError, match="single precision"):
-        render_source_sos(d_syn, "qf", "float")
+def test_float_runs_the_synthesized_q_in_increment_form(pd, d_syn, cc, tmp_path):
+    """The degree-20 synthesized Q cannot be represented in float as polynomials in
+    z^-1 (what 0.2 refused), but its increment-form sections can: the float C is
+    bit-identical to the float32 reference and close to the double one."""
+    rep = float_precision_report(d_syn)
+    assert rep["z_form_coefficient_error"] > FLOAT_MAX_ERROR  # the old realization
+    assert rep["ok"] and float_coefficient_error(d_syn) < 1e-6
     d_b = discretize_general(ACT, pd, 0.6, butterworth_sos(DobFilter(10.0)), RATE)
     assert float_coefficient_error(d_b) < FLOAT_MAX_ERROR
-    out = _export(tmp_path, d_b, "qbf", "float")
-    lib = ctypes.CDLL(
-        str(
-            compile_shared(
-                [out / "qbf.c", _probe(out, "qbf")],
-                tmp_path,
-                NOFMA,
-                name="libqbf",
-                include_dirs=[out],
-                cc=cc,
+    for d, name in ((d_syn, "qsf"), (d_b, "qbf")):
+        out = _export(tmp_path, d, name, "float")
+        lib = ctypes.CDLL(
+            str(
+                compile_shared(
+                    [out / f"{name}.c", _probe(out, name)],
+                    tmp_path,
+                    NOFMA,
+                    name=f"lib{name}",
+                    include_dirs=[out],
+                    cc=cc,
+                )
             )
         )
-    )
-    c_ctl = CSos(lib, "qbf", d_b, ctypes.c_float)
-    t = np.arange(600) / RATE
-    td = 10.0 * np.sin(2 * np.pi * 5.0 * t)
-    r_c = simulate(ACT, c_ctl, td, RATE)
-    r_p = simulate(ACT, GeneralDiscreteController(d_b), td, RATE)
-    err = np.max(np.abs(r_c.tau_command - r_p.tau_command))
-    assert 0.0 < err <= 2e-4 * np.max(np.abs(r_p.tau_command))  # really float, still close
+        c_ctl = CSos(lib, name, d, ctypes.c_float)
+        t = np.arange(600) / RATE
+        td = 10.0 * np.sin(2 * np.pi * 5.0 * t)
+        r_c = simulate(ACT, c_ctl, td, RATE)
+        r_f = simulate(ACT, GeneralDiscreteController(d, "float"), td, RATE)
+        r_p = simulate(ACT, GeneralDiscreteController(d), td, RATE)
+        assert np.array_equal(r_c.tau_command, r_f.tau_command)  # the float32 reference
+        err = np.max(np.abs(r_c.tau_command - r_p.tau_command))
+        assert 0.0 < err <= 2e-4 * np.max(np.abs(r_p.tau_command))  # really float, still close
 
 
 # -- CLI ---------------------------------------------------------------------------------------
@@ -420,7 +427,8 @@ def test_cli_export_q_synth(tmp_path, capsys, pd):
 @pytest.mark.parametrize(
     "extra, fragment",
     [
-        (["--float"], "single precision"),
+        # (--float is no longer refused here: the increment-form sections represent
+        # the synthesized Q in single precision, see test_float_runs_the_synthesized_q_...)
         (["--alpha", "1.5"], "[0, 1]"),
     ],
 )

@@ -17,6 +17,9 @@ class _Tolerances:
     double_rel = 1e-12
     # Generated C compiled for float (single precision).
     float_rel = 1e-5
+    # Float C (increment-form realization) in closed loop against the double
+    # reference, relative to the step: measured <= 4e-5 up to 1 MHz.
+    float_loop_rel = 1e-3
     # Tuning solved by two different solvers (bracketed root vs. IPOPT).
     solver_rel = 1e-9
     # A -3 dB crossing located numerically on |H_c| against the demand.

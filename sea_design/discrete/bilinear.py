@@ -12,6 +12,7 @@ from ..errors import InvalidParameter
 
 __all__ = [
     "tustin",
+    "tustin_delta",
     "tustin_constant",
     "default_d_filter_hz",
     "check_rate_rule",
@@ -77,6 +78,66 @@ def tustin(num: Sequence[float], den: Sequence[float], c: float) -> tuple[np.nda
 
     b, a = subst(num_p), subst(den_p)
     return b / a[0], a / a[0]
+
+
+def tustin_delta(
+    num: Sequence[float], den: Sequence[float], c: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The Tustin transform of a proper transfer function in the increment operator d = z - 1.
+
+    With z = 1 + d, Tustin's s = c (z - 1)/(z + 1) is s = c d/(2 + d); multiplying
+    numerator and denominator by (2 + d)^n gives polynomials in d whose
+    coefficients are sums of the continuous coefficients times positive
+    binomial terms (no cancellation for a Hurwitz denominator). Poles near
+    z = 1 (slow filters at a high rate) sit near d = 0, where the coefficients
+    keep their relative precision; in powers of z^-1 they would be the
+    differences of numbers close to the binomial pattern (1, -2, 1, ...), which
+    single precision cannot resolve.
+
+    Parameters
+    ----------
+    num, den : sequence of float
+        Polynomials in s, highest power first (deg num <= deg den).
+    c : float
+        Tustin constant, 1/s.
+
+    Returns
+    -------
+    beta, alpha : ndarray
+        Coefficients in powers of d^-1, equal length n + 1, alpha[0] = 1: the
+        transfer function is sum(beta_i d^-i) / sum(alpha_i d^-i). The first
+        coefficient beta[0] is the direct feedthrough (the b[0] of :func:`tustin`).
+
+    Raises
+    ------
+    InvalidParameter
+        The transfer function is improper or its denominator is zero.
+    """
+    den_p = np.trim_zeros(np.asarray(den, dtype=float), "f")
+    num_p = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    n = len(den_p) - 1
+    if n < 0 or len(num_p) - 1 > n:
+        raise InvalidParameter(
+            "num/den",
+            (list(num), list(den)),
+            "the transfer function must be proper with a nonzero denominator",
+        )
+    num_p = np.concatenate([np.zeros(n + 1 - len(num_p)), num_p])
+
+    def subst(p: np.ndarray) -> np.ndarray:
+        # s^k -> (c d)^k (2 + d)^(n - k): coefficients in powers of d, highest first
+        out = np.zeros(n + 1)
+        for i, coef in enumerate(p):
+            k = n - i
+            term = np.ones(1)
+            for _ in range(n - k):
+                term = np.convolve(term, [1.0, 2.0])
+            term = np.concatenate([term, np.zeros(k)]) * c**k
+            out += coef * term
+        return out
+
+    beta, alpha = subst(num_p), subst(den_p)
+    return beta / alpha[0], alpha / alpha[0]
 
 
 def tustin_constant(prewarp_hz: float, rate_hz: float) -> float:

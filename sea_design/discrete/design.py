@@ -52,7 +52,7 @@ from .._validate import finite, in_range, positive
 from ..errors import InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
-from .bilinear import check_rate_rule, default_d_filter_hz, tustin, tustin_constant
+from .bilinear import check_rate_rule, default_d_filter_hz, tustin, tustin_constant, tustin_delta
 from .sections import butterworth_sos, check_q_sos, pair_sections, qhinv_factors, section_pole_hz
 
 __all__ = [
@@ -62,18 +62,23 @@ __all__ = [
     "GeneralDiscreteDesign",
     "discretize",
     "discretize_general",
-    "float_coefficient_error",
     "COEFFICIENT_DESCRIPTIONS",
     "SOS_COEFFICIENT_DESCRIPTIONS",
-    "FLOAT_MAX_ERROR",
+    "INPUT_LIMIT_FACTOR",
+    "INPUT_LIMIT_UNLIMITED",
+    "FAULT_HOLD_S",
+    "default_input_limit",
+    "default_fault_hold_samples",
 ]
 
 Realization = Literal["direct", "sections"]
 
-#: Largest relative change of the Q or Q H_n^-1 cascade on the unit circle (DC
-#: included) caused by rounding the coefficients to single precision, above
-#: which a ``float`` realization is refused (:func:`float_coefficient_error`).
-FLOAT_MAX_ERROR = 1e-3
+#: Default range of valid inputs (tau_desired, tau_measured): this multiple of tau_max, N m.
+INPUT_LIMIT_FACTOR = 10.0
+#: ... and, without a torque limit, this absolute range, N m.
+INPUT_LIMIT_UNLIMITED = 1e6
+#: Default longest run of invalid inputs bridged by holding the last valid one, s.
+FAULT_HOLD_S = 0.005
 
 #: What each coefficient field of a :class:`DiscreteControllerDesign` is.
 COEFFICIENT_DESCRIPTIONS: dict[str, str] = {
@@ -85,6 +90,9 @@ COEFFICIENT_DESCRIPTIONS: dict[str, str] = {
     "q_feedthrough": "G0 = product of the b[0] of the Q stages (= Q(s = c)): direct feedthrough",
     "loop_gain": "1/(1 - alpha G0): closed-form solution of the DOB algebraic loop",
     "pd_inverse": "1/(1 + pd_b[0]): torque reference consistent with a saturated command",
+    "pd_delta_b": "numerator of C in the increment operator d = z - 1 (powers of d^-1): "
+    "what the step runs",
+    "pd_delta_a": "denominator of C in d = z - 1 (a[0] = 1)",
 }
 #: The same table (the section realization has no other coefficients).
 SOS_COEFFICIENT_DESCRIPTIONS = COEFFICIENT_DESCRIPTIONS
@@ -99,15 +107,22 @@ class FilterStage:
     Attributes
     ----------
     b, a : tuple of float
-        Discrete coefficients in powers of z^-1, equal length n + 1, a[0] = 1.
+        Discrete coefficients in powers of z^-1, equal length n + 1, a[0] = 1
+        (the transfer function, for analysis).
     num_s, den_s : tuple of float
         Continuous numerator and denominator, highest power of s first (rad/s).
+    delta_b, delta_a : tuple of float
+        The same transfer function in the increment operator d = z - 1, powers
+        of d^-1 (:func:`~.bilinear.tustin_delta`), delta_a[0] = 1,
+        delta_b[0] = b[0]: the coefficients the controller runs.
     """
 
     b: tuple[float, ...]
     a: tuple[float, ...]
     num_s: tuple[float, ...]
     den_s: tuple[float, ...]
+    delta_b: tuple[float, ...] = ()
+    delta_a: tuple[float, ...] = ()
 
     @property
     def order(self) -> int:
@@ -128,7 +143,10 @@ class FilterStage:
         pad = order - self.order
         if pad < 0:
             raise InvalidParameter("order", order, f"below the stage order {self.order}")
-        return FilterStage(self.b + (0.0,) * pad, self.a + (0.0,) * pad, self.num_s, self.den_s)
+        z = (0.0,) * pad
+        return FilterStage(
+            self.b + z, self.a + z, self.num_s, self.den_s, self.delta_b + z, self.delta_a + z
+        )
 
     def to_dict(self) -> dict[str, list[float]]:
         return {
@@ -136,6 +154,8 @@ class FilterStage:
             "a": list(self.a),
             "num_s": list(self.num_s),
             "den_s": list(self.den_s),
+            "delta_b": list(self.delta_b),
+            "delta_a": list(self.delta_a),
         }
 
 
@@ -175,6 +195,16 @@ class DiscreteControllerDesign:
         The cascades of Q and of Q H_n^-1, run first to last.
     q_feedthrough, loop_gain, pd_inverse : float
         See :data:`COEFFICIENT_DESCRIPTIONS`.
+    pd_delta_b, pd_delta_a : tuple of float
+        The PD in the increment operator (what the step runs).
+    input_limit : float
+        Inputs beyond +-input_limit (N m), NaN and +-inf are invalid: the step
+        holds the last valid value and reports a fault (docs/c_export.md).
+    fault_hold_samples : int
+        Longest run of samples with an invalid input that is bridged by
+        holding; one more latches the fault (command 0 until reset).
+    passivity_layer : PassivityLayerDesign or None
+        The runtime passivity layer of ``step_pc`` (docs/passivity_layer.md).
     """
 
     rate_hz: float
@@ -200,6 +230,11 @@ class DiscreteControllerDesign:
     q_feedthrough: float
     loop_gain: float
     pd_inverse: float
+    pd_delta_b: tuple[float, ...] = ()
+    pd_delta_a: tuple[float, ...] = ()
+    input_limit: float = INPUT_LIMIT_UNLIMITED
+    fault_hold_samples: int = 5
+    passivity_layer: Any = None
 
     # -- derived ----------------------------------------------------------------------
     @property
@@ -291,6 +326,10 @@ class DiscreteControllerDesign:
         """JSON-ready: every field, the stages as lists, the 0.1 names where they apply."""
         d = asdict(self)
         d["pd_b"], d["pd_a"] = list(self.pd_b), list(self.pd_a)
+        d["pd_delta_b"], d["pd_delta_a"] = list(self.pd_delta_b), list(self.pd_delta_a)
+        d["passivity_layer"] = (
+            None if self.passivity_layer is None else self.passivity_layer.to_dict()
+        )
         d["q_stages"] = [s.to_dict() for s in self.q_stages]
         d["qhinv_stages"] = [s.to_dict() for s in self.qhinv_stages]
         if self.realization == "direct":
@@ -340,11 +379,24 @@ def _floats(v: Sequence[float] | np.ndarray) -> tuple[float, ...]:
 
 def _stage(num: Sequence[float], den: Sequence[float], c: float) -> FilterStage:
     num_t = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    num_t = num_t if num_t.size else np.zeros(1)
     den_t = np.trim_zeros(np.asarray(den, dtype=float), "f")
-    b, a = tustin(num_t if num_t.size else [0.0], den_t, c)
+    b, a = tustin(num_t, den_t, c)
+    db, da = tustin_delta(num_t, den_t, c)
+    db[0] = b[0]  # one feedthrough (it enters G0 and the anti-windup)
     return FilterStage(
-        _floats(b), _floats(a), _floats(num_t if num_t.size else [0.0]), _floats(den_t)
+        _floats(b), _floats(a), _floats(num_t), _floats(den_t), _floats(db), _floats(da)
     )
+
+
+def default_input_limit(tau_max: float | None) -> float:
+    """:data:`INPUT_LIMIT_FACTOR` x tau_max, or :data:`INPUT_LIMIT_UNLIMITED` without one (N m)."""
+    return INPUT_LIMIT_UNLIMITED if tau_max is None else INPUT_LIMIT_FACTOR * float(tau_max)
+
+
+def default_fault_hold_samples(rate_hz: float) -> int:
+    """Samples in :data:`FAULT_HOLD_S` (at least 1)."""
+    return max(1, math.ceil(FAULT_HOLD_S * rate_hz - 1e-9))
 
 
 def _stages(rows: np.ndarray, c: float, order: int) -> tuple[FilterStage, ...]:
@@ -368,6 +420,9 @@ def discretize(
     d_filter_hz: float | None = None,
     *,
     realization: Realization | None = None,
+    input_limit: float | None = None,
+    fault_hold_samples: int | None = None,
+    passivity_layer: Any = None,
 ) -> DiscreteControllerDesign:
     """Discretize the controller of Fig. 2 by Tustin at ``rate_hz``.
 
@@ -392,6 +447,13 @@ def discretize(
     realization : {"direct", "sections"}, optional
         Default ``"direct"`` for a :class:`DobFilter`, ``"sections"`` for
         sections (which cannot be realized directly).
+    input_limit : float, optional
+        Valid inputs lie in [-input_limit, input_limit], N m (default
+        :func:`default_input_limit`).
+    fault_hold_samples : int, optional
+        Invalid samples bridged by holding (default :func:`default_fault_hold_samples`).
+    passivity_layer : PassivityLayer or PassivityLayerDesign, optional
+        Parameters of the runtime passivity layer (``step_pc``); None: no layer.
 
     Returns
     -------
@@ -472,6 +534,20 @@ def discretize(
             f"the DOB algebraic loop is ill-posed (G0 = Q(c) = {g0:.6g})",
         )
     q_dc = float(np.prod([r[2] / r[5] for r in sos]))
+    pd_db, pd_da = tustin_delta([kp * tau_f + kd, kp], [tau_f, 1.0], c)
+    pd_db[0] = pd_b[0]
+    lim = default_input_limit(actuator.tau_max) if input_limit is None else input_limit
+    lim = positive("input_limit", lim)
+    if actuator.tau_max is not None and lim < actuator.tau_max:
+        raise InvalidParameter("input_limit", lim, f"must be >= tau_max = {actuator.tau_max:g}")
+    hold = default_fault_hold_samples(rate_hz) if fault_hold_samples is None else fault_hold_samples
+    if isinstance(hold, bool) or not isinstance(hold, (int, np.integer)) or not 0 <= hold <= 2**30:
+        raise InvalidParameter("fault_hold_samples", hold, "must be an integer in [0, 2^30]")
+    layer = None
+    if passivity_layer is not None:
+        from .passivity_layer import layer_design
+
+        layer = layer_design(passivity_layer, actuator, rate_hz)
     return DiscreteControllerDesign(
         rate_hz=rate_hz,
         kp=kp,
@@ -496,6 +572,11 @@ def discretize(
         q_feedthrough=g0,
         loop_gain=1.0 / (1.0 - alpha * g0),
         pd_inverse=1.0 / (1.0 + float(pd_b[0])),
+        pd_delta_b=_floats(pd_db),
+        pd_delta_a=_floats(pd_da),
+        input_limit=lim,
+        fault_hold_samples=int(hold),
+        passivity_layer=layer,
     )
 
 
@@ -509,34 +590,3 @@ def discretize_general(
 ) -> DiscreteControllerDesign:
     """:func:`discretize` with Q as sections (``realization="sections"``), the 0.1 name."""
     return discretize(actuator, gains, alpha, q_sos, rate_hz, d_filter_hz, realization="sections")
-
-
-def _cascade_response(
-    stages: Sequence[FilterStage], zinv: np.ndarray, *, single: bool = False
-) -> np.ndarray:
-    h = np.ones_like(zinv)
-    for st in stages:
-        b = np.asarray(st.b, dtype=np.float32 if single else float).astype(float)
-        a = np.asarray(st.a, dtype=np.float32 if single else float).astype(float)
-        h = h * np.polyval(b[::-1], zinv) / np.polyval(a[::-1], zinv)
-    return h
-
-
-def float_coefficient_error(design: DiscreteControllerDesign) -> float:
-    """Relative error of the cascades Q(z), Q H_n^-1(z) with float32-rounded coefficients.
-
-    max over z = e^{jωT} (ω from 0, i.e. DC, up to 0.45 × the rate) of
-    |H_float − H_double| / max |H_double|, the larger of the two cascades (–).
-    Low-frequency poles and zeros at a high rate sit within ~1e-4 of z = 1,
-    which single precision cannot place.
-    """
-    f = np.concatenate([[0.0], np.geomspace(1e-3, 0.45 * design.rate_hz, 2000)])
-    zinv = np.exp(-2j * np.pi * f / design.rate_hz)
-    err = 0.0
-    for stages in (design.q_stages, design.qhinv_stages):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            h64 = _cascade_response(stages, zinv)
-            h32 = _cascade_response(stages, zinv, single=True)
-            e = float(np.max(np.abs(h32 - h64)) / np.max(np.abs(h64)))
-        err = max(err, e) if math.isfinite(e) else math.inf  # a pole rounded onto z = 1
-    return err

@@ -22,12 +22,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, Literal
 
-from ..discrete.design import (
-    FLOAT_MAX_ERROR,
-    DiscreteControllerDesign,
-    FilterStage,
-    float_coefficient_error,
-)
+from ..discrete.design import DiscreteControllerDesign, FilterStage
+from ..discrete.precision import float_precision_report
 from ..errors import InvalidParameter
 
 __all__ = [
@@ -106,17 +102,12 @@ def validate_precision(precision: str) -> Precision:
 
 
 def check_precision(design: DiscreteControllerDesign, precision: Precision) -> None:
-    """Refuse ``float`` when rounding the coefficients moves a cascade by > FLOAT_MAX_ERROR."""
+    """Refuse ``float`` when the realization's coefficient or arithmetic error is too large
+    (:func:`~sea_design.discrete.float_precision_report`)."""
     if precision == "float":
-        err = float_coefficient_error(design)
-        if not err <= FLOAT_MAX_ERROR:
-            raise InvalidParameter(
-                "precision",
-                precision,
-                f"single precision cannot represent this controller: rounding the stage "
-                f"coefficients to float changes Q or Q H_n^-1 by up to {err:.3g} (relative, "
-                f"limit {FLOAT_MAX_ERROR:g}) at {design.rate_hz:g} Hz; export with --double",
-            )
+        rep = float_precision_report(design)
+        if not rep["ok"]:
+            raise InvalidParameter("precision", precision, f"{rep['reason']}; export with --double")
 
 
 def _lit(x: float, precision: Precision = "double") -> str:
@@ -159,23 +150,31 @@ def _poly_text(p: tuple[float, ...]) -> str:
 
 def _stage_row(st: FilterStage, order: int) -> tuple[list[float], str]:
     p = st.padded(order)
-    row = list(p.b) + list(p.a[1:])
+    row = list(p.delta_b) + list(p.delta_a[1:])
     comment = f"({_poly_text(st.num_s)}) / ({_poly_text(st.den_s)}), poles at {st.pole_hz:.4g} Hz"
     return row, comment
 
 
 def _context(design: DiscreteControllerDesign, prefix: str, precision: str) -> dict[str, Any]:
+    from ..discrete.controller import STATE_LIMIT
+
     p = validate_prefix(prefix)
     t = validate_precision(precision)
     d = design
+    limited, layer = d.tau_max is not None, d.passivity_layer
+    fix = (["sat"] if limited else []) + (["faded"] if layer is not None else [])
     return {
         "d": d,
         "p": p,
         "P": p.upper(),
         "t": t,
-        "limited": d.tau_max is not None,
+        "limited": limited,
+        "layer": layer,
+        "reference_fix": bool(fix),
+        "fix_conditions": fix,
+        "state_limit": STATE_LIMIT,
         "pd_order": len(d.pd_a) - 1,
-        "pd_row": list(d.pd_b) + list(d.pd_a[1:]),
+        "pd_row": list(d.pd_delta_b) + list(d.pd_delta_a[1:]),
         "q_rows": [_stage_row(s, d.q_order) for s in d.q_stages],
         "qhinv_rows": [_stage_row(s, d.qhinv_order) for s in d.qhinv_stages],
         "step": 0.1 * (d.tau_max if d.tau_max is not None else 100.0),

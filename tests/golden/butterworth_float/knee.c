@@ -11,37 +11,47 @@
 
 /* DOB gain alpha (multiplies Q; see design.json for its certificate). */
 static const float knee_alpha = 0.6485f;
-/* Tustin C(z) = K_P + K_D s/(tau_f s + 1), one stage (b0, b1, a1) in powers of z^-1. */
-static const float knee_pd_stage[3] = {88.82098061428366f, -86.32947073765997f, -0.11873589536513758f};
-/* Every stage below is a row (b0..bn, a1..an) in powers of z^-1 (a0 = 1), run first to
- * last; its comment is the continuous stage it came from (s in rad/s). */
+/* Every stage below is a row (b0..bn, a1..an) in powers of d^-1, d = z - 1 (the
+ * increment operator: poles near z = 1 keep their precision; a0 = 1), run first
+ * to last; its comment is the continuous stage it came from (s in rad/s). */
+/* Tustin C(z) = K_P + K_D s/(tau_f s + 1), one stage (b0, b1, a1). */
+static const float knee_pd_stage[3] = {88.82098061428366f, 2.491509876623683f, 0.8812641046348624f};
 /* Tustin stages of Q (input: applied torque reference). */
 static const float knee_q_stages[KNEE_Q_STAGES][5] = {
-    {0.0009495780354088216f, 0.0018991560708176431f, 0.0009495780354088216f, -1.9109629217053354f, 0.9147612338469705f} /* 0: (3947.84) / (1 s^2 + 88.8577 s + 3947.84), poles at 10 Hz */
+    {0.0009495780354088216f, 0.0037983121416352863f, 0.0037983121416352863f, 0.08903707829466485f, 0.0037983121416352863f} /* 0: (3947.84) / (1 s^2 + 88.8577 s + 3947.84), poles at 10 Hz */
 };
 /* Tustin stages of Q H_n^-1 (input: measured torque). */
 static const float knee_qhinv_stages[KNEE_QHINV_STAGES][7] = {
-    {0.013147291821527471f, -0.011187165134002976f, -0.013074237397055273f, 0.011260219558475176f, -2.872496138698529f, 2.7522155595090148f, -0.8795733119615412f} /* 0: (2.53521 s^2 + 391.446 s + 15109.2) / (0.09787 s^3 + 12.5237 s^2 + 726.451 s + 15109.2), poles at 10 Hz */
+    {0.013147291821527471f, 0.028254710330579438f, 0.003993307799521188f, 0.00014610884894440017f, 0.12750386130147062f, 0.007223282111956134f, 0.00014610884894440017f} /* 0: (2.53521 s^2 + 391.446 s + 15109.2) / (0.09787 s^3 + 12.5237 s^2 + 726.451 s + 15109.2), poles at 10 Hz */
 };
 /* 1/(1 - alpha G0), G0 = 0.0009495780354088216 (product of the Q stages' b0). */
 static const float knee_loop_gain = 1.0006161808009353f;
-/* 1/(1 + b0 of the PD): torque reference consistent with a saturated command. */
+/* 1/(1 + b0 of the PD): torque reference consistent with a clipped or faded command. */
 static const float knee_pd_inverse = 0.011133256318969383f;
 /* Motor torque limit of the actuator, N*m. */
 static const float knee_tau_max = 225.0f;
+/* Range of a valid tau_desired and tau_measured, N*m. */
+static const float knee_input_limit = 2250.0f;
+/* Sum of |state| above which the state counts as numerically broken. */
+static const float knee_state_limit = 1e+30f;
 
-/* Transposed direct form II update of one stage c = (b0..bn, a1..an) with n states,
- * after its output y = b0 x + s[0]. */
+/* Increment-form transposed direct form II update of one stage c = (b0..bn, a1..an)
+ * with n states, after its output y = b0 x + s[0]. */
 static void knee_stage_update(float *s, const float *c, int n, float x, float y)
 {
     int i;
     for (i = 0; i < n - 1; ++i) {
-        s[i] = c[i + 1] * x - c[n + i + 1] * y + s[i + 1];
+        s[i] = s[i] + (c[i + 1] * x - c[n + i + 1] * y + s[i + 1]);
     }
-    s[n - 1] = c[n] * x - c[2 * n] * y;
+    s[n - 1] = s[n - 1] + (c[n] * x - c[2 * n] * y);
 }
 
-void knee_reset(knee_t *c)
+static float knee_abs(float x)
+{
+    return x < 0 ? -x : x;
+}
+
+static void knee_zero_filters(knee_t *c)
 {
     int i, j;
     for (i = 0; i < KNEE_QHINV_STAGES; ++i) {
@@ -62,17 +72,60 @@ void knee_reset(knee_t *c)
     c->saturated = 0;
 }
 
+void knee_reset(knee_t *c)
+{
+    knee_zero_filters(c);
+    c->tau_desired_held = 0;
+    c->tau_measured_held = 0;
+    c->fault = 0;
+    c->fault_count = 0;
+    c->hold_count = 0;
+}
+
 void knee_init(knee_t *c)
 {
     knee_reset(c);
 }
 
-float knee_step(knee_t *c, float tau_desired, float tau_measured)
+/* Validate the inputs (flags: bits already found invalid by the caller); returns 1
+ * while a fault is latched (the step must then return 0 and change nothing). */
+static int knee_guard(knee_t *c, float *tau_desired, float *tau_measured, int flags)
 {
-    const float y = tau_measured;
+    int latched = c->fault & (KNEE_FAULT_LATCHED | KNEE_FAULT_NUMERIC);
+    /* a comparison with NaN is false, so NaN fails the range test like +-inf */
+    if (!(*tau_desired >= -knee_input_limit && *tau_desired <= knee_input_limit)) {
+        *tau_desired = c->tau_desired_held;
+        flags |= KNEE_FAULT_DESIRED;
+    } else {
+        c->tau_desired_held = *tau_desired;
+    }
+    if (!(*tau_measured >= -knee_input_limit && *tau_measured <= knee_input_limit)) {
+        *tau_measured = c->tau_measured_held;
+        flags |= KNEE_FAULT_MEASURED;
+    } else {
+        c->tau_measured_held = *tau_measured;
+    }
+    if (flags) {
+        if (c->fault_count < 2147483647L) {
+            ++c->fault_count;
+        }
+        ++c->hold_count;
+        if (c->hold_count > KNEE_FAULT_HOLD_SAMPLES) {
+            latched |= KNEE_FAULT_LATCHED;
+        }
+    } else {
+        c->hold_count = 0;
+    }
+    c->fault = latched | flags;
+    return latched != 0;
+}
+
+/* The controller of Fig. 2 on validated inputs. */
+static float knee_core(knee_t *c, float tau_desired, float y)
+{
     float hx[KNEE_QHINV_STAGES], hy[KNEE_QHINV_STAGES];
-    float x = y, v = 0, f, g, tau_r, e, w, u;
-    int i;
+    float x = y, v = 0, f, g_out, tau_r, e, w, u, acc;
+    int i, j;
     int sat = 0;
     /* DOB output-side cascade Q H_n^-1: its input is known, no loop */
     for (i = 0; i < KNEE_QHINV_STAGES; ++i) {
@@ -113,12 +166,41 @@ float knee_step(knee_t *c, float tau_desired, float tau_measured)
         knee_stage_update(c->q[i], knee_q_stages[i], KNEE_Q_ORDER, x, out);
         x = out;
     }
-    g = x;
+    g_out = x;
     for (i = 0; i < KNEE_QHINV_STAGES; ++i) {
         knee_stage_update(c->qhinv[i], knee_qhinv_stages[i], KNEE_QHINV_ORDER, hx[i], hy[i]);
     }
     knee_stage_update(c->pd, knee_pd_stage, KNEE_PD_ORDER, e, w);
     c->tau_r = tau_r;
-    c->dhat = f - g;
+    c->dhat = f - g_out;
+    /* finiteness: a NaN or an infinity anywhere makes the sum fail the comparison */
+    acc = 0;
+    for (i = 0; i < KNEE_QHINV_STAGES; ++i) {
+        for (j = 0; j < KNEE_QHINV_ORDER; ++j) {
+            acc = acc + knee_abs(c->qhinv[i][j]);
+        }
+    }
+    for (i = 0; i < KNEE_Q_STAGES; ++i) {
+        for (j = 0; j < KNEE_Q_ORDER; ++j) {
+            acc = acc + knee_abs(c->q[i][j]);
+        }
+    }
+    for (j = 0; j < KNEE_PD_ORDER; ++j) {
+        acc = acc + knee_abs(c->pd[j]);
+    }
+    acc = acc + knee_abs(u) + knee_abs(tau_r) + knee_abs(c->dhat);
+    if (!(acc <= knee_state_limit)) {
+        knee_zero_filters(c);
+        c->fault |= KNEE_FAULT_NUMERIC;
+        return 0;
+    }
     return u;
+}
+
+float knee_step(knee_t *c, float tau_desired, float tau_measured)
+{
+    if (knee_guard(c, &tau_desired, &tau_measured, 0)) {
+        return 0;
+    }
+    return knee_core(c, tau_desired, tau_measured);
 }

@@ -10,6 +10,14 @@
  * Call knee_init() once, then knee_step() once per sample period
  * (KNEE_SAMPLE_TIME_S), with the desired and the measured spring torque
  * (N*m). It returns the motor torque command (N*m), clipped at the limit.
+ *
+ * Inputs: a NaN, +-inf or a value beyond +-KNEE_INPUT_LIMIT is invalid; the
+ * step then uses the last valid value of that input and sets the fault bit. More
+ * than KNEE_FAULT_HOLD_SAMPLES invalid samples in a row latch
+ * KNEE_FAULT_LATCHED: the step then returns 0 and leaves the state alone until
+ * knee_reset(). A state that leaves the finite range is zeroed and latches
+ * KNEE_FAULT_NUMERIC. See c_export.md. Compiling with -ffast-math (or
+ * -ffinite-math-only) voids these checks.
  */
 #ifndef KNEE_H
 #define KNEE_H
@@ -21,13 +29,25 @@ extern "C" {
 /* Sample rate the coefficients were computed for, Hz, and its period, s. */
 #define KNEE_RATE_HZ 1000.0
 #define KNEE_SAMPLE_TIME_S 0.001
-/* Cascades of transposed-direct-form-II stages: number of stages and states
- * per stage of Q, of Q H_n^-1 and of the PD (realization: direct). */
+/* Cascades of transposed-direct-form-II stages in the increment operator
+ * d = z - 1: number of stages and states per stage of Q, of Q H_n^-1 and of the
+ * PD (realization: direct). */
 #define KNEE_Q_STAGES 1
 #define KNEE_Q_ORDER 2
 #define KNEE_QHINV_STAGES 1
 #define KNEE_QHINV_ORDER 3
 #define KNEE_PD_ORDER 1
+/* Valid inputs lie in [-KNEE_INPUT_LIMIT, KNEE_INPUT_LIMIT], N*m. */
+#define KNEE_INPUT_LIMIT 2250.0
+/* Invalid samples in a row that are bridged by holding the last valid input. */
+#define KNEE_FAULT_HOLD_SAMPLES 5
+/* Bits of the fault field. The first three describe the last step; the latched
+ * ones stay until knee_reset(). */
+#define KNEE_FAULT_DESIRED 1  /* tau_desired invalid, the held value was used */
+#define KNEE_FAULT_MEASURED 2 /* tau_measured invalid, the held value was used */
+#define KNEE_FAULT_VELOCITY 4 /* omega_motor invalid (step_pc), the held value was used */
+#define KNEE_FAULT_LATCHED 8  /* latched: too many invalid samples in a row, command 0 */
+#define KNEE_FAULT_NUMERIC 16 /* latched: the state left the finite range, zeroed, command 0 */
 
 /* Scalar type of this controller. */
 typedef float knee_real;
@@ -40,12 +60,18 @@ typedef struct knee_state {
     float tau_r;     /* torque reference applied in the last step, N*m */
     float dhat;      /* disturbance estimate of the last step, N*m */
     int saturated; /* 1 if the last command was clipped at the torque limit */
+    float tau_desired_held;  /* last valid tau_desired, N*m */
+    float tau_measured_held; /* last valid tau_measured, N*m */
+    int fault;         /* KNEE_FAULT_* bits */
+    long fault_count;  /* samples with an invalid input since the last reset (saturating) */
+    long hold_count;   /* invalid samples in a row */
 } knee_t;
 
 /* Zero the whole state; call once before the first step. */
 void knee_init(knee_t *c);
 
-/* Return to the initial state (all filter states zero), e.g. when re-enabling. */
+/* Return to the initial state (all filter states and energies zero, faults
+ * cleared), e.g. when re-enabling. */
 void knee_reset(knee_t *c);
 
 /* One sample: tau_desired and tau_measured (spring torque) in N*m; returns the

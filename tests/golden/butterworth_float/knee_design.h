@@ -206,12 +206,16 @@ double knee_alpha_bound_paper_printed(double w_hat, double w_tilde, double delta
  * zeta_d: demanded damping ratio. Writes K_P (-) to *kp and K_D (s) to *kd.
  * Returns KNEE_TUNE_OK, or KNEE_TUNE_INVALID (bad argument),
  * KNEE_TUNE_KD_NEGATIVE / KNEE_TUNE_KP_NONPOSITIVE (infeasible demand: the
- * bandwidth is too low for this damping); *kp, *kd untouched on error.
+ * bandwidth is too low for this damping, also when the computed gain rounds onto
+ * the boundary), KNEE_TUNE_NONFINITE (the demand or the actuator is so extreme
+ * that omega_c or a gain is not a finite double); *kp, *kd untouched on error,
+ * so a returned KNEE_TUNE_OK always comes with finite K_P > 0, K_D >= 0.
  */
 #define KNEE_TUNE_OK 0
 #define KNEE_TUNE_INVALID 1
 #define KNEE_TUNE_KD_NEGATIVE 2
 #define KNEE_TUNE_KP_NONPOSITIVE 3
+#define KNEE_TUNE_NONFINITE 4
 int knee_tune(double jm, double bm, double k, double omega_d, double zeta_d,
              double *kp, double *kd);
 

@@ -11,33 +11,43 @@
 
 /* DOB gain alpha (multiplies Q; see design.json for its certificate). */
 static const double hip_alpha = 0.5;
-/* Tustin C(z) = K_P + K_D s/(tau_f s + 1), one stage (b0, b1, a1) in powers of z^-1. */
-static const double hip_pd_stage[3] = {128.18878092352895, -126.37676060224423, -0.3590760040730413};
-/* Every stage below is a row (b0..bn, a1..an) in powers of z^-1 (a0 = 1), run first to
- * last; its comment is the continuous stage it came from (s in rad/s). */
+/* Every stage below is a row (b0..bn, a1..an) in powers of d^-1, d = z - 1 (the
+ * increment operator: poles near z = 1 keep their precision; a0 = 1), run first
+ * to last; its comment is the continuous stage it came from (s in rad/s). */
+/* Tustin C(z) = K_P + K_D s/(tau_f s + 1), one stage (b0, b1, a1). */
+static const double hip_pd_stage[3] = {128.18878092352895, 1.8120203212846977, 0.6409239959269587};
 /* Tustin stages of Q (input: applied torque reference). */
 static const double hip_q_stages[HIP_Q_STAGES][5] = {
-    {0.00015462321826842121, 0.00030924643653684243, 0.00015462321826842121, -1.9551180134223005, 0.9557365062953741} /* 0: (2526.62) / (1 s^2 + 90.4779 s + 2526.62), poles at 8 Hz */
+    {0.00015462321826842121, 0.0006184928730736849, 0.0006184928730736849, 0.04488198657769946, 0.0006184928730736849} /* 0: (2526.62) / (1 s^2 + 90.4779 s + 2526.62), poles at 8 Hz */
 };
 /* Tustin stages of Q H_n^-1 (input: measured torque). */
 static const double hip_qhinv_stages[HIP_QHINV_STAGES][7] = {
-    {0.004172599872587158, -0.003856338301126893, -0.004166607488071782, 0.003862330685642269, -2.935740637299609, 2.8729694626073425, -0.9372168405387024} /* 0: (1.62254 s^2 + 250.525 s + 9669.88) / (0.09787 s^3 + 12.6823 s^2 + 593.557 s + 9669.88), poles at 8 Hz */
+    {0.004172599872587158, 0.00866146131663458, 0.000638515527435906, 1.1984769030752367e-05, 0.06425936270039012, 0.0014881880081233213, 1.1984769030752367e-05} /* 0: (1.62254 s^2 + 250.525 s + 9669.88) / (0.09787 s^3 + 12.6823 s^2 + 593.557 s + 9669.88), poles at 8 Hz */
 };
 /* 1/(1 - alpha G0), G0 = 0.00015462321826842121 (product of the Q stages' b0). */
 static const double hip_loop_gain = 1.0000773175866813;
+/* Range of a valid tau_desired and tau_measured, N*m. */
+static const double hip_input_limit = 1000000.0;
+/* Sum of |state| above which the state counts as numerically broken. */
+static const double hip_state_limit = 1e+30;
 
-/* Transposed direct form II update of one stage c = (b0..bn, a1..an) with n states,
- * after its output y = b0 x + s[0]. */
+/* Increment-form transposed direct form II update of one stage c = (b0..bn, a1..an)
+ * with n states, after its output y = b0 x + s[0]. */
 static void hip_stage_update(double *s, const double *c, int n, double x, double y)
 {
     int i;
     for (i = 0; i < n - 1; ++i) {
-        s[i] = c[i + 1] * x - c[n + i + 1] * y + s[i + 1];
+        s[i] = s[i] + (c[i + 1] * x - c[n + i + 1] * y + s[i + 1]);
     }
-    s[n - 1] = c[n] * x - c[2 * n] * y;
+    s[n - 1] = s[n - 1] + (c[n] * x - c[2 * n] * y);
 }
 
-void hip_reset(hip_t *c)
+static double hip_abs(double x)
+{
+    return x < 0 ? -x : x;
+}
+
+static void hip_zero_filters(hip_t *c)
 {
     int i, j;
     for (i = 0; i < HIP_QHINV_STAGES; ++i) {
@@ -58,17 +68,60 @@ void hip_reset(hip_t *c)
     c->saturated = 0;
 }
 
+void hip_reset(hip_t *c)
+{
+    hip_zero_filters(c);
+    c->tau_desired_held = 0;
+    c->tau_measured_held = 0;
+    c->fault = 0;
+    c->fault_count = 0;
+    c->hold_count = 0;
+}
+
 void hip_init(hip_t *c)
 {
     hip_reset(c);
 }
 
-double hip_step(hip_t *c, double tau_desired, double tau_measured)
+/* Validate the inputs (flags: bits already found invalid by the caller); returns 1
+ * while a fault is latched (the step must then return 0 and change nothing). */
+static int hip_guard(hip_t *c, double *tau_desired, double *tau_measured, int flags)
 {
-    const double y = tau_measured;
+    int latched = c->fault & (HIP_FAULT_LATCHED | HIP_FAULT_NUMERIC);
+    /* a comparison with NaN is false, so NaN fails the range test like +-inf */
+    if (!(*tau_desired >= -hip_input_limit && *tau_desired <= hip_input_limit)) {
+        *tau_desired = c->tau_desired_held;
+        flags |= HIP_FAULT_DESIRED;
+    } else {
+        c->tau_desired_held = *tau_desired;
+    }
+    if (!(*tau_measured >= -hip_input_limit && *tau_measured <= hip_input_limit)) {
+        *tau_measured = c->tau_measured_held;
+        flags |= HIP_FAULT_MEASURED;
+    } else {
+        c->tau_measured_held = *tau_measured;
+    }
+    if (flags) {
+        if (c->fault_count < 2147483647L) {
+            ++c->fault_count;
+        }
+        ++c->hold_count;
+        if (c->hold_count > HIP_FAULT_HOLD_SAMPLES) {
+            latched |= HIP_FAULT_LATCHED;
+        }
+    } else {
+        c->hold_count = 0;
+    }
+    c->fault = latched | flags;
+    return latched != 0;
+}
+
+/* The controller of Fig. 2 on validated inputs. */
+static double hip_core(hip_t *c, double tau_desired, double y)
+{
     double hx[HIP_QHINV_STAGES], hy[HIP_QHINV_STAGES];
-    double x = y, v = 0, f, g, tau_r, e, w, u;
-    int i;
+    double x = y, v = 0, f, g_out, tau_r, e, w, u, acc;
+    int i, j;
     /* DOB output-side cascade Q H_n^-1: its input is known, no loop */
     for (i = 0; i < HIP_QHINV_STAGES; ++i) {
         hx[i] = x;
@@ -95,12 +148,41 @@ double hip_step(hip_t *c, double tau_desired, double tau_measured)
         hip_stage_update(c->q[i], hip_q_stages[i], HIP_Q_ORDER, x, out);
         x = out;
     }
-    g = x;
+    g_out = x;
     for (i = 0; i < HIP_QHINV_STAGES; ++i) {
         hip_stage_update(c->qhinv[i], hip_qhinv_stages[i], HIP_QHINV_ORDER, hx[i], hy[i]);
     }
     hip_stage_update(c->pd, hip_pd_stage, HIP_PD_ORDER, e, w);
     c->tau_r = tau_r;
-    c->dhat = f - g;
+    c->dhat = f - g_out;
+    /* finiteness: a NaN or an infinity anywhere makes the sum fail the comparison */
+    acc = 0;
+    for (i = 0; i < HIP_QHINV_STAGES; ++i) {
+        for (j = 0; j < HIP_QHINV_ORDER; ++j) {
+            acc = acc + hip_abs(c->qhinv[i][j]);
+        }
+    }
+    for (i = 0; i < HIP_Q_STAGES; ++i) {
+        for (j = 0; j < HIP_Q_ORDER; ++j) {
+            acc = acc + hip_abs(c->q[i][j]);
+        }
+    }
+    for (j = 0; j < HIP_PD_ORDER; ++j) {
+        acc = acc + hip_abs(c->pd[j]);
+    }
+    acc = acc + hip_abs(u) + hip_abs(tau_r) + hip_abs(c->dhat);
+    if (!(acc <= hip_state_limit)) {
+        hip_zero_filters(c);
+        c->fault |= HIP_FAULT_NUMERIC;
+        return 0;
+    }
     return u;
+}
+
+double hip_step(hip_t *c, double tau_desired, double tau_measured)
+{
+    if (hip_guard(c, &tau_desired, &tau_measured, 0)) {
+        return 0;
+    }
+    return hip_core(c, tau_desired, tau_measured);
 }

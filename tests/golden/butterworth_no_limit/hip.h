@@ -10,6 +10,14 @@
  * Call hip_init() once, then hip_step() once per sample period
  * (HIP_SAMPLE_TIME_S), with the desired and the measured spring torque
  * (N*m). It returns the motor torque command (N*m), clipped at the limit.
+ *
+ * Inputs: a NaN, +-inf or a value beyond +-HIP_INPUT_LIMIT is invalid; the
+ * step then uses the last valid value of that input and sets the fault bit. More
+ * than HIP_FAULT_HOLD_SAMPLES invalid samples in a row latch
+ * HIP_FAULT_LATCHED: the step then returns 0 and leaves the state alone until
+ * hip_reset(). A state that leaves the finite range is zeroed and latches
+ * HIP_FAULT_NUMERIC. See c_export.md. Compiling with -ffast-math (or
+ * -ffinite-math-only) voids these checks.
  */
 #ifndef HIP_H
 #define HIP_H
@@ -21,13 +29,25 @@ extern "C" {
 /* Sample rate the coefficients were computed for, Hz, and its period, s. */
 #define HIP_RATE_HZ 2000.0
 #define HIP_SAMPLE_TIME_S 0.0005
-/* Cascades of transposed-direct-form-II stages: number of stages and states
- * per stage of Q, of Q H_n^-1 and of the PD (realization: direct). */
+/* Cascades of transposed-direct-form-II stages in the increment operator
+ * d = z - 1: number of stages and states per stage of Q, of Q H_n^-1 and of the
+ * PD (realization: direct). */
 #define HIP_Q_STAGES 1
 #define HIP_Q_ORDER 2
 #define HIP_QHINV_STAGES 1
 #define HIP_QHINV_ORDER 3
 #define HIP_PD_ORDER 1
+/* Valid inputs lie in [-HIP_INPUT_LIMIT, HIP_INPUT_LIMIT], N*m. */
+#define HIP_INPUT_LIMIT 1000000.0
+/* Invalid samples in a row that are bridged by holding the last valid input. */
+#define HIP_FAULT_HOLD_SAMPLES 10
+/* Bits of the fault field. The first three describe the last step; the latched
+ * ones stay until hip_reset(). */
+#define HIP_FAULT_DESIRED 1  /* tau_desired invalid, the held value was used */
+#define HIP_FAULT_MEASURED 2 /* tau_measured invalid, the held value was used */
+#define HIP_FAULT_VELOCITY 4 /* omega_motor invalid (step_pc), the held value was used */
+#define HIP_FAULT_LATCHED 8  /* latched: too many invalid samples in a row, command 0 */
+#define HIP_FAULT_NUMERIC 16 /* latched: the state left the finite range, zeroed, command 0 */
 
 /* Scalar type of this controller. */
 typedef double hip_real;
@@ -40,12 +60,18 @@ typedef struct hip_state {
     double tau_r;     /* torque reference applied in the last step, N*m */
     double dhat;      /* disturbance estimate of the last step, N*m */
     int saturated; /* 1 if the last command was clipped at the torque limit */
+    double tau_desired_held;  /* last valid tau_desired, N*m */
+    double tau_measured_held; /* last valid tau_measured, N*m */
+    int fault;         /* HIP_FAULT_* bits */
+    long fault_count;  /* samples with an invalid input since the last reset (saturating) */
+    long hold_count;   /* invalid samples in a row */
 } hip_t;
 
 /* Zero the whole state; call once before the first step. */
 void hip_init(hip_t *c);
 
-/* Return to the initial state (all filter states zero), e.g. when re-enabling. */
+/* Return to the initial state (all filter states and energies zero, faults
+ * cleared), e.g. when re-enabling. */
 void hip_reset(hip_t *c);
 
 /* One sample: tau_desired and tau_measured (spring torque) in N*m; returns the

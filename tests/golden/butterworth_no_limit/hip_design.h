@@ -206,12 +206,16 @@ double hip_alpha_bound_paper_printed(double w_hat, double w_tilde, double delta,
  * zeta_d: demanded damping ratio. Writes K_P (-) to *kp and K_D (s) to *kd.
  * Returns HIP_TUNE_OK, or HIP_TUNE_INVALID (bad argument),
  * HIP_TUNE_KD_NEGATIVE / HIP_TUNE_KP_NONPOSITIVE (infeasible demand: the
- * bandwidth is too low for this damping); *kp, *kd untouched on error.
+ * bandwidth is too low for this damping, also when the computed gain rounds onto
+ * the boundary), HIP_TUNE_NONFINITE (the demand or the actuator is so extreme
+ * that omega_c or a gain is not a finite double); *kp, *kd untouched on error,
+ * so a returned HIP_TUNE_OK always comes with finite K_P > 0, K_D >= 0.
  */
 #define HIP_TUNE_OK 0
 #define HIP_TUNE_INVALID 1
 #define HIP_TUNE_KD_NEGATIVE 2
 #define HIP_TUNE_KP_NONPOSITIVE 3
+#define HIP_TUNE_NONFINITE 4
 int hip_tune(double jm, double bm, double k, double omega_d, double zeta_d,
             double *kp, double *kd);
 

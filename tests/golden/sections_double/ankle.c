@@ -11,40 +11,50 @@
 
 /* DOB gain alpha (multiplies Q; see design.json for its certificate). */
 static const double ankle_alpha = 0.8;
-/* Tustin C(z) = K_P + K_D s/(tau_f s + 1), one stage (b0, b1, a1) in powers of z^-1. */
-static const double ankle_pd_stage[3] = {88.82098061428366, -86.32947073765997, -0.11873589536513758};
-/* Every stage below is a row (b0..bn, a1..an) in powers of z^-1 (a0 = 1), run first to
- * last; its comment is the continuous stage it came from (s in rad/s). */
+/* Every stage below is a row (b0..bn, a1..an) in powers of d^-1, d = z - 1 (the
+ * increment operator: poles near z = 1 keep their precision; a0 = 1), run first
+ * to last; its comment is the continuous stage it came from (s in rad/s). */
+/* Tustin C(z) = K_P + K_D s/(tau_f s + 1), one stage (b0, b1, a1). */
+static const double ankle_pd_stage[3] = {88.82098061428366, 2.491509876623683, 0.8812641046348624};
 /* Tustin stages of Q (input: applied torque reference). */
 static const double ankle_q_stages[ANKLE_Q_STAGES][5] = {
-    {0.0008655095287553402, 0.0017310190575106803, 0.0008655095287553402, -1.9102434399922203, 0.9137054781072418}, /* 0: (3600) / (1 s^2 + 90 s + 3600), poles at 9.549 Hz */
-    {0.03675830659070751, 0.0051432411664789944, -0.03161506542422851, -1.699126686603564, 0.7094131689365221} /* 1: (80 s + 12000) / (1 s^2 + 340 s + 12000), poles at 47.75 Hz */
+    {0.0008655095287553402, 0.0034620381150213607, 0.0034620381150213607, 0.08975656000777946, 0.0034620381150213607}, /* 0: (3600) / (1 s^2 + 90 s + 3600), poles at 9.549 Hz */
+    {0.03675830659070751, 0.078659854347894, 0.010286482332957989, 0.3008733133964361, 0.010286482332957989} /* 1: (80 s + 12000) / (1 s^2 + 340 s + 12000), poles at 47.75 Hz */
 };
 /* Tustin stages of Q H_n^-1 (input: measured torque). */
 static const double ankle_qhinv_stages[ANKLE_QHINV_STAGES][5] = {
-    {0.0003782239435684232, 0.0007564478871368464, 0.0003782239435684232, -1.9222032898192474, 0.9237161855935209}, /* 0: (1564.2) / (1 s^2 + 79.1049 s + 1564.2), poles at 6.366 Hz */
-    {0.6230481688724738, -1.153206230793757, 0.5336201000363043, -1.9102434399922203, 0.9137054781072418}, /* 1: (0.604055 s^2 + 93.2681 s + 3600) / (1 s^2 + 90 s + 3600), poles at 9.549 Hz */
-    {1.8692283068887554, -1.6076849206662664, 0.0, -0.7384566137775109, 0.0} /* 2: (2 s + 300) / (1 s + 300), poles at 47.75 Hz */
+    {0.0003782239435684232, 0.001512895774273693, 0.001512895774273693, 0.07779671018075275, 0.0015128957742736925}, /* 0: (1564.2) / (1 s^2 + 79.1049 s + 1564.2), poles at 6.366 Hz */
+    {0.6230481688724738, 0.09289010695119088, 0.0034620381150213607, 0.08975656000777946, 0.0034620381150213607}, /* 1: (0.604055 s^2 + 93.2681 s + 3600) / (1 s^2 + 90 s + 3600), poles at 9.549 Hz */
+    {1.8692283068887554, 0.26154338622248907, 0.0, 0.26154338622248907, 0.0} /* 2: (2 s + 300) / (1 s + 300), poles at 47.75 Hz */
 };
 /* 1/(1 - alpha G0), G0 = 3.181466461516757e-05 (product of the Q stages' b0). */
 static const double ankle_loop_gain = 1.0000254523794991;
-/* 1/(1 + b0 of the PD): torque reference consistent with a saturated command. */
+/* 1/(1 + b0 of the PD): torque reference consistent with a clipped or faded command. */
 static const double ankle_pd_inverse = 0.011133256318969383;
 /* Motor torque limit of the actuator, N*m. */
 static const double ankle_tau_max = 225.0;
+/* Range of a valid tau_desired and tau_measured, N*m. */
+static const double ankle_input_limit = 2250.0;
+/* Sum of |state| above which the state counts as numerically broken. */
+static const double ankle_state_limit = 1e+30;
 
-/* Transposed direct form II update of one stage c = (b0..bn, a1..an) with n states,
- * after its output y = b0 x + s[0]. */
+/* Increment-form transposed direct form II update of one stage c = (b0..bn, a1..an)
+ * with n states, after its output y = b0 x + s[0]. */
 static void ankle_stage_update(double *s, const double *c, int n, double x, double y)
 {
     int i;
     for (i = 0; i < n - 1; ++i) {
-        s[i] = c[i + 1] * x - c[n + i + 1] * y + s[i + 1];
+        s[i] = s[i] + (c[i + 1] * x - c[n + i + 1] * y + s[i + 1]);
     }
-    s[n - 1] = c[n] * x - c[2 * n] * y;
+    s[n - 1] = s[n - 1] + (c[n] * x - c[2 * n] * y);
 }
 
-void ankle_reset(ankle_t *c)
+static double ankle_abs(double x)
+{
+    return x < 0 ? -x : x;
+}
+
+static void ankle_zero_filters(ankle_t *c)
 {
     int i, j;
     for (i = 0; i < ANKLE_QHINV_STAGES; ++i) {
@@ -65,17 +75,60 @@ void ankle_reset(ankle_t *c)
     c->saturated = 0;
 }
 
+void ankle_reset(ankle_t *c)
+{
+    ankle_zero_filters(c);
+    c->tau_desired_held = 0;
+    c->tau_measured_held = 0;
+    c->fault = 0;
+    c->fault_count = 0;
+    c->hold_count = 0;
+}
+
 void ankle_init(ankle_t *c)
 {
     ankle_reset(c);
 }
 
-double ankle_step(ankle_t *c, double tau_desired, double tau_measured)
+/* Validate the inputs (flags: bits already found invalid by the caller); returns 1
+ * while a fault is latched (the step must then return 0 and change nothing). */
+static int ankle_guard(ankle_t *c, double *tau_desired, double *tau_measured, int flags)
 {
-    const double y = tau_measured;
+    int latched = c->fault & (ANKLE_FAULT_LATCHED | ANKLE_FAULT_NUMERIC);
+    /* a comparison with NaN is false, so NaN fails the range test like +-inf */
+    if (!(*tau_desired >= -ankle_input_limit && *tau_desired <= ankle_input_limit)) {
+        *tau_desired = c->tau_desired_held;
+        flags |= ANKLE_FAULT_DESIRED;
+    } else {
+        c->tau_desired_held = *tau_desired;
+    }
+    if (!(*tau_measured >= -ankle_input_limit && *tau_measured <= ankle_input_limit)) {
+        *tau_measured = c->tau_measured_held;
+        flags |= ANKLE_FAULT_MEASURED;
+    } else {
+        c->tau_measured_held = *tau_measured;
+    }
+    if (flags) {
+        if (c->fault_count < 2147483647L) {
+            ++c->fault_count;
+        }
+        ++c->hold_count;
+        if (c->hold_count > ANKLE_FAULT_HOLD_SAMPLES) {
+            latched |= ANKLE_FAULT_LATCHED;
+        }
+    } else {
+        c->hold_count = 0;
+    }
+    c->fault = latched | flags;
+    return latched != 0;
+}
+
+/* The controller of Fig. 2 on validated inputs. */
+static double ankle_core(ankle_t *c, double tau_desired, double y)
+{
     double hx[ANKLE_QHINV_STAGES], hy[ANKLE_QHINV_STAGES];
-    double x = y, v = 0, f, g, tau_r, e, w, u;
-    int i;
+    double x = y, v = 0, f, g_out, tau_r, e, w, u, acc;
+    int i, j;
     int sat = 0;
     /* DOB output-side cascade Q H_n^-1: its input is known, no loop */
     for (i = 0; i < ANKLE_QHINV_STAGES; ++i) {
@@ -116,12 +169,41 @@ double ankle_step(ankle_t *c, double tau_desired, double tau_measured)
         ankle_stage_update(c->q[i], ankle_q_stages[i], ANKLE_Q_ORDER, x, out);
         x = out;
     }
-    g = x;
+    g_out = x;
     for (i = 0; i < ANKLE_QHINV_STAGES; ++i) {
         ankle_stage_update(c->qhinv[i], ankle_qhinv_stages[i], ANKLE_QHINV_ORDER, hx[i], hy[i]);
     }
     ankle_stage_update(c->pd, ankle_pd_stage, ANKLE_PD_ORDER, e, w);
     c->tau_r = tau_r;
-    c->dhat = f - g;
+    c->dhat = f - g_out;
+    /* finiteness: a NaN or an infinity anywhere makes the sum fail the comparison */
+    acc = 0;
+    for (i = 0; i < ANKLE_QHINV_STAGES; ++i) {
+        for (j = 0; j < ANKLE_QHINV_ORDER; ++j) {
+            acc = acc + ankle_abs(c->qhinv[i][j]);
+        }
+    }
+    for (i = 0; i < ANKLE_Q_STAGES; ++i) {
+        for (j = 0; j < ANKLE_Q_ORDER; ++j) {
+            acc = acc + ankle_abs(c->q[i][j]);
+        }
+    }
+    for (j = 0; j < ANKLE_PD_ORDER; ++j) {
+        acc = acc + ankle_abs(c->pd[j]);
+    }
+    acc = acc + ankle_abs(u) + ankle_abs(tau_r) + ankle_abs(c->dhat);
+    if (!(acc <= ankle_state_limit)) {
+        ankle_zero_filters(c);
+        c->fault |= ANKLE_FAULT_NUMERIC;
+        return 0;
+    }
     return u;
+}
+
+double ankle_step(ankle_t *c, double tau_desired, double tau_measured)
+{
+    if (ankle_guard(c, &tau_desired, &tau_measured, 0)) {
+        return 0;
+    }
+    return ankle_core(c, tau_desired, tau_measured);
 }

@@ -10,6 +10,14 @@
  * Call ankle_init() once, then ankle_step() once per sample period
  * (ANKLE_SAMPLE_TIME_S), with the desired and the measured spring torque
  * (N*m). It returns the motor torque command (N*m), clipped at the limit.
+ *
+ * Inputs: a NaN, +-inf or a value beyond +-ANKLE_INPUT_LIMIT is invalid; the
+ * step then uses the last valid value of that input and sets the fault bit. More
+ * than ANKLE_FAULT_HOLD_SAMPLES invalid samples in a row latch
+ * ANKLE_FAULT_LATCHED: the step then returns 0 and leaves the state alone until
+ * ankle_reset(). A state that leaves the finite range is zeroed and latches
+ * ANKLE_FAULT_NUMERIC. See c_export.md. Compiling with -ffast-math (or
+ * -ffinite-math-only) voids these checks.
  */
 #ifndef ANKLE_H
 #define ANKLE_H
@@ -21,13 +29,25 @@ extern "C" {
 /* Sample rate the coefficients were computed for, Hz, and its period, s. */
 #define ANKLE_RATE_HZ 1000.0
 #define ANKLE_SAMPLE_TIME_S 0.001
-/* Cascades of transposed-direct-form-II stages: number of stages and states
- * per stage of Q, of Q H_n^-1 and of the PD (realization: sections). */
+/* Cascades of transposed-direct-form-II stages in the increment operator
+ * d = z - 1: number of stages and states per stage of Q, of Q H_n^-1 and of the
+ * PD (realization: sections). */
 #define ANKLE_Q_STAGES 2
 #define ANKLE_Q_ORDER 2
 #define ANKLE_QHINV_STAGES 3
 #define ANKLE_QHINV_ORDER 2
 #define ANKLE_PD_ORDER 1
+/* Valid inputs lie in [-ANKLE_INPUT_LIMIT, ANKLE_INPUT_LIMIT], N*m. */
+#define ANKLE_INPUT_LIMIT 2250.0
+/* Invalid samples in a row that are bridged by holding the last valid input. */
+#define ANKLE_FAULT_HOLD_SAMPLES 5
+/* Bits of the fault field. The first three describe the last step; the latched
+ * ones stay until ankle_reset(). */
+#define ANKLE_FAULT_DESIRED 1  /* tau_desired invalid, the held value was used */
+#define ANKLE_FAULT_MEASURED 2 /* tau_measured invalid, the held value was used */
+#define ANKLE_FAULT_VELOCITY 4 /* omega_motor invalid (step_pc), the held value was used */
+#define ANKLE_FAULT_LATCHED 8  /* latched: too many invalid samples in a row, command 0 */
+#define ANKLE_FAULT_NUMERIC 16 /* latched: the state left the finite range, zeroed, command 0 */
 
 /* Scalar type of this controller. */
 typedef double ankle_real;
@@ -40,12 +60,18 @@ typedef struct ankle_state {
     double tau_r;     /* torque reference applied in the last step, N*m */
     double dhat;      /* disturbance estimate of the last step, N*m */
     int saturated; /* 1 if the last command was clipped at the torque limit */
+    double tau_desired_held;  /* last valid tau_desired, N*m */
+    double tau_measured_held; /* last valid tau_measured, N*m */
+    int fault;         /* ANKLE_FAULT_* bits */
+    long fault_count;  /* samples with an invalid input since the last reset (saturating) */
+    long hold_count;   /* invalid samples in a row */
 } ankle_t;
 
 /* Zero the whole state; call once before the first step. */
 void ankle_init(ankle_t *c);
 
-/* Return to the initial state (all filter states zero), e.g. when re-enabling. */
+/* Return to the initial state (all filter states and energies zero, faults
+ * cleared), e.g. when re-enabling. */
 void ankle_reset(ankle_t *c);
 
 /* One sample: tau_desired and tau_measured (spring torque) in N*m; returns the

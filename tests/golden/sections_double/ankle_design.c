@@ -107,8 +107,8 @@ int ankle_tune(double jm, double bm, double k, double omega_d, double zeta_d,
               double *kp, double *kd)
 {
     const double eps = 2.220446049250313e-16; /* DBL_EPSILON */
-    double sigma, omega_n, lo, hi, x, r, xn;
-    int kd_limited, it;
+    double sigma, omega_n, lo, hi, x, r, xn, kp_v, kd_v;
+    int kd_limited, it, bracketed = 0;
     if (kp == 0 || kd == 0 || !isfinite(jm) || !isfinite(bm) || !isfinite(k)
         || !isfinite(omega_d) || !isfinite(zeta_d) || !(jm > 0.0) || !(bm >= 0.0)
         || !(k > 0.0) || !(omega_d > 0.0) || !(zeta_d > 0.0)) {
@@ -116,6 +116,9 @@ int ankle_tune(double jm, double bm, double k, double omega_d, double zeta_d,
     }
     sigma = bm / (2.0 * jm);
     omega_n = sqrt(k / jm);
+    if (!isfinite(sigma) || !isfinite(omega_n) || !(omega_n > 0.0)) {
+        return ANKLE_TUNE_NONFINITE; /* the actuator's scales overflow a double */
+    }
     /* admissible omega_c: K_D >= 0 <=> omega_c >= sigma/zeta_d, K_P > 0 <=> omega_c > omega_n */
     lo = sigma / zeta_d;
     kd_limited = lo >= omega_n;
@@ -128,8 +131,15 @@ int ankle_tune(double jm, double bm, double k, double omega_d, double zeta_d,
         return kd_limited ? ANKLE_TUNE_KD_NEGATIVE : ANKLE_TUNE_KP_NONPOSITIVE;
     }
     hi = 2.0 * (omega_d > lo ? omega_d : lo);
-    for (it = 0; it < 2100 && !(ankle_bandwidth_residual(hi, omega_d, zeta_d, sigma) > 0.0); ++it) {
+    for (it = 0; it < 2100 && isfinite(hi); ++it) {
+        if (ankle_bandwidth_residual(hi, omega_d, zeta_d, sigma) > 0.0) {
+            bracketed = 1;
+            break;
+        }
         hi *= 2.0;
+    }
+    if (!bracketed) {
+        return ANKLE_TUNE_NONFINITE; /* no finite omega_c is fast enough */
     }
     x = hi;
     for (it = 0; it < 200; ++it) {
@@ -152,7 +162,19 @@ int ankle_tune(double jm, double bm, double k, double omega_d, double zeta_d,
         }
         x = xn;
     }
-    *kp = x * x * jm / k - 1.0;
-    *kd = (2.0 * zeta_d * x * jm - bm) / k;
+    kp_v = x * x * jm / k - 1.0;
+    kd_v = (2.0 * zeta_d * x * jm - bm) / k;
+    /* the gains of an extreme demand can overflow, or round onto the boundary */
+    if (!isfinite(kp_v) || !isfinite(kd_v)) {
+        return ANKLE_TUNE_NONFINITE;
+    }
+    if (!(kp_v > 0.0)) {
+        return ANKLE_TUNE_KP_NONPOSITIVE;
+    }
+    if (!(kd_v >= 0.0)) {
+        return ANKLE_TUNE_KD_NEGATIVE;
+    }
+    *kp = kp_v;
+    *kd = kd_v;
     return ANKLE_TUNE_OK;
 }
