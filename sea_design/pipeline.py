@@ -96,6 +96,7 @@ def build_design(
     step_filter_hz: float = 20.0,
     periods: float = 10.0,
     progress: Progress | None = None,
+    passivity_layer: Any = None,
 ) -> DesignRun:
     """Run the whole design pipeline (see the module docstring); nothing is written.
 
@@ -115,6 +116,9 @@ def build_design(
         Periods per identification sine.
     progress : callable, optional
         ``progress(i, n, what)`` after each finished step.
+    passivity_layer : bool, PassivityLayer or dict, optional
+        Export (and simulate) the runtime passivity layer: the bench then
+        drives ``step_pc`` with the delayed motor velocity.
 
     Raises
     ------
@@ -149,6 +153,7 @@ def build_design(
         method=method,
         solver=solver,
         allow_nonpassive=allow_nonpassive,
+        passivity_layer=passivity_layer or None,
     )
     pd, am, verdict, ddesign = bundle.pd, bundle.alpha_max, bundle.verdict, bundle.design
     chosen = ddesign.alpha
@@ -277,6 +282,8 @@ def build_design(
             "plant": "exact ZOH discretization (scipy.linalg.expm) of eq. (1)",
             "periods": periods,
         },
+        "passivity_layer": bundle.provenance.get("passivity_layer"),
+        "input_guard": bundle.provenance.get("input_guard"),
         "notes": [],
     }
     say(6, n, "assembled the results")

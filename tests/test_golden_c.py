@@ -51,6 +51,13 @@ def _cases():
         "sections_double": lambda: render_all_sos(
             discretize_general(TABLE_I, GAINS, 0.8, Q_SOS, 1000.0), "ankle", "double"
         ),
+        # the runtime passivity layer (PREFIX_step_pc), default parameters
+        "butterworth_layer_double": lambda: render_all(
+            discretize(TABLE_I, GAINS, 0.6485, q, 1000.0, passivity_layer=True), "knee", "double"
+        ),
+        "butterworth_layer_float": lambda: render_all(
+            discretize(TABLE_I, GAINS, 0.6485, q, 1000.0, passivity_layer=True), "knee", "float"
+        ),
     }
 
 

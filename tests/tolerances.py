@@ -42,6 +42,13 @@ class _Tolerances:
     # identified impedance vs the model: magnitude (dB) and phase (deg)
     impedance_db_abs = 0.1
     impedance_deg_abs = 1.0
+    # Runtime passivity layer (tests/test_passivity_layer.py):
+    # bench (expm) vs the RK4 reference loop, spring torque with the layer on, N m
+    layer_sim_abs = 1e-6
+    # the layer's observed energy vs the RK4 integral of tau_k (-w_l) over 10 s (issue 15)
+    layer_energy_rel = 0.01
+    # RMS change of tau_k in free space / locked tracking with the layer on (issue 15)
+    layer_free_space_rel = 0.05
     # The implemented-loop model (sea_design.model.sampled):
     # modified z-transform of the ZOH plant vs the closed-form step response;
     # at 4 kHz the modes e^{pT} ~ 1 cancel in (1 - z^-1), losing ~4 digits

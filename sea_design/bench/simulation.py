@@ -11,7 +11,9 @@ export writes.
 Timing at sample n (t_n = n T, T = 1/rate):
 
 1. the controller reads the spring torque sampled N_o samples ago,
-   ``tau_meas[n] = tau_k(t_{n-N_o})`` (T_o, sensor -> controller);
+   ``tau_meas[n] = tau_k(t_{n-N_o})`` (T_o, sensor -> controller), and, if it
+   has a passivity layer (``uses_motor_velocity``), the motor velocity of the
+   same instant, ``omega_meas[n] = omega_m(t_{n-N_o})``, through ``step_pc``;
 2. it returns the (saturated) command ``u[n]``;
 3. the motor applies ``u[n-N_i]`` over [t_n, t_{n+1}) (T_i, controller -> motor),
    clipped again at the actuator's ``tau_max`` (the physical limit).
@@ -47,6 +49,7 @@ __all__ = [
     "LoadModel",
     "LOCKED",
     "ControllerLike",
+    "PortControllerLike",
     "DiscretePlant",
     "discretize_plant",
     "delay_samples",
@@ -175,6 +178,15 @@ class ControllerLike(Protocol):
     def step(self, tau_desired: float, tau_measured: float) -> float: ...
 
 
+class PortControllerLike(ControllerLike, Protocol):
+    """A controller with a passivity layer: the bench calls ``step_pc`` with the motor velocity
+    (rad/s, delayed like the torque) when ``uses_motor_velocity`` is true."""
+
+    uses_motor_velocity: bool
+
+    def step_pc(self, tau_desired: float, tau_measured: float, omega_motor: float) -> float: ...
+
+
 # ---------------------------------------------------------------------------
 # exact ZOH discretization of plant + load
 # ---------------------------------------------------------------------------
@@ -297,6 +309,8 @@ class SimulationResult:
         τ_d, the true spring torque τ_k and what the controller read, N·m.
     tau_command, tau_motor : ndarray
         Controller output u[n] and the motor torque applied over [t_n, t_{n+1}), N·m.
+    omega_measured : ndarray or None
+        The motor velocity the controller read (``step_pc`` only), rad/s.
     omega_motor, omega_load, theta_load : ndarray
         ω_m (rad/s), ω_l (rad/s), θ_l (rad).
     saturated : ndarray of bool
@@ -326,6 +340,7 @@ class SimulationResult:
     delay_rounding_s: tuple[float, float]
     diverged: bool
     load: LoadModel
+    omega_measured: np.ndarray | None = None
 
     @property
     def saturation_fraction(self) -> float:
@@ -344,6 +359,7 @@ def simulate(
     noise_std: float = 0.0,
     seed: int | None = None,
     blowup: float = 1e6,
+    velocity_noise_std: float = 0.0,
 ) -> SimulationResult:
     """Run the closed loop for ``len(tau_desired)`` control samples.
 
@@ -351,8 +367,9 @@ def simulate(
     ----------
     actuator : Actuator
         Plant parameters, delays T_i/T_o and motor limit ``tau_max``.
-    controller : ControllerLike
-        Reset before the run; called once per sample.
+    controller : ControllerLike or PortControllerLike
+        Reset before the run; called once per sample (``step_pc`` with the
+        delayed motor velocity if its ``uses_motor_velocity`` is true).
     tau_desired : array_like
         τ_d[n], N·m, one value per sample.
     rate_hz : float
@@ -366,6 +383,8 @@ def simulate(
         Noise seed.
     blowup : float
         Stop (``diverged=True``) when |τ_k| exceeds this, N·m.
+    velocity_noise_std : float
+        Standard deviation of white noise on the motor velocity measurement, rad/s.
 
     Returns
     -------
@@ -381,11 +400,12 @@ def simulate(
         else ((0, 0.0), (0, 0.0))
     )
     n_total = tau_d.size
-    noise = (
-        np.random.default_rng(seed).normal(0.0, noise_std, n_total)
-        if noise_std > 0
-        else np.zeros(n_total)
-    )
+    rng = np.random.default_rng(seed)
+    noise = rng.normal(0.0, noise_std, n_total) if noise_std > 0 else np.zeros(n_total)
+    port = bool(getattr(controller, "uses_motor_velocity", False))
+    wnoise = rng.normal(0.0, velocity_noise_std, n_total) if velocity_noise_std > 0 else 0 * noise
+    wm = np.empty(n_total)  # the state's entry 1 is the motor velocity in every load model
+    wmeas = np.full(n_total, math.nan) if port else None
     lim = actuator.tau_max if actuator.tau_max is not None else math.inf
     ad, bd = plant.ad, plant.bd
     kspring = actuator.k
@@ -403,13 +423,18 @@ def simulate(
         xs[n] = x
         tkn = kspring * x[0]
         tk[n] = tkn
+        wm[n] = x[1]
         if not abs(tkn) <= blowup:
             diverged, n_done = True, n + 1
             meas[n] = cmd[n] = mot[n] = math.nan
             break
         y = (tk[n - no] if n >= no else tk0) + noise[n]
         meas[n] = y
-        u = float(controller.step(tau_d[n], y))
+        if wmeas is not None:
+            wmeas[n] = (wm[n - no] if n >= no else plant.x0[1]) + wnoise[n]
+            u = float(controller.step_pc(tau_d[n], y, wmeas[n]))  # type: ignore[attr-defined]
+        else:
+            u = float(controller.step(tau_d[n], y))
         cmd[n] = u
         um = cmd[n - ni] if n >= ni else 0.0
         um = lim if um > lim else (-lim if um < -lim else um)
@@ -434,6 +459,7 @@ def simulate(
         delay_rounding_s=(ei, eo),
         diverged=diverged,
         load=load,
+        omega_measured=None if wmeas is None else wmeas[sl],
     )
 
 

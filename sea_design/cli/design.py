@@ -77,6 +77,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="accept an alpha certified non-passive (delay-free)",
     )
+    p.add_argument(
+        "--passivity-layer",
+        action="store_true",
+        help="export and simulate the runtime passivity layer (PREFIX_step_pc; defaults of "
+        "export-c --passivity-layer), see docs/passivity_layer.md",
+    )
     p.add_argument("--force", action="store_true", help="write into any non-empty folder")
     p.add_argument(
         "-o",
@@ -115,6 +121,7 @@ def run(a: argparse.Namespace) -> int:
         step_filter_hz=a.step_filter_hz,
         periods=a.periods,
         progress=None if a.quiet else _progress(),
+        passivity_layer=True if a.passivity_layer else None,
     )
     write_design(r, out)
     s = r.summary
@@ -157,6 +164,11 @@ def run(a: argparse.Namespace) -> int:
                 "deg (sim; > 90: not passive)",
             ),
             ("C export", "c/" if r.c_files is not None else "skipped", ""),
+            (
+                "passivity layer",
+                "on" if s.get("passivity_layer") else "off",
+                "PREFIX_step_pc, simulated" if s.get("passivity_layer") else "",
+            ),
         ],
         title=f"sea-design design -> {out}/",
     )

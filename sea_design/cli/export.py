@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..discrete.passivity_layer import PassivityLayer
 from ..export import check_output_dir, design_export, render_export, write_export
 from ._common import (
     UsageError,
@@ -16,7 +17,7 @@ from ._common import (
     print_table,
 )
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "add_runtime_flags", "runtime_options"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -82,9 +83,67 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="export even if alpha is certified non-passive",
     )
+    add_runtime_flags(p)
     p.add_argument("--force", action="store_true", help="write into a non-empty folder")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
     p.set_defaults(run=run)
+
+
+def add_runtime_flags(p: argparse.ArgumentParser) -> None:
+    """--passivity-layer and its parameters, --input-limit, --fault-hold-samples."""
+    g = p.add_argument_group("runtime layer (docs/passivity_layer.md, docs/c_export.md)")
+    g.add_argument(
+        "--passivity-layer",
+        action="store_true",
+        help="add the runtime passivity layer: PREFIX_step_pc(c, tau_d, tau_meas, omega_motor)",
+    )
+    d = PassivityLayer()
+    for flag, field, unit in (
+        ("--pc-energy-tolerance", "energy_tolerance", "J"),
+        ("--pc-energy-capacity", "energy_capacity", "J"),
+        ("--pc-max-attenuation", "max_attenuation", "(0, 1]"),
+        ("--pc-velocity-limit", "velocity_limit", "rad/s"),
+    ):
+        g.add_argument(
+            flag,
+            dest=f"pc_{field}",
+            type=positive_number,
+            default=getattr(d, field),
+            help=f"passivity layer: {field.replace('_', ' ')}, {unit} (default %(default)s)",
+        )
+    g.add_argument(
+        "--input-limit",
+        type=positive_number,
+        default=None,
+        help="valid |tau_desired|, |tau_measured| at most this, N*m (default 10 x --tau-max)",
+    )
+    g.add_argument(
+        "--fault-hold-samples",
+        type=int,
+        default=None,
+        help="invalid samples in a row bridged by holding the last valid input "
+        "(default: 5 ms of samples); one more latches the fault",
+    )
+
+
+def runtime_options(a: argparse.Namespace) -> dict:
+    """The keyword arguments of :func:`~sea_design.export.design_export` for the runtime flags."""
+    layer = None
+    if getattr(a, "passivity_layer", False):
+        layer = PassivityLayer(
+            a.pc_energy_tolerance,
+            a.pc_energy_capacity,
+            a.pc_max_attenuation,
+            a.pc_velocity_limit,
+        )
+    hold = getattr(a, "fault_hold_samples", None)
+    if hold is not None and hold < 0:
+        raise UsageError("sea-design: --fault-hold-samples must be >= 0")
+    return {
+        "passivity_layer": layer,
+        "input_limit": getattr(a, "input_limit", None),
+        "fault_hold_samples": hold,
+    }
 
 
 def run(a: argparse.Namespace) -> int:
@@ -113,6 +172,7 @@ def run(a: argparse.Namespace) -> int:
         method=a.method,
         solver=a.solver,
         allow_nonpassive=a.allow_nonpassive,
+        **runtime_options(a),
     )
     files = render_export(bundle, prefix, a.precision)
     written = write_export(a.output, files, force=a.force)
@@ -127,6 +187,7 @@ def run(a: argparse.Namespace) -> int:
             ("D filter", f"{d.d_filter_hz:.6g}", "Hz"),
             ("prewarp", f"{d.prewarp_hz:.6g}", "Hz"),
             ("precision", a.precision, ""),
+            _layer_row(d),
         ],
         title=f"exported {prefix} to {a.output}: " + ", ".join(p.name for p in written),
     )
@@ -147,6 +208,7 @@ def _run_q_synth(a: argparse.Namespace, act, prefix: str) -> int:
         method=a.method,
         solver=a.solver,
         allow_nonpassive=a.allow_nonpassive,
+        **runtime_options(a),
     )
     files = render_export_sos(bundle, prefix, a.precision)
     written = write_export(a.output, files, force=a.force)
@@ -165,6 +227,7 @@ def _run_q_synth(a: argparse.Namespace, act, prefix: str) -> int:
             ("rate", f"{d.rate_hz:.6g}", "Hz"),
             ("D filter", f"{d.d_filter_hz:.6g}", "Hz"),
             ("precision", a.precision, ""),
+            _layer_row(d),
         ],
         title=f"exported {prefix} (synthesized Q) to {a.output}: "
         + ", ".join(p.name for p in written),
@@ -172,3 +235,15 @@ def _run_q_synth(a: argparse.Namespace, act, prefix: str) -> int:
     for note in bundle.provenance["passivity"]["notes"]:
         print(f"  note: {note}")
     return 0
+
+
+def _layer_row(d) -> tuple[str, str, str]:
+    if d.passivity_layer is None:
+        return ("passivity layer", "off", "use --passivity-layer for PREFIX_step_pc")
+    par = d.passivity_layer.parameters
+    return (
+        "passivity layer",
+        "on",
+        f"PREFIX_step_pc; tolerance {par.energy_tolerance:g} J, capacity "
+        f"{par.energy_capacity:g} J, max attenuation {par.max_attenuation:g}",
+    )

@@ -81,7 +81,7 @@ def tustin(num: Sequence[float], den: Sequence[float], c: float) -> tuple[np.nda
 
 
 def tustin_delta(
-    num: Sequence[float], den: Sequence[float], c: float
+    num: Sequence[float] | np.ndarray, den: Sequence[float] | np.ndarray, c: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """The Tustin transform of a proper transfer function in the increment operator d = z - 1.
 

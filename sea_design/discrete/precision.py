@@ -16,7 +16,7 @@ things limit a ``float`` build:
   the stage's largest gain, summed over the stages. In powers of z^-1 it grows
   like (rate / f_pole)^2, in the increment form like rate / f_pole. It is a
   worst case: the closed-loop torque errors measured with the float build are
-  30 to 600 times smaller (docs/c_export.md), because rounding errors are not
+  10 to 200 times smaller (docs/c_export.md), because rounding errors are not
   all of one sign and the feedback removes most of a cascade's DC error.
 
 :data:`FLOAT_MAX_ERROR` bounds the coefficient error, :data:`FLOAT_MAX_ROUNDOFF` the
@@ -46,7 +46,7 @@ __all__ = [
 FLOAT_MAX_ERROR = 1e-3
 #: Largest estimated relative DC error of a cascade from float arithmetic
 #: (:func:`float_roundoff_error`, a same-sign worst case: the measured
-#: closed-loop torque errors are 30 to 600 times smaller, docs/c_export.md).
+#: closed-loop torque errors are 10 to 200 times smaller, docs/c_export.md).
 FLOAT_MAX_ROUNDOFF = 1e-2
 #: Unit roundoff of IEEE single precision, 2^-24.
 FLOAT_UNIT_ROUNDOFF = 2.0**-24

@@ -17,7 +17,12 @@ in the CLI):
 * non-passive alpha: the certified verdict on the *delay-free* model
   (``actuator.without_delays()``, ideal PD, continuous time) is "not
   passive", unless ``allow_nonpassive``;
-* single precision that cannot represent the coefficients (:func:`render_export`).
+* single precision that cannot represent the controller (:func:`render_export`,
+  :func:`sea_design.discrete.float_precision_report`).
+
+``passivity_layer`` adds the runtime passivity layer (``PREFIX_step_pc``,
+docs/passivity_layer.md); ``design.json`` then records its parameters and
+what it does and does not guarantee (:func:`passivity_layer_record`).
 """
 
 from __future__ import annotations
@@ -51,6 +56,8 @@ __all__ = [
     "CERTIFIED_MODEL",
     "SYNTH_CERTIFIED_MODEL",
     "SYNTHESIZE",
+    "passivity_layer_record",
+    "input_guard_record",
 ]
 
 #: The model whose passivity verdict is used (and recorded in design.json).
@@ -140,6 +147,9 @@ def design_export(
     allow_nonpassive: bool = False,
     band_hz: Sequence[float] = (0.1, 10.0),
     robustness: float = 0.5,
+    passivity_layer: Any = None,
+    input_limit: float | None = None,
+    fault_hold_samples: int | None = None,
 ) -> ExportBundle:
     """Tune, certify and discretize; raise on any refusal.
 
@@ -170,6 +180,10 @@ def design_export(
     allow_nonpassive : bool
         Export even if alpha (alpha Q) is certified non-passive (not robust).
     band_hz, robustness : see :func:`sea_design.synthesis.synthesize_q` (``q="synthesize"``).
+    passivity_layer : bool, PassivityLayer or dict, optional
+        Add the runtime passivity layer (``PREFIX_step_pc``) with these parameters.
+    input_limit, fault_hold_samples : optional
+        The input guard of the step (:func:`sea_design.discrete.discretize`).
 
     Returns
     -------
@@ -190,6 +204,11 @@ def design_export(
         method=method,  # type: ignore[arg-type]
         solver=solver,
     )  # type: ignore[arg-type]
+    runtime: dict[str, Any] = {
+        "passivity_layer": None if passivity_layer is False else passivity_layer,
+        "input_limit": input_limit,
+        "fault_hold_samples": fault_hold_samples,
+    }
     demands: dict[str, Any] = {
         "wd_hz": bandwidth_hz,
         "zd": damping,
@@ -211,6 +230,7 @@ def design_export(
             allow_nonpassive,
             band_hz,
             robustness,
+            runtime,
         )
     assert isinstance(q_f, DobFilter)
     from ..passivity.certify import alpha_max, check_passivity
@@ -227,7 +247,7 @@ def design_export(
             f"alpha = {chosen:g} is not passive (certified on the delay-free model: "
             f"alpha_max = {amax.alpha:.6g}); lower --alpha or pass --allow-nonpassive"
         )
-    design = discretize(actuator, pd, chosen, q_f, rate_hz, d_filter_hz)
+    design = discretize(actuator, pd, chosen, q_f, rate_hz, d_filter_hz, **runtime)
     prov: dict[str, Any] = {
         "tool": _tool(),
         "actuator": actuator.to_dict(),
@@ -248,8 +268,77 @@ def design_export(
             "certificate": verdict.certificate.to_dict(),
         },
         "discretization": _discretization(design, "Tustin, one constant c for all blocks"),
+        **_runtime(design),
     }
     return ExportBundle(design, to_jsonable(prov), pd, amax, verdict, None)
+
+
+def input_guard_record(design: DiscreteControllerDesign) -> dict[str, Any]:
+    """What the step does with invalid inputs (for design.json)."""
+    return {
+        "input_limit_Nm": design.input_limit,
+        "fault_hold_samples": design.fault_hold_samples,
+        "invalid": "NaN, +-inf or |x| > input_limit (tau_desired, tau_measured; omega_motor "
+        "beyond the layer's velocity_limit)",
+        "on_invalid": "the last valid value of that input is used and the fault bit is set",
+        "latch": "more than fault_hold_samples invalid samples in a row: FAULT_LATCHED, "
+        "command 0, state frozen until reset",
+        "numeric": "a state whose sum of magnitudes exceeds 1e30 (or is NaN): zeroed, "
+        "FAULT_NUMERIC latched, command 0",
+        "fault_bits": {"desired": 1, "measured": 2, "velocity": 4, "latched": 8, "numeric": 16},
+        "doc": "docs/c_export.md",
+    }
+
+
+def passivity_layer_record(design: DiscreteControllerDesign) -> dict[str, Any] | None:
+    """The passivity layer's parameters, coefficients, guarantees and assumptions (design.json)."""
+    lay = design.passivity_layer
+    if lay is None:
+        return None
+    return {
+        "step": "PREFIX_step_pc(c, tau_desired, tau_measured, omega_motor)",
+        **lay.to_dict(),
+        "observer": "E = sum (tau_bar - tau_d_bar)(dtau/k - T omega_m_bar) = integral of "
+        "(tau_k - tau_d)(-omega_l) dt with omega_l = omega_m - dtau_k/dt / k (midpoint rule, "
+        "delayed measurements)",
+        "controller": "account W = E - (tau - tau_d)^2/2k (increments -T (tau_bar - "
+        "tau_d_bar) omega_m_bar), capped at energy_capacity, never forgiven (repaid by "
+        "dissipation, cleared by reset); W < 0: u -> tau_d + (1 - gamma)(u - tau_d), "
+        "gamma = min(max_attenuation, -W/energy_tolerance), then the torque limit",
+        "guarantees": [
+            "while the tank is not negative the command equals PREFIX_step's exactly",
+            "while the tank is below -energy_tolerance (and max_attenuation = 1) the motor "
+            "torque is the demanded torque tau_d (clipped): the controller does no feedback "
+            "work, and the SEA's port is passive about that torque (eq. 3)",
+            "the command stays within +-tau_max; the states see the reference consistent "
+            "with it (no DOB windup)",
+        ],
+        "not_guaranteed": [
+            "passivity of the true port: the observer integrates the port energy as seen "
+            "through the sensors, T_o late and at their resolution",
+            "the energy generated during the reaction time (about T_o + T_i + one sample) "
+            "before the faded command reaches the motor",
+            "decay of an oscillation the environment does not damp: the layer stops the "
+            "actuator from feeding it (it cannot dissipate at the loop's witness frequency "
+            "through the motor, docs/passivity_layer.md)",
+            "torque tracking while the layer is active (the command is faded toward tau_d)",
+            "passivity when tau_d varies fast (its work is not counted)",
+        ],
+        "assumptions": [
+            "omega_motor and tau_measured are sampled at the same instant (same delay)",
+            "the spring stiffness k of the design is the true one (velocity estimate)",
+            "the random walk of the sensors' energy noise stays below energy_tolerance "
+            "(else the layer acts spuriously, benignly: the command fades to tau_d)",
+        ],
+        "doc": "docs/passivity_layer.md",
+    }
+
+
+def _runtime(design: DiscreteControllerDesign) -> dict[str, Any]:
+    return {
+        "input_guard": input_guard_record(design),
+        "passivity_layer": passivity_layer_record(design),
+    }
 
 
 def _tool() -> dict[str, str]:
@@ -279,6 +368,7 @@ def _synthesized(
     allow_nonpassive: bool,
     band_hz: Sequence[float],
     robustness: float,
+    runtime: dict[str, Any],
 ) -> ExportBundle:
     """:func:`design_export` with a synthesized Q (see there)."""
     from ..synthesis.basis import certify_q
@@ -302,7 +392,7 @@ def _synthesized(
             f"synthesized Q with alpha = {chosen:g} is not certified ({cert.statement}; "
             f"robustness |Q dH| <= {syn.robustness:g}: {robust_ok}); pass --allow-nonpassive"
         )
-    design = discretize(actuator, pd, chosen, syn.q_sos(), rate_hz, d_filter_hz)
+    design = discretize(actuator, pd, chosen, syn.q_sos(), rate_hz, d_filter_hz, **runtime)
     prov: dict[str, Any] = {
         "tool": _tool(),
         "actuator": actuator.to_dict(),
@@ -330,6 +420,7 @@ def _synthesized(
         "discretization": _discretization(
             design, "Tustin per second-order section, one constant c"
         ),
+        **_runtime(design),
     }
     return ExportBundle(design, to_jsonable(prov), pd, None, cert, syn)
 
@@ -347,6 +438,9 @@ def design_export_sos(
     band_hz: Sequence[float] = (0.1, 10.0),
     robustness: float = 0.5,
     allow_nonpassive: bool = False,
+    passivity_layer: Any = None,
+    input_limit: float | None = None,
+    fault_hold_samples: int | None = None,
 ) -> ExportBundle:
     """:func:`design_export` with ``q="synthesize"`` (the 0.1 name)."""
     return design_export(
@@ -362,17 +456,25 @@ def design_export_sos(
         allow_nonpassive=allow_nonpassive,
         band_hz=band_hz,
         robustness=robustness,
+        passivity_layer=passivity_layer,
+        input_limit=input_limit,
+        fault_hold_samples=fault_hold_samples,
     )
 
 
 def render_export(
     bundle: ExportBundle, prefix: str = "sea_controller", precision: Precision = "double"
 ) -> dict[str, str]:
-    """Text of every file of the export, including ``design.json``."""
+    """Text of every file of the export, including ``design.json`` (with, for ``float``,
+    the precision report of :func:`sea_design.discrete.float_precision_report`)."""
+    from ..discrete.precision import float_precision_report
+
     prefix = validate_prefix(prefix)
-    return with_provenance(
-        bundle.provenance, render_all(bundle.design, prefix, precision), prefix, precision
-    )
+    files = render_all(bundle.design, prefix, precision)  # refuses an unfit float first
+    prov = dict(bundle.provenance)
+    if precision == "float":
+        prov["float_precision"] = to_jsonable(float_precision_report(bundle.design))
+    return with_provenance(prov, files, prefix, precision)
 
 
 #: The 0.1 name of :func:`render_export` for a synthesized Q (the renderer is one).
