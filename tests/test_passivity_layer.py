@@ -341,3 +341,30 @@ def test_design_pipeline_runs_the_layer(tmp_path, capsys):
     assert meta["controller"]["passivity_layer"] is not None
     assert "step_pc" in (out / "c" / "sea_controller.c").read_text()
     assert "passivity layer" in capsys.readouterr().out
+
+
+def test_layer_export_has_no_malloc_no_globals_no_library_calls(cc, tmp_path, designs):
+    import re
+    import shutil
+    import subprocess
+
+    nm = shutil.which("nm")
+    if nm is None:
+        pytest.skip("no nm to list symbols")
+    _, d1 = designs
+    for precision in ("double", "float"):
+        out = tmp_path / precision
+        out.mkdir()
+        for name, text in render_all(d1, "pc", precision).items():
+            (out / name).write_text(text)
+        src = (out / "pc.c").read_text()
+        assert set(re.findall(r"#include\s*(\S+)", src)) == {'"pc.h"'}
+        obj = tmp_path / f"pc_{precision}.o"
+        subprocess.run([cc, "-std=c99", "-O0", "-c", str(out / "pc.c"), "-o", str(obj)], check=True)
+        for line in subprocess.run(
+            [nm, str(obj)], capture_output=True, text=True
+        ).stdout.splitlines():
+            kind, name = line.split()[-2:]
+            assert kind not in "DdBbU", f"{kind} {name}"  # no mutable data, no external call
+            if kind in "TR":
+                assert name.startswith("pc_"), name
