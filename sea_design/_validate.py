@@ -136,6 +136,9 @@ PHYSICAL_RANGES: dict[str, Range] = {
     "fraction": Range(0.0, 1.0, "", "fraction"),
     "environment_damping": Range(0.0, 1e7, "N*m*s/rad", "environment damping"),
     "confidence": Range(0.0, 0.999999, "", "confidence level", lo_open=True),
+    "energy": Range(0.0, 1e9, "J", "energy", lo_open=True),
+    "attenuation": Range(0.0, 1.0, "", "attenuation factor", lo_open=True),
+    "velocity": Range(0.0, 1e6, "rad/s", "velocity", lo_open=True),
 }
 
 

@@ -121,6 +121,7 @@ def build_design(
     step_filter_hz: float = 20.0,
     periods: float = 10.0,
     progress: Progress | None = None,
+    passivity_layer: Any = None,
 ) -> DesignRun:
     """Run the whole design pipeline (see the module docstring); nothing is written.
 
@@ -142,6 +143,9 @@ def build_design(
         Periods per identification sine.
     progress : callable, optional
         ``progress(i, n, what)`` after each finished step.
+    passivity_layer : bool, PassivityLayer or dict, optional
+        Export (and simulate) the runtime passivity layer: the bench then
+        drives ``step_pc`` with the delayed motor velocity.
 
     Raises
     ------
@@ -178,6 +182,7 @@ def build_design(
         solver=solver,
         allow_nonpassive=allow_nonpassive,
         peak_db=peak_db,
+        passivity_layer=passivity_layer or None,
     )
     pd, am, verdict, ddesign = bundle.pd, bundle.alpha_max, bundle.verdict, bundle.design
     chosen = ddesign.alpha
@@ -318,6 +323,8 @@ def build_design(
             "plant": "exact ZOH discretization (scipy.linalg.expm) of eq. (1)",
             "periods": periods,
         },
+        "passivity_layer": bundle.provenance.get("passivity_layer"),
+        "input_guard": bundle.provenance.get("input_guard"),
         "notes": [],
     }
     say(7, n, "assembled the results")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..discrete.passivity_layer import PassivityLayer
 from ..export import SYNTHESIZE, check_output_dir, design_export, render_export, write_export
 from ..model.gains import DobFilter
 from ._common import (
@@ -13,12 +14,13 @@ from ._common import (
     add_actuator_flags,
     add_design_flags,
     add_dob_flags,
+    count,
     number,
     print_table,
     quantity,
 )
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "add_runtime_flags", "runtime_options"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -84,9 +86,67 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="export even if alpha is certified non-passive",
     )
+    add_runtime_flags(p)
     p.add_argument("--force", action="store_true", help="write into a non-empty folder")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
     p.set_defaults(run=run)
+
+
+def add_runtime_flags(p: argparse.ArgumentParser) -> None:
+    """--passivity-layer and its parameters, --input-limit, --fault-hold-samples."""
+    g = p.add_argument_group("runtime layer (docs/passivity_layer.md, docs/c_export.md)")
+    g.add_argument(
+        "--passivity-layer",
+        action="store_true",
+        help="add the runtime passivity layer: PREFIX_step_pc(c, tau_d, tau_meas, omega_motor)",
+    )
+    d = PassivityLayer()
+    for flag, field, unit, kind in (
+        ("--pc-energy-tolerance", "energy_tolerance", "J", "energy"),
+        ("--pc-energy-capacity", "energy_capacity", "J", "energy"),
+        ("--pc-max-attenuation", "max_attenuation", "(0, 1]", "attenuation"),
+        ("--pc-velocity-limit", "velocity_limit", "rad/s", "velocity"),
+    ):
+        g.add_argument(
+            flag,
+            dest=f"pc_{field}",
+            type=quantity(kind),
+            default=getattr(d, field),
+            help=f"passivity layer: {field.replace('_', ' ')}, {unit} (default %(default)s)",
+        )
+    g.add_argument(
+        "--input-limit",
+        type=quantity("torque_limit"),
+        default=None,
+        help="valid |tau_desired|, |tau_measured| at most this, N*m (default 10 x --tau-max)",
+    )
+    g.add_argument(
+        "--fault-hold-samples",
+        type=count(0, 10**6),
+        default=None,
+        help="invalid samples in a row bridged by holding the last valid input "
+        "(default: 5 ms of samples); one more latches the fault",
+    )
+
+
+def runtime_options(a: argparse.Namespace) -> dict:
+    """The keyword arguments of :func:`~sea_design.export.design_export` for the runtime flags."""
+    layer = None
+    if getattr(a, "passivity_layer", False):
+        layer = PassivityLayer(
+            a.pc_energy_tolerance,
+            a.pc_energy_capacity,
+            a.pc_max_attenuation,
+            a.pc_velocity_limit,
+        )
+    hold = getattr(a, "fault_hold_samples", None)
+    if hold is not None and hold < 0:
+        raise UsageError("sea-design: --fault-hold-samples must be >= 0")
+    return {
+        "passivity_layer": layer,
+        "input_limit": getattr(a, "input_limit", None),
+        "fault_hold_samples": hold,
+    }
 
 
 def run(a: argparse.Namespace) -> int:
@@ -113,6 +173,7 @@ def run(a: argparse.Namespace) -> int:
         solver=a.solver,
         allow_nonpassive=a.allow_nonpassive,
         peak_db=a.peak_db,
+        **runtime_options(a),
     )
     files = render_export(bundle, prefix, a.precision)
     written = write_export(a.output, files, force=a.force)
@@ -139,6 +200,7 @@ def run(a: argparse.Namespace) -> int:
         ("prewarp", f"{d.prewarp_hz:.6g}", "Hz"),
         ("precision", a.precision, ""),
         *_implemented_rows(bundle.pd),
+        _layer_row(d),
     ]
     what = " (synthesized Q)" if q_synth else ""
     print_table(
@@ -160,3 +222,15 @@ def _implemented_rows(pd) -> list[tuple[str, str, str]]:
         ("bandwidth", f"{pd.bandwidth_hz_achieved:.6g}", "Hz (implemented loop)"),
         ("peak", f"{pd.peak_db_achieved:+.4f}", f"dB (target {pd.peak_db:+.4f})"),
     ]
+
+
+def _layer_row(d) -> tuple[str, str, str]:
+    if d.passivity_layer is None:
+        return ("passivity layer", "off", "use --passivity-layer for PREFIX_step_pc")
+    par = d.passivity_layer.parameters
+    return (
+        "passivity layer",
+        "on",
+        f"PREFIX_step_pc; tolerance {par.energy_tolerance:g} J, capacity "
+        f"{par.energy_capacity:g} J, max attenuation {par.max_attenuation:g}",
+    )
