@@ -300,14 +300,14 @@ class SimulationResult:
     omega_motor, omega_load, theta_load : ndarray
         ω_m (rad/s), ω_l (rad/s), θ_l (rad).
     saturated : ndarray of bool
-        |u[n]| at the torque limit.
+        ``|u[n]|`` at the torque limit.
     rate_hz : float
     delay_samples : tuple of int
         (N_i, N_o).
     delay_rounding_s : tuple of float
         Rounding error of T_i, T_o, s.
     diverged : bool
-        Stopped early because |τ_k| exceeded the blow-up threshold.
+        Stopped early because ``|τ_k|`` exceeded the blow-up threshold.
     load : LoadModel
     """
 
@@ -365,7 +365,7 @@ def simulate(
     seed : int, optional
         Noise seed.
     blowup : float
-        Stop (``diverged=True``) when |τ_k| exceeds this, N·m.
+        Stop (``diverged=True``) when ``|τ_k|`` exceeds this, N·m.
 
     Returns
     -------
@@ -480,7 +480,7 @@ class StepMetrics:
     peak_time_s, rise_time_s : float
         Time of the peak after the step onset, and 10–90 % rise time, s.
     settling_time_s : float
-        After the onset, the time from which |τ_k − target| ≤ band·target
+        After the onset, the time from which ``|τ_k − target|`` ≤ band·target
         holds to the end of the record, s (nan: never settles).
     steady_state_error : float
         Mean of the last 10 % minus target, N·m.
@@ -603,6 +603,14 @@ def step_response(
     Returns
     -------
     StepResponse
+
+    Examples
+    --------
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron()
+    >>> s = sd.step_response(act, sd.tune_pd(act, 30.0, 1.0), 0.6, sd.DobFilter(10.0))
+    >>> round(s.metrics.overshoot_pct, 1), round(s.metrics.settling_time_s, 3)  # %, s
+    (4.3, 0.089)
     """
     n = round(duration * rate_hz)
     t = np.arange(n) / rate_hz

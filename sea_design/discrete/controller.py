@@ -63,6 +63,15 @@ class DiscreteController:
     Parameters
     ----------
     design : DiscreteControllerDesign
+
+    Examples
+    --------
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron()
+    >>> des = sd.discretize(act, sd.tune_pd(act, 30.0, 1.0), 0.6, sd.DobFilter(10.0), 1000.0)
+    >>> c = sd.DiscreteController(des)
+    >>> c.step(10.0, 0.0)  # N·m desired, N·m measured -> motor command, clipped at tau_max
+    225.0
     """
 
     def __init__(self, design: DiscreteControllerDesign) -> None:

@@ -402,6 +402,15 @@ def discretize(
     InvalidParameter
         Bad alpha, gains, sections, a rate below the rule, a filter cutoff or a
         pole of Q at or above Nyquist, or 1 - alpha G0 <= 0.
+
+    Examples
+    --------
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron()
+    >>> d = sd.tune_pd(act, 30.0, 1.0)
+    >>> des = sd.discretize(act, d, 0.6, sd.DobFilter(10.0), 1000.0)
+    >>> des.rate_hz, des.d_filter_hz, des.alpha
+    (1000.0, 250.0, 0.6)
     """
     alpha = in_range("alpha", alpha, 0.0, 1.0)
     rate_hz = positive("rate_hz", rate_hz)

@@ -178,6 +178,17 @@ def design_export(
     Raises
     ------
     RateTooLow, InfeasibleDesign, NonPassiveAlpha, InvalidParameter
+
+    Examples
+    --------
+    >>> import sea_design as sd
+    >>> b = sd.design_export(sd.Actuator.symbitron(), 30.0, 1.0, 10.0, rate_hz=1000.0)
+    >>> round(b.design.alpha, 4)  # the certified alpha_max (delay-free)
+    0.6485
+    >>> sd.design_export(sd.Actuator.symbitron(), 30.0, 1.0, 10.0, rate_hz=200.0)
+    Traceback (most recent call last):
+    ...
+    sea_design.export.bundle.RateTooLow: --rate 200 Hz is too low for the demanded bandwidth ...
     """
     from ..tuning.pd import tune_pd
 
@@ -368,7 +379,16 @@ def design_export_sos(
 def render_export(
     bundle: ExportBundle, prefix: str = "sea_controller", precision: Precision = "double"
 ) -> dict[str, str]:
-    """Text of every file of the export, including ``design.json``."""
+    """Text of every file of the export, including ``design.json``.
+
+    Examples
+    --------
+    >>> import sea_design as sd
+    >>> b = sd.design_export(sd.Actuator.symbitron(), 30.0, 1.0, 10.0, rate_hz=1000.0)
+    >>> sorted(sd.render_export(b, prefix="knee"))
+    ['Makefile', 'design.json', 'example_main.c', 'knee.c', 'knee.h',
+     'knee_design.c', 'knee_design.h']
+    """
     prefix = validate_prefix(prefix)
     return with_provenance(
         bundle.provenance, render_all(bundle.design, prefix, precision), prefix, precision

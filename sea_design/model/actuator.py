@@ -38,6 +38,19 @@ class Actuator:
     sea_design.InvalidParameter
         (a ``ValueError``) naming the field and value, for non-finite values,
         ``jm <= 0``, ``k <= 0``, ``bm < 0``, negative delays, ``tau_max <= 0``.
+
+    Examples
+    --------
+    >>> import sea_design as sd
+    >>> act = sd.Actuator(jm=0.9851, bm=1.9702, k=1534.0, ti=1e-3, to=2e-3, tau_max=225.0)
+    >>> act.total_delay, act.has_delays
+    (0.003, True)
+    >>> round(act.omega_n, 2)  # sqrt(k / j_m), rad/s
+    39.46
+    >>> sd.Actuator(jm=-1.0, bm=1.0, k=1.0)
+    Traceback (most recent call last):
+    ...
+    sea_design.errors.InvalidParameter: jm=-1.0: must be > 0
     """
 
     jm: float
@@ -65,6 +78,14 @@ class Actuator:
         j_m = 0.9851 kg·m², b_m = 1.9702 N·m·s/rad, k = 1534 N·m/rad, the
         maximum motor torque 225 N·m as limit, and the measured delays
         T_i = 1 ms, T_o = 2 ms (Section III-A) unless ``delays=False``.
+
+        Examples
+        --------
+        >>> from sea_design import Actuator
+        >>> Actuator.symbitron().to
+        0.002
+        >>> Actuator.symbitron(delays=False).has_delays
+        False
         """
         return cls(
             jm=0.9851,

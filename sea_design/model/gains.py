@@ -66,6 +66,13 @@ class DobFilter:
         ω_q / 2π, Hz.
     damping : float
         ζ_q (1/√2: Butterworth).
+
+    Examples
+    --------
+    >>> from sea_design import DobFilter
+    >>> q = DobFilter(10.0)  # Butterworth, ζ_q = 1/√2
+    >>> round(q.damping, 4)
+    0.7071
     """
 
     cutoff_hz: float = 10.0

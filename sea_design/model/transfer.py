@@ -53,7 +53,19 @@ def _closed_loop_denominator(
 def controlled_plant(
     act: Actuator, gains: Gains, omega: np.ndarray | float, *, delays: bool = True
 ) -> np.ndarray:
-    """H_c(jω) = τ_k/τ_r of eq. (4) with C_ff = 1."""
+    """H_c(jω) = τ_k/τ_r of eq. (4) with C_ff = 1.
+
+    Examples
+    --------
+    At the demanded bandwidth the tuned loop is 3 dB down:
+
+    >>> import math
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron(delays=False)
+    >>> d = sd.tune_pd(act, 30.0, 1.0)
+    >>> round(float(abs(sd.controlled_plant(act, d, 2 * math.pi * 30.0))), 4)
+    0.7071
+    """
     s = _s(omega)
     c = pd_response(gains, omega)
     lead = np.exp(-s * act.ti) if delays else 1.0
@@ -104,6 +116,16 @@ def dob_impedance(
     """Apparent impedance with DOB, eq. (7): (1 − αQ) Z_c / (1 + α Q Δ_H), N·m·s/rad.
 
     With ``delays=False`` and no D filter this is eq. (28).
+
+    Examples
+    --------
+    >>> import math
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron(delays=False)
+    >>> d = sd.tune_pd(act, 30.0, 1.0)
+    >>> z = sd.dob_impedance(act, d, 2 * math.pi * 10.0, 0.6, sd.DobFilter(10.0))
+    >>> bool(z.real > 0)  # passive at alpha = 0.6 < alpha_max
+    True
     """
     qr = dob_filter_response(q, omega)
     zc = controlled_impedance(act, gains, omega, delays=delays)

@@ -202,6 +202,21 @@ def alpha_max(
     Returns
     -------
     AlphaMaxResult
+
+    Examples
+    --------
+    The paper's Fig. 5 design (the paper quotes 0.702; the model gives 0.6485, see
+    the derivations page):
+
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron(delays=False)
+    >>> r = sd.alpha_max(act, sd.tune_pd(act, 30.0, 1.0), q_cutoff_hz=10.0)
+    >>> round(r.alpha, 4), r.certified
+    (0.6485, True)
+    >>> r.alpha <= r.alpha_upper
+    True
+    >>> r.certificate.model
+    'eq. (28) delay-free'
     """
     q = _filter(q_cutoff_hz, q_damping)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
@@ -248,6 +263,16 @@ def check_passivity(
     """Certified verdict on the passivity of Z_DOB at DOB gain ``alpha``.
 
     See :func:`alpha_max` for the parameters; ``alpha`` must lie in [0, 1].
+
+    Examples
+    --------
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron(delays=False)
+    >>> v = sd.check_passivity(act, sd.tune_pd(act, 30.0, 1.0), 0.702, q_cutoff_hz=10.0)
+    >>> v.passive, v.certified
+    (False, True)
+    >>> round(v.deficit, 3)  # N·m·s/rad of environment damping still needed
+    0.208
     """
     alpha = in_range("alpha", alpha, 0.0, 1.0)
     q = _filter(q_cutoff_hz, q_damping)

@@ -155,7 +155,7 @@ class QSynthesis:
     band_hz : (float, float)
         Band of the objective, Hz.
     robustness : float
-        The bound r on |Q Δ_H|.
+        The bound r on ``|Q Δ_H|``.
     objective : str
         ``"worst"`` or ``"integral"``.
     num, den : tuple of float
@@ -174,7 +174,7 @@ class QSynthesis:
     certificate : QCertificate
         Exact passivity certificate of Z = Z_c (1 − Q), delay-free.
     robust : RobustnessCheck
-        Dense-grid check of |Q Δ_H| ≤ robustness.
+        Dense-grid check of ``|Q Δ_H|`` ≤ robustness.
     certified : bool
         ``certificate.passive and robust.ok``.
     rounds : int
@@ -186,7 +186,7 @@ class QSynthesis:
     solve_time_s : float
         Wall time of optimisation and certification, s.
     representation_error : float
-        max |Q_coefficients(jω) − Q_basis(jω)| / max |Q| on a log grid: how
+        max ``|Q_coefficients(jω) − Q_basis(jω)|`` / max ``|Q|`` on a log grid: how
         well the exported coefficients represent the optimiser's θ.
     comparison : tuple of DesignMetrics
         PD only, Butterworth at α_max, synthesised (independent evaluation),
@@ -258,7 +258,7 @@ class QSynthesis:
 
     @property
     def improvement(self) -> float | None:
-        """Butterworth worst |Z| / synthesised worst |Z| (independent evaluation)."""
+        """Butterworth worst ``|Z|`` / synthesised worst ``|Z|`` (independent evaluation)."""
         if len(self.comparison) < 3:
             return None
         return self.comparison[1].worst_abs_z / self.comparison[2].worst_abs_z
@@ -301,7 +301,7 @@ class QSynthesis:
 
 
 def _margin(w: np.ndarray, band: tuple[float, float]) -> np.ndarray:
-    """Safety margin of Re Z / |Z_c| on the grid: 1e-5 · ω²/(ω² + ω_lo²).
+    """Safety margin of Re Z / ``|Z_c|`` on the grid: 1e-5 · ω²/(ω² + ω_lo²).
 
     Keeps the solution off Re Z = 0 between grid points (solver tolerances),
     while allowing Re Z → 0 as ω → 0 when Q(0) = 1.
@@ -364,13 +364,13 @@ def synthesize_q(
     gains : Gains
         Inner-loop PD gains (e.g. :func:`~sea_design.tune_pd`); no D filter.
     band_hz : (float, float)
-        Gait band over which |Z| is minimised, Hz (0 < lo < hi).
+        Gait band over which ``|Z|`` is minimised, Hz (0 < lo < hi).
     robustness : float
-        Bound r on |Q(jω) Δ_H(jω)| (r < 1: small-gain stability of the DOB
+        Bound r on ``|Q(jω) Δ_H(jω)|`` (r < 1: small-gain stability of the DOB
         loop when H_c with delays is stable).
     objective : {"worst", "integral"}
-        ``"worst"``: max |Z| over the band (+ ``tie_break`` × log-mean);
-        ``"integral"``: ∫ |Z| d ln ω over the band, normalised (log-mean).
+        ``"worst"``: max ``|Z|`` over the band (+ ``tie_break`` × log-mean);
+        ``"integral"``: ∫ ``|Z|`` d ln ω over the band, normalised (log-mean).
     dc_gain : float or None
         Q(0) (1: full DOB, Z(0) = 0); None: free in [0, 1].
     basis : SectionBasis, optional
@@ -390,7 +390,7 @@ def synthesize_q(
         Cutoff of the Butterworth comparison filter, Hz.
     sample_rate_hz : float, optional
         Rate of the discrete controller, Hz. Adds the sampled-data design margin
-        Re Z_s(jω) ≥ μ(ω)|Z_s(jω)| on a grid up to ``sampled_max_hz``, where Z_s is
+        Re Z_s(jω) ≥ μ(ω) ``|Z_s(jω)|`` on a grid up to ``sampled_max_hz``, where Z_s is
         the first-harmonic model of the sampled loop on the delay-free actuator
         (ZOH in the PD loop, Tustin controller blocks, D filter, the DOB's model
         mismatch; :class:`~sea_design.synthesis.sampled.SampledModel`). It is made

@@ -47,7 +47,7 @@ class PDDesign:
     bandwidth_hz : float
         The demanded bandwidth ω_d/2π, Hz.
     bandwidth_hz_achieved : float
-        The −3 dB crossing of |H_c(jω)| (eq. 4, T = 0) located numerically on
+        The −3 dB crossing of ``|H_c(jω)|`` (eq. 4, T = 0) located numerically on
         H_c itself, Hz — an independent check of the tuning.
     damping : float
         Demanded damping ratio ζ_d.
@@ -98,11 +98,20 @@ def gains_from_omega_c(act: Actuator, omega_c: float | np.ndarray, zeta_d: float
 
 
 def measured_bandwidth(act: Actuator, kp: float, kd: float) -> float:
-    """The −3 dB frequency of |H_c(jω)|/|H_c(0)| with T = 0, rad/s, by a direct search.
+    """The −3 dB frequency of ``|H_c(jω)|``/``|H_c(0)|`` with T = 0, rad/s, by a direct search.
 
-    Uses complex evaluation of eq. (4), not eq. (13): |H_c|² − ½|H_c(0)|² has a
+    Uses complex evaluation of eq. (4), not eq. (13): ``|H_c|² − ½|H_c(0)|²`` has a
     single sign change on (0, ∞) (a quadratic in ω² with negative leading
     coefficient), so a bracketed root on log ω finds it.
+
+    Examples
+    --------
+    >>> import math
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron()
+    >>> d = sd.tune_pd(act, 30.0, 1.0)
+    >>> round(sd.measured_bandwidth(act, d.kp, d.kd) / (2 * math.pi), 6)  # Hz
+    30.0
     """
 
     def h(w: float) -> complex:
@@ -145,6 +154,13 @@ def lowest_bandwidth(act: Actuator, damping: float, method: Method = "corrected"
 
     The bandwidth grows strictly with ω_c on the admissible set (ω_c times an
     increasing function of δ_ζ), so it is the bandwidth at the floor of ω_c.
+
+    Examples
+    --------
+    >>> import math
+    >>> import sea_design as sd
+    >>> round(sd.lowest_bandwidth(sd.Actuator.symbitron(), 1.5) / (2 * math.pi), 2)  # Hz
+    20.34
     """
     w_floor, _ = _omega_c_floor(act, damping)
     return _bandwidth_at(w_floor, damping, act, method)
@@ -239,6 +255,24 @@ def tune_pd(
     InfeasibleDesign
         When the demand needs K_P ≤ 0 or K_D < 0; the message gives the
         lowest reachable bandwidth at that damping.
+
+    Examples
+    --------
+    Table I of the paper at 30 Hz and ζ_d = 1:
+
+    >>> import sea_design as sd
+    >>> d = sd.tune_pd(sd.Actuator.symbitron(), 30.0, 1.0)
+    >>> round(d.kp, 4), round(d.kd, 5)
+    (2.8272, 0.09787)
+    >>> round(d.bandwidth_hz_achieved, 9)
+    30.0
+
+    A demand below the lowest bandwidth of a damping ratio is infeasible:
+
+    >>> sd.tune_pd(sd.Actuator.symbitron(), 20.0, 1.5)
+    Traceback (most recent call last):
+    ...
+    sea_design.errors.InfeasibleDesign: 20 Hz at damping 1.5 needs K_P <= 0 ...
     """
     bandwidth_hz = positive("bandwidth_hz", bandwidth_hz)
     damping = positive("damping", damping)

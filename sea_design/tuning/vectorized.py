@@ -74,7 +74,16 @@ def corrected_omega_c(
 
 
 def tune_pd_arrays(jm, bm, k, bandwidth_hz, damping) -> PDDesignArrays:
-    """Corrected gains for broadcast arrays of actuators and demands (SI, Hz)."""
+    """Corrected gains for broadcast arrays of actuators and demands (SI, Hz).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import sea_design as sd
+    >>> a = sd.tune_pd_arrays(0.9851, 1.9702, 1534.0, np.array([20.0, 30.0]), np.array([0.7, 1.0]))
+    >>> np.round(a.kp, 4)
+    array([1.5156, 2.8272])
+    """
     jm, bm, k, fd, zd = np.broadcast_arrays(
         *(np.asarray(v, dtype=float) for v in (jm, bm, k, bandwidth_hz, damping))
     )
