@@ -12,8 +12,9 @@ For an actuator (default Table I with T_i = 1 ms, T_o = 2 ms) and demands
 3. simulates the 70 N·m locked-output step and the stepped-sine
    identification of τ_k/τ_d and of the apparent impedance;
 
-and :func:`write_design` writes ``design.json``, the figures and the C export
-(``c/``) into a folder. Nothing is written by :func:`build_design`.
+and :func:`write_design` writes ``design.json``, the figures, the C export
+(``c/``) and ``report.html`` (:mod:`sea_design.report`) into a folder.
+Nothing is written by :func:`build_design`.
 """
 
 from __future__ import annotations
@@ -301,7 +302,10 @@ def check_design_dir(out: Path, force: bool) -> None:
 
 
 def write_design(r: DesignRun, out_dir: str | Path) -> list[Path]:
-    """Write design.json, the figures and ``c/`` into ``out_dir``; return the paths."""
+    """Write design.json, the figures, ``c/`` and ``report.html`` into ``out_dir``.
+
+    Returns the paths written.
+    """
     from .plotting import plot_identification, plot_impedance, plot_step
 
     out = Path(out_dir)
@@ -333,9 +337,13 @@ def write_design(r: DesignRun, out_dir: str | Path) -> list[Path]:
         for name, text in r.c_files.items():
             (cdir / name).write_text(text, encoding="utf-8", newline="\n")
             written.append(cdir / name)
-    files = [str(p.relative_to(out)) for p in written] + ["design.json"]
+    files = [str(p.relative_to(out)) for p in written] + ["design.json", "report.html"]
     (out / "design.json").write_text(
         dumps({**s, "files": files}, indent=2) + "\n", encoding="utf-8"
     )
     written.append(out / "design.json")
+    # the page for a reviewer, listing every file above with its sha256
+    from .report import write_report
+
+    written.append(write_report(r, out, written))
     return written

@@ -1,0 +1,111 @@
+"""Open a local HTML page in headless Chromium (Debian's ``chromium``) through Playwright.
+
+Usage::
+
+    from browser import find_chromium, inspect_page
+    page = inspect_page(path, sections=("certificates", "warnings"))
+    assert not page.console_errors and page.images_decoded == page.images
+
+Playwright drives the system Chromium (``executable_path``); it downloads no
+browser. ``CHROMIUM`` overrides the executable.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["BrowserNotFound", "PageReport", "find_chromium", "inspect_page", "pixel_stats"]
+
+
+class BrowserNotFound(RuntimeError):
+    """No Chromium or no Playwright (tests skip locally with the reason, fail in CI)."""
+
+
+@dataclass
+class PageReport:
+    """What the browser saw."""
+
+    console_errors: list[str] = field(default_factory=list)
+    page_errors: list[str] = field(default_factory=list)
+    requests: list[str] = field(default_factory=list)
+    images: int = 0
+    images_decoded: int = 0
+    image_sizes: list[tuple[int, int]] = field(default_factory=list)
+    sections: dict[str, bool] = field(default_factory=dict)
+    title: str = ""
+    screenshot: bytes = b""
+    pdf: bytes = b""
+
+
+def find_chromium() -> str:
+    """Path of the Chromium executable (``$CHROMIUM``, else chromium on PATH)."""
+    for cand in (os.environ.get("CHROMIUM"), "chromium", "chromium-browser"):
+        if cand and (path := shutil.which(cand)):
+            return path
+    raise BrowserNotFound("no chromium executable (apt-get install -y chromium)")
+
+
+_IMAGES_JS = """async () => {
+  const imgs = Array.from(document.images);
+  const res = await Promise.all(imgs.map(async (im) => {
+    try { await im.decode(); } catch (e) { return [false, 0, 0]; }
+    return [im.complete && im.naturalWidth > 0, im.naturalWidth, im.naturalHeight];
+  }));
+  return res;
+}"""
+
+
+def inspect_page(
+    path: str | Path, *, sections: tuple[str, ...] = (), pdf: bool = False, width: int = 1200
+) -> PageReport:
+    """Load ``path``, collect console errors, requests, image decoding, a full-page screenshot."""
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError as exc:
+        raise BrowserNotFound("playwright is not installed (pip install playwright)") from exc
+    exe = find_chromium()
+    rep = PageReport()
+    url = Path(path).resolve().as_uri()
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=exe, args=["--no-sandbox"])
+        try:
+            page = browser.new_page(viewport={"width": width, "height": 900})
+            page.on(
+                "console",
+                lambda m: (
+                    rep.console_errors.append(m.text) if m.type in ("error", "warning") else None
+                ),
+            )
+            page.on("pageerror", lambda e: rep.page_errors.append(str(e)))
+            page.on("request", lambda r: rep.requests.append(r.url))
+            page.goto(url, wait_until="load")
+            decoded = page.evaluate(_IMAGES_JS)
+            rep.images = len(decoded)
+            rep.images_decoded = sum(1 for ok, _, _ in decoded if ok)
+            rep.image_sizes = [(w, h) for _, w, h in decoded]
+            for sec in sections:
+                rep.sections[sec] = page.locator(f"section#{sec}").count() == 1 and bool(
+                    page.locator(f"section#{sec}").is_visible()
+                )
+            rep.title = page.title()
+            rep.screenshot = page.screenshot(full_page=True)
+            if pdf:
+                page.emulate_media(media="print")
+                rep.pdf = page.pdf(format="A4", print_background=True)
+        finally:
+            browser.close()
+    return rep
+
+
+def pixel_stats(png: bytes) -> tuple[float, float]:
+    """(standard deviation of the grey levels, fraction of non-white pixels) of a PNG."""
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    grey = np.asarray(Image.open(io.BytesIO(png)).convert("L"), dtype=float)
+    return float(grey.std()), float(np.mean(grey < 245))
