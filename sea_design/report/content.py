@@ -62,6 +62,18 @@ MARGIN_FIELDS: dict[str, tuple[str, str]] = {
     "worst_params": ("plant in the uncertainty box that limits α", ""),
 }
 
+#: Short labels of the margins (the robot's comparison table).
+SHORT_LABELS = {
+    "alpha_max": "α_max",
+    "alpha_max_robust": "robust α_max",
+    "min_re": "min Re Z",
+    "deficit": "damping needed",
+    "env_damping_needed": "b*",
+    "b_star": "b*",
+    "delay_margin_s": "delay margin",
+    "worst_params": "worst plant",
+}
+
 #: Record titles by summary key (others: the key, humanized).
 TITLES = {
     "alpha_max_delay_free": "α_max on the delay-free model (eq. 28)",
@@ -99,6 +111,8 @@ class CertificateRecord:
         failed; None: no verdict.
     certified : bool or None
     margins : list of (label, value text)
+    short_margins : list of (short label, value text)
+        The same margins with short labels (α_max, b*, delay margin, ...).
     fields : list of (name, value text)
         Every scalar of the record and its certificate.
     """
@@ -114,6 +128,7 @@ class CertificateRecord:
     certified: bool | None
     margins: list[tuple[str, str]]
     fields: list[tuple[str, str]]
+    short_margins: list[tuple[str, str]] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -238,7 +253,7 @@ def _verdict(rec: Mapping[str, Any], cert: Mapping[str, Any]) -> tuple[str, bool
 
 def _record(key: str, rec: Mapping[str, Any], cert: Mapping[str, Any]) -> CertificateRecord:
     verdict, ok = _verdict(rec, cert)
-    margins = []
+    margins, short = [], []
     for name, (label, unit) in MARGIN_FIELDS.items():
         for src in (rec, cert):
             if name in src and src[name] is not None:
@@ -249,6 +264,8 @@ def _record(key: str, rec: Mapping[str, Any], cert: Mapping[str, Any]) -> Certif
                     margins.append((label, f"{val:.13g}"))
                 else:
                     margins.append((label, format_value(val, unit)))
+                if name in SHORT_LABELS:
+                    short.append((SHORT_LABELS[name], format_value(val, unit)))
                 break
     fields = [(k, format_value(v)) for k, v in _scalars(rec) if not k.startswith("certificate.")]
     fields += [(f"certificate.{k}", format_value(v)) for k, v in _scalars(cert)]
@@ -266,6 +283,7 @@ def _record(key: str, rec: Mapping[str, Any], cert: Mapping[str, Any]) -> Certif
         certified=certified if isinstance(certified, bool) else None,
         margins=margins,
         fields=fields,
+        short_margins=short,
     )
 
 
@@ -409,6 +427,18 @@ def design_warnings(summary: Mapping[str, Any]) -> list[Warning_]:
                 f"The apparent impedance identified on the virtual bench has a phase of up to "
                 f"{ph:.1f}° (> 90°): the port generates energy there, and light, stiff contacts "
                 "can oscillate.",
+            )
+        )
+    rounding = summary.get("bench", {}).get("delay_rounding_s") or []
+    if any(isinstance(x, (int, float)) and abs(x) > 1e-12 for x in rounding):
+        w.append(
+            Warning_(
+                "caution",
+                "the bench rounded the delays to whole samples",
+                "The virtual bench delays by whole samples "
+                f"{summary['bench'].get('delays_samples')} (rounding "
+                f"{format_value(list(rounding))} s); the sampled model uses the exact "
+                "delays, so bench and model differ at high frequency.",
             )
         )
     for note in summary.get("notes", []) or []:

@@ -32,6 +32,7 @@ __all__ = [
     "TEMPLATE_DIR",
     "html_environment",
     "file_entries",
+    "run_certificates",
     "report_context",
     "render_report",
     "write_report",
@@ -87,6 +88,15 @@ def _export_meta(run: Any) -> dict[str, Any]:
     return json.loads(text) if text else {}
 
 
+def run_certificates(run: Any) -> list[Any]:
+    """Every certificate of a run: its summary's, then the C export's verdict on the chosen α."""
+    records = certificate_records(run.summary)
+    verdict = _export_meta(run).get("passivity", {}).get("verdict")
+    if isinstance(verdict, Mapping):
+        records += certificate_records({"passivity": verdict})
+    return records
+
+
 def report_context(
     run: Any,
     *,
@@ -100,10 +110,7 @@ def report_context(
 
     s = run.summary
     export = _export_meta(run)
-    records = certificate_records(s)
-    verdict = export.get("passivity", {}).get("verdict")
-    if isinstance(verdict, Mapping):
-        records += certificate_records({"passivity": verdict})
+    records = run_certificates(run)
     warnings = design_warnings(s)
     manifest_bad = [f["name"] for f in files if f.get("manifest") == "DIFFERS"]
     if manifest_bad:
