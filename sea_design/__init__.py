@@ -58,6 +58,12 @@ _EXPORTS: dict[str, str] = {
     "write_export": "export.files",
     "build_design": "pipeline",
     "write_design": "pipeline",
+    # design report and robot file
+    "render_report": "report.html",
+    "write_report": "report.html",
+    "load_robot": "robot.config",
+    "build_robot": "robot.build",
+    "write_robot": "robot.build",
     # synthesis
     "synthesize_q": "synthesis.synthesize",
     "QSynthesis": "synthesis.synthesize",

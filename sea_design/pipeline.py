@@ -97,6 +97,7 @@ def build_design(
     step_filter_hz: float = 20.0,
     periods: float = 10.0,
     progress: Progress | None = None,
+    prefix: str = "sea_controller",
 ) -> DesignRun:
     """Run the whole design pipeline (see the module docstring); nothing is written.
 
@@ -116,6 +117,8 @@ def build_design(
         Periods per identification sine.
     progress : callable, optional
         ``progress(i, n, what)`` after each finished step.
+    prefix : str
+        C prefix of the exported symbols and files (one per joint of a robot).
 
     Raises
     ------
@@ -153,7 +156,7 @@ def build_design(
     )
     pd, am, verdict, ddesign = bundle.pd, bundle.alpha_max, bundle.verdict, bundle.design
     chosen = ddesign.alpha
-    c_files = render_export(bundle)
+    c_files = render_export(bundle, prefix)
     say(1, n, f"tuned PD for {bandwidth_hz:g} Hz, zd={damping:g}")
     say(2, n, "certified alpha_max (delay-free, exact)")
     delayed: dict[str, Any] = {"status": "actuator has no delays"}
@@ -301,10 +304,13 @@ def check_design_dir(out: Path, force: bool) -> None:
         )
 
 
-def write_design(r: DesignRun, out_dir: str | Path) -> list[Path]:
+def write_design(
+    r: DesignRun, out_dir: str | Path, *, report: dict[str, Any] | None = None
+) -> list[Path]:
     """Write design.json, the figures, ``c/`` and ``report.html`` into ``out_dir``.
 
-    Returns the paths written.
+    ``report``: options of :func:`sea_design.report.write_report` (``command``,
+    ``joint``). Returns the paths written.
     """
     from .plotting import plot_identification, plot_impedance, plot_step
 
@@ -345,5 +351,5 @@ def write_design(r: DesignRun, out_dir: str | Path) -> list[Path]:
     # the page for a reviewer, listing every file above with its sha256
     from .report import write_report
 
-    written.append(write_report(r, out, written))
+    written.append(write_report(r, out, written, **(report or {})))
     return written

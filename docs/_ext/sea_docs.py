@@ -34,6 +34,8 @@ SECTIONS = {
     "discrete": "Discrete controller",
     "export": "C export",
     "pipeline": "Design pipeline",
+    "report": "Design report",
+    "robot": "Robot file",
     "bench": "Virtual bench",
     "synthesis": "Q synthesis",
     "errors": "Errors",

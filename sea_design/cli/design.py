@@ -86,10 +86,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="output folder (default ./sea-design-out)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument(
+        "--config",
+        metavar="ROBOT.toml",
+        default=None,
+        help="design every joint of a robot file (one [joint.NAME] table per joint): one "
+        "folder per joint, one C library, index.html; the design flags come from the file",
+    )
     p.set_defaults(run=run)
 
 
 def run(a: argparse.Namespace) -> int:
+    if a.config is not None:
+        from .design_robot import run_robot
+
+        return run_robot(a)
     if a.periods < 2.25:
         raise UsageError(
             "sea-design design: --periods must be >= 2.25 (the first period and "

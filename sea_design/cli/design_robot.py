@@ -1,0 +1,81 @@
+"""``sea-design design --config robot.toml``: every joint of a robot (parse, call, print).
+
+The robot itself is :mod:`sea_design.robot`. Every bad entry of the file is
+printed on its own line (``sea-design: error: robot.toml: joint 'knee': key
+'wd_hz': ...``) with exit code 2, and nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ._common import UsageError, print_table
+
+__all__ = ["run_robot", "ROBOT_IGNORED_FLAGS"]
+
+#: Flags of ``design`` that the robot file sets instead (refused with --config).
+ROBOT_IGNORED_FLAGS = (
+    "jm", "bm", "k", "ti", "to", "tau_max", "wd", "zd", "method", "solver", "wq", "zq",
+    "alpha", "rate", "d_filter_hz", "step_amplitude", "step_filter_hz", "periods",
+    "allow_nonpassive",
+)  # fmt: skip
+
+
+def _defaults() -> argparse.Namespace:
+    from . import _parser
+
+    return _parser().parse_args(["design"])
+
+
+def _progress():
+    t0 = time.perf_counter()
+
+    def say(joint: str, i: int, n: int, what: str) -> None:
+        print(
+            f"[{joint} {i}/{n} {time.perf_counter() - t0:5.1f} s] {what}",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    return say
+
+
+def run_robot(a: argparse.Namespace) -> int:
+    from ..robot import RobotConfigError, build_robot, check_robot_dir, load_robot, write_robot
+
+    base = _defaults()
+    given = [f for f in ROBOT_IGNORED_FLAGS if getattr(a, f) != getattr(base, f)]
+    if given:
+        flag = "--" + given[0].replace("_", "-")
+        raise UsageError(
+            f"sea-design design: {flag} cannot be combined with --config (set it in the robot file)"
+        )
+    out = Path(a.output)
+    check_robot_dir(out, a.force)
+    try:
+        config = load_robot(a.config)
+        robot = build_robot(config, None if a.quiet else _progress())
+    except RobotConfigError as exc:
+        for line in exc.problems:
+            print(f"sea-design: error: {line}", file=sys.stderr)
+        return 2
+    write_robot(robot, out)
+    rows = []
+    for jr in robot.joints:
+        s = jr.run.summary
+        bw = s["torque_identification"]["bandwidth_hz"]
+        rows.append(
+            (
+                jr.spec.name,
+                f"K_P {s['gains']['kp']:.5g}, K_D {s['gains']['kd']:.5g} s, "
+                f"alpha {s['alpha']['value']:.4g}, bench bandwidth "
+                + (f"{bw:.4g} Hz" if bw is not None else "> 60 Hz"),
+                f"{jr.spec.name}/report.html",
+            )
+        )
+    print_table(rows, title=f"sea-design design --config {a.config} -> {out}/")
+    print(f"  C library: {out}/c (make: lib{config.name}.a); comparison: {out}/index.html")
+    return 0

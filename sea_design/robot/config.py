@@ -1,0 +1,261 @@
+"""The robot file of ``sea-design design --config robot.toml``: one table per joint.
+
+::
+
+    [robot]                      # optional
+    name = "leg"                 # the C library: libleg.a, leg.h (default "robot")
+    rate_hz = 1000.0             # any joint key here is a default for every joint
+
+    [joint.hip]                  # the joint's name: its folder and default C prefix
+    actuator = "hip.toml"        # an actuator file, relative to this file ...
+    wd_hz = 25.0
+    zd = 1.0
+
+    [joint.knee]
+    prefix = "knee"
+    actuator = { jm = 0.9851, bm = 1.9702, k = 1534.0, ti = 0.001, to = 0.002, tau_max = 225.0 }
+    wd_hz = 30.0                 # ... or an inline table
+
+Joint keys (the names of ``design.json``'s "demands", Hz where the name says
+so): ``actuator`` (required), ``prefix``, ``wd_hz``, ``zd``, ``wq_hz``, ``zq``,
+``rate_hz``, ``alpha``, ``d_filter_hz``, ``method``, ``solver``,
+``allow_nonpassive``, ``step_amplitude``, ``step_filter_hz``, ``periods``;
+defaults as ``sea-design design``.
+
+:func:`load_robot` checks everything before anything is computed and raises
+one :class:`RobotConfigError` listing every bad entry, one line each, naming
+the joint and the key.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import SeaDesignError
+from ..export.render import RESERVED_PREFIXES, validate_prefix
+from ..model.actuator import Actuator
+from ..model.gains import BUTTERWORTH_DAMPING
+from .actuator_file import actuator_from_mapping, actuator_problems, read_actuator_file
+
+__all__ = ["JOINT_KEYS", "JointSpec", "RobotConfig", "RobotConfigError", "load_robot"]
+
+#: Joint keys and their defaults (those of ``sea-design design``).
+JOINT_KEYS: dict[str, Any] = {
+    "actuator": None,
+    "prefix": None,
+    "wd_hz": 30.0,
+    "zd": 1.0,
+    "wq_hz": 10.0,
+    "zq": BUTTERWORTH_DAMPING,
+    "rate_hz": 1000.0,
+    "alpha": None,
+    "d_filter_hz": None,
+    "method": "corrected",
+    "solver": "root",
+    "allow_nonpassive": False,
+    "step_amplitude": 70.0,
+    "step_filter_hz": 20.0,
+    "periods": 10.0,
+}
+_POSITIVE = ("wd_hz", "zd", "wq_hz", "zq", "rate_hz", "d_filter_hz", "step_filter_hz")
+_CHOICES = {"method": ("corrected", "naive"), "solver": ("root", "casadi")}
+_NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,47}")
+
+
+class RobotConfigError(SeaDesignError, ValueError):
+    """An invalid robot file; ``problems`` holds one line per bad entry."""
+
+    def __init__(self, problems: list[str]) -> None:
+        self.problems = tuple(problems)
+        super().__init__("\n".join(problems))
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """One joint: its name, C prefix, actuator and the design keys (``options``)."""
+
+    name: str
+    prefix: str
+    actuator: Actuator
+    actuator_source: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+    def option(self, key: str) -> Any:
+        return self.options.get(key, JOINT_KEYS[key])
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """A validated robot file."""
+
+    name: str
+    path: Path
+    joints: tuple[JointSpec, ...]
+    text: str = ""
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _option_problems(opts: Mapping[str, Any]) -> list[tuple[str, str]]:
+    out = []
+    for key, v in opts.items():
+        if key in ("actuator", "prefix"):
+            continue
+        if key not in JOINT_KEYS:
+            out.append((key, f"unknown key (expected one of {', '.join(JOINT_KEYS)})"))
+        elif key in _CHOICES:
+            if v not in _CHOICES[key]:
+                out.append((key, f"must be one of {', '.join(_CHOICES[key])} (got {v!r})"))
+        elif key == "allow_nonpassive":
+            if not isinstance(v, bool):
+                out.append((key, f"must be true or false (got {v!r})"))
+        elif not _number(v):
+            out.append((key, f"must be a finite number (got {v!r})"))
+        elif key in _POSITIVE and v <= 0:
+            out.append((key, f"must be > 0 (got {v!r})"))
+        elif key == "alpha" and not 0.0 <= v <= 1.0:
+            out.append((key, f"must lie in [0, 1] (got {v!r})"))
+        elif key == "periods" and v < 2.25:
+            out.append((key, f"must be >= 2.25 (got {v!r})"))
+    return out
+
+
+def _rate_problem(opts: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """The rate rule of the C export (rate >= 10 x bandwidth) for one joint."""
+    rate, wd = opts.get("rate_hz", JOINT_KEYS["rate_hz"]), opts.get("wd_hz", JOINT_KEYS["wd_hz"])
+    if _number(rate) and _number(wd) and rate > 0 < wd and rate < 10.0 * wd:
+        return [("rate_hz", f"must be >= 10 x wd_hz = {10.0 * wd:g} Hz (got {rate!r})")]
+    return []
+
+
+def _actuator(value: Any, base: Path) -> tuple[Actuator | None, str, list[tuple[str, str]]]:
+    if value is None:
+        return (
+            None,
+            "",
+            [("actuator", "missing (a table of jm, bm, k, ti, to, tau_max, or a file)")],
+        )
+    if isinstance(value, str):
+        table, probs = read_actuator_file(base / value)
+        where = f"actuator ({value})"
+        if probs:
+            return None, value, [(f"{where}" + (f": key '{k}'" if k else ""), m) for k, m in probs]
+        return actuator_from_mapping(table), value, []
+    if isinstance(value, dict):
+        probs = actuator_problems(value)
+        if probs:
+            return None, "inline", [(f"actuator.{k}", m) for k, m in probs]
+        return actuator_from_mapping(value), "inline", []
+    return None, "", [("actuator", f"must be a table or a file name (got {value!r})")]
+
+
+def _line(file: str, joint: str | None, key: str, msg: str) -> str:
+    where = f"{file}: " + (f"joint '{joint}': " if joint else "")
+    if key.startswith("actuator ("):  # a problem inside an actuator file
+        return f"{where}key {key}: {msg}"
+    return f"{where}key '{key}': {msg}" if key else f"{where}{msg}"
+
+
+def load_robot(path: str | Path) -> RobotConfig:
+    """Read and validate a robot file; raise :class:`RobotConfigError` listing every problem."""
+    p = Path(path)
+    file = p.name
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise RobotConfigError([f"{p!s}: robot file not found"]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobotConfigError([f"{p!s}: cannot read: {exc}"]) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise RobotConfigError([f"{file}: not valid TOML: {exc}"]) from None
+    problems: list[str] = []
+    for key in data:
+        if key not in ("robot", "joint"):
+            problems.append(
+                _line(file, None, key, "unknown key (expected [robot] and [joint.NAME])")
+            )
+    robot = data.get("robot", {})
+    if not isinstance(robot, dict):
+        problems.append(_line(file, None, "robot", "must be a table"))
+        robot = {}
+    name = robot.get("name", "robot")
+    try:
+        validate_prefix(name) if isinstance(name, str) else validate_prefix("")
+    except SeaDesignError:
+        problems.append(_line(file, None, "robot.name", f"must be a C identifier (got {name!r})"))
+    defaults = {k: v for k, v in robot.items() if k != "name"}
+    if "prefix" in defaults:
+        problems.append(_line(file, None, "robot.prefix", "a prefix is per joint"))
+    for key, msg in _option_problems({k: v for k, v in defaults.items() if k != "prefix"}):
+        if msg.startswith("unknown key"):
+            msg = msg.replace("expected one of", "expected name, or a joint key as a default:")
+        problems.append(_line(file, None, f"robot.{key}", msg))
+    joints_raw = data.get("joint")
+    if not isinstance(joints_raw, dict) or not joints_raw:
+        problems.append(
+            _line(file, None, "joint", "no joint: add one table [joint.NAME] per joint")
+        )
+        joints_raw = {}
+    joints: list[JointSpec] = []
+    seen: dict[str, str] = {}
+    for jname, table in joints_raw.items():
+        if not isinstance(table, dict):
+            problems.append(_line(file, jname, "", "must be a table [joint.NAME]"))
+            continue
+        if not _NAME_RE.fullmatch(jname):
+            problems.append(
+                _line(file, jname, "", "the joint name must be a letter, then letters, digits or _")
+            )
+        opts = {**defaults, **table}
+        bad = _option_problems(table) + _rate_problem(opts)
+        prefix = table.get("prefix", jname)
+        try:
+            prefix = validate_prefix(prefix)
+        except SeaDesignError:
+            bad.append(
+                ("prefix", f"must be a C identifier, not a C keyword or header (got {prefix!r})")
+            )
+        else:
+            clash = _prefix_clash(prefix, seen, name)
+            if clash:
+                bad.append(("prefix", clash))
+            seen.setdefault(prefix, jname)
+        act, source, act_probs = _actuator(opts.get("actuator"), p.parent)
+        bad += act_probs
+        problems += [_line(file, jname, k, m) for k, m in bad]
+        if not bad and act is not None:
+            options = {k: v for k, v in opts.items() if k not in ("actuator", "prefix")}
+            joints.append(JointSpec(jname, prefix, act, source, options))
+    if problems:
+        raise RobotConfigError(problems)
+    return RobotConfig(str(name), p, tuple(joints), text)
+
+
+def _prefix_clash(prefix: str, seen: Mapping[str, str], robot: str) -> str:
+    """Why ``prefix`` cannot share one library with the ``seen`` ones, or ``""``."""
+    lib = robot if isinstance(robot, str) else ""
+    for other, joint in [*seen.items(), (lib, "(the robot library name)")]:
+        if not other:
+            continue
+        who = f"joint '{joint}'" if not joint.startswith("(") else "the robot name"
+        if prefix.upper() == other.upper():
+            return f"{prefix!r} is already used by {who} (prefixes must differ, also in case)"
+        for a, b in ((prefix, other), (other, prefix)):
+            if a.upper().startswith(b.upper() + "_"):
+                return (
+                    f"{prefix!r} and {other!r} ({who}): one starts with the other plus '_', "
+                    "so their symbols and files could collide"
+                )
+    if prefix in RESERVED_PREFIXES:  # pragma: no cover - validate_prefix refuses these
+        return f"{prefix!r} is a C standard header name"
+    return ""
