@@ -16,8 +16,9 @@ For an actuator (default Table I with T_i = 1 ms, T_o = 2 ms) and demands
 3. simulates the 70 N·m locked-output step and the stepped-sine
    identification of τ_k/τ_d and of the apparent impedance;
 
-and :func:`write_design` writes ``design.json``, the figures and the C export
-(``c/``) into a folder. Nothing is written by :func:`build_design`.
+and :func:`write_design` writes ``design.json``, the figures, the C export
+(``c/``) and ``report.html`` (:mod:`sea_design.report`) into a folder.
+Nothing is written by :func:`build_design`.
 """
 
 from __future__ import annotations
@@ -61,6 +62,8 @@ DESIGN_FILES = (
     "impedance_model.png",
     "design.json",
 )
+#: The reviewer's page :func:`write_design` writes last (:mod:`sea_design.report`).
+REPORT_FILE = "report.html"
 #: Record length of the locked-output step, s.
 STEP_DURATION_S = 0.6
 
@@ -122,6 +125,7 @@ def build_design(
     periods: float = 10.0,
     progress: Progress | None = None,
     passivity_layer: Any = None,
+    prefix: str = "sea_controller",
 ) -> DesignRun:
     """Run the whole design pipeline (see the module docstring); nothing is written.
 
@@ -146,6 +150,8 @@ def build_design(
     passivity_layer : bool, PassivityLayer or dict, optional
         Export (and simulate) the runtime passivity layer: the bench then
         drives ``step_pc`` with the delayed motor velocity.
+    prefix : str
+        C prefix of the exported symbols and files (one per joint of a robot).
 
     Raises
     ------
@@ -186,7 +192,7 @@ def build_design(
     )
     pd, am, verdict, ddesign = bundle.pd, bundle.alpha_max, bundle.verdict, bundle.design
     chosen = ddesign.alpha
-    c_files = render_export(bundle)
+    c_files = render_export(bundle, prefix)
     methods = _methods(
         actuator, bandwidth_hz, damping, q_f, rate_hz, alpha, d_filter_hz, peak_db, pd
     )
@@ -355,7 +361,7 @@ def _check_targets(out: Path, c_names: tuple[str, ...] = ()) -> None:
     check_folder(out, field="output")
     if not out.is_dir():
         return  # a new folder: nothing in the way
-    for name in DESIGN_FILES:
+    for name in (*DESIGN_FILES, REPORT_FILE):
         check_file(out / name, field="output")
     if (out / "c").exists() or c_names:
         check_folder(out / "c", field="output")
@@ -414,12 +420,15 @@ def check_design_dir(out: Path, force: bool) -> None:
         )
 
 
-def write_design(r: DesignRun, out_dir: str | Path) -> list[Path]:
-    """Write design.json, the figures and ``c/`` into ``out_dir``; return the paths.
+def write_design(
+    r: DesignRun, out_dir: str | Path, *, report: dict[str, Any] | None = None
+) -> list[Path]:
+    """Write design.json, the figures, ``c/`` and ``report.html`` into ``out_dir``.
 
     Every target is checked before the first file is written; each file is
     written atomically (:mod:`sea_design._outputs`); missing parent folders
-    are created.
+    are created. ``report``: options of :func:`sea_design.report.write_report`
+    (``command``, ``joint``). Returns the paths written.
     """
     from ._outputs import make_parents, write_text
     from .plotting import plot_identification, plot_impedance, plot_step
@@ -452,6 +461,10 @@ def write_design(r: DesignRun, out_dir: str | Path) -> list[Path]:
         cdir.mkdir(exist_ok=True)
         for name, text in r.c_files.items():
             written.append(write_text(cdir / name, text))
-    files = [str(p.relative_to(out)) for p in written] + ["design.json"]
+    files = [str(p.relative_to(out)) for p in written] + ["design.json", REPORT_FILE]
     written.append(write_text(out / "design.json", dumps({**s, "files": files}, indent=2) + "\n"))
+    # the page for a reviewer, listing every file above with its sha256
+    from .report import write_report
+
+    written.append(write_report(r, out, written, **(report or {})))
     return written

@@ -139,6 +139,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     add_allow_large_flag(p)
+    p.add_argument(
+        "--config",
+        metavar="ROBOT.toml",
+        default=None,
+        help="design every joint of a robot file (one [joint.NAME] table per joint): one "
+        "folder per joint, one C library, index.html; the design flags come from the file",
+    )
     p.set_defaults(run=run)
 
 
@@ -170,6 +177,10 @@ def _deployed_rows(im: dict) -> list[tuple[str, str, str]]:
 
 
 def run(a: argparse.Namespace) -> int:
+    if a.config is not None:
+        from .design_robot import run_robot
+
+        return run_robot(a)
     if a.periods < 2.25:
         raise UsageError(
             "sea-design design: --periods must be >= 2.25 (the first period and "

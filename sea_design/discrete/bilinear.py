@@ -80,9 +80,7 @@ def tustin(num: RealSequence, den: RealSequence, c: float) -> tuple[np.ndarray, 
     return b / a[0], a / a[0]
 
 
-def tustin_delta(
-    num: RealSequence, den: RealSequence, c: float
-) -> tuple[np.ndarray, np.ndarray]:
+def tustin_delta(num: RealSequence, den: RealSequence, c: float) -> tuple[np.ndarray, np.ndarray]:
     """The Tustin transform of a proper transfer function in the increment operator d = z - 1.
 
     With z = 1 + d, Tustin's s = c (z - 1)/(z + 1) is s = c d/(2 + d); multiplying

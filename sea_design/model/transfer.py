@@ -57,7 +57,19 @@ def _closed_loop_denominator(
 def controlled_plant(
     act: Actuator, gains: Gains, omega: np.ndarray | float, *, delays: bool = True
 ) -> np.ndarray:
-    """H_c(jω) = τ_k/τ_r of eq. (4) with C_ff = 1."""
+    """H_c(jω) = τ_k/τ_r of eq. (4) with C_ff = 1.
+
+    Examples
+    --------
+    At the demanded bandwidth the tuned loop is 3 dB down:
+
+    >>> import math
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron(delays=False)
+    >>> d = sd.tune_pd(act, 30.0, 1.0)
+    >>> round(float(abs(sd.controlled_plant(act, d, 2 * math.pi * 30.0))), 4)
+    0.7071
+    """
     s = _s(omega)
     c = pd_response(gains, omega)
     lead = np.exp(-s * act.ti) if delays else 1.0
@@ -108,6 +120,16 @@ def dob_impedance(
     """Apparent impedance with DOB, eq. (7): (1 − αQ) Z_c / (1 + α Q Δ_H), N·m·s/rad.
 
     With ``delays=False`` and no D filter this is eq. (28).
+
+    Examples
+    --------
+    >>> import math
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron(delays=False)
+    >>> d = sd.tune_pd(act, 30.0, 1.0)
+    >>> z = sd.dob_impedance(act, d, 2 * math.pi * 10.0, 0.6, sd.DobFilter(10.0))
+    >>> bool(z.real > 0)  # passive at alpha = 0.6 < alpha_max
+    True
     """
     qr = dob_filter_response(q, omega)
     zc = controlled_impedance(act, gains, omega, delays=delays)
@@ -226,11 +248,20 @@ def as_scipy(
 
 
 def measured_bandwidth(act: Actuator, kp: float, kd: float) -> float:
-    """The −3 dB frequency of |H_c(jω)|/|H_c(0)| with T = 0, rad/s, by a direct search.
+    """The −3 dB frequency of ``|H_c(jω)|``/``|H_c(0)|`` with T = 0, rad/s, by a direct search.
 
-    Uses complex evaluation of eq. (4), not eq. (13): |H_c|² − ½|H_c(0)|² has a
+    Uses complex evaluation of eq. (4), not eq. (13): ``|H_c|² − ½|H_c(0)|²`` has a
     single sign change on (0, ∞) (a quadratic in ω² with negative leading
     coefficient), so a bracketed root on log ω finds it.
+
+    Examples
+    --------
+    >>> import math
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron()
+    >>> d = sd.tune_pd(act, 30.0, 1.0)
+    >>> round(sd.measured_bandwidth(act, d.kp, d.kd) / (2 * math.pi), 6)  # Hz
+    30.0
     """
 
     def h(w: float) -> complex:

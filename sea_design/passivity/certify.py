@@ -135,6 +135,21 @@ def alpha_max(
     -------
     AlphaMaxResult
         A :class:`~sea_design.passivity.robust.RobustAlphaMaxResult` with ``uncertainty``.
+
+    Examples
+    --------
+    The paper's Fig. 5 design (the paper quotes 0.702; the model gives 0.6485, see
+    the derivations page):
+
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron(delays=False)
+    >>> r = sd.alpha_max(act, sd.tune_pd(act, 30.0, 1.0), q_cutoff_hz=10.0)
+    >>> round(r.alpha, 4), r.certified
+    (0.6485, True)
+    >>> r.alpha <= r.alpha_upper
+    True
+    >>> r.certificate.model
+    'eq. (28) delay-free'
     """
     _check_inputs(actuator, gains, sample_rate_hz, omega_max)
     q = _filter(q_cutoff_hz, q_damping)
@@ -216,6 +231,17 @@ def check_passivity(
     parallel). ``margins``: also compute the delay margin at B (and, for the
     implemented model, b*: ``env_damping_needed``; for the continuous models it
     is the deficit, always reported). Seconds instead of milliseconds.
+    See :func:`alpha_max` for the parameters; ``alpha`` must lie in [0, 1].
+
+    Examples
+    --------
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron(delays=False)
+    >>> v = sd.check_passivity(act, sd.tune_pd(act, 30.0, 1.0), 0.702, q_cutoff_hz=10.0)
+    >>> v.passive, v.certified
+    (False, True)
+    >>> round(v.deficit, 3)  # N·m·s/rad of environment damping still needed
+    0.208
     """
     _check_inputs(actuator, gains, sample_rate_hz, omega_max)
     alpha = in_range("alpha", alpha, 0.0, 1.0)

@@ -49,9 +49,9 @@ class PDDesign:
         The demanded bandwidth ω_d/2π, Hz.
     bandwidth_hz_achieved : float
         Measured, independently of the tuning equations, on the model tuned
-        for: ``corrected``/``naive``: the −3 dB crossing of |H_c(jω)| (eq. 4,
+        for: ``corrected``/``naive``: the −3 dB crossing of ``|H_c(jω)|`` (eq. 4,
         T = 0) located on H_c itself; ``implemented``: the first −3 dB
-        crossing of |τ_k/τ_d(e^{jωT})| of the discretized design on the ZOH
+        crossing of ``|τ_k/τ_d(e^{jωT})|`` of the discretized design on the ZOH
         plant with the delays (:class:`~sea_design.model.sampled.SampledLoop`), Hz.
     damping : float
         Demanded damping ratio ζ_d.
@@ -171,6 +171,13 @@ def lowest_bandwidth(act: Actuator, damping: float, method: Method = "corrected"
 
     The bandwidth grows strictly with ω_c on the admissible set (ω_c times an
     increasing function of δ_ζ), so it is the bandwidth at the floor of ω_c.
+
+    Examples
+    --------
+    >>> import math
+    >>> import sea_design as sd
+    >>> round(sd.lowest_bandwidth(sd.Actuator.symbitron(), 1.5) / (2 * math.pi), 2)  # Hz
+    20.34
     """
     w_floor, _ = _omega_c_floor(act, damping)
     return _bandwidth_at(w_floor, damping, act, method)

@@ -80,6 +80,24 @@ def tune_pd(
         When the demand needs K_P ≤ 0 or K_D < 0; the message gives the
         lowest reachable bandwidth at that damping. ``implemented``: see
         :func:`~sea_design.tuning.implemented.tune_implemented`.
+
+    Examples
+    --------
+    Table I of the paper at 30 Hz and ζ_d = 1:
+
+    >>> import sea_design as sd
+    >>> d = sd.tune_pd(sd.Actuator.symbitron(), 30.0, 1.0)
+    >>> round(d.kp, 4), round(d.kd, 5)
+    (2.8272, 0.09787)
+    >>> round(d.bandwidth_hz_achieved, 9)
+    30.0
+
+    A demand below the lowest bandwidth of a damping ratio is infeasible:
+
+    >>> sd.tune_pd(sd.Actuator.symbitron(), 20.0, 1.5)
+    Traceback (most recent call last):
+    ...
+    sea_design.errors.InfeasibleDesign: 20 Hz at damping 1.5 needs K_P <= 0 ...
     """
     instance("actuator", actuator, Actuator, "an Actuator")
     if method == "implemented":
