@@ -81,7 +81,14 @@ class SimulationError(SeaDesignError, RuntimeError):
 
 
 class InvalidData(SeaDesignError, ValueError):
-    """A data or parameter file is malformed; the message names the file, line and column or key."""
+    """A data or parameter file is malformed; the message names the file, line and column or key.
+
+    ``key`` is the offending key when there is one (``"jm"``, ``"uncertainty.k"``).
+    """
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
 
 
 class NotIdentifiable(SeaDesignError, ValueError):

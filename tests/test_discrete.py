@@ -383,3 +383,29 @@ def test_anti_windup_keeps_dhat_unwound(amax30):
     assert np.all(np.abs(us_w) <= ACT.tau_max)
     # the estimate is corrupted: ~(225 - 300)/(1 - alpha) = -213 N m of phantom disturbance
     assert dh_w[1999] < -0.5 * (300.0 - ACT.tau_max) / (1 - d.alpha)
+
+
+@pytest.mark.parametrize("layer", [False, True])
+@pytest.mark.parametrize("realization", ["direct", "sections"])
+def test_design_round_trips_through_design_json(realization, layer):
+    """to_dict -> JSON text -> from_dict gives the same design (what identify --controller and
+    any reader of design.json rely on); the controllers then step bit for bit alike."""
+    import json
+
+    import sea_design as sd
+    from sea_design.discrete.design import DiscreteControllerDesign
+
+    act = sd.Actuator.symbitron()
+    d = sd.tune_pd(act, 30.0, 1.0)
+    w = 2 * np.pi * 10.0  # a DobFilter is realized directly, continuous sections as sections
+    q = sd.DobFilter(10.0) if realization == "direct" else [[0, 0, w * w, 1, 1.4 * w, w * w]]
+    kw = {"passivity_layer": sd.discrete.PassivityLayer()} if layer else {}
+    des = sd.discretize(act, d, 0.6, q, 1000.0, **kw)
+    assert des.realization == realization
+    back = DiscreteControllerDesign.from_dict(json.loads(json.dumps(des.to_dict())))
+    assert back == des
+    c1, c2 = sd.DiscreteController(des), sd.DiscreteController(back)
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        td, tm = rng.normal(0, 20, 2)
+        assert c1.step(td, tm) == c2.step(td, tm)

@@ -150,6 +150,16 @@ class FilterStage:
             self.b + z, self.a + z, self.num_s, self.den_s, self.delta_b + z, self.delta_a + z
         )
 
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> FilterStage:
+        """The inverse of :meth:`to_dict`."""
+        return cls(
+            *(
+                tuple(float(x) for x in d.get(k, ()))
+                for k in ("b", "a", "num_s", "den_s", "delta_b", "delta_a")
+            )
+        )
+
     def to_dict(self) -> dict[str, list[float]]:
         return {
             "b": list(self.b),
@@ -323,6 +333,47 @@ class DiscreteControllerDesign:
     def coefficients(self) -> dict[str, Any]:
         """The coefficient fields by name (see :data:`COEFFICIENT_DESCRIPTIONS`)."""
         return {name: getattr(self, name) for name in COEFFICIENT_DESCRIPTIONS}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> DiscreteControllerDesign:
+        """The inverse of :meth:`to_dict` (a design.json entry); other keys are ignored.
+
+        Raises
+        ------
+        InvalidData
+            A field is missing or malformed (named in the message and as ``key``).
+        """
+        from dataclasses import MISSING, fields
+
+        from ..errors import InvalidData
+
+        kw: dict[str, Any] = {}
+        for f in fields(cls):
+            if f.name not in d:
+                if f.default is not MISSING:
+                    continue  # written by a version without it: its default
+                raise InvalidData(f"controller entry lacks the field {f.name!r}", key=f.name)
+            v = d[f.name]
+            try:
+                if f.name in ("q_stages", "qhinv_stages"):
+                    v = tuple(FilterStage.from_dict(s) for s in v)
+                elif f.name in ("pd_b", "pd_a", "pd_delta_b", "pd_delta_a"):
+                    v = tuple(float(x) for x in v)
+                elif f.name == "realization":
+                    v = str(v)
+                elif f.name == "fault_hold_samples":
+                    v = int(v)
+                elif f.name == "passivity_layer":
+                    if v is not None:
+                        from .passivity_layer import PassivityLayerDesign
+
+                        v = PassivityLayerDesign.from_dict(v)
+                elif v is not None:
+                    v = float(v)
+            except (TypeError, ValueError, KeyError, AttributeError):
+                raise InvalidData(f"controller field {f.name!r} is malformed", key=f.name) from None
+            kw[f.name] = v
+        return cls(**kw)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: every field, the stages as lists, the 0.1 names where they apply."""

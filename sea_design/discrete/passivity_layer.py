@@ -158,6 +158,13 @@ class PassivityLayerDesign:
         d["parameters"] = self.parameters.to_dict()
         return d
 
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> PassivityLayerDesign:
+        """The inverse of :meth:`to_dict`."""
+        par = PassivityLayer(**{k: float(v) for k, v in d["parameters"].items()})
+        names = ("k", "period_s", "inv_k", "inv_kt", "half_t", "inv_tolerance")
+        return cls(par, *(float(d[n]) for n in names))
+
 
 def layer_design(spec: Any, actuator: Any, rate_hz: float) -> PassivityLayerDesign:
     """The layer of ``spec`` (True, a PassivityLayer, a dict of its fields or a design) at a rate.

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -172,7 +172,7 @@ def load_controller_design(path: str | Path):
     InvalidData
         Unreadable file, no controller entry, or a missing/ill-typed field (named).
     """
-    from ..discrete.design import DiscreteControllerDesign, FilterStage
+    from ..discrete.design import DiscreteControllerDesign
 
     p = Path(path)
     if p.is_dir():
@@ -191,32 +191,10 @@ def load_controller_design(path: str | Path):
         raise InvalidData(
             f"{p}: no controller coefficients (a 'discretization' or 'controller' entry)"
         )
-    kw: dict[str, Any] = {}
-    for f in fields(DiscreteControllerDesign):
-        if f.name not in entry:
-            raise InvalidData(f"{p}: controller entry lacks the field {f.name!r}")
-        v = entry[f.name]
-        try:
-            if f.name in ("q_stages", "qhinv_stages"):
-                v = tuple(
-                    FilterStage(
-                        tuple(map(float, s["b"])),
-                        tuple(map(float, s["a"])),
-                        tuple(map(float, s["num_s"])),
-                        tuple(map(float, s["den_s"])),
-                    )
-                    for s in v
-                )
-            elif f.name in ("pd_b", "pd_a"):
-                v = tuple(map(float, v))
-            elif f.name == "realization":
-                v = str(v)
-            elif v is not None:
-                v = float(v)
-        except (TypeError, ValueError, KeyError):
-            raise InvalidData(f"{p}: controller field {f.name!r} is malformed") from None
-        kw[f.name] = v
-    design = DiscreteControllerDesign(**kw)
+    try:
+        design = DiscreteControllerDesign.from_dict(entry)
+    except InvalidData as exc:
+        raise InvalidData(f"{p}: {exc}", key=exc.key) from None
     if not (design.rate_hz > 0 and math.isfinite(design.rate_hz)):
         raise InvalidData(f"{p}: controller field 'rate_hz' = {design.rate_hz!r} must be > 0")
     return design

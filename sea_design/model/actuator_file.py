@@ -34,6 +34,7 @@ import json
 import math
 import re
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,6 +46,7 @@ __all__ = [
     "ActuatorFile",
     "UNCERTAINTY_KEYS",
     "read_actuator_file",
+    "actuator_from_table",
     "actuator_file_text",
     "write_actuator_file",
 ]
@@ -96,10 +98,10 @@ class ActuatorFile:
 
 def _number(where: str, key: str, v: object) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InvalidData(f"{where}: key {key!r} must be a number, got {v!r}")
+        raise InvalidData(f"{where}: key {key!r} must be a number, got {v!r}", key=key)
     x = float(v)
     if not math.isfinite(x):
-        raise InvalidData(f"{where}: key {key!r} must be finite, got {v!r}")
+        raise InvalidData(f"{where}: key {key!r} must be finite, got {v!r}", key=key)
     return x
 
 
@@ -109,32 +111,36 @@ def _interval(where: str, key: str, v: object, nominal: float) -> tuple[float, f
         text = v.strip()
         if not text.endswith("%"):
             raise InvalidData(
-                f"{where}: key {k!r} = {v!r}: a string must be a percentage like '10%'"
+                f"{where}: key {k!r} = {v!r}: a string must be a percentage like '10%'", key=k
             )
         try:
             rel = float(text[:-1]) / 100.0
         except ValueError:
-            raise InvalidData(f"{where}: key {k!r} = {v!r} is not a percentage") from None
+            raise InvalidData(f"{where}: key {k!r} = {v!r} is not a percentage", key=k) from None
         v = rel
     if isinstance(v, list):
         if len(v) != 2:
-            raise InvalidData(f"{where}: key {k!r} must be [lo, hi], got {len(v)} values")
+            raise InvalidData(f"{where}: key {k!r} must be [lo, hi], got {len(v)} values", key=k)
         lo, hi = (_number(where, k, x) for x in v)
     else:
         rel = _number(where, k, v)
         if rel < 0:
-            raise InvalidData(f"{where}: key {k!r} = {v!r}: a relative half-width must be >= 0")
+            raise InvalidData(
+                f"{where}: key {k!r} = {v!r}: a relative half-width must be >= 0", key=k
+            )
         lo, hi = nominal * (1.0 - rel), nominal * (1.0 + rel)
     if not lo <= hi:
-        raise InvalidData(f"{where}: key {k!r} = [{lo!r}, {hi!r}] needs lo <= hi")
+        raise InvalidData(f"{where}: key {k!r} = [{lo!r}, {hi!r}] needs lo <= hi", key=k)
     floor_ok = lo > 0 if key in ("jm", "k") else lo >= 0
     if not floor_ok:
         need = "> 0" if key in ("jm", "k") else ">= 0"
-        raise InvalidData(f"{where}: key {k!r} = [{lo!r}, {hi!r}]: its lower end must be {need}")
+        raise InvalidData(
+            f"{where}: key {k!r} = [{lo!r}, {hi!r}]: its lower end must be {need}", key=k
+        )
     return (lo, hi)
 
 
-def _delays(where: str, doc: dict) -> tuple[float, float]:
+def _delays(where: str, doc: Mapping[str, Any]) -> tuple[float, float]:
     ti = _number(where, "ti", doc["ti"]) if "ti" in doc else None
     to = _number(where, "to", doc["to"]) if "to" in doc else None
     if "delay" not in doc:
@@ -144,7 +150,9 @@ def _delays(where: str, doc: dict) -> tuple[float, float]:
         return total, 0.0
     if ti is not None and to is not None:
         if abs(ti + to - total) > 1e-12 * max(1.0, total):
-            raise InvalidData(f"{where}: key 'delay' = {total!r} is not ti + to = {ti + to!r}")
+            raise InvalidData(
+                f"{where}: key 'delay' = {total!r} is not ti + to = {ti + to!r}", key="delay"
+            )
         return ti, to
     if ti is not None:
         return ti, total - ti
@@ -169,15 +177,33 @@ def read_actuator_file(path: str | Path) -> ActuatorFile:
         raise InvalidData(f"{where}: cannot read ({exc.strerror or exc})") from None
     except tomllib.TOMLDecodeError as exc:
         raise InvalidData(f"{where}: not valid TOML ({exc})") from None
+    if set(doc) == {"actuator"} and isinstance(doc["actuator"], dict):
+        doc = doc["actuator"]  # the parameters in an [actuator] table (robot files)
+    return actuator_from_table(doc, where, default_name=Path(path).stem)
+
+
+def actuator_from_table(
+    doc: Mapping[str, Any], where: str = "actuator", *, default_name: str = ""
+) -> ActuatorFile:
+    """The :class:`ActuatorFile` of a parsed table (a file's top level, or an inline table).
+
+    Raises
+    ------
+    InvalidData
+        A missing/unknown/ill-typed key or a value outside its domain; the
+        message names ``where`` and the key (also as ``key``).
+    """
     unknown = [key for key in doc if key not in _TOP_KEYS]
     if unknown:
-        raise InvalidData(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(_TOP_KEYS)})")
+        raise InvalidData(
+            f"{where}: unknown key {unknown[0]!r} (known: {', '.join(_TOP_KEYS)})", key=unknown[0]
+        )
     for key in ("jm", "bm", "k"):
         if key not in doc:
-            raise InvalidData(f"{where}: missing key {key!r}")
-    name = doc.get("name", Path(path).stem)
+            raise InvalidData(f"{where}: missing key {key!r}", key=key)
+    name = doc.get("name", default_name)
     if not isinstance(name, str):
-        raise InvalidData(f"{where}: key 'name' must be a string, got {name!r}")
+        raise InvalidData(f"{where}: key 'name' must be a string, got {name!r}", key="name")
     jm, bm, k = (_number(where, key, doc[key]) for key in ("jm", "bm", "k"))
     ti, to = _delays(where, doc)
     tau_max = _number(where, "tau_max", doc["tau_max"]) if "tau_max" in doc else None
@@ -185,7 +211,7 @@ def read_actuator_file(path: str | Path) -> ActuatorFile:
         act = Actuator(jm, bm, k, ti, to, tau_max, name)
     except InvalidParameter as exc:
         raise InvalidData(
-            f"{where}: key {exc.field!r} = {exc.value!r}: {exc.requirement}"
+            f"{where}: key {exc.field!r} = {exc.value!r}: {exc.requirement}", key=exc.field
         ) from None
     unc: dict[str, tuple[float, float]] = {}
     conf = None
@@ -198,14 +224,16 @@ def read_actuator_file(path: str | Path) -> ActuatorFile:
             conf = _number(where, "uncertainty.confidence", v)
             if not 0 < conf < 1:
                 raise InvalidData(
-                    f"{where}: key 'uncertainty.confidence' = {v!r} must lie in (0, 1)"
+                    f"{where}: key 'uncertainty.confidence' = {v!r} must lie in (0, 1)",
+                    key="uncertainty.confidence",
                 )
         elif key in UNCERTAINTY_KEYS:
             unc[key] = _interval(where, key, v, nominal[key])
         else:
             raise InvalidData(
                 f"{where}: unknown key 'uncertainty.{key}' (known: confidence, "
-                f"{', '.join(UNCERTAINTY_KEYS)})"
+                f"{', '.join(UNCERTAINTY_KEYS)})",
+                key=f"uncertainty.{key}",
             )
     if "identification" in doc and not isinstance(doc["identification"], dict):
         raise InvalidData(f"{where}: 'identification' must be a table")

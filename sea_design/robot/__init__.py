@@ -9,7 +9,6 @@ folder per joint, one C library with per-joint prefixes and one Makefile, and
 
 from __future__ import annotations
 
-from .actuator_file import ACTUATOR_KEYS, actuator_from_mapping, read_actuator_file
 from .build import (
     ROBOT_MARKER,
     JointRun,
@@ -36,9 +35,6 @@ __all__ = [
     "RobotRun",
     "JOINT_KEYS",
     "ROBOT_MARKER",
-    "ACTUATOR_KEYS",
-    "actuator_from_mapping",
-    "read_actuator_file",
     "INDEX_NAME",
     "comparison_rows",
     "render_index",

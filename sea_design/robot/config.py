@@ -37,11 +37,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import SeaDesignError
+from ..errors import InvalidData, SeaDesignError
 from ..export.render import RESERVED_PREFIXES, validate_prefix
 from ..model.actuator import Actuator
+from ..model.actuator_file import actuator_from_table, read_actuator_file
 from ..model.gains import BUTTERWORTH_DAMPING
-from .actuator_file import actuator_from_mapping, actuator_problems, read_actuator_file
 
 __all__ = ["JOINT_KEYS", "JointSpec", "RobotConfig", "RobotConfigError", "load_robot"]
 
@@ -136,7 +136,24 @@ def _rate_problem(opts: Mapping[str, Any]) -> list[tuple[str, str]]:
     return []
 
 
+def _problem(exc: InvalidData, where: str) -> tuple[str, str]:
+    """(key, message) of a refused actuator table: the key named, the file prefix dropped."""
+    msg = str(exc)
+    msg = msg[len(where) + 2 :] if msg.startswith(where + ": ") else msg
+    if exc.key is not None:
+        for head in (f"key {exc.key!r} ", f"key {exc.key!r}: ", f"missing key {exc.key!r}"):
+            if msg.startswith(head):
+                msg = msg[len(head) :].lstrip(": ") or "missing"
+                break
+    return exc.key or "", msg
+
+
 def _actuator(value: Any, base: Path) -> tuple[Actuator | None, str, list[tuple[str, str]]]:
+    """The joint's actuator: a file name (relative to the robot file) or an inline table.
+
+    Both are read by the one actuator reader,
+    :func:`sea_design.model.actuator_file.actuator_from_table`.
+    """
     if value is None:
         return (
             None,
@@ -144,16 +161,18 @@ def _actuator(value: Any, base: Path) -> tuple[Actuator | None, str, list[tuple[
             [("actuator", "missing (a table of jm, bm, k, ti, to, tau_max, or a file)")],
         )
     if isinstance(value, str):
-        table, probs = read_actuator_file(base / value)
         where = f"actuator ({value})"
-        if probs:
-            return None, value, [(f"{where}" + (f": key '{k}'" if k else ""), m) for k, m in probs]
-        return actuator_from_mapping(table), value, []
+        try:
+            return read_actuator_file(base / value).actuator, value, []
+        except InvalidData as exc:
+            k, m = _problem(exc, str(base / value))
+            return None, value, [(where + (f": key '{k}'" if k else ""), m)]
     if isinstance(value, dict):
-        probs = actuator_problems(value)
-        if probs:
-            return None, "inline", [(f"actuator.{k}", m) for k, m in probs]
-        return actuator_from_mapping(value), "inline", []
+        try:
+            return actuator_from_table(value, "actuator").actuator, "inline", []
+        except InvalidData as exc:
+            k, m = _problem(exc, "actuator")
+            return None, "inline", [(f"actuator.{k}" if k else "actuator", m)]
     return None, "", [("actuator", f"must be a table or a file name (got {value!r})")]
 
 
