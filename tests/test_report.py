@@ -38,9 +38,17 @@ SECTIONS = ("summary", "warnings", "actuator", "gains", "figures", "certificates
 
 @pytest.fixture(scope="module")
 def default_out(tmp_path_factory):
+    """``sea-design design`` exactly as a user runs it (method "implemented")."""
     out = tmp_path_factory.mktemp("report") / "default"
-    # the paper's gains (corrected eq. 13): the discrepancies section compares them with
-    # the paper's numbers; the default method is "implemented"
+    assert main(["design", "-q", "-o", str(out)]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def paper_out(tmp_path_factory):
+    """The paper's gains (corrected eq. 13): its discrepancies section compares them with the
+    numbers the paper quotes."""
+    out = tmp_path_factory.mktemp("report") / "paper"
     assert main(["design", "-q", "--method", "corrected", "-o", str(out)]) == 0
     return out
 
@@ -81,9 +89,29 @@ def test_report_is_self_contained(default_out):
         assert "<image" not in base64.b64decode(uri.split(",", 1)[1]).decode()  # vector
 
 
-def test_default_report_content(default_out):
+def test_default_report_names_its_gains_and_certificates(default_out):
     page = (default_out / "report.html").read_text(encoding="utf-8")
     s = json.loads((default_out / "design.json").read_text())
+    for sec in SECTIONS:
+        assert f'<section id="{sec}">' in page, sec
+    assert s["gains"]["method"] == "implemented"
+    gains = _section(page, "gains")
+    assert f"{s['gains']['kp']:.6g}" in gains and f"{s['gains']['kd']:.6g}" in gains
+    # paper vs implemented, side by side: the paper's gains recomputed here
+    paper = sd.tune_pd(sd.Actuator.symbitron(), 30.0, 1.0)
+    assert "corrected (measured on the implemented loop)" in gains
+    assert f"{paper.kp:.6g}" in gains and f"{paper.kd:.6g}" in gains
+    # the delay-free certificate of the exported gains, recomputed here from design.json
+    free = sd.Actuator.symbitron(delays=False)
+    am = sd.alpha_max(free, sd.PDGains(s["gains"]["kp"], s["gains"]["kd"]), 10.0)
+    cert = _section(page, "certificates")
+    assert f"{am.alpha:.13g}"[:12] in cert
+    assert "eq. (28) delay-free" in cert and "eq. (7) with delays" in cert
+
+
+def test_paper_report_content(paper_out):
+    page = (paper_out / "report.html").read_text(encoding="utf-8")
+    s = json.loads((paper_out / "design.json").read_text())
     for sec in SECTIONS:
         assert f'<section id="{sec}">' in page, sec
     free = sd.Actuator.symbitron(delays=False)
@@ -176,9 +204,9 @@ def test_nonpassive_report_in_chromium(nonpassive_out):
     _check_in_browser(nonpassive_out / "report.html", 4)
 
 
-def test_new_certificates_and_gain_sets_render_without_template_change(default_out):
+def test_new_certificates_and_gain_sets_render_without_template_change(paper_out):
     """A sampled-data certificate and an implemented gain set, as other modules will add them."""
-    run_summary = json.loads((default_out / "design.json").read_text())
+    run_summary = json.loads((paper_out / "design.json").read_text())
     extra = {
         "gains_implemented": {"kp": 1.234, "kd": 0.0567, "method": "implemented"},
         "passivity_implemented": {
@@ -197,7 +225,7 @@ def test_new_certificates_and_gain_sets_render_without_template_change(default_o
     }
     summary = {**run_summary, **extra}
     names = [g.name for g in gain_sets(summary)]
-    assert names == ["tuned (corrected)", "gains_implemented"]
+    assert names[0] == "tuned (corrected)" and names[-1] == "gains_implemented"
     recs = {r.key: r for r in certificate_records(summary)}
     r = recs["passivity_implemented"]
     assert r.verdict == "not passive" and r.ok is False and r.model == "implemented"

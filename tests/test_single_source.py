@@ -41,9 +41,9 @@ def test_formula_not_retyped(pattern):
 @pytest.mark.parametrize(
     "module",
     [
-        "tuning/pd.py",
+        "tuning/paper.py",
         "tuning/vectorized.py",
-        "tuning/nlp.py",
+        "tuning/problem.py",
         "passivity/rational.py",
         "passivity/vectorized.py",
     ],

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import Any
 
 from ..model.gains import DobFilter
 from ..passivity.certify import alpha_max, check_passivity
@@ -70,6 +71,18 @@ def _uncertainty(a: argparse.Namespace, command: str):
     if a.uncertainty is None:
         return None
     return parse_uncertainty(a.uncertainty, f"sea-design {command}")
+
+
+def _model_options(a: argparse.Namespace, unc) -> dict[str, Any]:
+    """The keywords alpha_max and check_passivity share: model, rate, B, box, discretization."""
+    return {
+        "sample_rate_hz": a.rate,
+        "uncertainty": unc,
+        "model": a.model,
+        "env_damping": a.env_damping,
+        "d_filter_hz": a.d_filter_hz,
+        "precision": a.precision,
+    }
 
 
 def _robust_rows(r) -> list[tuple[str, str, str]]:
@@ -168,18 +181,7 @@ def nonnegative_number(text: str) -> float:
 def run_alpha_max(a: argparse.Namespace) -> int:
     unc = _uncertainty(a, "alpha-max")
     act, d = _design(a, "alpha-max")
-    r = alpha_max(
-        act,
-        d,
-        a.wq,
-        a.zq,
-        sample_rate_hz=a.rate,
-        uncertainty=unc,
-        model=a.model,
-        env_damping=a.env_damping,
-        d_filter_hz=a.d_filter_hz,
-        precision=a.precision,
-    )
+    r = alpha_max(act, d, a.wq, a.zq, **_model_options(a, unc))
     # exit 0 only for a proven passive alpha (bracketed or capped); "no passive alpha"
     # (none-passive, unstable) is a certified failure, exit 1 like "not certified"
     rc = 0 if r.passive_alpha_exists else 1
@@ -230,18 +232,7 @@ def run_check(a: argparse.Namespace) -> int:
     if a.env is not None and a.model != "implemented":
         raise UsageError("sea-design check: --env needs --model implemented")
     r = check_passivity(
-        act,
-        d,
-        a.alpha,
-        a.wq,
-        a.zq,
-        sample_rate_hz=a.rate,
-        uncertainty=unc,
-        model=a.model,
-        env_damping=a.env_damping,
-        d_filter_hz=a.d_filter_hz,
-        precision=a.precision,
-        margins=not a.no_margins,
+        act, d, a.alpha, a.wq, a.zq, **_model_options(a, unc), margins=not a.no_margins
     )
     coupled = None
     if a.env is not None:

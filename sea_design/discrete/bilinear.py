@@ -32,6 +32,23 @@ D_FILTER_RATE_FRACTION = 0.25
 D_FILTER_RATE_CAP = 0.4
 
 
+def _proper(num: RealSequence, den: RealSequence) -> tuple[np.ndarray, np.ndarray, int]:
+    """(num, den, n): den trimmed to degree n, num padded to n + 1 coefficients (highest first).
+
+    Raises InvalidParameter unless the transfer function is proper with a nonzero denominator.
+    """
+    den_p = np.trim_zeros(np.asarray(den, dtype=float), "f")
+    num_p = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    n = len(den_p) - 1
+    if n < 0 or len(num_p) - 1 > n:
+        raise InvalidParameter(
+            "num/den",
+            (list(num), list(den)),
+            "the transfer function must be proper with a nonzero denominator",
+        )
+    return np.concatenate([np.zeros(n + 1 - len(num_p)), num_p]), den_p, n
+
+
 def tustin(num: RealSequence, den: RealSequence, c: float) -> tuple[np.ndarray, np.ndarray]:
     """Tustin transform of a proper continuous transfer function.
 
@@ -52,16 +69,7 @@ def tustin(num: RealSequence, den: RealSequence, c: float) -> tuple[np.ndarray, 
     InvalidParameter
         The transfer function is improper or its denominator is zero.
     """
-    den_p = np.trim_zeros(np.asarray(den, dtype=float), "f")
-    num_p = np.trim_zeros(np.asarray(num, dtype=float), "f")
-    n = len(den_p) - 1
-    if n < 0 or len(num_p) - 1 > n:
-        raise InvalidParameter(
-            "num/den",
-            (list(num), list(den)),
-            "the transfer function must be proper with a nonzero denominator",
-        )
-    num_p = np.concatenate([np.zeros(n + 1 - len(num_p)), num_p])
+    num_p, den_p, n = _proper(num, den)
 
     def subst(p: np.ndarray) -> np.ndarray:
         # multiply by (z + 1)^n: s^k -> c^k (z - 1)^k (z + 1)^(n - k), degree n in z
@@ -111,16 +119,7 @@ def tustin_delta(num: RealSequence, den: RealSequence, c: float) -> tuple[np.nda
     InvalidParameter
         The transfer function is improper or its denominator is zero.
     """
-    den_p = np.trim_zeros(np.asarray(den, dtype=float), "f")
-    num_p = np.trim_zeros(np.asarray(num, dtype=float), "f")
-    n = len(den_p) - 1
-    if n < 0 or len(num_p) - 1 > n:
-        raise InvalidParameter(
-            "num/den",
-            (list(num), list(den)),
-            "the transfer function must be proper with a nonzero denominator",
-        )
-    num_p = np.concatenate([np.zeros(n + 1 - len(num_p)), num_p])
+    num_p, den_p, n = _proper(num, den)
 
     def subst(p: np.ndarray) -> np.ndarray:
         # s^k -> (c d)^k (2 + d)^(n - k): coefficients in powers of d, highest first

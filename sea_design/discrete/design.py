@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import MISSING, asdict, dataclass, fields
 from typing import Any, Literal
 
 import numpy as np
@@ -50,7 +50,7 @@ import numpy as np
 from .._types import RealSequence
 from .._units import TWO_PI
 from .._validate import finite, in_range, positive
-from ..errors import InvalidParameter
+from ..errors import InvalidData, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
 from ..model.transfer import measured_bandwidth
@@ -343,10 +343,6 @@ class DiscreteControllerDesign:
         InvalidData
             A field is missing or malformed (named in the message and as ``key``).
         """
-        from dataclasses import MISSING, fields
-
-        from ..errors import InvalidData
-
         kw: dict[str, Any] = {}
         for f in fields(cls):
             if f.name not in d:

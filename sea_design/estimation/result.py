@@ -97,7 +97,7 @@ class Identification:
 
     @property
     def relative_std_error(self) -> dict[str, float]:
-        """name → std_error / |estimate| (–)."""
+        """name → std_error / ``|estimate|`` (–)."""
         return {
             n: (self.std_error[n] / abs(v) if v != 0 else math.inf)
             for n, v in self.estimate.items()

@@ -59,8 +59,10 @@ MODEL = "eq. (7) delay-free, true plant in a box, DOB model H_n nominal"
 class RobustAlphaMaxResult(AlphaMaxResult):
     """Certified α_max for every true plant in an uncertainty box.
 
-    Attributes (besides :class:`AlphaMaxResult`'s)
-    ----------------------------------------------
+    Besides the attributes of :class:`AlphaMaxResult`:
+
+    Attributes
+    ----------
     nominal_alpha : float
         Certified α_max of the nominal plant (eq. 28); None when no α is passive.
     worst_params : dict or None

@@ -212,6 +212,11 @@ def gain_sets(summary: Mapping[str, Any]) -> list[GainSet]:
             for name, d in items:
                 if _is_gains(d):
                     out.append(_gain_set(str(d.get("name", name)), d))
+        elif key == "methods" and isinstance(value, Mapping):
+            # the paper's and the implemented gains measured on the loop that runs
+            for name, d in value.items():
+                if _is_gains(d):
+                    out.append(_gain_set(f"{name} (measured on the implemented loop)", d))
         elif "gains" in key and isinstance(value, Mapping):
             if _is_gains(value):
                 label = value.get("method") or key

@@ -129,7 +129,7 @@ def tune_implemented(
     actuator : Actuator
         The plant, with the delays T_i, T_o it really has (s).
     bandwidth_hz : float
-        Demanded first −3 dB crossing of |τ_k/τ_d(e^{jωT})|, Hz.
+        Demanded first −3 dB crossing of ``|τ_k/τ_d(e^{jωT})|``, Hz.
     damping : float
         ζ_d; defines the target peak (:func:`target_peak_db`) unless ``peak_db``.
     rate_hz : float

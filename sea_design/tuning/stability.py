@@ -48,11 +48,11 @@ class LoopStability:
     Attributes
     ----------
     stable : bool
-        Proven: every root of the characteristic polynomial lies in |z| < 1.
+        Proven: every root of the characteristic polynomial lies in ``|z| < 1``.
     degree : int
         Degree of the characteristic polynomial (= closed-loop states).
     spectral_radius : float
-        Largest |eigenvalue| of the closed-loop state matrix (floats).
+        Largest ``|eigenvalue|`` of the closed-loop state matrix (floats).
     method : str
     """
 
