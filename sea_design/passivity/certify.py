@@ -88,6 +88,17 @@ def _check_inputs(
         physical("omega_max", omega_max, "angular_frequency")
 
 
+def _robust_options(model: str, env_damping: float) -> None:
+    """The robust certificate (``uncertainty``) is delay-free without environment damping."""
+    if model == "implemented" or env_damping:
+        raise InvalidParameter(
+            "uncertainty",
+            "given",
+            "the robust certificate is delay-free without environment damping; "
+            "not with model='implemented' or env_damping",
+        )
+
+
 @renamed_keywords(q="q_cutoff_hz")
 def alpha_max(
     actuator: Actuator,
@@ -156,13 +167,7 @@ def alpha_max(
     if uncertainty is not None:
         from .robust import robust_alpha_max
 
-        if model == "implemented" or env_damping:
-            raise InvalidParameter(
-                "uncertainty",
-                "given",
-                "the robust certificate is delay-free without environment damping; "
-                "not with model='implemented' or env_damping",
-            )
+        _robust_options(model, env_damping)
         return robust_alpha_max(actuator, gains, q, uncertainty)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
     model = _model(model)
@@ -249,13 +254,7 @@ def check_passivity(
     if uncertainty is not None:
         from .robust import robust_check
 
-        if model == "implemented" or env_damping:
-            raise InvalidParameter(
-                "uncertainty",
-                "given",
-                "the robust certificate is delay-free without environment damping; "
-                "not with model='implemented' or env_damping",
-            )
+        _robust_options(model, env_damping)
         return robust_check(actuator, gains, alpha, q, uncertainty)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
     b = nonnegative("env_damping", env_damping)

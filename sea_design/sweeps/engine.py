@@ -27,6 +27,7 @@ from .._validate import PHYSICAL_RANGES, instance, integer, physical
 from ..errors import InvalidParameter, InvalidType
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter
+from ..passivity.results import ALPHA_STATUSES
 from ..passivity.vectorized import NOT_COMPUTED, alpha_max_arrays
 from ..tuning.vectorized import corrected_omega_c
 from .spec import ROBUST_VARIABLES, VARIABLES, SweepSpec, variables
@@ -91,12 +92,13 @@ def _robust_chunk(spec: SweepSpec, tau, wc, zd, wq, kd_ok, nominal) -> dict[str,
         )
         out[:3, i] = a, up, w
         cert[i] = ok
-    # states as in the nominal map (ALPHA_STATUSES codes); a box without a proven
-    # passive alpha = 0 stays "undecided" (its certified flag is False)
-    status = np.where(
-        ~(kd_ok & np.isfinite(wc)),
-        NOT_COMPUTED,
-        np.where(~cert, 4, np.where(np.isfinite(out[1]), 0, np.where(out[0] == 1.0, 1, 4))),
+    # states as in the nominal map (codes: the index in ALPHA_STATUSES); a box without
+    # a proven passive alpha = 0 stays "undecided" (its certified flag is False)
+    code = ALPHA_STATUSES.index
+    status = np.select(
+        [~(kd_ok & np.isfinite(wc)), ~cert, np.isfinite(out[1]), out[0] == 1.0],
+        [NOT_COMPUTED, code("undecided"), code("bracketed"), code("capped")],
+        code("undecided"),
     ).astype(np.int8)
     return {
         "alpha_max": out[0],
