@@ -30,6 +30,7 @@ _EXPORTS: dict[str, str] = {
     "dob_torque_transfer": "model.transfer",
     "as_control": "model.transfer",
     "as_scipy": "model.transfer",
+    "sampled_loop_control": "model.control_interop",
     # errors
     "SeaDesignError": "errors",
     "InvalidParameter": "errors",

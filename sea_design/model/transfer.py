@@ -198,6 +198,65 @@ def _polynomials(
     raise InvalidParameter("which", which, "unknown transfer function")
 
 
+def _delayed_polynomials(
+    act: Actuator,
+    gains: Gains | None,
+    which: Which,
+    alpha: float,
+    q: DobFilter | None,
+    pade_order: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The rational model with each delay e^{−sT} replaced by ``control.pade(T, n)``.
+
+    The loop delay is T = T_i + T_o as one approximant (it appears only as a
+    whole, as in eqs. 4–7), the lead of H_c is T_i. With e^{−sT} = N/D,
+    C_p = K_P + K_D s and den_d = (j_m s² + b_m s + k) D + k N C_p:
+    H_c = k N_i D (1 + C_p) / (D_i den_d), Z_c = k (j_m s + b_m) D / den_d and
+    Z_dob = (d_q − α q0) k (j_m s + b_m) D / ((d_q − α q0) den_d + α q0 N den_c)
+    (den_c the delay-free denominator of H_c): eq. (7) multiplied out, with
+    Δ_H = e^{−sT} den_c / den_d' − 1, den_d' = j_m s² + b_m s + k (1 + e^{−sT} C_p).
+    T = 0 gives eq. (28).
+    """
+    import control
+
+    if which in ("H", "Z", "H_n", "Q"):  # eqs. (2), (3), the nominal model and Q have no delay
+        return _polynomials(act, gains, which, alpha, q)
+    if gains is None:
+        raise InvalidParameter("gains", gains, f"are required for {which!r}")
+    if gains.d_filter_tau:
+        raise InvalidParameter(
+            "gains.d_filter_tau",
+            gains.d_filter_tau,
+            "the D filter makes the model differ from eq. (4); use the frequency-response "
+            "functions instead",
+        )
+
+    def pade(t: float) -> tuple[np.ndarray, np.ndarray]:
+        if t <= 0.0:
+            return np.array([1.0]), np.array([1.0])
+        num, den = control.pade(t, pade_order)
+        return np.asarray(num, dtype=float), np.asarray(den, dtype=float)
+
+    jm, bm, k = act.jm, act.bm, act.k
+    n_t, d_t = pade(act.total_delay)
+    cp = np.array([gains.kd, gains.kp])
+    den_d = np.polyadd(np.polymul([jm, bm, k], d_t), k * np.polymul(n_t, cp))
+    if which == "H_c":
+        n_i, d_i = pade(act.ti)
+        num = k * np.polymul(np.polymul(n_i, d_t), [gains.kd, 1.0 + gains.kp])
+        return num, np.polymul(d_i, den_d)
+    if which == "Z_c":
+        return k * np.polymul([jm, bm], d_t), den_d
+    if which == "Z_dob":
+        q = q or DobFilter()
+        den_c = np.array([jm, bm + k * gains.kd, k * (1.0 + gains.kp)])
+        lead = np.array([1.0, q.q1, (1.0 - alpha) * q.q0])  # d_q − α q0
+        num = np.polymul(lead, k * np.polymul([jm, bm], d_t))
+        den = np.polyadd(np.polymul(lead, den_d), alpha * q.q0 * np.polymul(n_t, den_c))
+        return num, den
+    raise InvalidParameter("which", which, "unknown transfer function")
+
+
 def as_control(
     act: Actuator,
     gains: Gains | None = None,
@@ -205,23 +264,63 @@ def as_control(
     *,
     alpha: float = 0.0,
     q: DobFilter | None = None,
+    pade_order: int | None = None,
 ):
-    """The delay-free transfer function as a ``control.TransferFunction``.
+    """The transfer function as a ``control.TransferFunction`` (continuous time).
 
-    Raises ``ValueError`` when the actuator has delays: a delay is not rational,
-    use :func:`controlled_plant` etc. on frequency arrays instead (or
-    ``act.without_delays()`` to drop them knowingly).
+    Parameters
+    ----------
+    act : Actuator
+    gains : Gains, optional
+        Required for every ``which`` except ``"H"`` and ``"Z"``; no D filter.
+    which : {"H", "Z", "H_c", "Z_c", "Z_dob", "H_n", "Q"}
+        Eq. (2), (3), (4), (5), (7)/(28), the nominal model, Q of eq. (15).
+    alpha, q : float, DobFilter
+        DOB gain and filter (``"Z_dob"``, ``"Q"``).
+    pade_order : int, optional
+        With an actuator with delays (T_i or T_o > 0): approximate each delay
+        e^{−sT} by ``control.pade(T, pade_order)`` (the loop delay T_i + T_o as
+        one approximant, the lead of H_c by T_i). The approximation is good
+        well below ω ≈ 2 n / T and wrong above; compare with the exact
+        :func:`controlled_plant`, :func:`dob_impedance` etc. Ignored without delays.
+
+    Raises
+    ------
+    InvalidParameter (a ``ValueError``)
+        The actuator has delays and no ``pade_order`` is given: a delay is not
+        rational (use :func:`controlled_plant` etc. on frequency arrays, give
+        ``pade_order``, or ``act.without_delays()`` to drop them knowingly).
+
+    Examples
+    --------
+    >>> import sea_design as sd
+    >>> act = sd.Actuator.symbitron()          # T_i = 1 ms, T_o = 2 ms
+    >>> d = sd.tune_pd(act, 30.0, 1.0)
+    >>> sys = sd.as_control(act, d, "H_c", pade_order=3)
+    >>> sys.ninputs, len(sys.poles())
+    (1, 8)
     """
     import control
 
-    if act.has_delays:
+    if act.has_delays and pade_order is None:
         raise InvalidParameter(
-            "actuator",
-            act.name or act.to_dict(),
-            "has delays (ti/to > 0): a delay is not rational; "
-            "call act.without_delays() to drop them",
+            "pade_order",
+            pade_order,
+            f"the actuator {act.name or act.to_dict()} has delays (ti/to > 0): a delay is "
+            "not rational; give pade_order=n to approximate each by control.pade, "
+            "or call act.without_delays() to drop them",
         )
-    num, den = _polynomials(act, gains, which, alpha, q)
+    if pade_order is not None:
+        if (
+            isinstance(pade_order, bool)
+            or not isinstance(pade_order, (int, np.integer))
+            or pade_order < 1
+        ):
+            raise InvalidParameter("pade_order", pade_order, "must be an integer >= 1")
+    if act.has_delays and pade_order is not None:
+        num, den = _delayed_polynomials(act, gains, which, alpha, q, int(pade_order))
+    else:
+        num, den = _polynomials(act, gains, which, alpha, q)
     return control.tf(num, den)
 
 
