@@ -25,6 +25,9 @@ __all__ = [
     "METHODS",
     "actuator_file_from_args",
     "add_design_flags",
+    "tune_from_args",
+    "gains_record",
+    "gains_line",
     "add_dob_flags",
     "emit_json",
     "print_table",
@@ -313,6 +316,93 @@ def add_design_flags(
         default=None,
         help="implemented: resonant peak to reach, dB (default: the peak of the paper's "
         "delay-free design at --wd/--zd)",
+    )
+
+
+def tune_from_args(
+    a: argparse.Namespace,
+    act: Actuator,
+    command: str,
+    *,
+    alpha: float | str = "max",
+    d_filter_hz: float | str | None = None,
+    **limits: Any,
+):
+    """The PD gains ``--method`` names: the one tuning path of ``gains``, ``check``, ``alpha-max``.
+
+    ``corrected``/``naive``: :func:`~sea_design.tuning.tune_pd` on the delay-free model
+    (``--solver``); ``implemented``: ``tune_pd(act, ..., method="implemented",
+    rate_hz=--rate, alpha=alpha, q=DobFilter(--wq, --zq), d_filter_hz, peak_db=--peak-db)``
+    -- the call :func:`~sea_design.export.design_export` (``sea-design design``) makes, so
+    the gains certified are the gains flashed. ``alpha`` is the DOB gain the gains
+    are tuned for (``"max"``: the certified fixed point, what ``design`` deploys).
+
+    Raises
+    ------
+    UsageError
+        ``--method implemented`` without ``--rate``; ``--peak-db`` without it.
+    InfeasibleDesign
+        The demand (main() reports it, exit 2).
+    """
+    from ..model.gains import DobFilter
+    from ..tuning.pd import tune_pd
+
+    if a.method != "implemented":
+        if getattr(a, "peak_db", None) is not None:
+            raise UsageError(
+                f"sea-design {command}: --peak-db needs --method implemented", field="peak_db"
+            )
+        return tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
+    if getattr(a, "rate", None) is None:
+        raise UsageError(
+            f"sea-design {command}: --method implemented needs --rate (the rate the gains "
+            "are tuned at)",
+            field="rate",
+        )
+    return tune_pd(
+        act,
+        a.wd,
+        a.zd,
+        method="implemented",
+        rate_hz=a.rate,
+        alpha=alpha,
+        q=DobFilter(a.wq, a.zq),
+        d_filter_hz=d_filter_hz,
+        peak_db=getattr(a, "peak_db", None),
+        **limits,
+    )
+
+
+def gains_record(d: Any) -> dict[str, Any]:
+    """The ``"gains"`` JSON object: which gains a result used (method, K_P, K_D, rate, ...)."""
+    out: dict[str, Any] = {"method": d.method, "kp": float(d.kp), "kd": float(d.kd)}
+    if d.method == "implemented":
+        out.update(
+            rate_hz=d.rate_hz,
+            ti=d.ti,
+            to=d.to,
+            d_filter_hz=d.d_filter_hz,
+            alpha=d.alpha,
+            alpha_source=d.alpha_source,
+            q_cutoff_hz=d.q_cutoff_hz,
+            q_damping=d.q_damping,
+            peak_db=d.peak_db,
+        )
+    else:
+        eq = "13" if d.method == "corrected" else "9"
+        out.update(solver=d.solver, model=f"delay-free (eq. {eq})")
+    return out
+
+
+def gains_line(d: Any) -> str:
+    """One line naming the gains a result used: method, K_P, K_D and the rate tuned at."""
+    head = f"gains: {d.method}, K_P={d.kp:.6g}, K_D={d.kd:.6g} s"
+    if d.method != "implemented":
+        eq = "13" if d.method == "corrected" else "9"
+        return f"{head} (tuned on the delay-free model, eq. {eq}; not at any rate)"
+    return (
+        f"{head} (tuned on the loop that runs at {d.rate_hz:g} Hz, T_i={d.ti * 1e3:g} ms, "
+        f"T_o={d.to * 1e3:g} ms, D filter {d.d_filter_hz:.4g} Hz, for alpha={d.alpha:.6g})"
     )
 
 

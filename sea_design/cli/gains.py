@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..model.gains import DobFilter
-from ..tuning.pd import tune_pd
 from ._common import (
     UsageError,
     actuator_from_args,
@@ -14,9 +12,12 @@ from ._common import (
     add_actuator_flags,
     add_design_flags,
     emit_json,
+    gains_line,
+    gains_record,
     number,
     positive_number,
     print_table,
+    tune_from_args,
 )
 
 __all__ = ["register", "d_filter_arg", "alpha_arg"]
@@ -83,19 +84,12 @@ def _tune(a: argparse.Namespace, act):
             raise UsageError(
                 "sea-design gains: --rate/--d-filter-hz/--peak-db need --method implemented"
             )
-        return tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
-    if a.rate is None:
-        raise UsageError("sea-design gains: --method implemented needs --rate")
-    return tune_pd(
+    return tune_from_args(
+        a,
         act,
-        a.wd,
-        a.zd,
-        method="implemented",
-        rate_hz=a.rate,
+        "gains",
         alpha=a.alpha,
-        q=DobFilter(a.wq, a.zq),
         d_filter_hz=a.d_filter_hz,
-        peak_db=a.peak_db,
         kp_max=a.kp_max,
         kd_max=a.kd_max,
     )
@@ -106,7 +100,9 @@ def run(a: argparse.Namespace) -> int:
     # an infeasible demand raises InfeasibleDesign: main() reports it (exit 2)
     d = _tune(a, act)
     if a.json:
-        emit_json({"feasible": True, **d.to_dict(), "actuator": act.to_dict()})
+        emit_json(
+            {"feasible": True, **d.to_dict(), "gains": gains_record(d), "actuator": act.to_dict()}
+        )
         return 0
     rows = [
         ("K_P", f"{d.kp:.6g}", "-"),
@@ -141,5 +137,6 @@ def run(a: argparse.Namespace) -> int:
         ]
     rows.append(("damping", f"{d.damping:.6g}", "-"))
     print_table(rows, title=f"PD gains ({d.method}, solver {d.solver})")
+    print(f"  {gains_line(d)}")
     print(f"  {actuator_line(act)}")
     return 0

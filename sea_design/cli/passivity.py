@@ -6,9 +6,7 @@ import argparse
 import math
 from typing import Any
 
-from ..model.gains import DobFilter
 from ..passivity.certify import alpha_max, check_passivity
-from ..tuning.pd import tune_pd
 from ._common import (
     UsageError,
     actuator_from_args,
@@ -17,9 +15,12 @@ from ._common import (
     add_design_flags,
     add_dob_flags,
     emit_json,
+    gains_line,
+    gains_record,
     number,
     print_table,
     quantity,
+    tune_from_args,
     verdict_exit_code,
 )
 from ._uncertainty import add_uncertainty_flag, format_params, parse_uncertainty
@@ -110,14 +111,22 @@ def register(sub: argparse._SubParsersAction) -> None:
         "alpha-max",
         help="certified maximal DOB gain with passive impedance",
         description="Certified alpha_max of Appendix B: exact for the delay-free "
-        "model (eq. 28), certified grid on [0, Nyquist] with delays.",
+        "model (eq. 28), certified grid on [0, Nyquist] with delays. The gains: "
+        "--method corrected (default, the paper's eq. 13 on the delay-free model) or "
+        "--method implemented --rate R (tuned on the loop that runs at R for the certified "
+        "fixed point alpha = alpha_max(gains): the gains 'sea-design design' deploys). "
+        "The output names the gains used.",
     )
     _common(p)
     p.set_defaults(run=run_alpha_max)
     c = sub.add_parser(
         "check",
         help="certified passivity verdict at a given DOB gain",
-        description="Is Re Z_DOB(jw) >= 0 for every w (and Z_DOB stable)?",
+        description="Is Re Z_DOB(jw) >= 0 for every w (and Z_DOB stable)? The gains: "
+        "--method corrected (default, the paper's eq. 13 on the delay-free model) or "
+        "--method implemented --rate R (tuned on the loop that runs at R for --alpha and "
+        "--d-filter-hz: the gains 'sea-design design --alpha A' deploys). The output names "
+        "the gains used.",
     )
     _common(c)
     c.add_argument("--alpha", type=number, required=True, help="DOB gain in [0, 1]")
@@ -138,23 +147,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _design(a: argparse.Namespace, command: str):
-    """The actuator and the tuned PD; an infeasible demand raises (main() reports it, exit 2)."""
+    """The actuator and the PD gains ``--method`` names (those ``design`` deploys with
+    ``implemented``: tuned at ``--rate`` for ``--alpha`` -- alpha-max: the certified
+    fixed point -- and ``--d-filter-hz``); an infeasible demand raises (exit 2)."""
     act = actuator_from_args(a)
-    # an infeasible demand raises InfeasibleDesign: main() reports it (exit 2)
-    if a.method == "implemented":
-        if a.rate is None:
-            raise UsageError(f"sea-design {command}: --method implemented needs --rate")
-        return act, tune_pd(
-            act,
-            a.wd,
-            a.zd,
-            method="implemented",
-            rate_hz=a.rate,
-            alpha=getattr(a, "alpha", "max"),
-            q=DobFilter(a.wq, a.zq),
-            peak_db=a.peak_db,
-        )
-    return act, tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
+    d_filter = a.d_filter_hz if a.method == "implemented" else None
+    return act, tune_from_args(
+        a, act, command, alpha=getattr(a, "alpha", "max"), d_filter_hz=d_filter
+    )
 
 
 def _fmt(x: float | None) -> str:
@@ -191,6 +191,7 @@ def run_alpha_max(a: argparse.Namespace) -> int:
                 "feasible": True,
                 **r.to_dict(),
                 "omega_c": d.omega_c,
+                "gains": gains_record(d),
                 "q_cutoff_hz": a.wq,
                 "q_damping": a.zq,
                 "actuator": act.to_dict(),
@@ -216,6 +217,7 @@ def run_alpha_max(a: argparse.Namespace) -> int:
         f"wq={a.wq:g} Hz, zq={a.zq:.4g}",
     )
     print(f"  {r.certificate.statement}")
+    print(f"  {gains_line(d)}")
     print(f"  {actuator_line(act)}")
     return rc
 
@@ -243,6 +245,7 @@ def run_check(a: argparse.Namespace) -> int:
                 "feasible": True,
                 **r.to_dict(),
                 "omega_c": d.omega_c,
+                "gains": gains_record(d),
                 "actuator": act.to_dict(),
                 **({} if coupled is None else {"coupled_stability": coupled.to_dict()}),
             }
@@ -285,6 +288,7 @@ def run_check(a: argparse.Namespace) -> int:
     print(f"  {r.certificate.statement}")
     if coupled is not None:
         print(f"  coupled: {coupled.statement}")
+    print(f"  {gains_line(d)}")
     print(f"  {actuator_line(act)}")
     return verdict_exit_code(passive=r.passive, certified=r.certified)
 

@@ -90,7 +90,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "START:STOP[:N]; jm/bm log-spaced, the others linear. The data format "
         "follows the extension of -o (.nc NetCDF, .csv CSV). --map implemented: the "
         "bandwidth and peak of the paper's gains on the implemented loop (and with --tune "
-        "the implemented tuning) over rate x delay x wd x zd.",
+        "the implemented tuning) over rate x delay x wd x zd. --method implemented (every "
+        "map): the gains tuned on the loop that runs, those 'sea-design design' deploys, "
+        "instead of the paper's corrected ones. The output and the file's attributes "
+        "(gains_method, gains_*) name the gains used.",
     )
     p.add_argument("--jm-bm", default="0.1:10:25", help="j_m/b_m range, s (default %(default)s)")
     p.add_argument("--wd", default="20:50:31", help="bandwidth range, Hz (default %(default)s)")
@@ -117,12 +120,29 @@ def register(sub: argparse._SubParsersAction) -> None:
         "damping the implemented loop needs, and alpha-implemented: its alpha_max with "
         "--env-damping, over --jm-bm x --wd x --zd at one --rate (docs/sampled_passivity.md)",
     )
+    p.add_argument(
+        "--method",
+        choices=("corrected", "implemented"),
+        default=None,
+        help="the gains at every point: corrected (default: the paper's eq. 13 on the "
+        "delay-free model) or implemented (tuned on the loop that runs at --rate with "
+        "--ti/--to, for the DOB gain it is deployed with: the gains 'sea-design design' "
+        "deploys). --map alpha: needs one --rate (no default); one IPOPT tuning a point, "
+        "~0.1 s (measured median 56 ms + the exact certificate) against ~0.1 ms: ~1000x "
+        "slower, so the size guard refuses grids estimated over 1 h (--allow-large; "
+        "--workers divides it), and the map is no longer normalized (b_m, k of Table I, "
+        "j_m = jm_bm * b_m). --map implemented: the same as --tune (also ~0.1 s a point). "
+        "--map env-damping|alpha-implemented: not slower (measured 0.27 s against 0.57 s "
+        "a b* point). The output and the file's attributes (gains_method, gains_*) name "
+        "the gains used",
+    )
     g = p.add_argument_group("--map implemented")
     g.add_argument(
         "--rate",
         default=None,
         help="control rates, Hz (log; default 500:4000:7; one rate for env-damping and "
-        "alpha-implemented, default 1000)",
+        "alpha-implemented, default 1000; one rate, required, for --map alpha "
+        "--method implemented)",
     )
     g.add_argument(
         "--delay-ms", default="0:4:5", help="total delay T_i + T_o, ms (linear; %(default)s)"
@@ -139,7 +159,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="DOB gain, or max: certified alpha_max of the paper's gains / the implemented "
         "fixed point (default max)",
     )
-    g.add_argument("--tune", action="store_true", help="also tune on the loop at every point")
+    g.add_argument(
+        "--tune",
+        action="store_true",
+        help="also tune on the loop at every point (= --method implemented)",
+    )
     p.add_argument(
         "-o",
         "--output",
@@ -153,8 +177,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--chunk-size",
         type=count(1, 10**8),
-        default=16384,
-        help="points per chunk/checkpoint",
+        default=None,
+        help="points per chunk/checkpoint (default 16384; 32 with --method implemented)",
     )
     p.add_argument(
         "--checkpoint",
@@ -166,7 +190,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_allow_large_flag(p)
     add_uncertainty_flag(p)
     g = p.add_argument_group(
-        "--map env-damping | alpha-implemented (sampled-data certificate; seconds per point)"
+        "--map env-damping | alpha-implemented (sampled-data certificate; seconds per point); "
+        "--ti/--to also for --method implemented"
     )
     g.add_argument(
         "--env-damping",
@@ -211,7 +236,6 @@ def _sigterm(signum, frame):  # finished chunks are already on disk
 def _run_sampled(a: argparse.Namespace) -> int:
     """``--map env-damping|alpha-implemented``: b* or alpha_max(B) of the implemented loop."""
     from .._outputs import check_file
-    from ..model.actuator import Actuator
     from ..sweeps.sampled import sampled_map
     from ..sweeps.store import DATA_FORMATS, write_dataset
 
@@ -224,8 +248,7 @@ def _run_sampled(a: argparse.Namespace) -> int:
     out = check_file(
         "sampled_map.nc" if a.output is None else a.output, field="output", suffixes=DATA_FORMATS
     )
-    t = Actuator.symbitron()
-    act = Actuator(t.jm, t.bm, t.k, a.ti, a.to, t.tau_max)
+    act = _map_actuator(a)
     metric: Literal["env-damping", "alpha-max"] = (
         "env-damping" if a.map == "env-damping" else "alpha-max"
     )
@@ -240,6 +263,7 @@ def _run_sampled(a: argparse.Namespace) -> int:
         metric=metric,
         env_damping=a.env_damping,
         workers=a.workers,
+        method=a.method,
     )
     write_dataset(ds, out)
     n = int(ds["feasible"].size)
@@ -251,6 +275,7 @@ def _run_sampled(a: argparse.Namespace) -> int:
             f"sweep (implemented loop, {var}): {n} points, {ok} feasible, {cert} certified; "
             f"{var} in [{float(ds[var].min()):.4g}, {float(ds[var].max()):.4g}] -> {out}"
         )
+        print(f"  {_gains_line(a.method, ds, float(rate[0]), act)}")
     return 0 if cert == ok else 1
 
 
@@ -285,6 +310,7 @@ def _run_implemented(a: argparse.Namespace) -> int:
             alpha = float(a.alpha)
         except ValueError:
             raise UsageError(f"sea-design sweep: --alpha {a.alpha!r}: a number or max") from None
+    tune = a.tune or a.method == "implemented"
     out = check_file(
         "implemented_map.nc" if a.output is None else a.output,
         field="output",
@@ -298,7 +324,7 @@ def _run_implemented(a: argparse.Namespace) -> int:
         ti_fraction=a.ti_fraction,
         q=DobFilter(a.wq, a.zq),
         alpha=alpha,
-        tune=a.tune,
+        tune=tune,
         workers=a.workers,
     )
     write_dataset(ds, out)
@@ -309,11 +335,20 @@ def _run_implemented(a: argparse.Namespace) -> int:
         for i, r in enumerate(rates):
             med = [float(np.nanmedian(err.values[i, j])) * 100 for j in range(len(delays))]
             print(f"  {r:>17.6g} " + " ".join(f"{m:>+7.1f}" for m in med))
-        if a.tune:
+        print(
+            "  gains: corrected (paper_*: eq. 13 on the delay-free model; not at any rate), "
+            f"K_P in {_span(ds['paper_kp'])}, K_D in {_span(ds['paper_kd'])} s"
+        )
+        if tune:
             ok = ds["implemented_feasible"]
             print(
                 f"implemented tuning: {int(np.nansum(ok.values))} of "
                 f"{int(np.sum(np.isfinite(ok.values)))} demands feasible"
+            )
+            print(
+                "  gains: implemented (implemented_*: tuned at each point's rate_hz and "
+                f"delay_s), K_P in {_span(ds['implemented_kp'])}, "
+                f"K_D in {_span(ds['implemented_kd'])} s"
             )
         print(f"-> {out}")
     return 0
@@ -326,10 +361,15 @@ def run(a: argparse.Namespace) -> int:
     from ..sweeps.engine import sweep_spec
     from ..sweeps.store import DATA_FORMATS, ChunkStore, remove_checkpoint, write_dataset
 
+    _check_method(a)
     if a.map == "implemented":
         return _run_implemented(a)
     if a.map in ("env-damping", "alpha-implemented"):
         return _run_sampled(a)
+    rate_hz = _alpha_map_rate(a)
+    act = _map_actuator(a)
+    if a.chunk_size is None:
+        a.chunk_size = 32 if a.method == "implemented" else 16384
     if a.output is None:
         a.output = "alpha_map.nc"
     ranges = {
@@ -358,8 +398,19 @@ def run(a: argparse.Namespace) -> int:
         _build(ranges["zd"], log=False),
     )
     box = _relative_box(a.uncertainty)
+    gains_kw = {"method": a.method, "rate_hz": rate_hz}
+    if a.method == "implemented":
+        gains_kw["actuator"] = act
     spec = sweep_spec(
-        *axes, a.wq, a.zq, omega_n=a.omega_n, chunk_size=a.chunk_size, uncertainty=box
+        *axes,
+        a.wq,
+        a.zq,
+        omega_n=a.omega_n,
+        chunk_size=a.chunk_size,
+        uncertainty=box,
+        workers=a.workers,
+        distributed=a.scheduler is not None,
+        **gains_kw,
     )
     ChunkStore.check(ckpt, spec, resume=a.resume)
     from ..sweeps.engine import sweep
@@ -380,6 +431,7 @@ def run(a: argparse.Namespace) -> int:
                 resume=a.resume,
                 progress=not a.quiet,
                 uncertainty=box,
+                **gains_kw,
             )
     except KeyboardInterrupt:
         print(
@@ -406,4 +458,81 @@ def run(a: argparse.Namespace) -> int:
             f"alpha_max in [{float(ds.alpha_max.min()):.4f}, {float(ds.alpha_max.max()):.4f}] "
             f"-> {out}"
         )
+        print(f"  {_gains_line(a.method, ds, rate_hz, act)}")
     return 0 if cert == kd else 1
+
+
+def _check_method(a: argparse.Namespace) -> None:
+    """Resolve ``--method`` (default corrected) and refuse what does not apply to it."""
+    if a.tune:
+        if a.map != "implemented":
+            raise UsageError("sea-design sweep: --tune needs --map implemented", field="tune")
+        if a.method == "corrected":
+            raise UsageError(
+                "sea-design sweep: --tune is --method implemented, not corrected", field="tune"
+            )
+    if a.method is None:
+        a.method = "corrected"
+    if a.method != "implemented" or a.map != "alpha":
+        if a.map == "alpha" and a.rate is not None:
+            raise UsageError(
+                "sea-design sweep: --rate: the alpha map of the corrected gains is "
+                "delay-free and rate-free; --method implemented tunes at a --rate",
+                field="rate",
+            )
+        return
+    for flag, given in (("--omega-n", a.omega_n), ("--uncertainty", a.uncertainty)):
+        if given is not None:
+            raise UsageError(
+                f"sea-design sweep: {flag}: not with --method implemented (the map of the "
+                "implemented gains is nominal; the tuning decides feasibility)",
+                field=flag.lstrip("-").replace("-", "_"),
+            )
+
+
+def _alpha_map_rate(a: argparse.Namespace) -> float | None:
+    """The one rate of ``--map alpha --method implemented`` (None for corrected)."""
+    if a.method != "implemented":
+        return None
+    if a.rate is None:
+        raise UsageError(
+            "sea-design sweep: --method implemented needs --rate (one rate, Hz: the rate "
+            "the gains are tuned at)",
+            field="rate",
+        )
+    rate = parse_range(a.rate, "rate", log=True, default_n=1)
+    if rate.size != 1:
+        raise UsageError(
+            f"sea-design sweep: --rate {a.rate!r}: one rate for --map alpha --method implemented",
+            field="rate",
+        )
+    return float(quantity("rate")(str(rate[0])))
+
+
+def _map_actuator(a: argparse.Namespace):
+    """Table I's b_m, k with the delays --ti/--to (the plant of the implemented tuning)."""
+    from ..model.actuator import Actuator
+
+    t = Actuator.symbitron()
+    return Actuator(t.jm, t.bm, t.k, a.ti, a.to, t.tau_max)
+
+
+def _span(da) -> str:
+    v = np.asarray(da.values, dtype=float)
+    v = v[np.isfinite(v)]
+    return "[-]" if v.size == 0 else f"[{v.min():.4g}, {v.max():.4g}]"
+
+
+def _gains_line(method: str, ds, rate_hz: float | None, act) -> str:
+    """One line naming the gains of a map: method, K_P/K_D (range) and the rate."""
+    if method != "implemented":
+        kp = f", K_P in {_span(ds['kp'])}, K_D in {_span(ds['kd'])} s" if "kp" in ds else ""
+        return (
+            "gains: corrected (eq. 13, tuned on the delay-free model at every point, "
+            f"not at any rate){kp}"
+        )
+    return (
+        f"gains: implemented, tuned at every point on the loop at {rate_hz:g} Hz, "
+        f"T_i={act.ti * 1e3:g} ms, T_o={act.to * 1e3:g} ms (alpha: the fixed point), "
+        f"K_P in {_span(ds['kp'])}, K_D in {_span(ds['kd'])} s"
+    )

@@ -30,7 +30,7 @@ from ..model.gains import BUTTERWORTH_DAMPING, DobFilter
 from ..passivity.results import ALPHA_STATUSES
 from ..passivity.vectorized import NOT_COMPUTED, alpha_max_arrays
 from ..tuning.vectorized import corrected_omega_c
-from .spec import ROBUST_VARIABLES, VARIABLES, SweepSpec, variables
+from .spec import ROBUST_VARIABLES, VARIABLES, ImplementedGains, SweepSpec, variables
 
 __all__ = [
     "SweepSpec",
@@ -41,12 +41,18 @@ __all__ = [
     "ROBUST_VARIABLES",
     "variables",
     "MAX_WORKERS",
+    "IMPLEMENTED_SECONDS_PER_POINT",
 ]
 
 #: Most local worker processes a sweep may start.
 MAX_WORKERS = 4096
 #: Largest chunk (points per unit of work and checkpoint).
 MAX_CHUNK_SIZE = 10**8
+#: A point of a map with the implemented gains (``method="implemented"``): one IPOPT
+#: tuning with the alpha fixed point plus the exact certificate, per process
+#: (measured on the reference machine: median 56 ms, mean 63 ms, max 0.33 s over a
+#: 4 x 3 x 3 grid at 1 kHz; ~1000x the vectorized kernel's 0.1 ms a point).
+IMPLEMENTED_SECONDS_PER_POINT = 0.1
 
 
 def compute_chunk(spec: SweepSpec, i: int) -> dict[str, np.ndarray]:
@@ -58,6 +64,8 @@ def compute_chunk(spec: SweepSpec, i: int) -> dict[str, np.ndarray]:
     K_D ≥ 0 of the design the kernel analyses exactly.
     """
     tau, fd, zd = spec.chunk_points(i)
+    if spec.gains is not None:
+        return _implemented_chunk(spec, tau, fd, zd)
     wd = 2.0 * math.pi * fd
     sigma = np.nextafter(0.5 / tau, np.inf)
     wc, kd_ok = corrected_omega_c(wd, zd, sigma)
@@ -111,6 +119,67 @@ def _robust_chunk(spec: SweepSpec, tau, wc, zd, wq, kd_ok, nominal) -> dict[str,
         "kd_feasible": kd_ok,
         "exact_fallback": np.ones(tau.size, dtype=bool),
         "alpha_nominal": nominal["alpha"],
+    }
+
+
+def _implemented_chunk(spec: SweepSpec, tau, fd, zd) -> dict[str, np.ndarray]:
+    """The chunk of a map of the implemented gains: per point, tune on the loop, then certify.
+
+    The tuning is the one ``design_export(method="implemented")`` runs (``tune_pd(...,
+    method="implemented", alpha="max")``); α_max is the exact delay-free certificate of
+    those gains (eq. 28), as ``design_export`` certifies them. A refused demand (no
+    gains, no passive fixed point) is ``feasible = False`` and NaN.
+    """
+    from ..errors import SeaDesignError
+    from ..model.gains import PDGains
+    from ..passivity.certify import alpha_max
+    from ..tuning.pd import tune_pd
+
+    g = spec.gains
+    assert g is not None
+    q = DobFilter(spec.q_cutoff_hz, spec.q_damping)
+    n = tau.size
+    f = {k: np.full(n, np.nan) for k in ("alpha_max", "alpha_upper", "omega_critical")}
+    f.update({k: np.full(n, np.nan) for k in ("omega_c", "kp", "kd", "alpha_tuned")})
+    status = np.full(n, NOT_COMPUTED, dtype=np.int8)
+    cert = np.zeros(n, dtype=bool)
+    ok = np.zeros(n, dtype=bool)
+    for i in range(n):
+        act = Actuator(float(tau[i]) * g.bm, g.bm, g.k, g.ti, g.to, None)
+        try:
+            d = tune_pd(
+                act,
+                float(fd[i]),
+                float(zd[i]),
+                method="implemented",
+                rate_hz=g.rate_hz,
+                alpha="max",
+                q=q,
+            )
+        except SeaDesignError:
+            continue
+        r = alpha_max(act.without_delays(), PDGains(d.kp, d.kd), q.cutoff_hz, q.damping)
+        ok[i] = True
+        f["kp"][i], f["kd"][i], f["omega_c"][i] = d.kp, d.kd, d.omega_c
+        f["alpha_tuned"][i] = np.nan if d.alpha is None else d.alpha
+        f["alpha_max"][i] = np.nan if r.alpha is None else r.alpha
+        f["alpha_upper"][i] = np.nan if r.alpha_upper is None else r.alpha_upper
+        f["omega_critical"][i] = np.nan if r.omega_critical is None else r.omega_critical
+        status[i] = ALPHA_STATUSES.index(r.status)
+        cert[i] = bool(r.certified)
+    return {
+        "alpha_max": f["alpha_max"],
+        "alpha_upper": f["alpha_upper"],
+        "alpha_status": status,
+        "certified": cert,
+        "omega_critical": f["omega_critical"],
+        "omega_c": f["omega_c"],
+        "feasible": ok,
+        "kd_feasible": ok.copy(),
+        "exact_fallback": ok.copy(),
+        "kp": f["kp"],
+        "kd": f["kd"],
+        "alpha_tuned": f["alpha_tuned"],
     }
 
 
@@ -205,18 +274,43 @@ def sweep_spec(
     omega_n: float | None = None,
     chunk_size: int = 16384,
     uncertainty: tuple[float, float] | None = None,
+    method: str = "corrected",
+    rate_hz: float | None = None,
+    workers: int | None = None,
+    distributed: bool = False,
 ) -> SweepSpec:
     """The validated :class:`SweepSpec` of :func:`sweep` (same parameters); checks the size guard.
+
+    ``workers`` and ``distributed`` only enter the run-time estimate of a map of the
+    implemented gains (refused over the time limit unless it runs on a cluster).
 
     Raises
     ------
     InvalidParameter, InvalidType
         Naming the parameter.
     sea_design.errors.TooLarge
-        The grid needs more memory than the limit (see :mod:`sea_design._limits`).
+        The grid needs more memory than the limit (see :mod:`sea_design._limits`);
+        ``method="implemented"``: or more run time than the limit
+        (:data:`IMPLEMENTED_SECONDS_PER_POINT` a point and process).
     """
     sizes = [np.size(v) if not isinstance(v, (str, bytes)) else 1 for v in (jm_bm, wd_hz, zd)]
-    check_sweep("grid", " x ".join(str(n) for n in sizes), float(np.prod(sizes, dtype=float)))
+    n_points = float(np.prod(sizes, dtype=float))
+    grid_text = " x ".join(str(n) for n in sizes)
+    check_sweep("grid", grid_text, n_points)
+    gains = _implemented_gains(method, rate_hz, actuator, omega_n, uncertainty)
+    if gains is not None:
+        from .._limits import check_budget
+
+        procs = 1 if not workers else max(1, min(int(workers), os.cpu_count() or 1))
+        check_budget(
+            "grid",
+            grid_text,
+            what=f"{n_points:.3g} points tuned on the implemented loop "
+            f"(~{IMPLEMENTED_SECONDS_PER_POINT:g} s a point, {procs} process(es))",
+            memory_bytes=n_points * 200.0,
+            seconds=n_points * IMPLEMENTED_SECONDS_PER_POINT / procs,
+            check_time=not distributed,
+        )
     if isinstance(q_cutoff_hz, DobFilter):
         q_damping = q_cutoff_hz.damping
         q_cutoff_hz = q_cutoff_hz.cutoff_hz
@@ -233,7 +327,34 @@ def sweep_spec(
         physical("omega_n", omega_n, "angular_frequency"),
         integer("chunk_size", chunk_size, 1, MAX_CHUNK_SIZE),
         _relative(uncertainty),
+        gains,
     )
+
+
+def _implemented_gains(
+    method: str, rate_hz, actuator: Actuator | None, omega_n, uncertainty
+) -> ImplementedGains | None:
+    """The :class:`ImplementedGains` of ``method="implemented"`` (None for corrected)."""
+    if method == "corrected":
+        if rate_hz is not None:
+            raise InvalidParameter("rate_hz", rate_hz, "needs method='implemented'")
+        return None
+    if method != "implemented":
+        raise InvalidParameter("method", method, "must be 'corrected' or 'implemented'")
+    if rate_hz is None:
+        raise InvalidParameter("rate_hz", rate_hz, "method='implemented' needs the control rate")
+    if omega_n is not None:
+        raise InvalidParameter(
+            "omega_n", omega_n, "not with method='implemented' (the tuning decides feasibility)"
+        )
+    if uncertainty is not None:
+        raise InvalidParameter(
+            "uncertainty", uncertainty, "not with method='implemented' (nominal maps only)"
+        )
+    if actuator is not None:
+        instance("actuator", actuator, Actuator, "an Actuator")
+    act = actuator or Actuator.symbitron()
+    return ImplementedGains(physical("rate_hz", rate_hz, "rate"), act.ti, act.to, act.bm, act.k)
 
 
 @renamed_keywords(q="q_cutoff_hz", bandwidth_hz="wd_hz", damping="zd")
@@ -253,6 +374,8 @@ def sweep(
     resume: bool = False,
     progress: bool = False,
     uncertainty: tuple[float, float] | None = None,
+    method: str = "corrected",
+    rate_hz: float | None = None,
 ):
     """Certified α_max over the grid jm_bm × wd_hz × zd.
 
@@ -292,6 +415,16 @@ def sweep(
         nominal model: the map is then the robust α_max
         (:func:`sea_design.passivity.robust.robust_alpha_max_normalized`; k does
         not enter) and ``alpha_nominal`` is added.
+    method : {"corrected", "implemented"}
+        The gains at each point: the paper's corrected eq. (13) (default; the
+        normalized, vectorized map), or ``"implemented"``: tuned on the loop that
+        runs at ``rate_hz`` (:class:`~sea_design.sweeps.spec.ImplementedGains`: the
+        actuator's b_m, k and delays, j_m = (j_m/b_m)·b_m; ``alpha="max"``), the
+        gains ``design_export(method="implemented")`` deploys; α_max is their
+        certified delay-free value and ``kp``, ``kd``, ``alpha_tuned`` are added.
+        One NLP a point: ~1000× slower (:data:`IMPLEMENTED_SECONDS_PER_POINT`).
+    rate_hz : float, optional
+        The control rate of ``method="implemented"``, Hz (required there).
 
     Returns
     -------
@@ -321,6 +454,10 @@ def sweep(
         omega_n=omega_n,
         chunk_size=chunk_size,
         uncertainty=uncertainty,
+        method=method,
+        rate_hz=rate_hz,
+        workers=workers,
+        distributed=scheduler is not None,
     )
     if workers is not None:
         workers = integer("workers", workers, 1, MAX_WORKERS)

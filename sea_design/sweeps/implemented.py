@@ -21,6 +21,7 @@ processes (``workers``).
 from __future__ import annotations
 
 import math
+import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Any, Literal
@@ -265,6 +266,20 @@ def implemented_map(
         alpha if alpha == "max" else in_range("alpha", float(alpha), 0.0, 1.0 - 1e-9),
         bool(tune),
     )
+    if spec.tune:  # one NLP a point: ~1000x the vectorized measurement of the paper's gains
+        from .._limits import check_budget
+        from .engine import IMPLEMENTED_SECONDS_PER_POINT
+
+        n = float(np.prod(spec.shape))
+        procs = 1 if not workers else max(1, min(int(workers), os.cpu_count() or 1))
+        check_budget(
+            "grid",
+            " x ".join(map(str, spec.shape)),
+            what=f"{n:.3g} points tuned on the implemented loop "
+            f"(~{IMPLEMENTED_SECONDS_PER_POINT:g} s a point, {procs} process(es))",
+            memory_bytes=n * 8.0 * len(IMPLEMENTED_VARIABLES) * 3,
+            seconds=n * IMPLEMENTED_SECONDS_PER_POINT / procs,
+        )
     tasks = [(spec, i, j) for i in range(spec.shape[0]) for j in range(spec.shape[1])]
     data = {n: np.full(spec.shape, np.nan) for n in IMPLEMENTED_VARIABLES}
     if workers and workers > 1 and len(tasks) > 1:
@@ -300,5 +315,25 @@ def implemented_map(
         q_damping=spec.q.damping,
         alpha=str(spec.alpha),
         tuned=int(spec.tune),
+        gains_method="implemented" if spec.tune else "corrected",
+        gains="paper_*: the paper's corrected tuning (eq. 13, delay-free)"
+        + (
+            "; implemented_*: tuned on the implemented loop at each point (tune_pd "
+            "method='implemented') at its rate_hz with its delay_s"
+            if spec.tune
+            else ""
+        ),
     )
+    if spec.tune:
+        ds.attrs.update(
+            gains_rate_hz="the rate_hz axis",
+            gains_delays=f"the delay_s axis: ti = {spec.ti_fraction:g} delay_s, to = the rest",
+            gains_alpha=(
+                "max: the fixed point alpha = alpha_max(gains(alpha))"
+                if spec.alpha == "max"
+                else str(spec.alpha)
+            ),
+            gains_d_filter="default rule of sea_design.discrete (at the gains found)",
+            gains_peak_db="that of the paper's delay-free design at (wd_hz, zd)",
+        )
     return ds

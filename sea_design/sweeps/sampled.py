@@ -3,10 +3,16 @@
 Unlike the normalized α_max of eq. (28), the sampled loop depends on the
 absolute parameters: at each point the actuator is the given one with
 j_m = (j_m/b_m)·b_m (b_m and k kept), the PD is tuned for (ω_d, ζ_d)
-(corrected), the controller is discretized at ``rate_hz`` with the DOB gain
-``alpha`` (default: the point's certified delay-free α_max) and certified
-with :mod:`sea_design.passivity.sampled`. Each point takes seconds: this is
-for small grids (``workers`` local processes help).
+(``method="corrected"``: the paper's eq. 13 on the delay-free model;
+``"implemented"``: on the loop that runs at ``rate_hz`` with the delays, for
+the DOB gain it is deployed with, as ``sea-design design`` tunes), the
+controller is discretized at ``rate_hz`` with the DOB gain ``alpha`` (default:
+the point's certified delay-free α_max; implemented: the fixed point
+α = α_max(gains(α)) the gains were tuned for) and certified with
+:mod:`sea_design.passivity.sampled`. Each point takes up to seconds (measured on
+Table I at 1 kHz, b*: 0.57 s a point with the corrected gains, 0.27 s with the
+implemented ones, tuning included; the implemented method is not slower here):
+this is for small grids (``workers`` local processes help).
 """
 
 from __future__ import annotations
@@ -39,6 +45,8 @@ SAMPLED_VARIABLES = {
     "alpha": ("DOB gain of the deployed controller (b* maps)", "1"),
     "certified": ("both ends of the reported bracket are proven", "1"),
     "feasible": ("the PD demand is feasible (K_P > 0, K_D >= 0) and discretizable", "1"),
+    "kp": ("K_P of the certified controller", "1"),
+    "kd": ("K_D of the certified controller", "s"),
 }
 
 
@@ -51,18 +59,36 @@ def sampled_point(args: tuple) -> dict[str, float]:
     from ..passivity.sampled_port import actuator_port
     from ..tuning.pd import tune_pd
 
-    base, tau, wd, zd, q, rate, metric, b, alpha = args
+    base, tau, wd, zd, q, rate, metric, b, alpha, method = args
     nan = math.nan
     out = dict.fromkeys(SAMPLED_VARIABLES, nan)
     out["certified"] = 0.0
     out["feasible"] = 0.0
     act = Actuator(tau * base.bm, base.bm, base.k, base.ti, base.to, base.tau_max)
     try:
-        pd = tune_pd(act.without_delays(), wd, zd)
-        if alpha is None:  # the point's certified delay-free alpha_max (0: none is passive)
-            a = certified_alpha_max(act.without_delays(), pd, q.cutoff_hz, q.damping).alpha or 0.0
+        if method == "implemented":  # as design_export(method="implemented") tunes
+            pd = tune_pd(
+                act,
+                wd,
+                zd,
+                method="implemented",
+                rate_hz=rate,
+                alpha="max" if alpha is None else alpha,
+                q=q,
+            )
+            tuned_for = pd.alpha if alpha is None else alpha
+            assert tuned_for is not None  # the implemented tuning records its alpha
+            a = float(tuned_for)
         else:
-            a = alpha
+            pd = tune_pd(act.without_delays(), wd, zd)
+            if alpha is None:  # the point's certified delay-free alpha_max (0: none passive)
+                a = (
+                    certified_alpha_max(act.without_delays(), pd, q.cutoff_hz, q.damping).alpha
+                    or 0.0
+                )
+            else:
+                a = alpha
+        out.update(kp=pd.kp, kd=pd.kd)
         if metric == "env-damping":
             design = discretize(act, pd, a, q, rate)
             br = env_damping_bracket(actuator_port(design, act))
@@ -100,6 +126,7 @@ def sampled_map(
     env_damping: float = 0.0,
     alpha: float | None = None,
     workers: int | None = None,
+    method: str = "corrected",
 ):
     """b* (``metric="env-damping"``) or α_max(B) (``"alpha-max"``) of the implemented loop.
 
@@ -120,6 +147,10 @@ def sampled_map(
         DOB gain for ``"env-damping"`` (default: each point's delay-free α_max).
     workers : int, optional
         Local processes.
+    method : {"corrected", "implemented"}
+        The gains certified: the paper's corrected ones (default) or those tuned on
+        the implemented loop at ``rate_hz`` with the actuator's delays (the ones
+        ``sea-design design`` deploys; tuned for ``alpha``, default the fixed point).
 
     Returns
     -------
@@ -130,6 +161,8 @@ def sampled_map(
 
     if metric not in ("env-damping", "alpha-max"):
         raise ValueError(f"metric={metric!r}: must be 'env-damping' or 'alpha-max'")
+    if method not in ("corrected", "implemented"):
+        raise ValueError(f"method={method!r}: must be 'corrected' or 'implemented'")
     axes = [np.atleast_1d(np.asarray(v, dtype=float)) for v in (jm_bm, wd_hz, zd)]
     for name, ax in zip(("jm_bm", "wd_hz", "zd"), axes):
         for v in ax:
@@ -139,7 +172,7 @@ def sampled_map(
     rate = positive("rate_hz", rate_hz)
     b = nonnegative("env_damping", env_damping)
     grid = [(t, w, z) for t in axes[0] for w in axes[1] for z in axes[2]]
-    args = [(base, t, w, z, q, rate, metric, b, alpha) for t, w, z in grid]
+    args = [(base, t, w, z, q, rate, metric, b, alpha, method) for t, w, z in grid]
     if workers and workers > 1 and len(args) > 1:
         with ProcessPoolExecutor(max_workers=int(workers)) as pool:
             rows = list(pool.map(sampled_point, args))
@@ -155,6 +188,31 @@ def sampled_map(
         ds[k].attrs.update(long_name=long, units=units)
     ds.attrs.update(
         metric=metric,
+        gains_method=method,
+        gains=(
+            "tuned on the implemented loop at rate_hz with the delays ti, to "
+            "(tune_pd method='implemented'), for alpha"
+            if method == "implemented"
+            else "the paper's corrected tuning (eq. 13) on the delay-free model"
+        ),
+        gains_rate_hz=rate if method == "implemented" else "none (delay-free tuning)",
+        gains_ti=base.ti if method == "implemented" else 0.0,
+        gains_to=base.to if method == "implemented" else 0.0,
+        gains_alpha=(
+            ("max: the fixed point alpha = alpha_max(gains(alpha))" if alpha is None else alpha)
+            if method == "implemented"
+            else "none (the tuning has no DOB)"
+        ),
+        gains_d_filter="default rule of sea_design.discrete (at the gains found)",
+        alpha_used=(
+            "each point's delay-free alpha_max"
+            if alpha is None and method == "corrected"
+            else "the fixed point the gains were tuned for"
+            if alpha is None
+            else alpha
+        )
+        if metric == "env-damping"
+        else "the variable (alpha_max)",
         rate_hz=rate,
         env_damping=b,
         q_cutoff_hz=q.cutoff_hz,

@@ -7,7 +7,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["SweepSpec", "VARIABLES", "ROBUST_VARIABLES", "variables"]
+__all__ = [
+    "SweepSpec",
+    "ImplementedGains",
+    "VARIABLES",
+    "ROBUST_VARIABLES",
+    "IMPLEMENTED_GAIN_VARIABLES",
+    "variables",
+]
 
 #: output variables: name -> (long name, units)
 VARIABLES = {
@@ -44,9 +51,54 @@ ROBUST_VARIABLES = {
 }
 
 
+#: extra output of a map with the implemented gains (``method="implemented"``); there
+#: ``feasible``/``kd_feasible`` mean "the implemented tuning met the demand"
+IMPLEMENTED_GAIN_VARIABLES = {
+    "kp": ("K_P tuned on the implemented loop (NaN: refused)", "1"),
+    "kd": ("K_D tuned on the implemented loop (NaN: refused)", "s"),
+    "alpha_tuned": (
+        "DOB gain the gains were tuned for and are deployed with: the fixed point "
+        "alpha = alpha_max(gains(alpha)), at or below alpha_max",
+        "1",
+    ),
+}
+
+_IMPLEMENTED_FEASIBLE = (
+    "the implemented tuning met the demand (K_P, K_D in bounds, stable loop)",
+    "1",
+)
+
+
 def variables(spec: SweepSpec) -> dict[str, tuple[str, str]]:
-    """The output variables of a sweep: VARIABLES, plus ROBUST_VARIABLES when robust."""
+    """The output variables of a sweep: VARIABLES, plus ROBUST_VARIABLES when robust,
+    plus IMPLEMENTED_GAIN_VARIABLES with the implemented gains."""
+    if spec.gains is not None:
+        return {
+            **VARIABLES,
+            "feasible": _IMPLEMENTED_FEASIBLE,
+            "kd_feasible": _IMPLEMENTED_FEASIBLE,
+            "exact_fallback": ("settled by the exact rational path (always, per point)", "1"),
+            **IMPLEMENTED_GAIN_VARIABLES,
+        }
     return {**VARIABLES, **ROBUST_VARIABLES} if spec.uncertainty is not None else VARIABLES
+
+
+@dataclass(frozen=True)
+class ImplementedGains:
+    """The implemented tuning of a map's points (``method="implemented"``).
+
+    At each point the actuator is j_m = (j_m/b_m)·b_m with this b_m, k and the
+    delays T_i, T_o; the gains are ``tune_pd(..., method="implemented",
+    rate_hz=rate_hz, alpha="max", q=Q)`` (the default D-filter rule), the
+    gains ``sea-design design`` deploys, and ``alpha_max`` is their certified
+    delay-free α_max (eq. 28), what ``design_export`` certifies.
+    """
+
+    rate_hz: float
+    ti: float
+    to: float
+    bm: float
+    k: float
 
 
 @dataclass(frozen=True)
@@ -62,6 +114,12 @@ class SweepSpec:
     chunk_size: int
     #: relative half-widths (jm, bm) of the true plant's box (None: nominal sweep)
     uncertainty: tuple[float, float] | None = None
+    #: the implemented tuning at every point (None: the paper's corrected gains)
+    gains: ImplementedGains | None = None
+
+    @property
+    def gains_method(self) -> str:
+        return "corrected" if self.gains is None else "implemented"
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -84,4 +142,6 @@ class SweepSpec:
         d = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
         if d["uncertainty"] is None:  # nominal sweeps keep their checkpoint format
             del d["uncertainty"]
+        if d["gains"] is None:  # so do sweeps of the corrected gains
+            del d["gains"]
         return d

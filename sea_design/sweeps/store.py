@@ -371,7 +371,39 @@ def assemble(spec, results: dict[int, dict[str, np.ndarray]]):
         else "exact: reduction to the extreme b/j corners, exact alpha scan "
         "(see sea_design.passivity.robust)",
     }
+    attrs.update(gains_attrs(spec))
+    if spec.gains is not None:
+        del attrs["omega_n_rad_s"]  # feasibility is the tuning's, not K_P > 0 at omega_n
+        attrs["model"] = (
+            "eq. (28) delay-free: the certified alpha_max of the gains tuned on the "
+            "implemented loop (as design_export certifies them)"
+        )
+        attrs["certificate"] = "exact (sea_design.passivity.certify.alpha_max), per point"
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def gains_attrs(spec) -> dict[str, Any]:
+    """The NetCDF attributes naming the gains of an alpha map (``gains_method`` and, for
+    the implemented tuning, its rate, delays, plant and controller options)."""
+    g = spec.gains
+    if g is None:
+        return {
+            "gains_method": "corrected",
+            "gains": "the paper's corrected tuning (eq. 13) on the delay-free model",
+        }
+    return {
+        "gains_method": "implemented",
+        "gains": "tuned on the implemented loop at each point (tune_pd method='implemented')",
+        "gains_rate_hz": g.rate_hz,
+        "gains_ti": g.ti,
+        "gains_to": g.to,
+        "gains_bm": g.bm,
+        "gains_k": g.k,
+        "gains_jm": "jm_bm * gains_bm",
+        "gains_alpha": "max: the fixed point alpha = alpha_max(gains(alpha))",
+        "gains_d_filter": "default rule of sea_design.discrete (at the gains found)",
+        "gains_peak_db": "that of the paper's delay-free design at (wd_hz, zd)",
+    }
 
 
 def write_dataset(ds, path: str | os.PathLike, *, field: str = "output") -> None:
