@@ -356,3 +356,71 @@ def test_float_example_at_30_khz_runs_without_saturating(tmp_path):
     assert late and not any("saturated" in ln for ln in late)  # only the step's D kick clips
     tau_k = float(rows[-1].split("tau_k =")[1].split()[0])
     assert abs(tau_k - 22.5) < 0.15 * 22.5  # the 0.1 tau_max step, settling
+
+
+# -- issue 25 item 13: the counters saturate ---------------------------------------------------
+
+
+def _counter_harness(p: str, real: str) -> str:
+    P = p.upper()
+    return f"""#include <limits.h>
+#include <stdio.h>
+#include "{p}.h"
+int main(void)
+{{
+    /* one below the cap, and the largest long (what a 32-bit long holds at the cap) */
+    const long presets[3] = {{{P}_COUNT_MAX - 3L, {P}_COUNT_MAX, LONG_MAX}};
+    {p}_t c;
+    int i, j;
+    for (j = 0; j < 3; ++j) {{
+        {p}_init(&c);
+        c.fault_count = presets[j];
+        c.hold_count = presets[j];
+        for (i = 0; i < 6; ++i) {{
+            /* beyond the input limit: invalid, so both counters count */
+            {real} u = {p}_step(&c, ({real})1e30, ({real})5);
+            printf("%d %ld %ld %d %.17g\\n", j, c.fault_count, c.hold_count, c.fault, (double)u);
+        }}
+    }}
+    {p}_reset(&c);
+    printf("reset %ld %ld %d\\n", c.fault_count, c.hold_count, c.fault);
+    return 0;
+}}
+"""
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_fault_and_hold_counts_saturate_instead_of_overflowing(cc, tmp_path, precision):
+    """Counters preset at their cap (and at LONG_MAX) under UBSan: no signed overflow."""
+    d = _design()
+    p = "cnt"
+    out = _write(tmp_path, d, p, precision)
+    header = (out / f"{p}.h").read_text()
+    assert "#define CNT_COUNT_MAX 2147483647L" in header
+    src = tmp_path / "cnt_main.c"
+    src.write_text(_counter_harness(p, precision))
+    exe = compile_executable(
+        [src, out / f"{p}.c"],
+        tmp_path / "cnt",
+        NOFMA,
+        include_dirs=[out],
+        sanitizers=("undefined",),  # signed overflow included; no recover: it aborts
+        cc=cc,
+    )
+    env = dict(os.environ, UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1")
+    run = subprocess.run([str(exe)], capture_output=True, text=True, env=env, timeout=60)
+    assert run.returncode == 0 and "runtime error" not in run.stderr, run.stderr
+    lines = run.stdout.splitlines()
+    rows = [tuple(int(v) for v in ln.split()[:4]) + (float(ln.split()[4]),) for ln in lines[:-1]]
+    cap = 2**31 - 1
+    long_max = rows[-1][1]  # the platform's LONG_MAX, where the third preset stays
+    assert long_max >= cap
+    for j, start in enumerate([cap - 3, cap, long_max]):
+        got = [r for r in rows if r[0] == j]
+        assert len(got) == 6
+        want = [start if start >= cap else min(start + i + 1, cap) for i in range(6)]
+        assert [r[1] for r in got] == want  # fault_count
+        assert [r[2] for r in got] == want  # hold_count, the same run of invalid samples
+        # the long run is latched: command 0, fault word latched + desired invalid
+        assert all(r[3] == FAULT_LATCHED | FAULT_DESIRED and r[4] == 0.0 for r in got)
+    assert lines[-1] == "reset 0 0 0"

@@ -516,3 +516,112 @@ def test_cli_subprocess(tmp_path):
         timeout=120,
     )
     assert again.returncode == 2 and again.stderr.count("\n") == 1
+
+
+# -- issue 25 item 10: every number written into the C fits its type ----------------------
+
+
+def _layer_args(tol, cap, gmax, vel):
+    return [
+        "--passivity-layer",
+        "--pc-energy-tolerance",
+        repr(tol),
+        "--pc-energy-capacity",
+        repr(cap),
+        "--pc-max-attenuation",
+        repr(gmax),
+        "--pc-velocity-limit",
+        repr(vel),
+    ]
+
+
+#: the extremes each type holds: tolerances whose reciprocal is just finite, normal minima
+EXTREME_IN_RANGE = {
+    "float": ["--float", "--tau-max", "1.2e-38", *_layer_args(3e-39, 1.2e-38, 1.2e-38, 1.2e-38)],
+    "double": ["--tau-max", "1e-300", *_layer_args(1e-308, 2.3e-308, 2.3e-308, 2.3e-308)],
+}
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_extreme_in_range_options_compile_strictly_with_their_values(cc, tmp_path, precision):
+    out = tmp_path / "ex"
+    assert main(BASE + EXTREME_IN_RANGE[precision] + ["--name", "x", "-o", str(out)]) == 0
+    src = (out / "x.c").read_text()
+    assert not re.search(r"[=,{(]\s*-?(inf|nan)\b", src.lower())  # no "inf.0" literal
+    meta = json.loads((out / "design.json").read_text())
+    lay = meta["passivity_layer"]
+    suffix = "f" if precision == "float" else ""
+    for name, value in [
+        ("tau_max", meta["actuator"]["tau_max"]),
+        ("pc_inv_tolerance", lay["inv_tolerance"]),
+        ("pc_capacity", lay["parameters"]["energy_capacity"]),
+        ("pc_max_attenuation", lay["parameters"]["max_attenuation"]),
+        ("pc_velocity_limit", lay["parameters"]["velocity_limit"]),
+    ]:
+        lit = re.search(rf"x_{name} = (\S+);", src).group(1)
+        assert lit == repr(float(value)) + suffix
+        number = float(lit.rstrip("f"))
+        if precision == "float":  # a normal, finite float: nothing became 0 or inf
+            f32 = np.float32(number)
+            assert np.isfinite(f32) and abs(f32) >= np.finfo(np.float32).tiny
+    # -Wall -Wextra -Werror -pedantic: an overflowing or underflowing literal fails here
+    exe = compile_executable(
+        [out / "example_main.c", out / "x.c", out / "x_design.c"],
+        tmp_path / "example",
+        (*NOFMA, "-Werror=overflow"),
+        include_dirs=[out],
+        cc=cc,
+    )
+    run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0 and "nan" not in run.stdout.lower(), run.stdout + run.stderr
+
+
+@pytest.mark.parametrize(
+    "extra, field, value",
+    [
+        # double: the reciprocal of the tolerance overflows; subnormal numbers
+        (["--passivity-layer", "--pc-energy-tolerance", "1e-320"], "energy_tolerance", "1e-320"),
+        (["--passivity-layer", "--pc-energy-tolerance", "5e-309"], "energy_tolerance", "5e-309"),
+        (["--passivity-layer", "--pc-energy-capacity", "2.2e-308"], "energy_capacity", "2.2e-308"),
+        (["--tau-max", "1e-310"], "tau_max", "1e-310"),
+        # float: beyond the float range (reciprocals), below its normal range
+        (["--float", "--tau-max", "1e-300"], "tau_max", "1e-300"),
+        (["--float", "--tau-max", "1e-39"], "tau_max", "1e-39"),
+        (["--float", "--passivity-layer", "--pc-energy-tolerance", "2.9e-39"],
+         "energy_tolerance", "2.9e-39"),
+        (["--float", "--passivity-layer", "--pc-energy-tolerance", "1e-300"],
+         "energy_tolerance", "1e-300"),
+        (["--float", "--passivity-layer", "--pc-energy-capacity", "1.1e-38"],
+         "energy_capacity", "1.1e-38"),
+        (["--float", "--passivity-layer", "--pc-max-attenuation", "1e-300"],
+         "max_attenuation", "1e-300"),
+        (["--float", "--passivity-layer", "--pc-velocity-limit", "1e-39"],
+         "velocity_limit", "1e-39"),
+        (["--float", "--alpha", "1e-300"], "alpha", "1e-300"),
+    ],
+)  # fmt: skip
+def test_numbers_the_c_type_cannot_hold_are_refused(tmp_path, capsys, extra, field, value):
+    out = tmp_path / "ex"
+    assert main(BASE + extra + ["-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{field}={float(value)!r}" in err, err
+    assert ("float" if "--float" in extra else "double") in err
+    assert not out.exists()
+
+
+def test_the_api_refuses_what_the_c_cannot_hold():
+    """The same check where the files are rendered (sea-design design, the robot library)."""
+    from sea_design.discrete import PassivityLayer
+    from sea_design.errors import InvalidParameter
+
+    b = design_export(
+        SYMBITRON, 30.0, 1.0, 10.0, rate_hz=1000.0, passivity_layer=PassivityLayer(1e-39)
+    )
+    render_export(b, "ok", "double")  # 1e39 is a double
+    with pytest.raises(InvalidParameter, match="1/energy_tolerance") as exc:
+        render_export(b, "no", "float")
+    assert exc.value.field == "energy_tolerance"
+    with pytest.raises(InvalidParameter, match="not a finite double"):
+        design_export(
+            SYMBITRON, 30.0, 1.0, 10.0, rate_hz=1000.0, passivity_layer={"energy_tolerance": 1e-320}
+        )

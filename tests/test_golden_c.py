@@ -35,12 +35,35 @@ Q_SOS = np.array(
 )
 
 
+#: how GAINS were tuned (the summary names it; the other cases record nothing)
+CORRECTED = {"method": "corrected", "bandwidth_hz": 30.0, "damping": 1.0}
+#: implemented gains of Table I at 30 Hz, zeta_d = 1, 1 kHz (rounded), and how they were tuned
+IMPLEMENTED_GAINS = PDGains(0.3576, 0.05634)
+IMPLEMENTED = {
+    "method": "implemented",
+    "rate_hz": 1000.0,
+    "bandwidth_hz": 30.0,
+    "damping": 1.0,
+    "bandwidth_hz_achieved": 30.0,
+    "ti": 0.001,
+    "to": 0.002,
+}
+
+
 def _cases():
     q = DobFilter(10.0, 1.0 / np.sqrt(2.0))
     no_limit = Actuator(TABLE_I.jm, TABLE_I.bm, TABLE_I.k)
     return {
         "butterworth_double": lambda: render_all(
-            discretize(TABLE_I, GAINS, 0.6485, q, 1000.0), "knee", "double"
+            discretize(TABLE_I, GAINS, 0.6485, q, 1000.0), "knee", "double", CORRECTED
+        ),
+        # gains tuned on the loop that runs: the summary names the method, the rate and
+        # what the prewarping frequency (the delay-free bandwidth of the gains) is
+        "implemented_double": lambda: render_all(
+            discretize(TABLE_I, IMPLEMENTED_GAINS, 0.7649, q, 1000.0),
+            "knee",
+            "double",
+            IMPLEMENTED,
         ),
         "butterworth_float": lambda: render_all(
             discretize(TABLE_I, GAINS, 0.6485, q, 1000.0), "knee", "float"

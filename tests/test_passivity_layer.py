@@ -335,7 +335,8 @@ def test_damper_paths_measured_on_the_bench(designs):
 @pytest.mark.slow
 def test_design_pipeline_runs_the_layer(tmp_path, capsys):
     out = tmp_path / "d"
-    assert main(["design", "--passivity-layer", "-q", "--periods", "2.25", "-o", str(out)]) == 0
+    # not -q: the summary table (on stdout) is what this checks
+    assert main(["design", "--passivity-layer", "--periods", "2.25", "-o", str(out)]) == 0
     meta = json.loads((out / "design.json").read_text())
     assert meta["passivity_layer"]["parameters"]["energy_tolerance"] == 1e-4
     assert meta["controller"]["passivity_layer"] is not None

@@ -6,6 +6,7 @@ import argparse
 
 from ..discrete.passivity_layer import PassivityLayer
 from ..export import SYNTHESIZE, check_output_dir, design_export, render_export, write_export
+from ..model.actuator import Actuator
 from ..model.gains import DobFilter
 from ._common import (
     UsageError,
@@ -20,7 +21,7 @@ from ._common import (
     quantity,
 )
 
-__all__ = ["register", "run", "add_runtime_flags", "runtime_options"]
+__all__ = ["register", "run", "add_runtime_flags", "runtime_options", "check_option_literals"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -149,18 +150,48 @@ def runtime_options(a: argparse.Namespace) -> dict:
     }
 
 
+def check_option_literals(
+    precision: str, actuator: Actuator, rate_hz: float, alpha: float | None, runtime: dict
+) -> None:
+    """Refuse, before the design, an option whose number the C type cannot hold.
+
+    ``--tau-max``, ``--input-limit``, ``--alpha`` and the passivity layer's
+    options (with the reciprocals the step multiplies by) are written into
+    the C as literals of ``precision``; each must be finite and 0 or of normal
+    magnitude (:func:`sea_design.export.render.check_runtime_literals`; the
+    whole design is checked again when it is rendered).
+    """
+    from ..discrete.design import default_input_limit
+    from ..discrete.passivity_layer import layer_design
+    from ..export.render import check_runtime_literals, validate_precision
+
+    spec = runtime.get("passivity_layer")
+    layer = None if spec is None else layer_design(spec, actuator, rate_hz)
+    limit = runtime.get("input_limit")
+    check_runtime_literals(
+        validate_precision(precision),
+        tau_max=actuator.tau_max,
+        input_limit=default_input_limit(actuator.tau_max) if limit is None else limit,
+        alpha=alpha,
+        layer=layer,
+    )
+
+
 def run(a: argparse.Namespace) -> int:
     from ..export import validate_prefix
 
     if a.wq is None and not getattr(a, "q_synth", False):
         raise UsageError("sea-design export-c: the following arguments are required: --wq")
     prefix = validate_prefix(a.name)  # InvalidParameter naming "name": exit 2
+    _protect_inputs(a, prefix)
     # cheap checks before the (slower) design
     check_output_dir(a.output, a.force)
     act = actuator_from_args(a)
     q_synth = getattr(a, "q_synth", False)
     if q_synth and a.method == "implemented":
         raise UsageError("sea-design export-c: --method implemented does not model --q-synth")
+    runtime = runtime_options(a)
+    check_option_literals(a.precision, act, a.rate, a.alpha, runtime)
     bundle = design_export(
         act,
         a.wd,
@@ -173,7 +204,7 @@ def run(a: argparse.Namespace) -> int:
         solver=a.solver,
         allow_nonpassive=a.allow_nonpassive,
         peak_db=a.peak_db,
-        **runtime_options(a),
+        **runtime,
     )
     files = render_export(bundle, prefix, a.precision)
     written = write_export(a.output, files, force=a.force)
@@ -210,6 +241,15 @@ def run(a: argparse.Namespace) -> int:
     for note in prov["passivity"].get("notes", []):
         print(f"  note: {note}")
     return 0
+
+
+def _protect_inputs(a: argparse.Namespace, prefix: str) -> None:
+    """No file of the export replaces an input of the run (--actuator), --force or not."""
+    from .._outputs import check_folder_inputs, protect_inputs
+
+    protect_inputs({"actuator": getattr(a, "actuator", None)})
+    names = (f"{prefix}.c", f"{prefix}.h", f"{prefix}_design.c", f"{prefix}_design.h")
+    check_folder_inputs(a.output, (*names, "Makefile", "example_main.c", "design.json"))
 
 
 def _implemented_rows(pd) -> list[tuple[str, str, str]]:

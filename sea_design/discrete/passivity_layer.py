@@ -59,12 +59,14 @@ from typing import Any
 
 from .._validate import in_range, positive
 from ..errors import InvalidParameter
+from .precision import c_literal_problem
 
 __all__ = [
     "PassivityLayer",
     "PassivityLayerDesign",
     "LayerState",
     "layer_design",
+    "layer_numbers",
     "DEFAULT_VELOCITY_LIMIT",
 ]
 
@@ -186,7 +188,7 @@ def layer_design(spec: Any, actuator: Any, rate_hz: float) -> PassivityLayerDesi
         )
     t = 1.0 / positive("rate_hz", rate_hz)
     k = float(actuator.k)
-    return PassivityLayerDesign(
+    design = PassivityLayerDesign(
         parameters=spec,
         k=k,
         period_s=t,
@@ -195,6 +197,32 @@ def layer_design(spec: Any, actuator: Any, rate_hz: float) -> PassivityLayerDesi
         half_t=0.5 * t,
         inv_tolerance=1.0 / spec.energy_tolerance,
     )
+    for field, value, what, number in layer_numbers(design):
+        problem = c_literal_problem(number, "double")
+        if problem is not None:
+            where = "" if what == field else f"{what} = {number:.6g} is "
+            raise InvalidParameter(field, value, where + problem)
+    return design
+
+
+def layer_numbers(layer: PassivityLayerDesign) -> list[tuple[str, float, str, float]]:
+    """The numbers of the layer the step (and the C) uses, each with the parameter it comes from.
+
+    Rows (field, value of the field, what the number is, the number): the
+    parameters the step compares with and the reciprocals and products it
+    multiplies by (the tolerance only as its reciprocal) (checked against the C type in
+    :func:`sea_design.export.render.check_literals`).
+    """
+    par = layer.parameters
+    return [
+        ("energy_tolerance", par.energy_tolerance, "1/energy_tolerance", layer.inv_tolerance),
+        ("energy_capacity", par.energy_capacity, "energy_capacity", par.energy_capacity),
+        ("max_attenuation", par.max_attenuation, "max_attenuation", par.max_attenuation),
+        ("velocity_limit", par.velocity_limit, "velocity_limit", par.velocity_limit),
+        ("k", layer.k, "1/k", layer.inv_k),
+        ("k", layer.k, "1/(k T)", layer.inv_kt),
+        ("rate_hz", 1.0 / layer.period_s, "T/2", layer.half_t),
+    ]
 
 
 class LayerState:

@@ -39,6 +39,8 @@ __all__ = [
     "float_coefficient_error",
     "float_roundoff_error",
     "float_precision_report",
+    "C_NUMBER_RANGES",
+    "c_literal_problem",
 ]
 
 #: Largest relative response change of a cascade from rounding its
@@ -52,6 +54,40 @@ FLOAT_MAX_ROUNDOFF = 1e-2
 FLOAT_UNIT_ROUNDOFF = 2.0**-24
 
 Form = Literal["delta", "z"]
+
+#: (smallest normal, largest finite) magnitude of each C scalar type of the export: a
+#: nonzero number written into the C must lie in this range (:func:`c_literal_problem`).
+C_NUMBER_RANGES: dict[str, tuple[float, float]] = {
+    "double": (2.0**-1022, float(np.finfo(np.float64).max)),
+    "float": (2.0**-126, float(np.finfo(np.float32).max)),
+}
+
+
+def c_literal_problem(value: float, precision: str) -> str | None:
+    """Why ``value`` cannot be a C literal of ``precision`` ("double"/"float"), or None.
+
+    A literal must be finite and either exactly 0 or of a magnitude in the
+    normal range of the type (:data:`C_NUMBER_RANGES`): a larger one is
+    infinite (``-Werror=overflow``), a smaller one a subnormal or 0, which
+    silently changes what the number means (a torque limit of 0, a
+    tolerance whose reciprocal is infinite).
+
+    Examples
+    --------
+    >>> c_literal_problem(1e-300, "float")
+    'below the smallest normal float 1.17549e-38 (it would become 0 or a subnormal)'
+    >>> c_literal_problem(1e-300, "double") is None
+    True
+    """
+    lo, hi = C_NUMBER_RANGES[precision]
+    x = float(value)
+    if not math.isfinite(x):
+        return f"not a finite {precision}"
+    if abs(x) > hi:
+        return f"above the largest {precision} {hi:.6g} (it would be infinite)"
+    if x != 0.0 and abs(x) < lo:
+        return f"below the smallest normal {precision} {lo:.6g} (it would become 0 or a subnormal)"
+    return None
 
 
 def _cascades(design: Any, form: Form) -> list[tuple[str, list[tuple[np.ndarray, np.ndarray]]]]:

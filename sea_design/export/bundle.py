@@ -538,14 +538,15 @@ def render_export(
     --------
     >>> import sea_design as sd
     >>> b = sd.design_export(sd.Actuator.symbitron(), 30.0, 1.0, 10.0, rate_hz=1000.0)
-    >>> sorted(sd.render_export(b, prefix="knee"))
+    >>> sorted(sd.render_export(b, prefix="knee"))  # doctest: +NORMALIZE_WHITESPACE
     ['Makefile', 'design.json', 'example_main.c', 'knee.c', 'knee.h',
      'knee_design.c', 'knee_design.h']
     """
     from ..discrete.precision import float_precision_report
 
     prefix = validate_prefix(prefix)
-    files = render_all(bundle.design, prefix, precision)  # refuses an unfit float first
+    # refuses an unfit float (and numbers the C type cannot hold) first
+    files = render_all(bundle.design, prefix, precision, bundle.provenance.get("gains"))
     prov = dict(bundle.provenance)
     if precision == "float":
         prov["float_precision"] = to_jsonable(float_precision_report(bundle.design))

@@ -3,8 +3,10 @@
 
 /* SEA torque controller of Fig. 2, see knee.h and c_export.md.
  *   rate 1000 Hz, K_P = 2.8272, K_D = 0.09787 s,
+ *   gains: given to discretize() (tuning method and rate not recorded),
  *   D filter 250 Hz, DOB Q: 10 Hz, zeta_q = 0.707107, alpha = 0.6485,
- *   torque limit 225 N*m, Tustin prewarped at 30.00070151 Hz
+ *   torque limit 225 N*m, Tustin prewarped at 30.00070151 Hz, the delay-free continuous
+ *   -3 dB bandwidth of H_n with these gains (T = 0, ideal PD, no D filter)
  *   (H_n: jm = 0.9851 kg*m^2, bm = 1.9702 N*m*s/rad, k = 1534 N*m/rad).
  */
 #include "knee.h"
@@ -106,10 +108,12 @@ static int knee_guard(knee_t *c, float *tau_desired, float *tau_measured, int fl
         c->tau_measured_held = *tau_measured;
     }
     if (flags) {
-        if (c->fault_count < 2147483647L) {
+        if (c->fault_count < KNEE_COUNT_MAX) {
             ++c->fault_count;
         }
-        ++c->hold_count;
+        if (c->hold_count < KNEE_COUNT_MAX) {
+            ++c->hold_count;
+        }
         if (c->hold_count > KNEE_FAULT_HOLD_SAMPLES) {
             latched |= KNEE_FAULT_LATCHED;
         }

@@ -1,10 +1,16 @@
 /* Example: the knee controller on a simulated locked-output SEA
  * (jm th'' + bm th' = u - k th, spring torque k th; semi-implicit Euler with
- * 20 substeps per sample), then an online retune of the PD gains. */
+ * 20 substeps per sample), then the PD gains it runs and an online retune that
+ * reproduces them. */
 #include <stdio.h>
 
 #include "knee.h"
 #include "knee_design.h"
+
+static double knee_example_abs(double x)
+{
+    return x < 0.0 ? -x : x;
+}
 
 int main(void)
 {
@@ -13,7 +19,7 @@ int main(void)
     const double tau_desired = 22.5; /* N*m step */
     double th = 0.0, om = 0.0, kp = 0.0, kd = 0.0;
     knee_t ctl;
-    int n, i, rc;
+    int n, i, rc, same;
     knee_init(&ctl);
     for (n = 0; n <= (int)(0.05 * KNEE_RATE_HZ); ++n) {
         const double tau_k = k * th;
@@ -28,8 +34,23 @@ int main(void)
             th += h * om;
         }
     }
-    rc = knee_tune(jm, bm, k, 2.0 * 3.141592653589793 * 30.000701514719715, 1.0, &kp, &kd);
-    printf("retune at the design bandwidth, damping 1: status %d, K_P = %.10g, K_D = %.10g s\n",
-           rc, kp, kd);
-    return rc == KNEE_TUNE_OK ? 0 : 1;
+    /* The gains knee_step runs are the exported constants KNEE_KP, KNEE_KD.
+     * How they were tuned is not recorded (they were given to discretize()).
+     * At the delay-free equivalent demand of the gains, the bandwidth and damping of
+     * H_n with them (KNEE_MODEL_BANDWIDTH_HZ, KNEE_MODEL_DAMPING), knee_tune()
+     * returns the exported gains, to rounding. Retuned online for a changed jm, bm or
+     * k, it keeps that bandwidth and damping of H_n (it does not tune the sampled
+     * loop; the filter coefficients in knee.c stay those of the export). */
+    printf("exported gains (run by knee_step): K_P = %.17g, K_D = %.17g s\n",
+           KNEE_KP, KNEE_KD);
+    rc = knee_tune(jm, bm, k, 2.0 * 3.141592653589793 * KNEE_MODEL_BANDWIDTH_HZ,
+                   KNEE_MODEL_DAMPING, &kp, &kd);
+    printf("retune at their delay-free equivalent demand (%.10g Hz, damping %.10g): "
+           "status %d, K_P = %.17g, K_D = %.17g s\n",
+           KNEE_MODEL_BANDWIDTH_HZ, KNEE_MODEL_DAMPING, rc, kp, kd);
+    same = rc == KNEE_TUNE_OK
+           && knee_example_abs(kp - KNEE_KP) <= 1e-9 * knee_example_abs(KNEE_KP)
+           && knee_example_abs(kd - KNEE_KD) <= 1e-9 * knee_example_abs(KNEE_KD) + 1e-12;
+    printf("the retune %s the exported gains\n", same ? "reproduces" : "does NOT reproduce");
+    return same ? 0 : 1;
 }

@@ -1,10 +1,16 @@
 /* Example: the hip controller on a simulated locked-output SEA
  * (jm th'' + bm th' = u - k th, spring torque k th; semi-implicit Euler with
- * 20 substeps per sample), then an online retune of the PD gains. */
+ * 20 substeps per sample), then the PD gains it runs and an online retune that
+ * reproduces them. */
 #include <stdio.h>
 
 #include "hip.h"
 #include "hip_design.h"
+
+static double hip_example_abs(double x)
+{
+    return x < 0.0 ? -x : x;
+}
 
 int main(void)
 {
@@ -13,7 +19,7 @@ int main(void)
     const double tau_desired = 10.0; /* N*m step */
     double th = 0.0, om = 0.0, kp = 0.0, kd = 0.0;
     hip_t ctl;
-    int n, i, rc;
+    int n, i, rc, same;
     hip_init(&ctl);
     for (n = 0; n <= (int)(0.05 * HIP_RATE_HZ); ++n) {
         const double tau_k = k * th;
@@ -28,8 +34,23 @@ int main(void)
             th += h * om;
         }
     }
-    rc = hip_tune(jm, bm, k, 2.0 * 3.141592653589793 * 30.000701514719715, 1.0, &kp, &kd);
-    printf("retune at the design bandwidth, damping 1: status %d, K_P = %.10g, K_D = %.10g s\n",
-           rc, kp, kd);
-    return rc == HIP_TUNE_OK ? 0 : 1;
+    /* The gains hip_step runs are the exported constants HIP_KP, HIP_KD.
+     * How they were tuned is not recorded (they were given to discretize()).
+     * At the delay-free equivalent demand of the gains, the bandwidth and damping of
+     * H_n with them (HIP_MODEL_BANDWIDTH_HZ, HIP_MODEL_DAMPING), hip_tune()
+     * returns the exported gains, to rounding. Retuned online for a changed jm, bm or
+     * k, it keeps that bandwidth and damping of H_n (it does not tune the sampled
+     * loop; the filter coefficients in hip.c stay those of the export). */
+    printf("exported gains (run by hip_step): K_P = %.17g, K_D = %.17g s\n",
+           HIP_KP, HIP_KD);
+    rc = hip_tune(jm, bm, k, 2.0 * 3.141592653589793 * HIP_MODEL_BANDWIDTH_HZ,
+                  HIP_MODEL_DAMPING, &kp, &kd);
+    printf("retune at their delay-free equivalent demand (%.10g Hz, damping %.10g): "
+           "status %d, K_P = %.17g, K_D = %.17g s\n",
+           HIP_MODEL_BANDWIDTH_HZ, HIP_MODEL_DAMPING, rc, kp, kd);
+    same = rc == HIP_TUNE_OK
+           && hip_example_abs(kp - HIP_KP) <= 1e-9 * hip_example_abs(HIP_KP)
+           && hip_example_abs(kd - HIP_KD) <= 1e-9 * hip_example_abs(HIP_KD) + 1e-12;
+    printf("the retune %s the exported gains\n", same ? "reproduces" : "does NOT reproduce");
+    return same ? 0 : 1;
 }

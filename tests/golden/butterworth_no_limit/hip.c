@@ -3,8 +3,10 @@
 
 /* SEA torque controller of Fig. 2, see hip.h and c_export.md.
  *   rate 2000 Hz, K_P = 2.8272, K_D = 0.09787 s,
+ *   gains: given to discretize() (tuning method and rate not recorded),
  *   D filter 300 Hz, DOB Q: 8 Hz, zeta_q = 0.9, alpha = 0.5,
- *   torque limit none, Tustin prewarped at 30.00070151 Hz
+ *   torque limit none, Tustin prewarped at 30.00070151 Hz, the delay-free continuous -3 dB
+ *   bandwidth of H_n with these gains (T = 0, ideal PD, no D filter)
  *   (H_n: jm = 0.9851 kg*m^2, bm = 1.9702 N*m*s/rad, k = 1534 N*m/rad).
  */
 #include "hip.h"
@@ -102,10 +104,12 @@ static int hip_guard(hip_t *c, double *tau_desired, double *tau_measured, int fl
         c->tau_measured_held = *tau_measured;
     }
     if (flags) {
-        if (c->fault_count < 2147483647L) {
+        if (c->fault_count < HIP_COUNT_MAX) {
             ++c->fault_count;
         }
-        ++c->hold_count;
+        if (c->hold_count < HIP_COUNT_MAX) {
+            ++c->hold_count;
+        }
         if (c->hold_count > HIP_FAULT_HOLD_SAMPLES) {
             latched |= HIP_FAULT_LATCHED;
         }

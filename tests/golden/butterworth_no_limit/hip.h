@@ -3,8 +3,10 @@
 
 /* SEA torque controller of Fig. 2 (PD + feedforward + DOB), discretized by Tustin:
  *   rate 2000 Hz, K_P = 2.8272, K_D = 0.09787 s,
+ *   gains: given to discretize() (tuning method and rate not recorded),
  *   D filter 300 Hz, DOB Q: 8 Hz, zeta_q = 0.9, alpha = 0.5,
- *   torque limit none, Tustin prewarped at 30.00070151 Hz
+ *   torque limit none, Tustin prewarped at 30.00070151 Hz, the delay-free continuous -3 dB
+ *   bandwidth of H_n with these gains (T = 0, ideal PD, no D filter)
  *   (H_n: jm = 0.9851 kg*m^2, bm = 1.9702 N*m*s/rad, k = 1534 N*m/rad).
  *
  * Call hip_init() once, then hip_step() once per sample period
@@ -29,6 +31,16 @@ extern "C" {
 /* Sample rate the coefficients were computed for, Hz, and its period, s. */
 #define HIP_RATE_HZ 2000.0
 #define HIP_SAMPLE_TIME_S 0.0005
+/* PD gains this controller runs: K_P (-) and K_D (s), tuned as the summary above says. */
+#define HIP_KP 2.8272
+#define HIP_KD 0.09787
+/* Their delay-free equivalent demand: the -3 dB bandwidth (Hz, also the Tustin
+ * prewarping frequency) and the damping ratio of H_n with these gains (continuous,
+ * T = 0, ideal PD). hip_tune() (eq. 13, delay-free) at this demand returns
+ * HIP_KP and HIP_KD; at the demand of an implemented design it does not
+ * (it cannot tune on the sampled loop with delays), see example_main.c. */
+#define HIP_MODEL_BANDWIDTH_HZ 30.000701514719715
+#define HIP_MODEL_DAMPING 1.0000316329172187
 /* Cascades of transposed-direct-form-II stages in the increment operator
  * d = z - 1: number of stages and states per stage of Q, of Q H_n^-1 and of the
  * PD (realization: direct). */
@@ -41,6 +53,9 @@ extern "C" {
 #define HIP_INPUT_LIMIT 1000000.0
 /* Invalid samples in a row that are bridged by holding the last valid input. */
 #define HIP_FAULT_HOLD_SAMPLES 10
+/* Where fault_count and hold_count saturate: 2^31 - 1, the largest long on every C99
+ * platform (a 32-bit long included), so they never overflow. */
+#define HIP_COUNT_MAX 2147483647L
 /* Bits of the fault field. The first three describe the last step; the latched
  * ones stay until hip_reset(). */
 #define HIP_FAULT_DESIRED 1  /* tau_desired invalid, the held value was used */
@@ -64,7 +79,7 @@ typedef struct hip_state {
     double tau_measured_held; /* last valid tau_measured, N*m */
     int fault;         /* HIP_FAULT_* bits */
     long fault_count;  /* samples with an invalid input since the last reset (saturating) */
-    long hold_count;   /* invalid samples in a row */
+    long hold_count;   /* invalid samples in a row (saturating) */
 } hip_t;
 
 /* Zero the whole state; call once before the first step. */

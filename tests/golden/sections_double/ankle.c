@@ -3,8 +3,10 @@
 
 /* SEA torque controller of Fig. 2, see ankle.h and c_export.md.
  *   rate 1000 Hz, K_P = 2.8272, K_D = 0.09787 s,
+ *   gains: given to discretize() (tuning method and rate not recorded),
  *   D filter 250 Hz, DOB Q: 2 second-order sections, Q(0) = 1, alpha = 0.8,
- *   torque limit 225 N*m, Tustin prewarped at 30.00070151 Hz
+ *   torque limit 225 N*m, Tustin prewarped at 30.00070151 Hz, the delay-free continuous
+ *   -3 dB bandwidth of H_n with these gains (T = 0, ideal PD, no D filter)
  *   (H_n: jm = 0.9851 kg*m^2, bm = 1.9702 N*m*s/rad, k = 1534 N*m/rad).
  */
 #include "ankle.h"
@@ -109,10 +111,12 @@ static int ankle_guard(ankle_t *c, double *tau_desired, double *tau_measured, in
         c->tau_measured_held = *tau_measured;
     }
     if (flags) {
-        if (c->fault_count < 2147483647L) {
+        if (c->fault_count < ANKLE_COUNT_MAX) {
             ++c->fault_count;
         }
-        ++c->hold_count;
+        if (c->hold_count < ANKLE_COUNT_MAX) {
+            ++c->hold_count;
+        }
         if (c->hold_count > ANKLE_FAULT_HOLD_SAMPLES) {
             latched |= ANKLE_FAULT_LATCHED;
         }
