@@ -12,9 +12,11 @@ reference (``site/api.rst``) is generated from ``sea_design.__all__`` and the
 notebooks are copied into ``site/notebooks/`` by ``_ext/sea_docs.py``; the
 CLI reference is generated from the argparse parsers by ``_ext/sea_cli.py``.
 
-Notebooks are rendered from their stored (stripped) form; set
-``SEA_DOCS_EXECUTE=1`` to execute them during the build (in the reduced
-``SEA_DESIGN_SMALL=1`` mode, a few minutes) so the pages show their figures.
+The notebook pages show their figures: ``_ext/sea_docs.py`` executes the
+notebooks (concurrently, in their reduced ``SEA_DESIGN_SMALL=1`` mode) into
+``site/notebooks/`` and reuses an executed copy until the notebook or the
+``sea_design`` sources change; myst-nb renders the copies as they are.
+``SEA_DOCS_EXECUTE=0`` renders the stored, stripped notebooks (no figures).
 """
 
 from __future__ import annotations
@@ -64,12 +66,10 @@ smartquotes = False  # "--wd" in CLI help stays two hyphens
 # -- MyST / notebooks --------------------------------------------------------
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
-nb_execution_mode = "force" if os.environ.get("SEA_DOCS_EXECUTE") == "1" else "off"
-nb_execution_timeout = 300
-nb_execution_raise_on_error = True
-if nb_execution_mode != "off":
-    os.environ.setdefault("SEA_DESIGN_SMALL", "1")
-    os.environ.setdefault("MPLBACKEND", "Agg")
+# sea_docs executes the notebooks before the sources are read (sea_docs_execute,
+# SEA_DOCS_EXECUTE=0 to skip); myst-nb renders them with their outputs
+nb_execution_mode = "off"
+sea_docs_execute = os.environ.get("SEA_DOCS_EXECUTE", "1") != "0"
 
 # -- HTML --------------------------------------------------------------------
 html_theme = "furo"

@@ -7,7 +7,9 @@ Usage::
     assert not page.console_errors and page.images_decoded == page.images
 
 Playwright drives the system Chromium (``executable_path``); it downloads no
-browser. ``CHROMIUM`` overrides the executable.
+browser. ``CHROMIUM`` overrides the executable. Without Chromium or Playwright
+:func:`inspect_page` raises :class:`BrowserNotFound`, whose message names what is
+missing and how to install it; the browser tests fail with it (they never skip).
 """
 
 from __future__ import annotations
@@ -17,11 +19,33 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["BrowserNotFound", "PageReport", "find_chromium", "inspect_page", "pixel_stats"]
+__all__ = [
+    "INSTALL_CHROMIUM",
+    "INSTALL_PLAYWRIGHT",
+    "BrowserNotFound",
+    "PageReport",
+    "find_chromium",
+    "inspect_page",
+    "pixel_stats",
+]
+
+
+#: How to get the system browser the tests drive (what .ci/run does when it is missing).
+INSTALL_CHROMIUM = (
+    "install Debian's package chromium (apt-get install -y chromium; .ci/run does this), "
+    "or set CHROMIUM=/path/to/chromium"
+)
+INSTALL_PLAYWRIGHT = (
+    'install the test extras: python3 -m pip install -e ".[test,docs]" (Playwright drives '
+    "the system Chromium; no `playwright install` browser download is needed)"
+)
 
 
 class BrowserNotFound(RuntimeError):
-    """No Chromium or no Playwright (tests skip locally with the reason, fail in CI)."""
+    """No Chromium or no Playwright: the message says which and how to install it.
+
+    The browser tests fail with it, locally as in CI.
+    """
 
 
 @dataclass
@@ -45,7 +69,10 @@ def find_chromium() -> str:
     for cand in (os.environ.get("CHROMIUM"), "chromium", "chromium-browser"):
         if cand and (path := shutil.which(cand)):
             return path
-    raise BrowserNotFound("no chromium executable (apt-get install -y chromium)")
+    raise BrowserNotFound(
+        "the browser tests need Chromium, and no chromium executable was found "
+        f"($CHROMIUM, chromium or chromium-browser on PATH): {INSTALL_CHROMIUM}"
+    )
 
 
 _IMAGES_JS = """async () => {
@@ -65,7 +92,9 @@ def inspect_page(
     try:
         from playwright.sync_api import sync_playwright
     except ImportError as exc:
-        raise BrowserNotFound("playwright is not installed (pip install playwright)") from exc
+        raise BrowserNotFound(
+            f"the browser tests need the Python package playwright ({exc}): {INSTALL_PLAYWRIGHT}"
+        ) from exc
     exe = find_chromium()
     rep = PageReport()
     url = Path(path).resolve().as_uri()

@@ -5,7 +5,8 @@ folder. The built pages are then searched for every name of
 ``sea_design.__all__`` (an anchor ``id="sea_design.NAME"`` on the API page), every
 command of the CLI (walked independently from ``sea_design.cli._parser()`` here,
 not by the docs extension), every theory page of ``docs/*.md``, the paper
-errata and every notebook.
+errata and every notebook, each notebook page with its figures (the build
+executes the notebooks by default).
 """
 
 from __future__ import annotations
@@ -46,7 +47,9 @@ def site(tmp_path_factory):
             pytest.fail("the docs extra is not installed (.ci/run installs .[docs])")
         pytest.skip("the docs extra is not installed: pip install -e '.[docs]'")
     out = tmp_path_factory.mktemp("docs") / "html"
-    env = {**os.environ, "PYTHONPATH": str(REPO), "SEA_DOCS_EXECUTE": "0"}
+    # the default build: notebooks executed (SEA_DOCS_EXECUTE unset), so their pages have figures
+    env = {k: v for k, v in os.environ.items() if k != "SEA_DOCS_EXECUTE"}
+    env["PYTHONPATH"] = str(REPO)
     proc = subprocess.run(
         [
             sys.executable,
@@ -120,3 +123,32 @@ def test_theory_pages_notebooks_and_errata_are_built(site):
     assert "0.6485" in errata and "0.702" in errata  # the alpha_max finding
     for nb in sorted((REPO / "notebooks").glob("*.ipynb")):
         assert (site / "site" / "notebooks" / f"{nb.stem}.html").is_file(), nb.name
+
+
+def test_every_notebook_page_shows_its_figures(site):
+    # an <img> of a PNG that was written (myst-nb copies the outputs into _images/)
+    for nb in sorted((REPO / "notebooks").glob("*.ipynb")):
+        page = site / "site" / "notebooks" / f"{nb.stem}.html"
+        html = page.read_text(encoding="utf-8")
+        srcs = re.findall(r'<img\b[^>]*\bsrc="([^"]+)"', html)
+        assert srcs, f"{page.name}: the notebook page has no image (were the notebooks executed?)"
+        for src in srcs:
+            image = (page.parent / src).resolve()
+            assert image.is_file(), (page.name, src)
+            head = image.read_bytes()[:8]
+            assert head == b"\x89PNG\r\n\x1a\n" or src.endswith(".svg"), (page.name, src)
+
+
+#: Internal tracker references ("(issue 12)", "(issue 4, general model)") do not belong in the docs.
+ISSUE_TAG = re.compile(r"\(\s*issues?\s+#?\d+[^)]*\)", re.IGNORECASE)
+
+
+@pytest.mark.parametrize(
+    "path",
+    [REPO / "README.md", *sorted(DOCS.glob("*.md")), *sorted((DOCS / "site").glob("*.md"))],
+    ids=lambda p: str(p.relative_to(REPO)),
+)
+def test_no_internal_issue_tags(path):
+    text = path.read_text(encoding="utf-8")
+    tags = [m.group(0) for m in ISSUE_TAG.finditer(text)]
+    assert not tags, f"{path.name}: {tags}"

@@ -181,9 +181,7 @@ def _check_in_browser(path, n_images):
     try:
         rep = inspect_page(path, sections=SECTIONS, pdf=True)
     except BrowserNotFound as exc:
-        if os.environ.get("CI"):
-            pytest.fail(f"{exc} (.ci/run installs chromium and playwright)")
-        pytest.skip(str(exc))
+        pytest.fail(str(exc), pytrace=False)  # never a skip: says what is missing
     assert not rep.console_errors and not rep.page_errors, (rep.console_errors, rep.page_errors)
     assert rep.requests == [path.resolve().as_uri()], rep.requests  # nothing else is loaded
     assert rep.images == n_images and rep.images_decoded == n_images

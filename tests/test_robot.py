@@ -334,9 +334,7 @@ def test_index_html_in_chromium(leg):
     try:
         rep = inspect_page(path, sections=sections)
     except BrowserNotFound as exc:
-        if os.environ.get("CI"):
-            pytest.fail(f"{exc} (.ci/run installs chromium and playwright)")
-        pytest.skip(str(exc))
+        pytest.fail(str(exc), pytrace=False)  # never a skip: says what is missing
     assert not rep.console_errors and not rep.page_errors, (rep.console_errors, rep.page_errors)
     assert rep.requests == [path.resolve().as_uri()], rep.requests
     assert rep.images == 2 and rep.images_decoded == 2

@@ -8,7 +8,13 @@ On ``builder-inited`` (before the sources are read) it
   ``sea_design.NAME`` — so a name added to the public API appears without
   editing the docs;
 * copies ``notebooks/*.ipynb`` into ``site/notebooks/`` (myst-nb renders only
-  files inside the source folder).
+  files inside the source folder), **executed**, so that the notebook pages show
+  their figures: the notebooks run concurrently, one kernel each, in their reduced
+  ``SEA_DESIGN_SMALL=1`` mode, in a temporary folder; a cell that raises fails the
+  build. An executed copy records the hash of what it was computed from (the
+  stored notebook, the ``sea_design`` sources, ``SEA_DESIGN_SMALL``) and is reused
+  while that hash holds. ``SEA_DOCS_EXECUTE=0`` (config ``sea_docs_execute``)
+  copies the stored, stripped notebooks instead: a quicker build without figures.
 
 Both outputs are generated (``.gitignore``); they are rewritten only when their
 content changes, so incremental builds stay incremental.
@@ -16,9 +22,12 @@ content changes, so incremental builds stay incremental.
 
 from __future__ import annotations
 
+import asyncio
+import hashlib
 import importlib
 import inspect
-import shutil
+import os
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -140,28 +149,142 @@ def api_rst() -> str:
     return "\n".join(out) + "\n"
 
 
-def copy_notebooks() -> list[str]:
-    """Copy ``notebooks/*.ipynb`` to ``site/notebooks/``; return the copied names."""
+#: Environment of the notebook kernels unless set otherwise (the reduced run, no display).
+KERNEL_ENV = {"SEA_DESIGN_SMALL": "1", "MPLBACKEND": "Agg"}
+#: Seconds a notebook cell may take before the build fails.
+CELL_TIMEOUT_S = 300
+#: Notebook metadata key of the hash an executed copy was computed from.
+KEY = "sea_docs_source_hash"
+
+
+def kernel_env() -> dict[str, str]:
+    """The environment of the notebook kernels: ours, with :data:`KERNEL_ENV` as defaults.
+
+    ``sea_design`` is imported from this tree (the one :func:`library_hash` reads).
+    """
+    env = {**KERNEL_ENV, **os.environ}
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO), env.get("PYTHONPATH")) if p)
+    return env
+
+
+def library_hash() -> str:
+    """SHA-256 of the ``sea_design`` sources (names and contents): what the notebooks run."""
+    h = hashlib.sha256()
+    for path in sorted((REPO / "sea_design").rglob("*")):
+        if path.is_file() and "__pycache__" not in path.parts and path.suffix != ".pyc":
+            h.update(path.relative_to(REPO).as_posix().encode() + b"\0")
+            h.update(hashlib.sha256(path.read_bytes()).digest())
+    return h.hexdigest()
+
+
+def source_hash(notebook: Path, library: str) -> str:
+    """Hash of what an executed copy of ``notebook`` depends on."""
+    h = hashlib.sha256(notebook.read_bytes())
+    h.update(library.encode())
+    h.update(f"SEA_DESIGN_SMALL={kernel_env()['SEA_DESIGN_SMALL']}".encode())
+    return h.hexdigest()
+
+
+def _stored_hash(target: Path) -> str | None:
+    import json
+
+    try:
+        meta = json.loads(target.read_text(encoding="utf-8")).get("metadata", {})
+    except (OSError, ValueError):
+        return None
+    value = meta.get(KEY)
+    return value if isinstance(value, str) else None
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    # concurrent builds of the same tree each write a whole file
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+async def _execute_one(src: Path, key: str, target: Path, limit: asyncio.Semaphore) -> None:
+    import nbclient
+    import nbformat
+    from nbclient.exceptions import CellExecutionError
+    from sphinx.errors import ExtensionError
+
+    nb = nbformat.read(src, as_version=4)
+    async with limit:
+        with tempfile.TemporaryDirectory(prefix="sea-docs-nb-") as cwd:
+            client = nbclient.NotebookClient(
+                nb,
+                timeout=CELL_TIMEOUT_S,
+                kernel_name="python3",
+                resources={"metadata": {"path": cwd}},
+            )
+            try:
+                await client.async_execute(env=kernel_env())
+            except CellExecutionError as exc:
+                raise ExtensionError(f"notebook {src.name} failed:\n{exc}") from exc
+    nb.metadata[KEY] = key
+    _write_atomic(target, (nbformat.writes(nb) + "\n").encode("utf-8"))
+
+
+def execute_notebooks(jobs: list[tuple[Path, str, Path]]) -> None:
+    """Execute ``(source, hash, target)`` notebooks concurrently, one kernel per CPU."""
+    if not jobs:
+        return
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cpus = os.cpu_count() or 1
+
+    async def run() -> None:
+        limit = asyncio.Semaphore(max(1, min(cpus, len(jobs))))
+        await asyncio.gather(*(_execute_one(s, k, t, limit) for s, k, t in jobs))
+
+    asyncio.run(run())
+
+
+def copy_notebooks(execute: bool = True) -> list[str]:
+    """Copy ``notebooks/*.ipynb`` to ``site/notebooks/``, executed; return the copied names.
+
+    With ``execute`` only the stale copies (:func:`source_hash` changed) run; without,
+    the stored notebooks are copied as they are.
+    """
     dest = DOCS / "site" / "notebooks"
     dest.mkdir(parents=True, exist_ok=True)
-    names = []
-    for nb in sorted((REPO / "notebooks").glob("*.ipynb")):
+    sources = sorted((REPO / "notebooks").glob("*.ipynb"))
+    names = [nb.name for nb in sources]
+    library = library_hash() if execute else ""
+    jobs = []
+    for nb in sources:
         target = dest / nb.name
-        if not target.exists() or target.read_bytes() != nb.read_bytes():
-            shutil.copyfile(nb, target)
-        names.append(nb.name)
+        if execute:
+            key = source_hash(nb, library)
+            if _stored_hash(target) != key:
+                jobs.append((nb, key, target))
+        elif not target.exists() or target.read_bytes() != nb.read_bytes():
+            _write_atomic(target, nb.read_bytes())
+    execute_notebooks(jobs)
     for stale in dest.glob("*.ipynb"):
         if stale.name not in names:
-            stale.unlink()
+            stale.unlink(missing_ok=True)
     return names
 
 
 def _generate(app: Any) -> None:
     _write_if_changed(DOCS / "site" / "api.rst", api_rst())
-    copy_notebooks()
+    copy_notebooks(execute=bool(app.config.sea_docs_execute))
 
 
 def setup(app: Any) -> dict[str, Any]:
+    # SEA_DOCS_EXECUTE=0: the stored, stripped notebooks (no figures); default: executed
+    app.add_config_value(
+        "sea_docs_execute", os.environ.get("SEA_DOCS_EXECUTE", "1") != "0", "env", [bool]
+    )
     # before any source is read
     app.connect("builder-inited", _generate, priority=100)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
