@@ -75,6 +75,9 @@ _EXPORTS: dict[str, str] = {
     "write_export": "export.files",
     "build_design": "pipeline",
     "write_design": "pipeline",
+    "DesignResult": "design_result",
+    "DeployedCertificate": "passivity.deployed",
+    "certify_deployed": "passivity.deployed",
     # design report and robot file
     "render_report": "report.html",
     "write_report": "report.html",

@@ -25,9 +25,8 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -35,10 +34,38 @@ import numpy as np
 
 from ._aliases import renamed_keywords
 from ._json import dumps
+from ._limits import check_simulation
+from ._outputs import check_file, check_folder, make_parents, write_text
+from .bench.identify import (
+    identify_impedance,
+    identify_torque_transfer,
+    impedance_frequencies,
+    model_response,
+    paper_torque_frequencies,
+)
+from .bench.simulation import step_response
+from .design_findings import design_findings
+from .design_result import (
+    BenchResult,
+    Certificates,
+    DelayedAlphaMax,
+    Demands,
+    Deployed,
+    DesignResult,
+    GainsOnLoop,
+    StepSummary,
+)
+from .discrete import DiscreteController, discretize
 from .errors import SeaDesignError
+from .export import design_export, render_export
 from .export.files import OutputExists
 from .model.actuator import Actuator
 from .model.gains import BUTTERWORTH_DAMPING, DobFilter, PDGains
+from .passivity.certify import alpha_max
+from .passivity.deployed import certify_deployed
+from .plotting import plot_identification, plot_impedance, plot_step
+from .report import write_report
+from .tuning.implemented import compare_methods, paper_on_implemented_loop
 from .tuning.pd import Method, Solver
 
 __all__ = [
@@ -77,28 +104,37 @@ class DesignRun:
 
     Attributes
     ----------
-    summary : dict
-        JSON-ready content of design.json.
+    result : DesignResult
+        The typed result every surface is rendered from (``design.json`` is
+        its ``to_dict()``).
     step, torque, impedance, impedance_ref : objects
         StepResponse and FrequencyResponse results (for the figures).
     models : dict
-        Model curves (FrequencyResponse) for the figures.
+        Model curves (FrequencyResponse) for the figures: ``torque`` and
+        ``impedance`` (the exact sampled model with the deployed controller),
+        ``impedance_ref`` (α = 0) and ``torque_free`` (the deployed gains on
+        the delay-free continuous model, no D filter).
     c_files : dict or None
         {file name: text} of the C export, None when skipped.
     actuator, q : Actuator, DobFilter
-    notes : tuple of str
+    gains : PDGains
+        The deployed K_P, K_D (the figures draw these).
     """
 
-    summary: dict
+    result: DesignResult
     step: Any
     torque: Any
     impedance: Any
     impedance_ref: Any
     models: dict
     c_files: dict | None
-    actuator: Any = None
-    q: Any = None
-    notes: tuple[str, ...] = field(default_factory=tuple)
+    actuator: Actuator
+    q: DobFilter
+    gains: PDGains
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        return self.result.notes
 
 
 def _finite(x: float | None) -> float | None:
@@ -140,7 +176,7 @@ def build_design(
     rate_hz, alpha, d_filter_hz, method, solver, allow_nonpassive, peak_db
         As :func:`sea_design.export.design_export` (default ``method="implemented"``:
         the gains tuned on the loop that runs; the paper's corrected gains are
-        reported next to them in ``summary["methods"]``).
+        measured next to them, ``result.paper``).
     step_amplitude, step_filter_hz : float
         The locked-output step, N·m, and its low-pass corner, Hz.
     periods : float
@@ -158,183 +194,245 @@ def build_design(
     SeaDesignError
         (``ValueError`` subclasses) on infeasible or refused demands.
     """
-    from .bench.identify import (
-        identify_impedance,
-        identify_torque_transfer,
-        impedance_frequencies,
-        model_response,
-        paper_torque_frequencies,
-    )
-    from .bench.simulation import step_response
-    from .discrete import DiscreteController, discretize
-    from .export import design_export, render_export
-    from .passivity.certify import alpha_max
-
     check_design_budget(rate_hz, periods)
     say = progress or (lambda i, n, what: None)
-    n = 7
+    n = 6
     q_f = q if isinstance(q, DobFilter) else DobFilter(10.0 if q is None else q, zq)
+    demands = Demands(
+        wd_hz=float(bandwidth_hz),
+        zd=float(damping),
+        wq_hz=q_f.cutoff_hz,
+        zq=q_f.damping,
+        rate_hz=float(rate_hz),
+        alpha=None if alpha is None else float(alpha),
+        d_filter_hz=None if d_filter_hz is None else float(d_filter_hz),
+        method=str(method),
+        solver=str(solver),
+        peak_db=None if peak_db is None else float(peak_db),
+        allow_nonpassive=bool(allow_nonpassive),
+        step_amplitude=float(step_amplitude),
+        step_filter_hz=float(step_filter_hz),
+        periods=float(periods),
+        passivity_layer=bool(passivity_layer),
+    )
     # each step is announced once it has succeeded, so that bad input (an
     # infeasible demand, a refused alpha) ends in a single line
-    bundle = design_export(
+    bundle = _export(actuator, demands, q_f, passivity_layer)
+    c_files = render_export(bundle, prefix)
+    say(1, n, f"tuned PD for {bandwidth_hz:g} Hz, zd={damping:g} ({method}); exported the C")
+    paper, loop = _gains_on_loop(actuator, demands, q_f, bundle.pd, bundle.design.alpha)
+    deployed = _deployed(bundle, loop)
+    say(2, n, "measured the paper's and the deployed gains on the loop that runs")
+    delayed = _delayed_alpha_max(actuator, bundle, q_f)
+    say(3, n, "certified alpha_max (delay-free, exact; with delays, eq. 7)")
+    deployed_loop = certify_deployed(bundle.design, actuator)
+    say(4, n, "certified the deployed (sampled) loop: b*, delay margin, human contact")
+    sims = _simulate(actuator, demands, q_f, bundle, say, n)
+    certs = Certificates(
+        deployed_loop,
+        bundle.alpha_max,
+        delayed,
+        bundle.verdict,
+        _paper_alpha_max(actuator, paper, q_f),
+    )
+    draft = DesignResult(
+        demands=demands,
+        actuator=actuator,
+        paper=paper,
+        deployed=deployed,
+        certificates=certs,
+        bench=_bench_result(demands, sims),
+        warnings=(),
+        passivity_layer=bundle.provenance.get("passivity_layer"),
+        input_guard=bundle.provenance.get("input_guard"),
+    )
+    result = replace(draft, warnings=design_findings(draft))
+    return DesignRun(
+        result,
+        sims["step"],
+        sims["torque"],
+        sims["impedance"],
+        sims["impedance_ref"],
+        sims["models"],
+        c_files,
         actuator,
-        bandwidth_hz,
-        damping,
         q_f,
-        rate_hz=rate_hz,
-        alpha=alpha,
-        d_filter_hz=d_filter_hz,
-        method=method,
-        solver=solver,
-        allow_nonpassive=allow_nonpassive,
-        peak_db=peak_db,
+        PDGains(bundle.pd.kp, bundle.pd.kd),
+    )
+
+
+def _export(actuator: Actuator, d: Demands, q: DobFilter, passivity_layer: Any) -> Any:
+    """Tune, certify α on the delay-free model and discretize: once, as the C export does."""
+    return design_export(
+        actuator,
+        d.wd_hz,
+        d.zd,
+        q,
+        rate_hz=d.rate_hz,
+        alpha=d.alpha,
+        d_filter_hz=d.d_filter_hz,
+        method=d.method,  # type: ignore[arg-type]
+        solver=d.solver,  # type: ignore[arg-type]
+        allow_nonpassive=d.allow_nonpassive,
+        peak_db=d.peak_db,
         passivity_layer=passivity_layer or None,
     )
-    pd, am, verdict, ddesign = bundle.pd, bundle.alpha_max, bundle.verdict, bundle.design
-    chosen = ddesign.alpha
-    c_files = render_export(bundle, prefix)
-    methods = _methods(
-        actuator, bandwidth_hz, damping, q_f, rate_hz, alpha, d_filter_hz, peak_db, pd
+
+
+def _gains_on_loop(
+    actuator: Actuator, d: Demands, q: DobFilter, pd: Any, alpha: float
+) -> tuple[GainsOnLoop, GainsOnLoop]:
+    """(the paper's corrected gains, the deployed gains), both measured on the loop that runs."""
+    known = {pd.method: pd} if pd.method in ("corrected", "implemented") else {}
+    cmp = compare_methods(
+        actuator,
+        d.wd_hz,
+        d.zd,
+        q,
+        rate_hz=d.rate_hz,
+        alpha=d.alpha,
+        d_filter_hz=d.d_filter_hz,
+        peak_db=d.peak_db,
+        known=known,
     )
-    say(1, n, f"tuned PD for {bandwidth_hz:g} Hz, zd={damping:g} ({method})")
-    say(2, n, "certified alpha_max (delay-free, exact)")
-    delayed: dict[str, Any] = {"status": "actuator has no delays"}
-    if actuator.has_delays:
-        # the delayed certificate (eq. 7 with T_i, T_o and the exported D filter)
-        t0 = time.perf_counter()
-        try:
-            r = alpha_max(
-                actuator,
-                PDGains(pd.kp, pd.kd, ddesign.d_filter_tau),
-                q_f.cutoff_hz,
-                q_f.damping,
-                sample_rate_hz=rate_hz,
-            )
-            delayed = {"status": "ok", **r.to_dict(), "seconds": time.perf_counter() - t0}
-        except SeaDesignError as exc:  # reported, not fatal for the design
-            delayed = {"status": f"failed: {type(exc).__name__}: {exc}"}
-    say(3, n, "discretized and exported the controller; delayed certificate")
-    implemented = _deployed(ddesign, actuator)
-    say(4, n, "certified the deployed (sampled) loop: b*, delay margin, human contact")
-    ctrl = DiscreteController(ddesign)
+    paper = GainsOnLoop.from_comparison("corrected", cmp["corrected"])
+    if pd.method in cmp and cmp[pd.method].get("feasible"):
+        return paper, GainsOnLoop.from_comparison(pd.method, cmp[pd.method])
+    # e.g. the naive rule: measure the deployed gains on the same loop
+    m = paper_on_implemented_loop(
+        actuator, PDGains(pd.kp, pd.kd), alpha, q, d.rate_hz, d.d_filter_hz
+    )
+    return paper, GainsOnLoop.from_comparison(pd.method, {"feasible": True, **m})
+
+
+def _paper_alpha_max(actuator: Actuator, paper: GainsOnLoop, q: DobFilter) -> Any:
+    """The certified delay-free α_max of the paper's gains (what the paper quotes)."""
+    if not paper.feasible or paper.kp is None or paper.kd is None:
+        return None
+    return alpha_max(actuator.without_delays(), PDGains(paper.kp, paper.kd), q.cutoff_hz, q.damping)
+
+
+def _deployed(bundle: Any, loop: GainsOnLoop) -> Deployed:
+    dd = bundle.design
+    return Deployed(
+        method=str(bundle.pd.method),
+        kp=float(bundle.pd.kp),
+        kd=float(bundle.pd.kd),
+        alpha=float(dd.alpha),
+        alpha_source=str(bundle.provenance["alpha"]["source"]),
+        rate_hz=float(dd.rate_hz),
+        d_filter_hz=float(dd.d_filter_hz),
+        prewarp_hz=float(dd.prewarp_hz),
+        delay_free_bandwidth_hz=float(dd.bandwidth_hz),
+        loop=replace(loop, alpha=float(dd.alpha)),
+        tuning=bundle.pd.to_dict(),
+        controller=dd.to_dict(),
+    )
+
+
+def _delayed_alpha_max(actuator: Actuator, bundle: Any, q: DobFilter) -> DelayedAlphaMax:
+    """eq. (7) with T_i, T_o and the exported D filter (reported, not fatal)."""
+    if not actuator.has_delays:
+        return DelayedAlphaMax("no delays")
+    try:
+        r = alpha_max(
+            actuator,
+            PDGains(bundle.pd.kp, bundle.pd.kd, bundle.design.d_filter_tau),
+            q.cutoff_hz,
+            q.damping,
+            sample_rate_hz=bundle.design.rate_hz,
+        )
+    except SeaDesignError as exc:
+        return DelayedAlphaMax(f"failed: {type(exc).__name__}: {exc}")
+    return DelayedAlphaMax("ok", r)
+
+
+def _simulate(
+    actuator: Actuator, d: Demands, q: DobFilter, bundle: Any, say: Progress, n: int
+) -> dict[str, Any]:
+    """The locked-output step, the stepped-sine identifications and the model curves."""
+    pd, dd = bundle.pd, bundle.design
+    chosen = dd.alpha
+    ctrl = DiscreteController(dd)
+    common: dict[str, Any] = dict(rate_hz=d.rate_hz, periods=d.periods, controller=ctrl)
     step = step_response(
         actuator,
         pd,
         chosen,
-        q_f,
-        rate_hz=rate_hz,
-        amplitude=step_amplitude,
-        filter_hz=step_filter_hz,
+        q,
+        rate_hz=d.rate_hz,
+        amplitude=d.step_amplitude,
+        filter_hz=d.step_filter_hz,
         duration=STEP_DURATION_S,
         controller=ctrl,
     )
-    say(5, n, f"simulated the {step_amplitude:g} N*m step (locked output, saturation)")
-    f_t = paper_torque_frequencies()
-    torque = identify_torque_transfer(
-        actuator,
-        pd,
-        chosen,
-        q_f,
-        rate_hz=rate_hz,
-        frequencies_hz=f_t,
-        periods=periods,
-        controller=ctrl,
-    )
-    f_z = impedance_frequencies()
-    imped = identify_impedance(
-        actuator,
-        pd,
-        chosen,
-        q_f,
-        rate_hz=rate_hz,
-        frequencies_hz=f_z,
-        periods=periods,
-        controller=ctrl,
-    )
+    say(5, n, f"simulated the {d.step_amplitude:g} N*m step (locked output, saturation)")
+    f_t, f_z = paper_torque_frequencies(), impedance_frequencies()
+    torque = identify_torque_transfer(actuator, pd, chosen, q, frequencies_hz=f_t, **common)
+    imped = identify_impedance(actuator, pd, chosen, q, frequencies_hz=f_z, **common)
+    ref_ctrl = DiscreteController(discretize(actuator, pd, 0.0, q, d.rate_hz, dd.d_filter_hz))
     ref = identify_impedance(
-        actuator,
-        pd,
-        0.0,
-        q_f,
-        rate_hz=rate_hz,
-        frequencies_hz=f_z,
-        periods=periods,
-        controller=DiscreteController(
-            discretize(actuator, pd, 0.0, q_f, rate_hz, ddesign.d_filter_hz)
-        ),
+        actuator, pd, 0.0, q, frequencies_hz=f_z, **{**common, "controller": ref_ctrl}
     )
     say(6, n, "stepped-sine identification: torque transfer and impedance")
     fine_t = np.linspace(f_t[0], f_t[-1], 600)
     fine_z = np.geomspace(f_z[0], f_z[-1], 300)
-    sampled: dict[str, Any] = dict(sample_rate_hz=rate_hz, d_filter_hz=ddesign.d_filter_hz)
+    sampled: dict[str, Any] = dict(sample_rate_hz=d.rate_hz, d_filter_hz=dd.d_filter_hz)
     models = {
-        "torque": model_response(actuator, pd, chosen, q_f, fine_t, **sampled),
-        # the paper's model: delay-free, ideal PD (no D filter)
+        "torque": model_response(actuator, pd, chosen, q, fine_t, **sampled),
+        # the deployed gains on the paper's model: delay-free, ideal PD (no D filter)
         "torque_free": model_response(
-            actuator.without_delays(), PDGains(pd.kp, pd.kd), chosen, q_f, fine_t
+            actuator.without_delays(), PDGains(pd.kp, pd.kd), chosen, q, fine_t
         ),
-        "impedance": model_response(actuator, pd, chosen, q_f, fine_z, "impedance", **sampled),
-        "impedance_ref": model_response(actuator, pd, 0.0, q_f, fine_z, "impedance", **sampled),
+        "impedance": model_response(actuator, pd, chosen, q, fine_z, "impedance", **sampled),
+        "impedance_ref": model_response(actuator, pd, 0.0, q, fine_z, "impedance", **sampled),
     }
+    return {
+        "step": step,
+        "torque": torque,
+        "impedance": imped,
+        "impedance_ref": ref,
+        "models": models,
+    }
+
+
+def _bench_result(d: Demands, sims: dict[str, Any]) -> BenchResult:
+    step, torque, imped, ref = (
+        sims["step"],
+        sims["torque"],
+        sims["impedance"],
+        sims["impedance_ref"],
+    )
+    models = sims["models"]
     m = step.metrics
-    summary = {
-        "tool": MARKER,
-        "actuator": actuator.to_dict(),
-        "demands": {
-            "wd_hz": bandwidth_hz,
-            "zd": damping,
-            "wq_hz": q_f.cutoff_hz,
-            "zq": q_f.damping,
-            "rate_hz": rate_hz,
-            "alpha": alpha,
-            "d_filter_hz": d_filter_hz,
-            "method": method,
-            "peak_db": peak_db,
-        },
-        "gains": pd.to_dict(),
-        "methods": methods,
-        "alpha": {
-            "value": chosen,
-            "source": bundle.provenance["alpha"]["source"],
-            "passive_delay_free": verdict.passive,
-        },
-        "alpha_max_delay_free": am.to_dict(),
-        "alpha_max_delayed": delayed,
-        "implemented_loop": implemented,
-        "controller": ddesign.to_dict(),
-        "step": {
-            "amplitude_Nm": step_amplitude,
-            "filter_hz": step_filter_hz,
-            **m.to_dict(),
-            "saturation_fraction": step.result.saturation_fraction,
-        },
-        "torque_identification": {
-            "bandwidth_hz": _finite(torque.bandwidth_hz),
-            "bandwidth_note": "-3 dB re 0 dB; null: above the highest frequency (60 Hz)",
-            "model_bandwidth_hz_delay_free": _finite(models["torque_free"].bandwidth_hz),
-            "model_bandwidth_hz_sampled": _finite(models["torque"].bandwidth_hz),
-            "peak_db": float(np.max(torque.magnitude_db)),
-            "max_saturation_fraction": torque.meta["max_saturation_fraction"],
-            **{k: v for k, v in torque.to_dict().items() if k != "meta"},
-        },
-        "impedance_identification": {
-            "max_phase_deg": imped.max_phase_deg,
-            "max_phase_deg_alpha0": ref.max_phase_deg,
-            "model_max_phase_deg": models["impedance"].max_phase_deg,
-            **{k: v for k, v in imped.to_dict().items() if k != "meta"},
-        },
-        "bench": {
-            "delays_samples": list(step.result.delay_samples),
-            "delay_rounding_s": list(step.result.delay_rounding_s),
-            "plant": "exact ZOH discretization (scipy.linalg.expm) of eq. (1)",
-            "periods": periods,
-        },
-        "passivity_layer": bundle.provenance.get("passivity_layer"),
-        "input_guard": bundle.provenance.get("input_guard"),
-        "notes": [],
-    }
-    say(7, n, "assembled the results")
-    return DesignRun(summary, step, torque, imped, ref, models, c_files, actuator, q_f, ())
+    ts = m.settling_time_s
+    return BenchResult(
+        bandwidth_hz=_finite(torque.bandwidth_hz),
+        top_frequency_hz=float(np.max(torque.frequencies_hz)),
+        peak_db=float(np.max(torque.magnitude_db)),
+        model_bandwidth_hz=_finite(models["torque"].bandwidth_hz),
+        delay_free_bandwidth_hz=_finite(models["torque_free"].bandwidth_hz),
+        impedance_max_phase_deg=float(imped.max_phase_deg),
+        impedance_max_phase_deg_alpha0=float(ref.max_phase_deg),
+        model_impedance_max_phase_deg=float(models["impedance"].max_phase_deg),
+        max_saturation_fraction=float(torque.meta["max_saturation_fraction"]),
+        delays_samples=tuple(int(x) for x in step.result.delay_samples),
+        delay_rounding_s=tuple(float(x) for x in step.result.delay_rounding_s),
+        plant="exact ZOH discretization (scipy.linalg.expm) of eq. (1)",
+        periods=d.periods,
+        step=StepSummary(
+            amplitude_Nm=d.step_amplitude,
+            filter_hz=d.step_filter_hz,
+            overshoot_pct=float(m.overshoot_pct),
+            peak_Nm=float(m.peak),
+            rise_time_s=_finite(m.rise_time_s),
+            settling_time_s=_finite(ts),
+            steady_state_error_Nm=float(m.steady_state_error),
+            saturation_fraction=float(step.result.saturation_fraction),
+        ),
+        torque={k: v for k, v in torque.to_dict().items() if k != "meta"},
+        impedance={k: v for k, v in imped.to_dict().items() if k != "meta"},
+    )
 
 
 def check_design_budget(rate_hz: float, periods: float, *, field: str = "rate_hz") -> None:
@@ -343,9 +441,6 @@ def check_design_budget(rate_hz: float, periods: float, *, field: str = "rate_hz
     The step (:data:`STEP_DURATION_S`), the stepped-sine torque identification and the
     two impedance identifications (``periods`` per frequency); see :mod:`sea_design._limits`.
     """
-    from ._limits import check_simulation
-    from .bench.identify import impedance_frequencies, paper_torque_frequencies
-
     rate = float(rate_hz)
     ft, fz = paper_torque_frequencies(), impedance_frequencies()
     records = [STEP_DURATION_S, *(periods / ft), *(periods / fz), *(periods / fz)]
@@ -356,8 +451,6 @@ def check_design_budget(rate_hz: float, periods: float, *, field: str = "rate_hz
 
 def _check_targets(out: Path, c_names: tuple[str, ...] = ()) -> None:
     """Every file the design writes into ``out`` may be (re)written: absent or a regular file."""
-    from ._outputs import check_file, check_folder
-
     check_folder(out, field="output")
     if not out.is_dir():
         return  # a new folder: nothing in the way
@@ -368,34 +461,6 @@ def _check_targets(out: Path, c_names: tuple[str, ...] = ()) -> None:
     if (out / "c").is_dir():
         for name in c_names:
             check_file(out / "c" / name, field="output")
-
-
-def _methods(actuator, bandwidth_hz, damping, q, rate_hz, alpha, d_filter_hz, peak_db, pd):
-    """The paper's (corrected) and the implemented gains side by side on the implemented loop."""
-    from .tuning.implemented import compare_methods
-
-    known = {pd.method: pd} if pd.method in ("corrected", "implemented") else {}
-    return compare_methods(
-        actuator,
-        bandwidth_hz,
-        damping,
-        q,
-        rate_hz=rate_hz,
-        alpha=alpha,
-        d_filter_hz=d_filter_hz,
-        peak_db=peak_db,
-        known=known,
-    )
-
-
-def _deployed(ddesign, actuator: Actuator) -> dict[str, Any]:
-    """The implemented-loop certificate of the exported controller (reported, not fatal)."""
-    from .passivity.implemented import deployed_report
-
-    try:
-        return deployed_report(ddesign, actuator)
-    except (SeaDesignError, ArithmeticError) as exc:
-        return {"status": f"failed: {type(exc).__name__}: {exc}"}
 
 
 def check_design_dir(out: Path, force: bool) -> None:
@@ -430,14 +495,11 @@ def write_design(
     are created. ``report``: options of :func:`sea_design.report.write_report`
     (``command``, ``joint``). Returns the paths written.
     """
-    from ._outputs import make_parents, write_text
-    from .plotting import plot_identification, plot_impedance, plot_step
-
     out = Path(out_dir)
     make_parents(out / "design.json")
     c_names = tuple(r.c_files) if r.c_files is not None else ()
     _check_targets(out, c_names)
-    s = r.summary
+    res = r.result
     plot_step([r.step], path=out / "step.png")
     plot_identification([r.torque], [r.models["torque"]], path=out / "torque_bode.png")
     plot_identification(
@@ -445,14 +507,14 @@ def write_design(
         [r.models["impedance_ref"], r.models["impedance"]],
         path=out / "impedance.png",
     )
-    d = s["demands"]
     plot_impedance(
         r.actuator,
-        d["wd_hz"],
-        d["zd"],
+        res.demands.wd_hz,
+        res.demands.zd,
         r.q,
-        sorted({0.0, s["alpha"]["value"], 1.0}),
+        sorted({0.0, res.deployed.alpha, 1.0}),
         delays=r.actuator.has_delays,
+        gains=r.gains,
         path=out / "impedance_model.png",
     )
     written = [out / n for n in DESIGN_FILES if n != "design.json"]
@@ -461,10 +523,9 @@ def write_design(
         cdir.mkdir(exist_ok=True)
         for name, text in r.c_files.items():
             written.append(write_text(cdir / name, text))
-    files = [str(p.relative_to(out)) for p in written] + ["design.json", REPORT_FILE]
-    written.append(write_text(out / "design.json", dumps({**s, "files": files}, indent=2) + "\n"))
+    files = tuple(str(p.relative_to(out)) for p in written) + ("design.json", REPORT_FILE)
+    final = replace(r, result=replace(res, files=files))
+    written.append(write_text(out / "design.json", dumps(final.result.to_dict(), indent=2) + "\n"))
     # the page for a reviewer, listing every file above with its sha256
-    from .report import write_report
-
-    written.append(write_report(r, out, written, **(report or {})))
+    written.append(write_report(final, out, written, **(report or {})))
     return written

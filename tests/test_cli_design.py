@@ -16,10 +16,8 @@ from sea_design.cli import main
 
 
 @pytest.fixture(scope="module")
-def default_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("design") / "out"
-    rc = main(["design", "-o", str(out)])
-    return rc, out, None
+def default_run(design_run):
+    return design_run.rc, design_run.out, None
 
 
 def test_default_design_succeeds(default_run):
@@ -38,49 +36,45 @@ def test_default_design_succeeds(default_run):
 def test_design_json_content(default_run):
     _, out, _ = default_run
     s = json.loads((out / "design.json").read_text())
-    free = sd.Actuator.symbitron(delays=False)
-    d = sd.tune_pd(free, 30.0, 1.0)
-    am = sd.alpha_max(free, d, 10.0).alpha
-    assert s["tool"] == "sea-design design"
+    act = sd.Actuator.symbitron()
+    d = sd.tune_pd(act, 30.0, 1.0)  # the paper's gains, recomputed here
+    am = sd.alpha_max(act.without_delays(), d, 10.0).alpha
+    assert s["schema_version"] == 2 and s["tool"] == "sea-design design"
     assert s["actuator"]["ti"] == 1e-3 and s["actuator"]["to"] == 2e-3
-    # the default method tunes on the implemented loop; the paper's gains are reported next to it
-    assert s["demands"]["method"] == "implemented" and s["gains"]["method"] == "implemented"
-    paper = s["methods"]["corrected"]
+    assert s["demands"]["method"] == "implemented" and s["deployed"]["method"] == "implemented"
+    paper = s["paper"]
+    assert paper["method"] == "corrected" and paper["feasible"] is True
     assert paper["kp"] == pytest.approx(d.kp, rel=TOL.double_rel)
     assert paper["alpha"] == pytest.approx(am, abs=TOL.alpha_abs)
     assert 57.0 < paper["bandwidth_hz"] < 60.0  # the gap: 30 Hz asked (tests/test_sampled_loop.py)
-    g = s["gains"]
-    assert g["bandwidth_hz_achieved"] == pytest.approx(30.0, rel=TOL.bandwidth_rel)
-    assert s["methods"]["implemented"]["kp"] == g["kp"]
-    # the exported alpha is the one the gains were tuned for, covered by their certificate
-    assert s["alpha"]["value"] == g["alpha"]
-    assert s["alpha"]["value"] <= s["alpha_max_delay_free"]["alpha_max"]
-    assert s["alpha"]["passive_delay_free"] is True
-    assert (
-        s["alpha_max_delayed"]["status"] in ("ok",)
-        or "not available" in s["alpha_max_delayed"]["status"]
-    )
-    assert s["step"]["overshoot_pct"] > 0 and s["step"]["settling_time_s"] > 0
-    assert s["bench"]["delays_samples"] == [1, 2]
-    # the bench (exact ZOH by expm, stepped sines, the paper's 31 frequencies) sees the demand
-    assert s["torque_identification"]["bandwidth_hz"] == pytest.approx(
-        30.0, rel=TOL.implemented_bandwidth_rel
-    )
-    assert len(s["torque_identification"]["frequencies_hz"]) == 31
-    assert set(s["files"]) >= {"design.json", "step.png"}
-    # issue 13: the deployed (sampled, delayed) loop is certified, with the numbers to act on
-    im = s["implemented_loop"]
-    assert im["status"] == "ok" and im["certified"] is True and im["passive"] is False
+    dep = s["deployed"]
+    di = sd.tune_pd(act, 30.0, 1.0, method="implemented", rate_hz=1000.0)  # recomputed here
+    assert dep["kp"] == pytest.approx(di.kp, rel=1e-9)
+    assert dep["kd"] == pytest.approx(di.kd, rel=1e-9)
+    assert dep["loop"]["bandwidth_hz"] == pytest.approx(30.0, rel=TOL.bandwidth_rel)
+    assert dep["loop"]["kp"] == dep["kp"] and s["controller"]["kp"] == dep["kp"]
+    cert = s["certificates"]
+    assert dep["alpha"] <= cert["delay_free"]["alpha_max"]
+    assert cert["alpha_passive_delay_free"] is True
+    assert cert["delayed"]["status"] == "ok"
+    b = s["bench"]
+    assert b["step"]["overshoot_pct"] > 0 and b["step"]["settling_time_s"] > 0
+    assert b["delays_samples"] == [1, 2]
+    assert b["bandwidth_hz"] == pytest.approx(30.0, rel=0.03)  # the bench meets the demand
+    assert len(b["torque"]["frequencies_hz"]) == 31
+    assert set(s["files"]) >= {"design.json", "step.png", "report.html"}
+    # the deployed loop's certificate
+    im = cert["deployed_loop"]
+    assert im["ok"] is True and im["certified"] is True and im["passive"] is False
     assert im["witness"]["kind"] in ("sinusoid", "two-tone", "aliased")
-    assert 0 < im["env_damping_needed_lower"] < im["env_damping_needed"]
-    assert im["env_damping_needed"] <= 1.01 * im["env_damping_needed_lower"]
-    assert im["coupled_stability"]["verdict"] in ("stable", "unstable", "undecided")
+    assert 0 < im["b_star_lower"] < im["b_star"] <= 1.01 * im["b_star_lower"]
+    assert im["contact"]["verdict"] in ("stable", "unstable", "undecided")
+    assert im["contact_damping"] == im["delay_margin"]["env_damping"] == 0.5
+    assert all(w["severity"] in ("action", "caution") for w in s["warnings"])
 
 
 def test_simulated_controller_is_the_exported_one(default_run):
     _, out, _ = default_run
-    if not (out / "c").is_dir():
-        pytest.skip("C export (sea_design.export.bundle) not available")
     ours = json.loads((out / "design.json").read_text())["controller"]
     theirs = json.loads((out / "c" / "design.json").read_text())["discretization"]
     for key in (
@@ -103,7 +97,7 @@ def test_summary_table_and_progress(tmp_path, capsys):
     cap = capsys.readouterr()
     assert rc == 0
     assert "alpha_max (delay-free)" in cap.out and "step overshoot" in cap.out
-    assert "[1/7" in cap.err and "[7/7" in cap.err
+    assert "[1/6" in cap.err and "[6/6" in cap.err
     assert "deployed loop" in cap.out and "b* (env damping needed)" in cap.out
     # rerunning into our own output folder is allowed
     assert (
@@ -123,7 +117,8 @@ def test_summary_table_and_progress(tmp_path, capsys):
         )
         == 0
     )
-    assert capsys.readouterr().err == ""
+    cap = capsys.readouterr()
+    assert cap.err == "" and cap.out == ""  # -q: quiet
 
 
 def test_refusals_exit_2_with_one_line(tmp_path, capsys):

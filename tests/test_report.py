@@ -28,7 +28,7 @@ from browser import BrowserNotFound, inspect_page, pixel_stats
 
 import sea_design as sd
 from sea_design.cli import _parser, main
-from sea_design.report import certificate_records, design_warnings, gain_sets, render_report
+from sea_design.report import certificate_views, render_report
 
 pytestmark = pytest.mark.slow
 
@@ -37,11 +37,10 @@ SECTIONS = ("summary", "warnings", "actuator", "gains", "figures", "certificates
 
 
 @pytest.fixture(scope="module")
-def default_out(tmp_path_factory):
+def default_out(design_run):
     """``sea-design design`` exactly as a user runs it (method "implemented")."""
-    out = tmp_path_factory.mktemp("report") / "default"
-    assert main(["design", "-q", "-o", str(out)]) == 0
-    return out
+    assert design_run.rc == 0, design_run.stderr
+    return design_run.out
 
 
 @pytest.fixture(scope="module")
@@ -94,19 +93,30 @@ def test_default_report_names_its_gains_and_certificates(default_out):
     s = json.loads((default_out / "design.json").read_text())
     for sec in SECTIONS:
         assert f'<section id="{sec}">' in page, sec
-    assert s["gains"]["method"] == "implemented"
+    dep = s["deployed"]
+    assert dep["method"] == "implemented"
     gains = _section(page, "gains")
-    assert f"{s['gains']['kp']:.6g}" in gains and f"{s['gains']['kd']:.6g}" in gains
-    # paper vs implemented, side by side: the paper's gains recomputed here
+    assert f"{dep['kp']:.6g}" in gains and f"{dep['kd']:.6g}" in gains
+    # deployed vs the paper's tuning, side by side: the paper's gains recomputed here
     paper = sd.tune_pd(sd.Actuator.symbitron(), 30.0, 1.0)
-    assert "corrected (measured on the implemented loop)" in gains
+    assert "the paper's corrected tuning (eq. 13)" in gains and "deployed (implemented)" in gains
     assert f"{paper.kp:.6g}" in gains and f"{paper.kd:.6g}" in gains
+    # the prewarp frequency is explained, not left as a bare number
+    assert "delay-free continuous −3 dB bandwidth of these gains" in gains
     # the delay-free certificate of the exported gains, recomputed here from design.json
     free = sd.Actuator.symbitron(delays=False)
-    am = sd.alpha_max(free, sd.PDGains(s["gains"]["kp"], s["gains"]["kd"]), 10.0)
+    am = sd.alpha_max(free, sd.PDGains(dep["kp"], dep["kd"]), 10.0)
     cert = _section(page, "certificates")
     assert f"{am.alpha:.13g}"[:12] in cert
     assert "eq. (28) delay-free" in cert and "eq. (7) with delays" in cert
+    # the loop that runs: b* recomputed through the public API
+    v = sd.check_passivity(
+        sd.Actuator.symbitron(), sd.PDGains(dep["kp"], dep["kd"]), dep["alpha"], 10.0,
+        model="implemented", sample_rate_hz=1000.0, margins=True,
+    )  # fmt: skip
+    assert not v.passive and v.env_damping_needed is not None
+    assert f"{v.env_damping_needed:.4g}" in _section(page, "summary")
+    assert "deployed" in _section(page, "summary") and "delay margin" in _section(page, "summary")
 
 
 def test_paper_report_content(paper_out):
@@ -124,13 +134,23 @@ def test_paper_report_content(paper_out):
     # the α_max discrepancy applies at (30 Hz, 1, 10 Hz) on Table I
     disc = _section(page, "discrepancies")
     assert "0.702" in disc and f"{am.alpha:.4f}" in disc
-    # warnings that need action: the delays make it non-passive, the bench phase > 90°
+    # warnings: the paper's gains overshoot the demanded bandwidth on the loop that runs
     warn = _section(page, "warnings")
-    assert "Action" in warn and "not passive for any α" in warn
-    assert s["impedance_identification"]["max_phase_deg"] > 90 and "93." in warn
+    assert "Action" in warn and "does not have the demanded bandwidth" in warn
+    assert s["bench"]["impedance_max_phase_deg"] > 90 and "93." in warn
     # gains and demands
     gains = _section(page, "gains")
-    assert f"{s['gains']['kp']:.6g}" in gains and f"{s['gains']['kd']:.6g}" in gains
+    assert f"{s['deployed']['kp']:.6g}" in gains and f"{s['deployed']['kd']:.6g}" in gains
+
+
+def test_discrepancy_compares_like_with_like(default_out):
+    """The quoted 0.702 is compared with the paper's gains' α_max, not the deployed gains'."""
+    page = (default_out / "report.html").read_text(encoding="utf-8")
+    free = sd.Actuator.symbitron(delays=False)
+    paper = sd.alpha_max(free, sd.tune_pd(free, 30.0, 1.0), 10.0).alpha
+    disc = _section(page, "discrepancies")
+    assert f"{paper:.4f} for the paper's corrected gains" in disc
+    assert "other gains" in disc
 
 
 def test_report_lists_every_file_with_its_sha256(default_out):
@@ -154,6 +174,7 @@ def test_reproduce_command_parses_to_the_design(default_out):
     assert argv[:2] == ["sea-design", "design"]
     a = _parser().parse_args(argv[1:])
     s = json.loads((default_out / "design.json").read_text())
+    assert a.method == s["demands"]["method"] == "implemented"
     act = s["actuator"]
     assert (a.jm, a.bm, a.k, a.ti, a.to, a.tau_max) == (
         act["jm"], act["bm"], act["k"], act["ti"], act["to"], act["tau_max"],
@@ -172,7 +193,7 @@ def test_nonpassive_report_says_so(nonpassive_out):
     warn = _section(page, "warnings")
     assert "the chosen DOB gain is not passive" in warn and "α = 0.95" in warn
     cert = _section(page, "certificates")
-    assert "passivity of the chosen α" in cert and "not passive" in cert
+    assert "passivity of the chosen α on the delay-free model" in cert and "not passive" in cert
     assert f"{v.deficit:.6g}" in cert  # environment damping still needed, N·m·s/rad
     assert "--allow-nonpassive" in _section(page, "reproduce")
 
@@ -202,42 +223,22 @@ def test_nonpassive_report_in_chromium(nonpassive_out):
     _check_in_browser(nonpassive_out / "report.html", 4)
 
 
-def test_new_certificates_and_gain_sets_render_without_template_change(paper_out):
-    """A sampled-data certificate and an implemented gain set, as other modules will add them."""
-    run_summary = json.loads((paper_out / "design.json").read_text())
-    extra = {
-        "gains_implemented": {"kp": 1.234, "kd": 0.0567, "method": "implemented"},
-        "passivity_implemented": {
-            "passive": False,
-            "certified": True,
-            "min_re": -0.0213,
-            "env_damping_needed": 0.0213,
-            "delay_margin_s": 0.00042,
-            "certificate": {
-                "method": "sampled-data frequency criterion (test record)",
-                "band_rad_s": [0.0, 3141.592653589793],
-                "statement": "proven not passive: Re Z < 0 near 3 Hz (test record)",
-                "model": "implemented",
-            },
-        },
-    }
-    summary = {**run_summary, **extra}
-    names = [g.name for g in gain_sets(summary)]
-    assert names[0] == "tuned (corrected)" and names[-1] == "gains_implemented"
-    recs = {r.key: r for r in certificate_records(summary)}
-    r = recs["passivity_implemented"]
-    assert r.verdict == "not passive" and r.ok is False and r.model == "implemented"
-    labels = dict(r.margins)
-    assert labels["b*: environment damping needed for coupled stability"] == "0.0213 N·m·s/rad"
-    assert labels["delay margin"] == "0.00042 s"
-    assert any("Passivity implemented" in w.title for w in design_warnings(summary))
+def test_report_renders_from_the_typed_result_only(tmp_path):
+    """A failed deployed-loop certificate is shown as failed, never as a silent gap."""
+    from sea_design.passivity.deployed import DeployedCertificate
+    from sea_design.pipeline import build_design
 
-    @dataclasses.dataclass
-    class Run:  # the fields of DesignRun the report reads
-        summary: dict
-        c_files: dict | None = None
+    run = build_design(sd.Actuator.symbitron(), 30.0, 1.0, periods=3.0)
+    failed = DeployedCertificate(ok=False, error="ArithmeticError: test")
+    res = dataclasses.replace(
+        run.result,
+        certificates=dataclasses.replace(run.result.certificates, deployed_loop=failed),
+    )
+    from sea_design.design_findings import design_findings
 
-    page = render_report(Run(summary), figures=[])
-    cert = _section(page, "certificates")
-    assert "sampled-data frequency criterion (test record)" in cert and "0.00042 s" in cert
-    assert "1.234" in _section(page, "gains") and "0.0567" in _section(page, "gains")
+    res = dataclasses.replace(res, warnings=design_findings(res))
+    page = render_report(dataclasses.replace(run, result=res), figures=[])
+    views = certificate_views(res)
+    assert views[0].verdict == "failed" and views[0].ok is False
+    assert "ArithmeticError: test" in _section(page, "summary")
+    assert "the deployed loop could not be certified" in _section(page, "warnings")

@@ -52,6 +52,14 @@ def _parsed_joints() -> dict[str, dict]:
     return out
 
 
+def _implemented(act: sd.Actuator, j: dict):
+    """The joint's gains tuned on the loop that runs, through the public API."""
+    return sd.tune_pd(
+        act, j["wd_hz"], j["zd"], method="implemented", rate_hz=j["rate_hz"],
+        q=sd.DobFilter(j["wq_hz"]),
+    )  # fmt: skip
+
+
 # -- validation (fast) --------------------------------------------------------
 
 
@@ -175,10 +183,9 @@ def test_config_refuses_design_flags_and_foreign_folders(tmp_path, capsys):
 
 
 @pytest.fixture(scope="module")
-def leg(tmp_path_factory):
-    out = tmp_path_factory.mktemp("robot") / "leg"
-    assert main(["design", "--config", str(EXAMPLE), "-q", "-o", str(out)]) == 0
-    return out
+def leg(robot_run):
+    assert robot_run.rc == 0, robot_run.stderr
+    return robot_run.out
 
 
 @pytest.mark.slow
@@ -193,11 +200,16 @@ def test_one_folder_per_joint_with_its_design(leg):
         assert {k: s["actuator"][k] for k in a} == a
         assert s["demands"]["wd_hz"] == j["wd_hz"] and s["demands"]["zd"] == j["zd"]
         assert s["demands"]["wq_hz"] == j["wq_hz"]
-        free = sd.Actuator(**a).without_delays()
-        pd = sd.tune_pd(free, j["wd_hz"], j["zd"])
-        am = sd.alpha_max(free, pd, j["wq_hz"])
-        assert s["gains"]["kp"] == pytest.approx(pd.kp, rel=TOL.double_rel)
-        assert s["alpha"]["value"] == pytest.approx(am.alpha, abs=TOL.alpha_abs)
+        act = sd.Actuator(**a)
+        free = act.without_delays()
+        # the default tuning of a robot file is the one of `design`: on the loop that runs
+        pd = _implemented(act, j)
+        assert s["deployed"]["method"] == "implemented"
+        assert s["deployed"]["kp"] == pytest.approx(pd.kp, rel=1e-9)
+        assert s["deployed"]["alpha"] == pytest.approx(pd.alpha, abs=TOL.alpha_abs)
+        am = sd.alpha_max(free, sd.PDGains(pd.kp, pd.kd), j["wq_hz"])
+        # the bench reaches the demanded bandwidth within 3 %
+        assert s["bench"]["bandwidth_hz"] == pytest.approx(j["wd_hz"], rel=0.03), name
         page = (d / "report.html").read_text()
         assert f"joint <strong>{name}</strong>" in page
         assert f"{am.alpha:.13g}"[:12] in page
@@ -295,10 +307,9 @@ def test_three_joints_link_into_one_program_and_match_python(leg, tmp_path):
     for p in joints:
         j = parsed[p]
         act = sd.Actuator(**j["actuator"])
-        pd = sd.tune_pd(act, j["wd_hz"], j["zd"])
-        alpha = sd.alpha_max(act.without_delays(), sd.PDGains(pd.kp, pd.kd), j["wq_hz"]).alpha
+        pd = _implemented(act, j)
         ref = sd.DiscreteController(
-            sd.discretize(act, pd, alpha, sd.DobFilter(j["wq_hz"]), j["rate_hz"])
+            sd.discretize(act, pd, pd.alpha, sd.DobFilter(j["wq_hz"]), j["rate_hz"])
         ).run(td, tm)
         assert len(got[p]) == n
         assert np.max(np.abs(got[p] - ref)) <= TOL.c_double_abs, p
@@ -315,14 +326,17 @@ def test_index_html_compares_the_joints(leg):
         assert f'href="{name}/report.html"' in page and (leg / name / "report.html").is_file()
     parsed = _parsed_joints()
     for name, j in parsed.items():
-        free = sd.Actuator(**j["actuator"]).without_delays()
-        am = sd.alpha_max(free, sd.tune_pd(free, j["wd_hz"], j["zd"]), j["wq_hz"]).alpha
-        assert f"α_max = {am:.6g}" in page, name
+        act = sd.Actuator(**j["actuator"])
+        pd = _implemented(act, j)
+        am = sd.alpha_max(act.without_delays(), sd.PDGains(pd.kp, pd.kd), j["wq_hz"]).alpha
+        assert f"{am:.6g}" in page, name
+        assert f"{pd.kp:.6g}, {pd.kd:.6g}" in page, name
     for row in (
         "K_P, K_D",
         "reached on the bench",
-        "impedance max phase",
-        "delays and the D filter",
+        "b*: environment damping needed",
+        "delay margin with the contact",
+        "contact stability",
     ):
         assert row in page, row
 

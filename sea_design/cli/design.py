@@ -8,10 +8,10 @@ result; any other non-empty folder needs ``--force``.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..model.gains import DobFilter
 from ._common import (
@@ -28,43 +28,91 @@ from ._common import (
     quantity,
 )
 
-__all__ = ["register", "run", "print_methods"]
+if TYPE_CHECKING:  # the CLI answers --help without importing the design stack
+    from ..design_result import DesignResult, GainsOnLoop
+
+__all__ = ["register", "run", "print_methods", "design_rows"]
 
 
-def print_methods(m: dict) -> None:
-    """The paper's (corrected) and the implemented gains side by side (on the implemented loop)."""
-    cols = [
-        ("paper (corrected)", m.get("corrected", {})),
-        ("implemented", m.get("implemented", {})),
-    ]
+def print_methods(r: DesignResult) -> None:
+    """The deployed and the paper's (corrected) gains side by side, on the loop that runs."""
+    cols = [(f"deployed ({r.deployed.method})", r.deployed.loop), ("paper (corrected)", r.paper)]
 
-    def cell(d: dict, key: str, fmt: str) -> str:
-        v = d.get(key)
+    def cell(g: GainsOnLoop, v: object, fmt: str) -> str:
+        if not g.feasible:
+            return "refused"
         return "-" if v is None else format(v, fmt)
 
     rows = [
-        ("K_P", "kp", ".6g", "-"),
-        ("K_D", "kd", ".6g", "s"),
-        ("alpha", "alpha", ".4g", "-"),
-        ("bandwidth", "bandwidth_hz", ".4g", "Hz (implemented loop)"),
-        ("peak", "peak_db", "+.3f", "dB"),
-        ("stable", "stable", "", "exact Schur-Cohn"),
+        ("K_P", lambda g: g.kp, ".6g", "-"),
+        ("K_D", lambda g: g.kd, ".6g", "s"),
+        ("alpha", lambda g: g.alpha, ".4g", "-"),
+        ("bandwidth", lambda g: g.bandwidth_hz, ".4g", "Hz (loop that runs, sampled model)"),
+        ("peak", lambda g: g.peak_db, "+.3f", "dB"),
+        ("stable", lambda g: g.stable, "", "exact Schur-Cohn"),
     ]
     w = max(len(c[0]) for c in cols)
-    print(f"  {'gains side by side':<12}  " + "  ".join(f"{c[0]:>{w}}" for c in cols))
-    for name, key, fmt, unit in rows:
-        vals = []
-        for _, d in cols:
-            vals.append(cell(d, key, fmt) if d.get("feasible") else "refused")
+    print(f"  {'gains side by side':<18}  " + "  ".join(f"{c[0]:>{w}}" for c in cols))
+    for name, get, fmt, unit in rows:
+        vals = [cell(g, get(g), fmt) for _, g in cols]
         print(f"  {name:<18}  " + "  ".join(f"{v:>{w}}" for v in vals) + f"  {unit}")
-    for label, d in cols:
-        if not d.get("feasible", True):
-            print(f"  {label}: {d.get('reason')}")
+    for label, g in cols:
+        if not g.feasible:
+            print(f"  {label}: {g.reason}")
 
 
-def _fmt_alpha(entry: dict) -> str:
-    a = entry.get("alpha_max")
-    return f"{a:.6g}" if a is not None else f"none ({entry.get('alpha_status')})"
+def design_rows(r: DesignResult) -> list[tuple[str, str, str]]:
+    """The terminal table of a design: the loop that runs first, then the context."""
+    from ..report.content import headline  # lazy: keeps `--help` free of the design stack
+
+    h = headline(r)
+    c = r.certificates.deployed_loop
+    b = r.bench
+    rows = [
+        ("K_P", h.kp, "- (deployed)"),
+        ("K_D", h.kd, "s (deployed)"),
+        ("alpha", h.alpha, r.deployed.alpha_source),
+    ]
+    if c.ok:
+        rows += [
+            ("deployed loop", h.verdict, f"sampled, delays ({h.witness})" if h.witness else ""),
+            ("b* (env damping needed)", h.b_star, f"proven bracket {h.b_star_bracket}"),
+            ("delay margin", h.delay_margin, f"with contact b >= {h.contact_damping_text}"),
+            (h.contact_family, h.contact, "coupled stability, whole family"),
+        ]  # fmt: skip
+    else:
+        rows.append(("deployed loop", "failed", c.error))
+    st = b.step
+    ts = st.settling_time_s
+    dl = r.certificates.delayed
+    if dl.result is None:
+        dl_txt = dl.status
+    elif dl.none_passive:
+        dl_txt = "none (not passive for any alpha)"
+    elif dl.result.alpha is None:
+        dl_txt = f"none ({dl.result.status})"
+    else:
+        dl_txt = f"{dl.result.alpha:.6g}"
+    am = r.certificates.delay_free
+    rows += [
+        ("bandwidth (bench)", h.bandwidth, f"-3 dB, demanded {r.demands.wd_hz:g} Hz"),
+        ("peak (bench)", h.peak, "|tau_k/tau_d|"),
+        ("step overshoot", f"{st.overshoot_pct:.2f}", "%"),
+        ("step 2% settling", f"{ts * 1e3:.1f}" if ts is not None else "never", "ms"),
+        ("impedance max phase", f"{b.impedance_max_phase_deg:.1f}", "deg (bench; > 90: active)"),
+        (
+            "alpha_max (delay-free)",
+            f"{am.alpha:.6g}" if am.alpha is not None else f"none ({am.status})",
+            "context: continuous eq. (28), these gains",
+        ),
+        ("alpha_max (with delays)", dl_txt, "context: continuous eq. (7)"),
+        (
+            "delay-free bandwidth",
+            f"{b.delay_free_bandwidth_hz:.4g}" if b.delay_free_bandwidth_hz is not None else "-",
+            "Hz, context: these gains on the continuous delay-free model",
+        ),
+    ]  # fmt: skip
+    return rows
 
 
 def _progress():
@@ -137,7 +185,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="DIR",
         help="output folder (default ./sea-design-out)",
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="quiet: no progress and no table (errors only)"
+    )
     add_allow_large_flag(p)
     p.add_argument(
         "--config",
@@ -147,33 +197,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         "folder per joint, one C library, index.html; the design flags come from the file",
     )
     p.set_defaults(run=run)
-
-
-def _deployed_rows(im: dict) -> list[tuple[str, str, str]]:
-    """The deployed loop's certificate: verdict, b*, delay margin, human contact."""
-    if im.get("status") != "ok":
-        return [("deployed loop", im.get("status", "not computed"), "")]
-    w = im.get("witness") or {}
-    verdict = "passive" if im["passive"] else "not passive"
-    why = f"{w.get('kind', '')} witness at {w.get('omega', float('nan')):.4g} rad/s" if w else ""
-    mg = im.get("delay_margin") or {}
-    dm = im.get("delay_margin_s")
-    cs = im.get("coupled_stability", {})
-    fh = im["env_damping_needed_first_harmonic"]
-    return [
-        ("deployed loop", verdict, f"sampled, with delays ({why})" if why else "sampled"),
-        (
-            "b* (env damping needed)",
-            f"{im['env_damping_needed']:.4g}",
-            f"N*m*s/rad, proven (first harmonic alone: {fh:.3g})",
-        ),
-        (
-            "delay margin",
-            f"{dm * 1e3:.3g}" if dm is not None else "none",
-            f"ms with b >= {mg.get('env_damping', 0):g} N*m*s/rad",
-        ),
-        ("human contact", cs.get("verdict", "-"), cs.get("family", {}).get("name", "")),
-    ]
 
 
 def run(a: argparse.Namespace) -> int:
@@ -211,59 +234,26 @@ def run(a: argparse.Namespace) -> int:
         passivity_layer=True if a.passivity_layer else None,
     )
     write_design(r, out)
-    s = r.summary
-    dl = s["alpha_max_delayed"]
-    if dl.get("status") != "ok":
-        dl_txt = dl["status"]
-    elif dl.get("certificate", {}).get("no_alpha_passive"):
-        dl_txt = "none (not passive for any alpha)"
-    elif dl.get("alpha_max") is None:
-        dl_txt = f"none ({dl.get('alpha_status')})"
-    else:
-        dl_txt = f"{dl['alpha_max']:.6g}"
-    st, ti = s["step"], s["torque_identification"]
-    bw = ti["bandwidth_hz"]
-    ts = st["settling_time_s"]
+    if a.quiet:
+        return 0
+    res = r.result
     print_table(
         [
-            ("K_P", f"{s['gains']['kp']:.6g}", "-"),
-            ("K_D", f"{s['gains']['kd']:.6g}", "s"),
-            (
-                "alpha_max (delay-free)",
-                _fmt_alpha(s["alpha_max_delay_free"]),
-                "certified, eq. (28)",
-            ),
-            ("alpha_max (with delays)", dl_txt, "eq. (7), T_i/T_o + D filter"),
-            ("alpha used", f"{s['alpha']['value']:.6g}", s["alpha"]["source"]),
-            *_deployed_rows(s.get("implemented_loop", {})),
-            ("step overshoot", f"{st['overshoot_pct']:.2f}", "%"),
-            (
-                "step 2% settling",
-                f"{ts * 1e3:.1f}" if ts is not None and math.isfinite(ts) else "never",
-                "ms",
-            ),
-            ("identified bandwidth", f"{bw:.4g}" if bw is not None else "> 60", "Hz (-3 dB, sim)"),
-            (
-                "model bandwidth",
-                f"{ti['model_bandwidth_hz_delay_free']:.4g}",
-                "Hz (delay-free eq. 4/6)",
-            ),
-            (
-                "impedance max phase",
-                f"{s['impedance_identification']['max_phase_deg']:.1f}",
-                "deg (sim; > 90: not passive)",
-            ),
+            *design_rows(res),
             ("C export", "c/" if r.c_files is not None else "skipped", ""),
             (
                 "passivity layer",
-                "on" if s.get("passivity_layer") else "off",
-                "PREFIX_step_pc, simulated" if s.get("passivity_layer") else "",
+                "on" if res.passivity_layer else "off",
+                "PREFIX_step_pc, simulated" if res.passivity_layer else "",
             ),
         ],
-        title=f"sea-design design -> {out}/ (method {s['gains']['method']})",
+        title=f"sea-design design -> {out}/ (deployed gains: {res.deployed.method})",
     )
-    print_methods(s["methods"])
+    print_methods(res)
     print(f"  {actuator_line(act)}")
-    for note in r.notes:
+    for w in res.warnings:
+        if w.severity == "action":
+            print(f"action: {w.title}")
+    for note in res.notes:
         print(f"note: {note}")
     return 0

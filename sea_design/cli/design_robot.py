@@ -20,7 +20,7 @@ __all__ = ["run_robot", "ROBOT_IGNORED_FLAGS"]
 ROBOT_IGNORED_FLAGS = (
     "jm", "bm", "k", "ti", "to", "tau_max", "wd", "zd", "method", "solver", "wq", "zq",
     "alpha", "rate", "d_filter_hz", "step_amplitude", "step_filter_hz", "periods",
-    "allow_nonpassive",
+    "allow_nonpassive", "peak_db", "passivity_layer",
 )  # fmt: skip
 
 
@@ -63,19 +63,22 @@ def run_robot(a: argparse.Namespace) -> int:
             print(f"sea-design: error: {line}", file=sys.stderr)
         return 2
     write_robot(robot, out)
+    from ..report.content import headline  # lazy: keeps `--help` free of the design stack
+
     rows = []
     for jr in robot.joints:
-        s = jr.run.summary
-        bw = s["torque_identification"]["bandwidth_hz"]
+        h = headline(jr.run.result)
         rows.append(
             (
                 jr.spec.name,
-                f"K_P {s['gains']['kp']:.5g}, K_D {s['gains']['kd']:.5g} s, "
-                f"alpha {s['alpha']['value']:.4g}, bench bandwidth "
-                + (f"{bw:.4g} Hz" if bw is not None else "> 60 Hz"),
+                f"{h.method}: K_P {h.kp}, K_D {h.kd} s, alpha {h.alpha}; bench {h.bandwidth}, "
+                f"peak {h.peak}; deployed loop {h.verdict}, b* {h.b_star}, delay margin "
+                f"{h.delay_margin}, {h.contact_family} {h.contact}",
                 f"{jr.spec.name}/report.html",
             )
         )
+    if a.quiet:
+        return 0
     print_table(rows, title=f"sea-design design --config {a.config} -> {out}/")
     print(f"  C library: {out}/c (make: lib{config.name}.a); comparison: {out}/index.html")
     return 0

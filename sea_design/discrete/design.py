@@ -55,7 +55,9 @@ from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
 from ..model.transfer import measured_bandwidth
 from .bilinear import check_rate_rule, default_d_filter_hz, tustin, tustin_constant, tustin_delta
+from .control_handoff import ControllerTransfers, controller_transfers
 from .sections import butterworth_sos, check_q_sos, pair_sections, qhinv_factors, section_pole_hz
+from .stage import FilterStage
 
 __all__ = [
     "Realization",
@@ -101,113 +103,6 @@ COEFFICIENT_DESCRIPTIONS: dict[str, str] = {
 SOS_COEFFICIENT_DESCRIPTIONS = COEFFICIENT_DESCRIPTIONS
 
 Section = tuple[float, float, float, float, float, float]
-
-
-@dataclass(frozen=True)
-class FilterStage:
-    """One stage of a cascade: Tustin (b, a) and the continuous (num, den) it came from.
-
-    Attributes
-    ----------
-    b, a : tuple of float
-        Discrete coefficients in powers of z^-1, equal length n + 1, a[0] = 1
-        (the transfer function, for analysis).
-    num_s, den_s : tuple of float
-        Continuous numerator and denominator, highest power of s first (rad/s).
-    delta_b, delta_a : tuple of float
-        The same transfer function in the increment operator d = z - 1, powers
-        of d^-1 (:func:`~.bilinear.tustin_delta`), delta_a[0] = 1,
-        delta_b[0] = b[0]: the coefficients the controller runs.
-    """
-
-    b: tuple[float, ...]
-    a: tuple[float, ...]
-    num_s: tuple[float, ...]
-    den_s: tuple[float, ...]
-    delta_b: tuple[float, ...] = ()
-    delta_a: tuple[float, ...] = ()
-
-    @property
-    def order(self) -> int:
-        """Number of states n."""
-        return len(self.a) - 1
-
-    @property
-    def pole_hz(self) -> float:
-        """Natural frequency of the continuous denominator, Hz (a section's pole)."""
-        den = np.trim_zeros(np.asarray(self.den_s, dtype=float), "f")
-        if den.size < 2:
-            return 0.0
-        roots = np.roots(den)
-        return float(np.max(np.abs(roots))) / TWO_PI
-
-    def padded(self, order: int) -> FilterStage:
-        """The same filter with trailing zero coefficients up to ``order`` states."""
-        pad = order - self.order
-        if pad < 0:
-            raise InvalidParameter("order", order, f"below the stage order {self.order}")
-        z = (0.0,) * pad
-        return FilterStage(
-            self.b + z, self.a + z, self.num_s, self.den_s, self.delta_b + z, self.delta_a + z
-        )
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> FilterStage:
-        """The inverse of :meth:`to_dict`."""
-        return cls(
-            *(
-                tuple(float(x) for x in d.get(k, ()))
-                for k in ("b", "a", "num_s", "den_s", "delta_b", "delta_a")
-            )
-        )
-
-    def to_dict(self) -> dict[str, list[float]]:
-        return {
-            "b": list(self.b),
-            "a": list(self.a),
-            "num_s": list(self.num_s),
-            "den_s": list(self.den_s),
-            "delta_b": list(self.delta_b),
-            "delta_a": list(self.delta_a),
-        }
-
-
-@dataclass(frozen=True)
-class ControllerTransfers:
-    """The unsaturated discrete controller as python-control transfer functions.
-
-    Returned by :meth:`DiscreteControllerDesign.to_control`; every entry is a
-    ``control.TransferFunction`` in z with ``dt`` = 1/rate_hz, built from the
-    Tustin coefficients in z^-1 (``pd_b/pd_a`` and the stage ``b/a``), not from
-    the increment-form ones the step runs.
-
-    Attributes
-    ----------
-    dt : float
-        Sample period, s.
-    reference : control.TransferFunction
-        u/tau_d = K_r = (1 + C) / (1 - alpha Q).
-    measured : control.TransferFunction
-        u/tau_meas = -K_y = -(C + alpha (1 + C) Q H_n^-1 / (1 - alpha Q)).
-    controller : control.TransferFunction
-        Both inputs at once: 1 output (u, N m), 2 inputs (tau_d, tau_meas, N m),
-        so that u = reference tau_d + measured tau_meas.
-    pd, q, qhinv : control.TransferFunction
-        The blocks: C(z) = K_P + K_D s/(tau_f s + 1), Q(z) (the cascade of
-        :attr:`~DiscreteControllerDesign.q_stages`) and Q H_n^-1(z).
-    dhat : control.TransferFunction
-        The disturbance estimate, inputs (tau_d, tau_meas):
-        dhat = (Q H_n^-1 tau_meas - Q tau_d) / (1 - alpha Q).
-    """
-
-    dt: float
-    reference: Any
-    measured: Any
-    controller: Any
-    pd: Any
-    q: Any
-    qhinv: Any
-    dhat: Any
 
 
 @dataclass(frozen=True)
@@ -370,25 +265,9 @@ class DiscreteControllerDesign:
         return h
 
     def to_control(self) -> ControllerTransfers:
-        """The controller (below the torque limit) as ``control.TransferFunction`` s in z.
+        """The controller (below the torque limit) as python-control transfer functions in z.
 
-        Linear algebra on the Tustin polynomials in z^-1: with C = p_b/p_a,
-        Q = q_n/q_d (the product of the Q stages) and Q H_n^-1 = f_n/f_d,
-        K_r = (p_a + p_b) q_d / (p_a (q_d - alpha q_n)) and
-        K_y = (p_b h_d l + alpha (p_a + p_b) f_n) / (p_a h_d l), l = q_d - alpha q_n and
-        h_d = f_d/q_d (the poles of Q divided out of those of Q H_n^-1).
-        The saturation, anti-windup, input guards and the passivity layer are
-        not part of it (they act only at the limit or on invalid inputs).
-
-        Expanded polynomials lose accuracy where their roots cluster near z = 1:
-        ~1e-10 relative for the Butterworth Q of eq. (15) at 1-2 kHz, ~1e-8 for a
-        fourth-order Q in two sections; a synthesized Q of high degree is worse
-        (its sections stay available as :attr:`q_stages`).
-
-        Returns
-        -------
-        ControllerTransfers
-            ``dt`` = 1/rate_hz; ``controller`` maps (tau_d, tau_meas) to u.
+        See :func:`~sea_design.discrete.control_handoff.controller_transfers`.
 
         Examples
         --------
@@ -401,71 +280,7 @@ class DiscreteControllerDesign:
         >>> round(float(tf.reference.dcgain() + tf.measured.dcgain()), 6)  # no DC error
         1.0
         """
-        import control
-
-        dt = self.period_s
-
-        def prod(stages: Sequence[FilterStage], which: str) -> np.ndarray:
-            out = np.ones(1)
-            for st in stages:
-                out = np.convolve(out, getattr(st, which))
-            return out
-
-        def tf(num: np.ndarray, den: np.ndarray) -> Any:
-            # powers of z^-1, padded to one length: the same arrays in descending powers of z
-            # (trailing zeros of padded stages dropped first: no pole-zero pairs at z = 0)
-            num, den = np.trim_zeros(num, "b"), np.trim_zeros(den, "b")
-            num = num if num.size else np.zeros(1)
-            n = max(num.size, den.size)
-            return control.tf(np.pad(num, (0, n - num.size)), np.pad(den, (0, n - den.size)), dt)
-
-        def add(p: np.ndarray, r: np.ndarray) -> np.ndarray:
-            n = max(p.size, r.size)
-            return np.pad(p, (0, n - p.size)) + np.pad(r, (0, n - r.size))
-
-        p_b, p_a = np.asarray(self.pd_b, dtype=float), np.asarray(self.pd_a, dtype=float)
-        q_n, q_d = prod(self.q_stages, "b"), prod(self.q_stages, "a")
-        f_n, f_d = prod(self.qhinv_stages, "b"), prod(self.qhinv_stages, "a")  # f_d: the blocks
-        lead = add(q_d, -self.alpha * q_n)  # q_d (1 - alpha Q)
-        one_c = add(p_a, p_b)  # p_a (1 + C)
-        # Q H_n^-1 has every pole of Q: F/(1 - alpha Q) = f_n q_d/(f_d lead) = f_n/(h_d lead),
-        # h_d = f_d/q_d (the pole of H_n^-1). Dividing it out keeps the polynomials short and
-        # accurate near z = 1, where their roots cluster (otherwise ~1e-7 lost at DC)
-        h_d, q_extra = _deflate(self.qhinv_stages, self.q_stages)
-        k_r = tf(np.convolve(one_c, q_d), np.convolve(p_a, lead))
-        ky_num = add(
-            np.convolve(np.convolve(p_b, h_d), lead),
-            self.alpha * np.convolve(np.convolve(one_c, q_extra), f_n),
-        )
-        ky_den = np.convolve(np.convolve(p_a, h_d), lead)
-        k_m = tf(-ky_num, ky_den)
-        dhat_y = tf(np.convolve(f_n, q_extra), np.convolve(h_d, lead))
-        dhat_d = tf(-q_n, lead)
-        ctl = control.tf(
-            [[k_r.num[0][0], k_m.num[0][0]]],
-            [[k_r.den[0][0], k_m.den[0][0]]],
-            dt,
-            inputs=["tau_d", "tau_meas"],
-            outputs=["u"],
-            name="controller",
-        )
-        dhat = control.tf(
-            [[dhat_d.num[0][0], dhat_y.num[0][0]]],
-            [[dhat_d.den[0][0], dhat_y.den[0][0]]],
-            dt,
-            inputs=["tau_d", "tau_meas"],
-            outputs=["dhat"],
-        )
-        return ControllerTransfers(
-            dt=dt,
-            reference=k_r,
-            measured=k_m,
-            controller=ctl,
-            pd=tf(p_b, p_a),
-            q=tf(q_n, q_d),
-            qhinv=tf(f_n, f_d),
-            dhat=dhat,
-        )
+        return controller_transfers(self)
 
     def coefficients(self) -> dict[str, Any]:
         """The coefficient fields by name (see :data:`COEFFICIENT_DESCRIPTIONS`)."""
@@ -557,45 +372,6 @@ def _continuous_rows(stages: Sequence[FilterStage]) -> tuple[Section, ...]:
         a0, a1, a2 = (0.0,) * (3 - len(s.den_s)) + s.den_s
         out.append((b0, b1, b2, a0, a1, a2))
     return tuple(out)
-
-
-def _deflate(
-    f_stages: Sequence[FilterStage], q_stages: Sequence[FilterStage]
-) -> tuple[np.ndarray, np.ndarray]:
-    """(h_d, r) with f_d/q_d = h_d/r, f_d and q_d the products of the stage denominators:
-    the poles of Q divided out of those of Q H_n^-1 where they are a factor, else r = q_d.
-
-    Sections carry Q's denominators as they are (the same Tustin arrays): they cancel
-    stage by stage; a single stage (direct realization) is divided by polynomial
-    division, kept when the remainder is below 1e-10 of the coefficients. Powers of
-    z^-1, trailing zeros dropped.
-    """
-
-    def trim(a: Sequence[float]) -> np.ndarray:
-        return np.trim_zeros(np.asarray(a, dtype=float), "b")
-
-    left = [trim(st.a) for st in q_stages]
-    kept: list[np.ndarray] = []
-    for st in f_stages:
-        a = trim(st.a)
-        hit = next(
-            (i for i, b in enumerate(left) if b.size == a.size and np.array_equal(a, b)), None
-        )
-        if hit is None:
-            kept.append(a)
-        else:
-            left.pop(hit)
-    f, q = np.ones(1), np.ones(1)
-    for a in kept:
-        f = np.convolve(f, a)
-    for a in left:
-        q = np.convolve(q, a)
-    if q.size > 1 and f.size >= q.size:
-        # as polynomials in z (descending powers): the same arrays, leading coefficient 1
-        quot, rem = np.polydiv(f, q)
-        if np.max(np.abs(rem), initial=0.0) <= 1e-10 * np.max(np.abs(f)):
-            return np.asarray(quot, dtype=float), np.ones(1)
-    return f, q
 
 
 def _floats(v: Sequence[float] | np.ndarray) -> tuple[float, ...]:

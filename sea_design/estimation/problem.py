@@ -111,7 +111,7 @@ class TimeSeriesResidual:
             if ch == "tau_k":
                 e = r.tau_k - yhat
             else:
-                e = r.theta_m - yhat / v["k"]  # type: ignore[operator]
+                e = r.theta_m - yhat / v["k"]
             errors.append(e[self.n0 :])
         rhs = np.array([[c @ e0 for e0 in errors] for c in cols])
         try:

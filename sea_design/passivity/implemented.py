@@ -49,7 +49,6 @@ __all__ = [
     "alpha_max_sampled",
     "SampledAlphaMax",
     "describe",
-    "deployed_report",
 ]
 
 
@@ -351,46 +350,3 @@ def describe(v: ImplementedVerdict) -> str:
     if v.margin is not None and v.margin.lower is not None:
         parts.append(f"delay margin {v.margin.lower * 1e3:.3g} ms")
     return ", ".join(parts)
-
-
-def deployed_report(design, actuator: Actuator, family=None, *, precision: Precision = "double"):
-    """The deployed controller's certificate for ``sea-design design`` (JSON-ready dict).
-
-    Verdict at B = 0 with its witness, b* (bracket), the delay margin with the
-    family's least damping, and the coupled-stability verdict for the family
-    (default :data:`~sea_design.passivity.environments.HUMAN_CONTACT`).
-    """
-    import time
-
-    from .environments import HUMAN_CONTACT, coupled_stability
-
-    fam = HUMAN_CONTACT if family is None else family
-    t0 = time.perf_counter()
-    port = actuator_port(design, actuator, precision)
-    op = SampledOperator(port)
-    chk = check_sampled(port, 0.0, operator=op)
-    br = env_damping_bracket(port, operator=op)
-    b_ref = fam.damping[0]
-    mg = delay_margin_sampled(port, b_ref) if b_ref > 0 else None
-    cs = coupled_stability(port, fam, bracket=br, operator=op, actuator=actuator, design=design)
-    return {
-        "status": "ok",
-        "model": "implemented: exported coefficients, ZOH plant with the loop delays, "
-        "continuous port (sampled-data criterion, necessary and sufficient)",
-        "rate_hz": design.rate_hz,
-        "total_delay_s": actuator.total_delay,
-        "passive": chk.passive,
-        "certified": chk.certified,
-        "statement": chk.statement,
-        "min_re": chk.min_re,
-        "omega_worst": chk.omega_worst,
-        "witness": None if chk.witness is None else chk.witness.to_dict(),
-        "env_damping_needed": br.upper,
-        "env_damping_needed_lower": br.lower,
-        "env_damping_needed_first_harmonic": br.first_harmonic,
-        "env_damping_certified": br.certified,
-        "delay_margin_s": None if mg is None else mg.lower,
-        "delay_margin": None if mg is None else mg.to_dict(),
-        "coupled_stability": cs.to_dict(),
-        "seconds": time.perf_counter() - t0,
-    }

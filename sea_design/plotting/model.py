@@ -11,7 +11,7 @@ import numpy as np
 from .._types import RealSequence
 from ..errors import InfeasibleDesign
 from ..model.actuator import Actuator
-from ..model.gains import DobFilter
+from ..model.gains import DobFilter, Gains
 from .figure import finish, pyplot
 
 __all__ = ["plot_gains", "plot_bode", "plot_impedance", "plot_alpha_map", "alpha_map_data"]
@@ -141,19 +141,22 @@ def plot_impedance(
     *,
     frequencies_hz: np.ndarray | None = None,
     delays: bool = False,
+    gains: Gains | None = None,
     path: str | Path | None = None,
 ) -> Any:
     """Fig. 5: |Z_DOB| and phase (eq. 28) for α in {0, certified α_max, 1}, ±90° marked.
 
     With ``delays=True`` and an actuator with delays, eq. (7) with T_i, T_o is
-    overlaid (dashed).
+    overlaid (dashed). ``gains``: draw these K_P, K_D (e.g. the deployed ones)
+    instead of the paper's corrected tuning for (``bandwidth_hz``, ``damping``);
+    the title says which. α_max (the tag on its curve) is that of the drawn gains.
     """
     from ..model.transfer import dob_impedance
     from ..passivity.certify import alpha_max
 
     act = actuator or Actuator.symbitron(delays=False)
     q = q or DobFilter(10.0)
-    d = _tune(act.without_delays(), bandwidth_hz, damping)
+    d = _tune(act.without_delays(), bandwidth_hz, damping) if gains is None else gains
     if d is None:
         raise InfeasibleDesign(f"{bandwidth_hz:g} Hz at damping {damping:g} is infeasible")
     am = alpha_max(act.without_delays(), d, q.cutoff_hz, q.damping).alpha  # None: none passive
@@ -184,9 +187,14 @@ def plot_impedance(
         if delays and act.has_delays
         else ""
     )
+    which = (
+        "the paper's corrected gains"
+        if gains is None
+        else f"K_P = {float(gains.kp):.4g}, K_D = {float(gains.kd):.4g} s"
+    )
     ax_m.set_title(
-        f"apparent impedance, (ω_d, ζ_d, ω_q) = ({bandwidth_hz:g} Hz, {damping:g}, "
-        f"{q.cutoff_hz:g} Hz){extra}",
+        f"continuous model of the apparent impedance, delay-free (solid){extra}\n"
+        f"{which}; (ω_d, ζ_d, ω_q) = ({bandwidth_hz:g} Hz, {damping:g}, {q.cutoff_hz:g} Hz)",
         fontsize=10,
     )
     return finish(fig, path)

@@ -1,22 +1,13 @@
-"""What the design report says, read off a design summary (the content of ``design.json``).
+"""What the design report says, read off the typed design result.
 
-Pure functions of the JSON-ready summary, so a report can be re-rendered
-from a ``design.json`` and so that keys other modules add appear without a
-template change:
+Pure functions of a :class:`~sea_design.design_result.DesignResult`; each
+certificate of the result has its own view function, so nothing is found by
+looking keys up:
 
-* :func:`gain_sets` — every named gain set: a top-level entry whose key
-  contains ``"gains"`` holding ``kp`` and ``kd`` (``"gains"``,
-  ``"gains_implemented"``, ...), or a dict of such sets (``{"paper": {...},
-  "implemented": {...}}``), or a ``"gain_sets"`` list/dict;
-* :func:`certificate_records` — every certificate: any dict in the summary
-  (at any depth) with a ``"certificate"`` entry that is a
-  :meth:`~sea_design.passivity.Certificate.to_dict` (``method``,
-  ``statement``, ``model``, ``band_rad_s``), or a ``"certificates"`` list of
-  such dicts; the verdict and the margins (α_max, bound, b*, delay margin,
-  deficit, ...) are taken from the record's fields by name;
-* :func:`design_warnings` — the findings that need action (non-passive,
-  not certified, failed certificates, saturation, bandwidth or resonance
-  far from the demand, an identified phase beyond 90°);
+* :func:`certificate_views` — every certificate in words, the loop that runs
+  first (:func:`deployed_view`), then the delay-free and delayed α_max (context);
+* :func:`headline` — the numbers every surface repeats (the terminal, the
+  report's first cards, the robot's index), formatted once;
 * :func:`reproduce_command`, :func:`versions` — how to get the same result.
 """
 
@@ -24,18 +15,25 @@ from __future__ import annotations
 
 import math
 import platform
+import shlex
 import sys
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
-from typing import Any, Literal
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from ..design_result import DelayedAlphaMax, DesignResult, Finding
+from ..passivity.deployed import DeployedCertificate
+from ..passivity.results import AlphaMaxResult, PassivityResult
 
 __all__ = [
-    "GainSet",
     "CertificateRecord",
+    "Headline",
     "Warning_",
-    "MARGIN_FIELDS",
-    "gain_sets",
-    "certificate_records",
+    "certificate_views",
+    "deployed_view",
+    "alpha_max_view",
+    "headline",
+    "headline_of_certificate",
     "design_warnings",
     "reproduce_command",
     "versions",
@@ -43,55 +41,8 @@ __all__ = [
     "band_text",
 ]
 
-#: Record fields shown as margins: key -> (label, unit). Others are in "all fields".
-#: α values are shown with 13 significant digits (the certified bracket is ~1e-12 wide).
-MARGIN_FIELDS: dict[str, tuple[str, str]] = {
-    "alpha_max": ("α_max (certified, never above the true value)", ""),
-    "alpha_upper": ("proven upper bound of the true α_max", ""),
-    "alpha_max_robust": ("robust α_max", ""),
-    "alpha": ("α analysed", ""),
-    "omega_critical": ("frequency where α_max is attained", "rad/s"),
-    "min_re": ("lowest Re Z found", "N·m·s/rad"),
-    "omega_worst": ("frequency of the lowest Re Z", "rad/s"),
-    "deficit": ("environment damping still needed", "N·m·s/rad"),
-    "env_damping_needed": ("b*: environment damping needed for coupled stability", "N·m·s/rad"),
-    "b_star": ("b*: environment damping needed", "N·m·s/rad"),
-    "delay_margin_s": ("delay margin", "s"),
-    "delay_s": ("loop delay T_i + T_o", "s"),
-    "margin": ("width of the certified bracket", ""),
-    "worst_params": ("plant in the uncertainty box that limits α", ""),
-}
-
-#: Short labels of the margins (the robot's comparison table).
-SHORT_LABELS = {
-    "alpha_max": "α_max",
-    "alpha_max_robust": "robust α_max",
-    "min_re": "min Re Z",
-    "deficit": "damping needed",
-    "env_damping_needed": "b*",
-    "b_star": "b*",
-    "delay_margin_s": "delay margin",
-    "worst_params": "worst plant",
-}
-
-#: Record titles by summary key (others: the key, humanized).
-TITLES = {
-    "alpha_max_delay_free": "α_max on the delay-free model (eq. 28)",
-    "alpha_max_delayed": "α_max with the actuator's delays and the D filter (eq. 7)",
-    "passivity": "passivity of the chosen α",
-}
-
-Severity = Literal["action", "caution"]
-
-
-@dataclass(frozen=True)
-class GainSet:
-    """A named set of PD gains (``fields``: every scalar of the set)."""
-
-    name: str
-    kp: float
-    kd: float
-    fields: dict[str, Any] = field(default_factory=dict)
+#: A finding of the design (the name the report's templates use).
+Warning_ = Finding
 
 
 @dataclass(frozen=True)
@@ -101,20 +52,15 @@ class CertificateRecord:
     Attributes
     ----------
     key : str
-        Where it is in the summary (dotted path).
+        Where it is in ``design.json`` (dotted path).
     title, model, method, statement, band : str
     verdict : str
-        ``"passive"``, ``"not passive"``, ``"not passive for any α"``,
-        ``"α_max = ..."``, ``"failed"``, ``"not certified"``.
     ok : bool or None
         True: a proven favourable verdict; False: proven unfavourable or
-        failed; None: no verdict.
+        failed; None: favourable only with a condition, or no verdict.
     certified : bool or None
     margins : list of (label, value text)
     short_margins : list of (short label, value text)
-        The same margins with short labels (α_max, b*, delay margin, ...).
-    fields : list of (name, value text)
-        Every scalar of the record and its certificate.
     """
 
     key: str
@@ -127,17 +73,7 @@ class CertificateRecord:
     ok: bool | None
     certified: bool | None
     margins: list[tuple[str, str]]
-    fields: list[tuple[str, str]]
     short_margins: list[tuple[str, str]] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
-class Warning_:
-    """A finding that needs action (``severity="action"``) or attention (``"caution"``)."""
-
-    severity: Severity
-    title: str
-    text: str
 
 
 # -- formatting ---------------------------------------------------------------
@@ -179,277 +115,241 @@ def band_text(band: Any) -> str:
     return f"{lo:g} to {hi:.6g} rad/s ({lo / (2 * math.pi):.3g} to {hi / (2 * math.pi):.4g} Hz)"
 
 
-def _humanize(key: str) -> str:
-    return key.replace("_", " ").replace("alpha", "α").strip().capitalize()
-
-
-def _scalars(d: Mapping[str, Any], prefix: str = "") -> Iterable[tuple[str, Any]]:
-    for k, v in d.items():
-        if isinstance(v, Mapping):
-            yield from _scalars(v, f"{prefix}{k}.")
-        elif not isinstance(v, (list, tuple)) or len(v) <= 8:
-            yield f"{prefix}{k}", v
-
-
-# -- gain sets ----------------------------------------------------------------
-
-
-def _is_gains(d: Any) -> bool:
-    return isinstance(d, Mapping) and "kp" in d and "kd" in d and "certificate" not in d
-
-
-def _gain_set(name: str, d: Mapping[str, Any]) -> GainSet:
-    scal = {k: v for k, v in d.items() if not isinstance(v, (Mapping, list, tuple))}
-    return GainSet(name, float(d["kp"]), float(d["kd"]), scal)
-
-
-def gain_sets(summary: Mapping[str, Any]) -> list[GainSet]:
-    """Every named gain set of the summary, in the order of the summary."""
-    out: list[GainSet] = []
-    for key, value in summary.items():
-        if key == "gain_sets":
-            items = value.items() if isinstance(value, Mapping) else enumerate(value or [])
-            for name, d in items:
-                if _is_gains(d):
-                    out.append(_gain_set(str(d.get("name", name)), d))
-        elif key == "methods" and isinstance(value, Mapping):
-            # the paper's and the implemented gains measured on the loop that runs
-            for name, d in value.items():
-                if _is_gains(d):
-                    out.append(_gain_set(f"{name} (measured on the implemented loop)", d))
-        elif "gains" in key and isinstance(value, Mapping):
-            if _is_gains(value):
-                label = value.get("method") or key
-                out.append(_gain_set(key if key != "gains" else f"tuned ({label})", value))
-            else:
-                for name, d in value.items():
-                    if _is_gains(d):
-                        out.append(_gain_set(f"{name}", d))
-    return out
-
-
 # -- certificates -------------------------------------------------------------
 
 
-def _is_certificate(d: Any) -> bool:
-    return isinstance(d, Mapping) and "statement" in d and "method" in d
+def _ns(x: float | None, unit: str = "", digits: int = 4) -> str:
+    return "—" if x is None else f"{x:.{digits}g} {unit}".strip()
 
 
-def _verdict(rec: Mapping[str, Any], cert: Mapping[str, Any]) -> tuple[str, bool | None]:
-    status = rec.get("status")
-    if isinstance(status, str) and status != "ok":
-        return f"failed ({status})", False
-    if rec.get("no_alpha_passive") or cert.get("no_alpha_passive"):
-        return "not passive for any α (even α = 0)", False
-    if "passive" in rec and isinstance(rec["passive"], bool):
-        certified = rec.get("certified", True)
-        if rec["passive"]:
-            return ("passive" if certified else "passive (not proven)"), bool(certified) or None
-        return ("not passive" if certified else "not passive (not proven)"), False
-    if "alpha_max" in rec and isinstance(rec["alpha_max"], (int, float)):
-        a = float(rec["alpha_max"])
-        if a <= 0.0:
-            return "α_max = 0: passive at α = 0 only", False
-        return f"α_max = {a:.6g}", bool(rec.get("certified", True))
-    if rec.get("certified") is False:
-        return "not certified", None
-    return "—", None
-
-
-def _record(key: str, rec: Mapping[str, Any], cert: Mapping[str, Any]) -> CertificateRecord:
-    verdict, ok = _verdict(rec, cert)
-    margins, short = [], []
-    for name, (label, unit) in MARGIN_FIELDS.items():
-        for src in (rec, cert):
-            if name in src and src[name] is not None:
-                if name == "alpha" and "alpha_max" in rec:
-                    continue
-                val = src[name]
-                if name.startswith("alpha") and isinstance(val, float):
-                    margins.append((label, f"{val:.13g}"))
-                else:
-                    margins.append((label, format_value(val, unit)))
-                if name in SHORT_LABELS:
-                    short.append((SHORT_LABELS[name], format_value(val, unit)))
-                break
-    fields = [(k, format_value(v)) for k, v in _scalars(rec) if not k.startswith("certificate.")]
-    fields += [(f"certificate.{k}", format_value(v)) for k, v in _scalars(cert)]
-    certified = rec.get("certified")
-    leaf = key.split(".")[-1]
+def deployed_view(c: DeployedCertificate) -> CertificateRecord:
+    """The certificate of the loop that runs, in words."""
+    title = "The loop that runs: the deployed controller"
+    if not c.ok:
+        return CertificateRecord(
+            "certificates.deployed_loop", title, c.model, c.method, c.error, "—",
+            "failed", False, None, [],
+        )  # fmt: skip
+    h = headline_of_certificate(c)
+    margins = [
+        ("verdict with no environment damping", h.verdict),
+        ("b*: least environment damping for a passive coupling", h.b_star_bracket),
+        ("b* of a single sinusoid (first harmonic)", _ns(c.b_star_first_harmonic, "N·m·s/rad")),
+        ("lowest first-harmonic Re Z", format_value(c.min_re, "N·m·s/rad")),
+        ("where", format_value(c.omega_worst, "rad/s")),
+        (f"delay margin with b ≥ {h.contact_damping_text}", h.delay_margin),
+        ("loop delay T_i + T_o", format_value(c.total_delay_s, "s")),
+        (f"{h.contact_family}", h.contact),
+    ]  # fmt: skip
+    if c.contact is not None and c.contact.statement:
+        margins.append(("contact statement", c.contact.statement))
+    ok: bool | None = True if c.passive else None
+    if (c.contact is not None and c.contact.verdict == "unstable") or c.needs_more_than_contact:
+        ok = False
+    short = [("b*", h.b_star), ("delay margin", h.delay_margin), (h.contact_family, h.contact)]
     return CertificateRecord(
-        key=key,
-        title=str(rec.get("title") or TITLES.get(leaf) or _humanize(leaf)),
-        model=str(cert.get("model", rec.get("model", "—"))),
-        method=str(cert.get("method", "—")),
-        statement=str(cert.get("statement", "")),
-        band=band_text(cert.get("band_rad_s", rec.get("band_rad_s"))),
-        verdict=verdict,
+        key="certificates.deployed_loop",
+        title=title,
+        model=c.model,
+        method=c.method,
+        statement=c.statement,
+        band=band_text([0.0, None if c.rate_hz is None else math.pi * c.rate_hz]),
+        verdict=h.verdict_line,
         ok=ok,
-        certified=certified if isinstance(certified, bool) else None,
+        certified=c.certified,
         margins=margins,
-        fields=fields,
         short_margins=short,
     )
 
 
-def certificate_records(summary: Mapping[str, Any]) -> list[CertificateRecord]:
-    """Every certificate of the summary (depth-first, in the order of the summary).
+def alpha_max_view(key: str, title: str, r: AlphaMaxResult) -> CertificateRecord:
+    """An α_max certificate in words."""
+    cert = r.certificate
+    ok: bool | None
+    if cert.details.get("no_alpha_passive"):
+        verdict, ok = "not passive for any α (even α = 0)", False
+    elif r.alpha is None:
+        verdict, ok = f"no passive α ({r.status})", False
+    elif r.alpha <= 0.0:
+        verdict, ok = "α_max = 0: passive at α = 0 only", False
+    else:
+        verdict, ok = f"α_max = {r.alpha:.6g}", bool(r.certified) or None
+    margins = [
+        ("α_max (certified, never above the true value)", _alpha(r.alpha)),
+        ("proven upper bound of the true α_max", _alpha(r.alpha_upper)),
+        ("frequency where α_max is attained", format_value(r.omega_critical, "rad/s")),
+        ("gains analysed: K_P, K_D", f"{r.kp:.6g}, {r.kd:.6g} s"),
+    ]
+    return CertificateRecord(
+        key=key,
+        title=title,
+        model=cert.model,
+        method=cert.method,
+        statement=cert.statement,
+        band=band_text(list(cert.band)),
+        verdict=verdict,
+        ok=ok,
+        certified=r.certified,
+        margins=margins,
+        short_margins=[("α_max", _alpha(r.alpha))],
+    )
 
-    A failed certificate (``{"status": "failed: ..."}`` without a
-    certificate) under a key starting with ``alpha_max`` or containing
-    ``certificate`` is listed too, with the failure as its verdict.
-    """
-    out: list[CertificateRecord] = []
 
-    def visit(key: str, d: Any) -> None:
-        if isinstance(d, (list, tuple)):
-            for i, x in enumerate(d):
-                if isinstance(x, Mapping):
-                    visit(f"{key}[{i}]", x)
-            return
-        if not isinstance(d, Mapping):
-            return
-        cert = d.get("certificate")
-        if isinstance(cert, Mapping) and _is_certificate(cert):
-            out.append(_record(key, d, cert))
-            return
-        leaf = key.split(".")[-1]
-        status = d.get("status")
-        if (
-            isinstance(status, str)
-            and status != "ok"
-            and (leaf.startswith("alpha_max") or "certif" in leaf)
-        ):
-            out.append(_record(key, d, {}))
-            return
-        for k, v in d.items():
-            visit(f"{key}.{k}" if key else str(k), v)
+def _chosen_alpha_view(v: PassivityResult) -> CertificateRecord:
+    """The delay-free verdict on the deployed α, when it is not passive."""
+    cert = v.certificate
+    return CertificateRecord(
+        key="certificates.chosen_alpha",
+        title="Context: passivity of the chosen α on the delay-free model",
+        model=cert.model,
+        method=cert.method,
+        statement=cert.statement,
+        band=band_text(list(cert.band)),
+        verdict="passive" if v.passive else "not passive",
+        ok=True if v.passive else False,
+        certified=v.certified,
+        margins=[
+            ("α analysed", _alpha(v.alpha)),
+            ("lowest Re Z found", format_value(v.min_re, "N·m·s/rad")),
+            ("frequency of the lowest Re Z", format_value(v.omega_worst, "rad/s")),
+            ("environment damping still needed", format_value(v.deficit, "N·m·s/rad")),
+        ],
+        short_margins=[("damping needed", format_value(v.deficit, "N·m·s/rad"))],
+    )
 
-    visit("", summary)
+
+def _alpha(a: float | None) -> str:
+    return "—" if a is None else f"{a:.13g}"
+
+
+def _delayed_view(d: DelayedAlphaMax) -> CertificateRecord | None:
+    title = "Context: α_max with the delays and the D filter (eq. 7, continuous)"
+    if d.result is not None:
+        return alpha_max_view("certificates.delayed", title, d.result)
+    if d.status.startswith("failed"):
+        return CertificateRecord(
+            "certificates.delayed", title, "eq. (7) with delays", "—", d.status, "—",
+            f"failed ({d.status})", False, None, [],
+        )  # fmt: skip
+    return None
+
+
+def certificate_views(r: DesignResult) -> list[CertificateRecord]:
+    """Every certificate of the design: the loop that runs first, then the context."""
+    out = [deployed_view(r.certificates.deployed_loop)]
+    out.append(
+        alpha_max_view(
+            "certificates.delay_free",
+            "Context: α_max of the deployed gains on the delay-free model (eq. 28)",
+            r.certificates.delay_free,
+        )
+    )
+    ca = r.certificates.chosen_alpha
+    if not ca.passive:
+        out.append(_chosen_alpha_view(ca))
+    pa = r.certificates.paper_delay_free
+    if pa is not None and r.deployed.method != "corrected":
+        out.append(
+            alpha_max_view(
+                "certificates.paper_delay_free",
+                "Context: α_max of the paper's corrected gains on the delay-free model",
+                pa,
+            )
+        )
+    dv = _delayed_view(r.certificates.delayed)
+    if dv is not None:
+        out.append(dv)
     return out
 
 
-# -- warnings -----------------------------------------------------------------
+def design_warnings(r: DesignResult) -> list[Finding]:
+    """The findings of the design (its ``warnings``), actions first."""
+    return list(r.warnings)
 
 
-def design_warnings(summary: Mapping[str, Any]) -> list[Warning_]:
-    """The findings of the summary that need action, most severe first."""
-    w: list[Warning_] = []
-    a = summary.get("alpha", {})
-    am = summary.get("alpha_max_delay_free", {})
-    if a.get("passive_delay_free") is False or a.get("passive") is False:
-        w.append(
-            Warning_(
-                "action",
-                "the chosen DOB gain is not passive",
-                f"α = {format_value(a.get('value'))} is certified NOT passive on the delay-free "
-                f"model (certified α_max = {format_value(am.get('alpha_max'))}); the design was "
-                "accepted with --allow-nonpassive. Lower α to at most α_max, or make sure every "
-                "environment brings the damping the certificate below asks for.",
-            )
-        )
-    for rec in certificate_records(summary):
-        if rec.ok is False:
-            w.append(
-                Warning_(
-                    "action",
-                    f"{rec.title}: {rec.verdict}",
-                    rec.statement or "The certificate could not be computed; see its fields below.",
-                )
-            )
-        elif rec.certified is False:
-            w.append(Warning_("caution", f"{rec.title}: not certified", rec.statement))
-    st = summary.get("step", {})
-    sat = st.get("saturation_fraction")
-    if isinstance(sat, (int, float)) and sat > 0:
-        tau_max = summary.get("actuator", {}).get("tau_max")
-        w.append(
-            Warning_(
-                "caution",
-                "the step saturates the motor",
-                f"The {format_value(st.get('amplitude_Nm'), 'N·m')} step holds the motor at its "
-                f"limit τ_max = {format_value(tau_max, 'N·m')} for {100 * sat:.1f} % of the "
-                "simulated samples; the linear analysis (bandwidth, passivity) does not cover "
-                "those samples. Smaller or slower steps stay linear.",
-            )
-        )
-    ti = summary.get("torque_identification", {})
-    msat = ti.get("max_saturation_fraction")
-    if isinstance(msat, (int, float)) and msat > 0:
-        w.append(
-            Warning_(
-                "caution",
-                "the identification saturated",
-                f"The stepped sines hit τ_max in up to {100 * msat:.1f} % of the samples; the "
-                "identified points there are not linear responses.",
-            )
-        )
-    demanded = summary.get("demands", {}).get("wd_hz")
-    bw = ti.get("bandwidth_hz")
-    if isinstance(demanded, (int, float)) and isinstance(bw, (int, float)) and demanded > 0:
-        dev = bw / demanded - 1.0
-        if abs(dev) > 0.2:
-            w.append(
-                Warning_(
-                    "action",
-                    "the loop that runs does not have the demanded bandwidth",
-                    f"The simulated loop (sampled controller, delays, D filter) reaches "
-                    f"{bw:.4g} Hz against the demanded {demanded:g} Hz ({100 * dev:+.0f} %). "
-                    "The tuning model leaves out delays, sampling and the D filter.",
-                )
-            )
-    elif isinstance(demanded, (int, float)) and bw is None and ti.get("frequencies_hz"):
-        top = max(ti["frequencies_hz"])
-        severe = top > 1.2 * demanded
-        w.append(
-            Warning_(
-                "action" if severe else "caution",
-                "the loop that runs does not have the demanded bandwidth"
-                if severe
-                else "bandwidth beyond the identified range",
-                f"The simulated loop is not 3 dB down by {top:.4g} Hz, the highest identified "
-                f"frequency, against the demanded {demanded:g} Hz. The tuning model leaves out "
-                "delays, sampling and the D filter.",
-            )
-        )
-    peak = ti.get("peak_db")
-    if isinstance(peak, (int, float)) and peak > 3.0:
-        w.append(
-            Warning_(
-                "caution",
-                "resonant peak",
-                f"|τ_k/τ_d| peaks at {peak:+.2f} dB on the bench (the delay-free design "
-                "has no such peak at ζ_d ≥ 0.7).",
-            )
-        )
-    zi = summary.get("impedance_identification", {})
-    ph = zi.get("max_phase_deg")
-    if isinstance(ph, (int, float)) and ph > 90.0:
-        w.append(
-            Warning_(
-                "action",
-                "the identified impedance is not passive",
-                f"The apparent impedance identified on the virtual bench has a phase of up to "
-                f"{ph:.1f}° (> 90°): the port generates energy there, and light, stiff contacts "
-                "can oscillate.",
-            )
-        )
-    rounding = summary.get("bench", {}).get("delay_rounding_s") or []
-    if any(isinstance(x, (int, float)) and abs(x) > 1e-12 for x in rounding):
-        w.append(
-            Warning_(
-                "caution",
-                "the bench rounded the delays to whole samples",
-                "The virtual bench delays by whole samples "
-                f"{summary['bench'].get('delays_samples')} (rounding "
-                f"{format_value(list(rounding))} s); the sampled model uses the exact "
-                "delays, so bench and model differ at high frequency.",
-            )
-        )
-    for note in summary.get("notes", []) or []:
-        w.append(Warning_("caution", "note", str(note)))
-    order = {"action": 0, "caution": 1}
-    return sorted(w, key=lambda x: order[x.severity])
+# -- the headline -------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Headline:
+    """The numbers every surface repeats, formatted once (see :func:`headline`)."""
+
+    verdict: str
+    verdict_line: str
+    witness: str
+    b_star: str
+    b_star_bracket: str
+    delay_margin: str
+    contact_damping_text: str
+    contact_family: str
+    contact: str
+    contact_stable: bool | None
+    kp: str = ""
+    kd: str = ""
+    alpha: str = ""
+    method: str = ""
+    bandwidth: str = ""
+    peak: str = ""
+
+
+def headline_of_certificate(c: DeployedCertificate) -> Headline:
+    """The deployed certificate's part of the headline."""
+    if not c.ok:
+        return Headline("failed", f"failed: {c.error}", "", "—", "—", "—", "—", "contact",
+                        "—", None)  # fmt: skip
+    w = c.witness
+    witness = "" if w is None else f"{w.kind} witness at {w.omega:.4g} rad/s"
+    if c.passive:
+        verdict = "passive"
+    else:
+        verdict = "not passive"
+    proven = "" if c.certified else " (not proven)"
+    b_star = _ns(c.b_star, "N·m·s/rad")
+    bracket = (
+        "—"
+        if c.b_star is None
+        else f"({c.b_star_lower:.6g}, {c.b_star:.6g}] N·m·s/rad"
+        + ("" if c.b_star_certified else " (not proven)")
+    )
+    if c.passive:
+        line = f"passive{proven}"
+    else:
+        line = f"not passive{proven} on its own; needs b* = {b_star} of environment damping"
+    dm = c.delay_margin
+    if dm is None:
+        margin = "none"
+    elif dm.lower is None:
+        margin = "none (not passive at the smallest delay)"
+    else:
+        margin = f"{dm.lower * 1e3:.3g} ms" + ("" if dm.certified else " (not proven)")
+    ct = c.contact
+    cd = "—" if c.contact_damping is None else f"{c.contact_damping:g} N·m·s/rad"
+    if ct is None:
+        return Headline(verdict, line, witness, b_star, bracket, margin, cd, "contact", "—", None)
+    contact = ct.verdict + ("" if ct.certified or ct.verdict != "stable" else " (not proven)")
+    if ct.verdict == "unstable" and ct.spectral_radius is not None:
+        contact += f" (spectral radius {ct.spectral_radius:.5g})"
+    return Headline(
+        verdict, line, witness, b_star, bracket, margin, cd, ct.family, contact, ct.stable
+    )
+
+
+def headline(r: DesignResult) -> Headline:
+    """The headline numbers of a design, formatted once for every surface."""
+    h = headline_of_certificate(r.certificates.deployed_loop)
+    b = r.bench
+    bw = (
+        f"{b.bandwidth_hz:.4g} Hz" if b.bandwidth_hz is not None else f"> {b.top_frequency_hz:g} Hz"
+    )
+    return replace(
+        h,
+        kp=f"{r.deployed.kp:.6g}",
+        kd=f"{r.deployed.kd:.6g}",
+        alpha=f"{r.deployed.alpha:.6g}",
+        method=r.deployed.method,
+        bandwidth=bw,
+        peak=f"{b.peak_db:+.2f} dB",
+    )
 
 
 # -- reproduce ----------------------------------------------------------------
@@ -461,43 +361,35 @@ def _num(x: Any) -> str:
     return repr(float(x))
 
 
-def reproduce_command(summary: Mapping[str, Any], output: str = "sea-design-out") -> str:
+def reproduce_command(r: DesignResult, output: str = "sea-design-out") -> str:
     """The ``sea-design design`` command that recomputes this design (every flag explicit)."""
-    act = summary.get("actuator", {})
-    dem = summary.get("demands", {})
-    step = summary.get("step", {})
-    gains = summary.get("gains", {})
+    act, d = r.actuator, r.demands
     parts = ["sea-design", "design"]
     for key, flag in _ACTUATOR_FLAGS:
-        if act.get(key) is not None:
-            parts += [flag, _num(act[key])]
-    if act.get("tau_max") is not None:
-        parts += ["--tau-max", _num(act["tau_max"])]
-    for key, flag in (("wd_hz", "--wd"), ("zd", "--zd"), ("wq_hz", "--wq"), ("zq", "--zq")):
-        if dem.get(key) is not None:
-            parts += [flag, _num(dem[key])]
-    parts += ["--rate", _num(dem.get("rate_hz", 1000.0))]
-    if dem.get("alpha") is not None:
-        parts += ["--alpha", _num(dem["alpha"])]
-    if dem.get("d_filter_hz") is not None:
-        parts += ["--d-filter-hz", _num(dem["d_filter_hz"])]
-    if dem.get("method") is not None:
-        parts += ["--method", str(dem["method"])]
-    solver = dem.get("solver", gains.get("solver"))
-    if solver is not None:
-        parts += ["--solver", str(solver)]
-    if step.get("amplitude_Nm") is not None:
-        parts += ["--step-amplitude", _num(step["amplitude_Nm"])]
-    if step.get("filter_hz") is not None:
-        parts += ["--step-filter-hz", _num(step["filter_hz"])]
-    periods = summary.get("bench", {}).get("periods")
-    if periods is not None:
-        parts += ["--periods", _num(periods)]
-    a = summary.get("alpha", {})
-    if dem.get("allow_nonpassive") or a.get("passive_delay_free") is False:
+        parts += [flag, _num(getattr(act, key))]
+    parts += ["--tau-max", _num(act.tau_max)]
+    parts += ["--wd", _num(d.wd_hz), "--zd", _num(d.zd), "--wq", _num(d.wq_hz), "--zq", _num(d.zq)]
+    parts += ["--rate", _num(d.rate_hz)]
+    if d.alpha is not None:
+        parts += ["--alpha", _num(d.alpha)]
+    if d.d_filter_hz is not None:
+        parts += ["--d-filter-hz", _num(d.d_filter_hz)]
+    if d.peak_db is not None:
+        parts += ["--peak-db", _num(d.peak_db)]
+    parts += ["--method", d.method, "--solver", d.solver]
+    parts += [
+        "--step-amplitude",
+        _num(d.step_amplitude),
+        "--step-filter-hz",
+        _num(d.step_filter_hz),
+    ]
+    parts += ["--periods", _num(d.periods)]
+    if d.allow_nonpassive:
         parts.append("--allow-nonpassive")
+    if d.passivity_layer:
+        parts.append("--passivity-layer")
     parts += ["-o", output]
-    return " ".join(parts)
+    return shlex.join(parts)
 
 
 def versions() -> list[tuple[str, str]]:

@@ -3,7 +3,7 @@
 Each :class:`Discrepancy` names the equation or the quoted number, what the
 paper prints, what the model gives (from ``derivations/README.md``, where each
 line is a test of ``tests/test_derivations.py``), and a predicate on the
-design summary saying whether it applies. Equation errata apply to every design
+design result saying whether it applies. Equation errata apply to every design
 that uses the equation; a quoted number applies at its design point, and the
 report then puts this design's own certified value next to the paper's.
 """
@@ -14,6 +14,8 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
+
+from ..design_result import DesignResult
 
 __all__ = ["Discrepancy", "DISCREPANCIES", "applicable_discrepancies", "is_table_one"]
 
@@ -35,35 +37,45 @@ def is_table_one(actuator: Mapping[str, Any], *, delays: bool = False) -> bool:
     return ok
 
 
-def _at(wd: float, zd: float, wq: float) -> Callable[[Mapping[str, Any]], bool]:
-    def applies(s: Mapping[str, Any]) -> bool:
-        d = s.get("demands", {})
+def _at(wd: float, zd: float, wq: float) -> Callable[[DesignResult], bool]:
+    def applies(r: DesignResult) -> bool:
+        d = r.demands
         return (
-            is_table_one(s.get("actuator", {}))
-            and _close(d.get("wd_hz"), wd)
-            and _close(d.get("zd"), zd)
-            and _close(d.get("wq_hz"), wq)
-            and _close(d.get("zq"), 1 / math.sqrt(2))
+            is_table_one(r.actuator.to_dict())
+            and _close(d.wd_hz, wd)
+            and _close(d.zd, zd)
+            and _close(d.wq_hz, wq)
+            and _close(d.zq, 1 / math.sqrt(2))
         )
 
     return applies
 
 
-def _always(s: Mapping[str, Any]) -> bool:
+def _always(r: DesignResult) -> bool:
     return True
 
 
-def _corrected(s: Mapping[str, Any]) -> bool:
-    return s.get("demands", {}).get("method", "corrected") != "naive"
+def _corrected(r: DesignResult) -> bool:
+    return r.demands.method != "naive"
 
 
-def _delays(s: Mapping[str, Any]) -> bool:
-    return is_table_one(s.get("actuator", {}), delays=True)
+def _delays(r: DesignResult) -> bool:
+    return is_table_one(r.actuator.to_dict(), delays=True)
 
 
-def _alpha_max(s: Mapping[str, Any]) -> str:
-    a = s.get("alpha_max_delay_free", {}).get("alpha_max")
-    return f"{a:.4f}" if isinstance(a, (int, float)) else "—"
+def _alpha_max(r: DesignResult) -> str:
+    """The certified delay-free α_max of the paper's gains (the quantity the paper quotes)."""
+    pa = r.certificates.paper_delay_free
+    a = None if pa is None else pa.alpha
+    text = f"{a:.4f} for the paper's corrected gains" if a is not None else "—"
+    if r.deployed.method != "corrected":
+        dep = r.certificates.delay_free.alpha
+        if dep is not None:
+            text += (
+                f" (the deployed {r.deployed.method} gains are other gains, with their own "
+                f"α_max = {dep:.4f})"
+            )
+    return text
 
 
 @dataclass(frozen=True)
@@ -82,7 +94,7 @@ class Discrepancy:
     consequence : str
         What it means for this design.
     applies : callable
-        ``applies(summary) -> bool``.
+        ``applies(result) -> bool`` of a :class:`~sea_design.design_result.DesignResult`.
     specific : bool
         A number at a design point (True) or an equation erratum (False).
     """
@@ -91,7 +103,7 @@ class Discrepancy:
     paper: str
     model: str
     consequence: str
-    applies: Callable[[Mapping[str, Any]], bool]
+    applies: Callable[[DesignResult], bool]
     specific: bool = False
 
 
@@ -162,12 +174,12 @@ DISCREPANCIES: tuple[Discrepancy, ...] = (
 )
 
 
-def applicable_discrepancies(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
+def applicable_discrepancies(result: DesignResult) -> list[dict[str, Any]]:
     """The discrepancies that apply to the design, specific ones first, as template data."""
-    values = {"alpha_max": _alpha_max(summary)}
+    values = {"alpha_max": _alpha_max(result)}
     out = []
     for d in DISCREPANCIES:
-        if d.applies(summary):
+        if d.applies(result):
             out.append(
                 {
                     "where": d.where,

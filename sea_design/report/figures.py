@@ -54,7 +54,7 @@ def _mark_bandwidth(fig: Any, demanded_hz: float, free: Any | None) -> None:
             ":",
             color="0.35",
             lw=1.4,
-            label=f"delay-free continuous model (tuned for {demanded_hz:g} Hz)",
+            label=f"same gains, delay-free continuous model (−3 dB at {free.bandwidth_hz:.4g} Hz)",
         )
         ax_p.plot(free.frequencies_hz, free.phase_deg, ":", color="0.35", lw=1.4)
     for ax in (ax_m, ax_p):
@@ -84,39 +84,51 @@ def torque_bode(run: Any) -> Any:
     from ..plotting import plot_identification
 
     fig = plot_identification([run.torque], [run.models["torque"]], logx=True)
-    _mark_bandwidth(fig, float(run.summary["demands"]["wd_hz"]), run.models.get("torque_free"))
+    _mark_bandwidth(fig, run.result.demands.wd_hz, run.models.get("torque_free"))
     return fig
 
 
 def design_figures(run: Any) -> list[Figure]:
-    """The four figures of the report of a :class:`~sea_design.pipeline.DesignRun`."""
+    """The four figures of the report of a :class:`~sea_design.pipeline.DesignRun`.
+
+    Every curve is of the deployed gains (``run.gains``) at the deployed α.
+    """
     from ..plotting import plot_identification, plot_impedance, plot_step
 
-    s = run.summary
-    d = s["demands"]
-    alpha = s["alpha"]["value"]
+    r = run.result
+    d, dep = r.demands, r.deployed
+    free_bw = r.bench.delay_free_bandwidth_hz
+    free_txt = "—" if free_bw is None else f"{free_bw:.4g} Hz"
     figs = [
         Figure(
             "torque_bode",
-            "Torque transfer τ_k/τ_d",
+            "Torque transfer τ_k/τ_d of the deployed controller",
             "Markers: stepped sines on the virtual bench (exact ZOH plant, the exported "
-            "controller, the actuator's delays). Solid: the sampled model. Dotted: the "
-            "delay-free continuous model the gains were tuned on. Dashed black: −3 dB. "
-            "Green: the demanded bandwidth.",
+            "controller, the actuator's delays). Solid: the sampled model of the loop that runs. "
+            f"Dotted: the same gains on the delay-free continuous model with an ideal PD (the "
+            f"paper's model), for context: it is 3 dB down at {free_txt}, because these gains "
+            "were tuned for the loop that runs, whose delays and D filter raise the bandwidth. "
+            "Dashed black: −3 dB. Green: the demanded bandwidth."
+            if dep.method == "implemented"
+            else "Markers: stepped sines on the virtual bench (exact ZOH plant, the exported "
+            "controller, the actuator's delays). Solid: the sampled model of the loop that runs. "
+            f"Dotted: the delay-free continuous model the gains were tuned on (−3 dB at "
+            f"{free_txt}). Dashed black: −3 dB. Green: the demanded bandwidth.",
             data_uri(svg_text(torque_bode(run))),
         ),
         Figure(
             "step",
             "Locked-output step",
-            f"The {d.get('wd_hz'):g} Hz design at α = {alpha:.4g}: spring torque (top) and motor "
+            f"The {d.wd_hz:g} Hz design at α = {dep.alpha:.4g}: spring torque (top) and motor "
             "torque with saturation (bottom); grey band: ±2 % settling band.",
             data_uri(svg_text(plot_step([run.step]))),
         ),
         Figure(
             "impedance",
             "Apparent impedance on the virtual bench",
-            "Identified impedance Z = τ_k/(−ω_l) with the DOB off (α = 0) and at the chosen α; "
-            "lines: the sampled model. Red dashed: ±90°, the passivity limit of the phase.",
+            "Identified impedance Z = τ_k/(−ω_l) of the deployed controller with the DOB off "
+            "(α = 0) and at the deployed α; lines: the sampled model. Red dashed: ±90°, the "
+            "passivity limit of the phase.",
             data_uri(
                 svg_text(
                     plot_identification(
@@ -127,22 +139,24 @@ def design_figures(run: Any) -> list[Figure]:
             ),
         ),
     ]
-    alphas = sorted({0.0, float(alpha), 1.0})
+    alphas = sorted({0.0, dep.alpha, 1.0})
     figs.append(
         Figure(
             "impedance_model",
-            "Apparent impedance of the model (eq. 28; eq. 7 dashed)",
-            "The continuous model for α ∈ {0, chosen α, 1}; dashed: with the actuator's delays. "
-            "Red dashed: ±90°.",
+            "Apparent impedance of the continuous model, deployed gains (eq. 28; eq. 7 dashed)",
+            f"The deployed gains (K_P = {dep.kp:.4g}, K_D = {dep.kd:.4g} s) on the delay-free "
+            "continuous model for α ∈ {0, deployed α, 1}; dashed: the continuous model with the "
+            "actuator's delays. Context: the loop that runs is certified above. Red dashed: ±90°.",
             data_uri(
                 svg_text(
                     plot_impedance(
                         run.actuator,
-                        d["wd_hz"],
-                        d["zd"],
+                        d.wd_hz,
+                        d.zd,
                         run.q,
                         alphas,
                         delays=run.actuator.has_delays,
+                        gains=run.gains,
                     )
                 )
             ),

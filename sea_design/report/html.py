@@ -9,7 +9,6 @@ autoescaping on.
 
 from __future__ import annotations
 
-import datetime as _dt
 import hashlib
 import json
 from collections.abc import Mapping, Sequence
@@ -17,11 +16,12 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from .._outputs import write_text
+from ..design_result import DesignResult, Finding
 from .content import (
-    certificate_records,
-    design_warnings,
+    certificate_views,
     format_value,
-    gain_sets,
+    headline,
     reproduce_command,
     versions,
 )
@@ -32,7 +32,6 @@ __all__ = [
     "TEMPLATE_DIR",
     "html_environment",
     "file_entries",
-    "run_certificates",
     "report_context",
     "render_report",
     "write_report",
@@ -88,15 +87,6 @@ def _export_meta(run: Any) -> dict[str, Any]:
     return json.loads(text) if text else {}
 
 
-def run_certificates(run: Any) -> list[Any]:
-    """Every certificate of a run: its summary's, then the C export's verdict on the chosen α."""
-    records = certificate_records(run.summary)
-    verdict = _export_meta(run).get("passivity", {}).get("verdict")
-    if isinstance(verdict, Mapping):
-        records += certificate_records({"passivity": verdict})
-    return records
-
-
 def report_context(
     run: Any,
     *,
@@ -108,43 +98,39 @@ def report_context(
     """Everything the template shows, from a :class:`~sea_design.pipeline.DesignRun`."""
     from .figures import design_figures
 
-    s = run.summary
-    export = _export_meta(run)
-    records = run_certificates(run)
-    warnings = design_warnings(s)
+    r: DesignResult = run.result
+    warnings = list(r.warnings)
     manifest_bad = [f["name"] for f in files if f.get("manifest") == "DIFFERS"]
     if manifest_bad:
-        from .content import Warning_
-
         warnings.insert(
             0,
-            Warning_(
+            Finding(
                 "action",
                 "exported files differ from their manifest",
                 "The sha256 of " + ", ".join(manifest_bad) + " differs from c/design.json.",
             ),
         )
-    act = s.get("actuator", {})
-    name = act.get("name") or (
-        "Symbitron, Table I of the paper" if is_table_one(act) else "custom actuator"
+    act = r.actuator
+    name = act.name or (
+        "Symbitron, Table I of the paper" if is_table_one(act.to_dict()) else "custom actuator"
     )
+    d = r.demands
     return {
-        "s": s,
+        "r": r,
+        "h": headline(r),
         "joint": joint,
         "title": (f"{joint}: " if joint else "")
-        + f"SEA torque controller, {s['demands']['wd_hz']:g} Hz, ζ_d = {s['demands']['zd']:g}",
+        + f"SEA torque controller, {d.wd_hz:g} Hz, ζ_d = {d.zd:g}",
         "actuator_name": name,
-        "gain_sets": gain_sets(s),
-        "records": records,
+        "records": certificate_views(r),
         "warnings": warnings,
         "n_action": sum(w.severity == "action" for w in warnings),
-        "discrepancies": applicable_discrepancies(s),
+        "discrepancies": applicable_discrepancies(r),
         "figures": design_figures(run) if figures is None else list(figures),
         "files": list(files),
-        "export": export.get("export", {}),
-        "command": command or reproduce_command(s),
+        "export": _export_meta(run).get("export", {}),
+        "command": command or reproduce_command(r),
         "versions": versions(),
-        "generated": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
     }
 
 
@@ -168,7 +154,5 @@ def write_report(
     manifest = _export_meta(run).get("export", {}).get("files")
     rows = file_entries(out, [p for p in written if p.name != REPORT_NAME], manifest)
     path = out / REPORT_NAME
-    command = command or reproduce_command(run.summary, output=str(out_dir))
-    from .._outputs import write_text
-
+    command = command or reproduce_command(run.result, output=str(out_dir))
     return write_text(path, render_report(run, files=rows, command=command, joint=joint))

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from .._json import dumps
+from .._outputs import write_text
 from ..errors import InfeasibleDesign, InvalidParameter, SeaDesignError
 from ..export.files import OutputExists
 from ..model.gains import DobFilter
@@ -85,6 +86,8 @@ def _design_kwargs(j: JointSpec) -> dict[str, Any]:
         "method": j.option("method"),
         "solver": j.option("solver"),
         "allow_nonpassive": bool(j.option("allow_nonpassive")),
+        "peak_db": None if j.option("peak_db") is None else float(j.option("peak_db")),
+        "passivity_layer": True if j.option("passivity_layer") else None,
     }
 
 
@@ -174,7 +177,7 @@ def write_robot(r: RobotRun, out_dir: str | Path) -> list[Path]:
     cmd = robot_command(r.config, out_dir)
     for jr in r.joints:
         jdir = out / jr.spec.name
-        alone = reproduce_command(jr.run.summary, output=str(jdir))
+        alone = reproduce_command(jr.run.result, output=str(jdir))
         command = (
             f"{cmd}\n\n# this joint alone (its C prefix {jr.spec.prefix!r} is set by the robot "
             f"file; alone it exports as sea_controller):\n{alone}"
@@ -196,8 +199,7 @@ def write_robot(r: RobotRun, out_dir: str | Path) -> list[Path]:
     cdir = out / "c"
     cdir.mkdir(exist_ok=True)
     for name, text in lib.items():
-        (cdir / name).write_text(text, encoding="utf-8", newline="\n")
-        written.append(cdir / name)
+        written.append(write_text(cdir / name, text))
     index = write_index(r, out, written, command=cmd)
     written.append(index)
     meta = {
@@ -219,6 +221,5 @@ def write_robot(r: RobotRun, out_dir: str | Path) -> list[Path]:
         },
         "files": {p.relative_to(out).as_posix(): _sha256(p) for p in written},
     }
-    (out / "robot.json").write_text(dumps(meta, indent=2) + "\n", encoding="utf-8")
-    written.append(out / "robot.json")
+    written.append(write_text(out / "robot.json", dumps(meta, indent=2) + "\n"))
     return written

@@ -18,9 +18,10 @@
 
 Joint keys (the names of ``design.json``'s "demands", Hz where the name says
 so): ``actuator`` (required), ``prefix``, ``wd_hz``, ``zd``, ``wq_hz``, ``zq``,
-``rate_hz``, ``alpha``, ``d_filter_hz``, ``method``, ``solver``,
-``allow_nonpassive``, ``step_amplitude``, ``step_filter_hz``, ``periods``;
-defaults as ``sea-design design``.
+``rate_hz``, ``alpha``, ``d_filter_hz``, ``method`` (``"implemented"``, the
+default: tuned on the loop that runs; ``"corrected"``: the paper's eq. 13;
+``"naive"``), ``solver``, ``peak_db``, ``allow_nonpassive``, ``passivity_layer``,
+``step_amplitude``, ``step_filter_hz``, ``periods``; defaults as ``sea-design design``.
 
 :func:`load_robot` checks everything before anything is computed and raises
 one :class:`RobotConfigError` listing every bad entry, one line each, naming
@@ -56,15 +57,18 @@ JOINT_KEYS: dict[str, Any] = {
     "rate_hz": 1000.0,
     "alpha": None,
     "d_filter_hz": None,
-    "method": "corrected",
+    "method": "implemented",
     "solver": "root",
     "allow_nonpassive": False,
+    "peak_db": None,
+    "passivity_layer": False,
     "step_amplitude": 70.0,
     "step_filter_hz": 20.0,
     "periods": 10.0,
 }
 _POSITIVE = ("wd_hz", "zd", "wq_hz", "zq", "rate_hz", "d_filter_hz", "step_filter_hz")
-_CHOICES = {"method": ("corrected", "naive"), "solver": ("root", "casadi")}
+_CHOICES = {"method": ("implemented", "corrected", "naive"), "solver": ("root", "casadi")}
+_BOOLEAN = ("allow_nonpassive", "passivity_layer")
 _NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,47}")
 
 
@@ -114,7 +118,7 @@ def _option_problems(opts: Mapping[str, Any]) -> list[tuple[str, str]]:
         elif key in _CHOICES:
             if v not in _CHOICES[key]:
                 out.append((key, f"must be one of {', '.join(_CHOICES[key])} (got {v!r})"))
-        elif key == "allow_nonpassive":
+        elif key in _BOOLEAN:
             if not isinstance(v, bool):
                 out.append((key, f"must be true or false (got {v!r})"))
         elif not _number(v):

@@ -1,29 +1,26 @@
-"""``index.html`` of a robot: the joints side by side, from their design summaries.
+"""``index.html`` of a robot: the joints side by side, from their typed design results.
 
-Rows are read off each joint's summary the way the design report reads them
-(:mod:`sea_design.report.content`): gain sets and certificates generically,
-so a gain set or a certificate another module adds gets its row without a
-template change. Two overlay figures (torque Bode, identified impedance) are
-drawn by :func:`sea_design.plotting.plot_identification` and embedded as SVG.
+The rows are read off each joint's :class:`~sea_design.design_result.DesignResult`
+through the same headline the terminal and the joint's report show
+(:func:`sea_design.report.content.headline`): the deployed loop's
+certificate first, and a joint unstable against its contact in red. Two
+overlay figures (torque Bode, identified impedance) are drawn by
+:func:`sea_design.plotting.plot_identification` and embedded as SVG.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import datetime as _dt
+import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..report.content import (
-    certificate_records,
-    design_warnings,
-    format_value,
-    gain_sets,
-    versions,
-)
+from .._outputs import write_text
+from ..design_result import DesignResult
+from ..report.content import format_value, headline, versions
 from ..report.figures import Figure, data_uri, svg_text
-from ..report.html import file_entries, html_environment, run_certificates
+from ..report.html import file_entries, html_environment
 
 __all__ = ["INDEX_NAME", "comparison_rows", "index_figures", "render_index", "write_index"]
 
@@ -35,136 +32,142 @@ def _row(label: str, cells: list[str], *, group: str = "", status: list[bool | N
     return {"label": label, "cells": cells, "group": group, "status": status or [None] * len(cells)}
 
 
-def comparison_rows(
-    summaries: Sequence[dict[str, Any]], records: Sequence[Sequence[Any]] | None = None
-) -> list[dict[str, Any]]:
+def comparison_rows(results: Sequence[DesignResult]) -> list[dict[str, Any]]:
     """The rows of the comparison table: ``{label, group, cells, status}``, one cell per joint.
 
-    ``records``: the certificate records per joint (default: those of the summaries).
+    The deployed loop's certificate (verdict, b*, delay margin, contact) comes
+    first; a joint that is unstable against its contact, or needs more damping
+    than the contact brings, is marked ✗ (red).
     """
     v = format_value
-    rows = []
-    get = lambda path, unit="": [v(_dig(s, path), unit) for s in summaries]
-    rows += [
-        _row("j_m", get("actuator.jm", "kg·m²"), group="Actuator"),
-        _row("b_m", get("actuator.bm", "N·m·s/rad"), group="Actuator"),
-        _row("k", get("actuator.k", "N·m/rad"), group="Actuator"),
+    heads = [headline(r) for r in results]
+    deployed = [r.certificates.deployed_loop for r in results]
+    rows = [
+        _row(
+            "verdict on its own (B = 0)",
+            [h.verdict_line for h in heads],
+            group="The deployed controller, on the loop that runs",
+            status=[True if c.passive else None for c in deployed],
+        ),
+        _row(
+            "b*: environment damping needed",
+            [h.b_star_bracket for h in heads],
+            group="The deployed controller, on the loop that runs",
+            status=[False if c.needs_more_than_contact else None for c in deployed],
+        ),
+        _row(
+            "delay margin with the contact's least damping",
+            [f"{h.delay_margin} (b ≥ {h.contact_damping_text})" for h in heads],
+            group="The deployed controller, on the loop that runs",
+            status=[
+                None
+                if c.delay_margin_s is None or c.total_delay_s is None
+                else c.delay_margin_s >= c.total_delay_s
+                for c in deployed
+            ],
+        ),
+        _row(
+            "contact stability",
+            [f"{h.contact_family}: {h.contact}" for h in heads],
+            group="The deployed controller, on the loop that runs",
+            status=[h.contact_stable for h in heads],
+        ),
+        _row("demanded", [v(r.demands.wd_hz, "Hz") for r in results], group="Bandwidth"),
+        _row(
+            "reached on the bench (−3 dB)",
+            [h.bandwidth for h in heads],
+            group="Bandwidth",
+            status=[
+                r.bench.bandwidth_hz is not None
+                and abs(r.bench.bandwidth_hz / r.demands.wd_hz - 1.0) <= 0.03
+                for r in results
+            ],
+        ),
+        _row("peak of τ_k/τ_d (bench)", [h.peak for h in heads], group="Bandwidth"),
+        _row(
+            "sampled model",
+            [v(r.bench.model_bandwidth_hz, "Hz") for r in results],
+            group="Bandwidth",
+        ),
+        _row(
+            "same gains, delay-free continuous model (context)",
+            [v(r.bench.delay_free_bandwidth_hz, "Hz") for r in results],
+            group="Bandwidth",
+        ),
+        _row(
+            "tuning",
+            [r.deployed.method for r in results],
+            group="Deployed gains",
+        ),
+        _row(
+            "K_P, K_D [s]",
+            [f"{h.kp}, {h.kd}" for h in heads],
+            group="Deployed gains",
+        ),
+        _row(
+            "α",
+            [f"{h.alpha} ({r.deployed.alpha_source})" for h, r in zip(heads, results)],
+            group="Deployed gains",
+            status=[r.certificates.alpha_passive_delay_free for r in results],
+        ),
+        _row(
+            "the paper's corrected gains on the loop that runs",
+            [
+                f"K_P {r.paper.kp:.5g}, K_D {r.paper.kd:.5g} s: {v(r.paper.bandwidth_hz, 'Hz')}, "
+                f"{r.paper.peak_db:+.2f} dB"
+                if r.paper.feasible
+                and r.paper.kp is not None
+                and r.paper.kd is not None
+                and r.paper.peak_db is not None
+                else f"refused: {r.paper.reason}"
+                for r in results
+            ],
+            group="Deployed gains",
+        ),
+        _row(
+            "α_max, delay-free model (context)",
+            [v(r.certificates.delay_free.alpha) for r in results],
+            group="Deployed gains",
+        ),
+        _row("j_m", [v(r.actuator.jm, "kg·m²") for r in results], group="Actuator"),
+        _row("b_m", [v(r.actuator.bm, "N·m·s/rad") for r in results], group="Actuator"),
+        _row("k", [v(r.actuator.k, "N·m/rad") for r in results], group="Actuator"),
         _row(
             "T_i, T_o",
-            [
-                f"{v(_dig(s, 'actuator.ti'), 's')}, {v(_dig(s, 'actuator.to'), 's')}"
-                for s in summaries
-            ],
+            [f"{v(r.actuator.ti, 's')}, {v(r.actuator.to, 's')}" for r in results],
             group="Actuator",
         ),
-        _row("τ_max", get("actuator.tau_max", "N·m"), group="Actuator"),
+        _row("τ_max", [v(r.actuator.tau_max, "N·m") for r in results], group="Actuator"),
         _row(
             "ω_d, ζ_d",
-            [f"{v(_dig(s, 'demands.wd_hz'), 'Hz')}, {v(_dig(s, 'demands.zd'))}" for s in summaries],
+            [f"{v(r.demands.wd_hz, 'Hz')}, {v(r.demands.zd)}" for r in results],
             group="Demands",
         ),
         _row(
             "ω_q, ζ_q",
-            [f"{v(_dig(s, 'demands.wq_hz'), 'Hz')}, {v(_dig(s, 'demands.zq'))}" for s in summaries],
+            [f"{v(r.demands.wq_hz, 'Hz')}, {v(r.demands.zq)}" for r in results],
             group="Demands",
         ),
-        _row("rate", get("demands.rate_hz", "Hz"), group="Demands"),
-    ]
-    # gain sets, by name, in order of first appearance
-    sets = [{g.name: g for g in gain_sets(s)} for s in summaries]
-    for name in dict.fromkeys(n for gs in sets for n in gs):
-        rows.append(
-            _row(
-                f"K_P, K_D [s] ({name})",
-                [f"{v(gs[name].kp)}, {v(gs[name].kd)}" if name in gs else "—" for gs in sets],
-                group="Gains",
-            )
-        )
-    rows.append(
-        _row(
-            "α used",
-            [f"{v(_dig(s, 'alpha.value'))} ({_dig(s, 'alpha.source')})" for s in summaries],
-            group="Gains",
-            status=[_dig(s, "alpha.passive_delay_free") for s in summaries],
-        )
-    )
-    # certificates, by title
-    if records is None:
-        records = [certificate_records(s) for s in summaries]
-    recs = [{r.title: r for r in rs} for rs in records]
-    for title in dict.fromkeys(t for rs in recs for t in rs):
-        cells: list[str] = []
-        status: list[bool | None] = []
-        for rs in recs:
-            r = rs.get(title)
-            if r is None:
-                cells.append("—")
-                status.append(None)
-                continue
-            margins = [
-                f"{lab} = {val}"
-                for lab, val in r.short_margins
-                if not (lab == "α_max" and r.verdict.startswith(("α_max", "not passive for any")))
-            ]
-            cells.append(r.verdict + (f"; {', '.join(margins)}" if margins else ""))
-            status.append(r.ok)
-        rows.append(_row(title, cells, group="Certificates", status=status))
-    bw = []
-    for s in summaries:
-        ti = s.get("torque_identification", {})
-        b = ti.get("bandwidth_hz")
-        top = max(ti.get("frequencies_hz") or [0.0])
-        bw.append(v(b, "Hz") if b is not None else f"> {top:g} Hz")
-    rows += [
-        _row("demanded", get("demands.wd_hz", "Hz"), group="Bandwidth"),
-        _row("reached on the bench (−3 dB)", bw, group="Bandwidth"),
-        _row(
-            "sampled model",
-            get("torque_identification.model_bandwidth_hz_sampled", "Hz"),
-            group="Bandwidth",
-        ),
-        _row(
-            "delay-free model",
-            get("torque_identification.model_bandwidth_hz_delay_free", "Hz"),
-            group="Bandwidth",
-        ),
-        _row("peak of τ_k/τ_d", get("torque_identification.peak_db", "dB"), group="Bandwidth"),
+        _row("rate", [v(r.demands.rate_hz, "Hz") for r in results], group="Demands"),
         _row(
             "step overshoot",
-            [f"{_dig(s, 'step.overshoot_pct'):.2f} %" for s in summaries],
+            [f"{r.bench.step.overshoot_pct:.2f} %" for r in results],
             group="Step",
         ),
-        _row("2 % settling", get("step.settling_time_s", "s"), group="Step"),
+        _row("2 % settling", [v(r.bench.step.settling_time_s, "s") for r in results], group="Step"),
         _row(
             "samples at τ_max",
-            [f"{100 * _dig(s, 'step.saturation_fraction'):.1f} %" for s in summaries],
+            [f"{100 * r.bench.step.saturation_fraction:.1f} %" for r in results],
             group="Step",
         ),
         _row(
-            "impedance max phase (bench)",
-            [f"{_dig(s, 'impedance_identification.max_phase_deg'):.1f}°" for s in summaries],
-            group="Passivity margins",
-            status=[_dig(s, "impedance_identification.max_phase_deg") <= 90.0 for s in summaries],
+            "warnings that need action",
+            [str(r.n_action) for r in results],
+            group="Warnings",
+            status=[r.n_action == 0 for r in results],
         ),
     ]
-    warn = [design_warnings(s) for s in summaries]
-    rows.append(
-        _row(
-            "warnings that need action",
-            [str(sum(w.severity == "action" for w in ws)) for ws in warn],
-            group="Warnings",
-            status=[not any(w.severity == "action" for w in ws) for ws in warn],
-        )
-    )
     return rows
-
-
-def _dig(d: Any, path: str) -> Any:
-    for part in path.split("."):
-        if not isinstance(d, dict):
-            return None
-        d = d.get(part)
-    return d
 
 
 def index_figures(r: Any) -> list[Figure]:
@@ -211,17 +214,21 @@ def render_index(
     figures: Sequence[Figure] | None = None,
 ) -> str:
     """The HTML text of ``index.html``."""
-    summaries = [j.run.summary for j in r.joints]
+    results = [j.run.result for j in r.joints]
     joints = []
-    for j in r.joints:
-        ws = design_warnings(j.run.summary)
+    for j, res in zip(r.joints, results):
+        h = headline(res)
+        c = res.certificates.deployed_loop
         joints.append(
             {
                 "name": j.spec.name,
                 "prefix": j.spec.prefix,
                 "actuator": j.spec.actuator_source,
-                "warnings": ws,
-                "n_action": sum(w.severity == "action" for w in ws),
+                "warnings": list(res.warnings),
+                "n_action": res.n_action,
+                "h": h,
+                "unstable": h.contact_stable is False,
+                "needs_more": c.needs_more_than_contact,
             }
         )
     # the warnings as a matrix: one row per distinct finding, one column per joint
@@ -246,12 +253,11 @@ def render_index(
         "robot": r.config.name,
         "config": r.config,
         "joints": joints,
-        "rows": comparison_rows(summaries, [run_certificates(j.run) for j in r.joints]),
+        "rows": comparison_rows(results),
         "figures": index_figures(r) if figures is None else list(figures),
         "files": list(files),
         "command": command,
         "versions": versions(),
-        "generated": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
     }
     return str(html_environment().get_template("robot_index.html.j2").render(**ctx))
 
@@ -260,10 +266,6 @@ def write_index(r: Any, out_dir: str | Path, written: Sequence[Path], *, command
     """Write ``index.html`` into ``out_dir``, listing the library files of ``written``."""
     out = Path(out_dir)
     lib = [p for p in written if p.parent == out / "c"]
-    import json
-
     manifest = json.loads((out / "c" / "design.json").read_text(encoding="utf-8")).get("files")
     rows = file_entries(out, lib, manifest)
-    path = out / INDEX_NAME
-    path.write_text(render_index(r, files=rows, command=command), encoding="utf-8", newline="\n")
-    return path
+    return write_text(out / INDEX_NAME, render_index(r, files=rows, command=command))
