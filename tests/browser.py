@@ -59,6 +59,8 @@ class PageReport:
     images_decoded: int = 0
     image_sizes: list[tuple[int, int]] = field(default_factory=list)
     sections: dict[str, bool] = field(default_factory=dict)
+    first_screen: list[tuple[str, str]] = field(default_factory=list)
+    first_screen_text: str = ""
     title: str = ""
     screenshot: bytes = b""
     pdf: bytes = b""
@@ -82,6 +84,20 @@ _IMAGES_JS = """async () => {
     return [im.complete && im.naturalWidth > 0, im.naturalWidth, im.naturalHeight];
   }));
   return res;
+}"""
+
+
+_FIRST_SCREEN_JS = """() => {
+  const h = window.innerHeight;
+  const shown = (el) => {
+    const r = el.getBoundingClientRect();
+    return r.width > 0 && r.height > 0 && r.top >= 0 && r.bottom <= h;
+  };
+  const keys = Array.from(document.querySelectorAll('[data-key]')).filter(shown)
+    .map((el) => [el.getAttribute('data-key'), el.innerText.trim()]);
+  const text = Array.from(document.querySelectorAll('h1, h2, h3, .card, .badge')).filter(shown)
+    .map((el) => el.innerText.trim()).join('\\n');
+  return [keys, text];
 }"""
 
 
@@ -119,6 +135,11 @@ def inspect_page(
                 rep.sections[sec] = page.locator(f"section#{sec}").count() == 1 and bool(
                     page.locator(f"section#{sec}").is_visible()
                 )
+            # what a reader sees without scrolling: the data-key elements and card texts
+            # wholly inside the first viewport (900 px high)
+            keys, text = page.evaluate(_FIRST_SCREEN_JS)
+            rep.first_screen = [(str(k), str(v)) for k, v in keys]
+            rep.first_screen_text = str(text)
             rep.title = page.title()
             rep.screenshot = page.screenshot(full_page=True)
             if pdf:

@@ -216,7 +216,15 @@ def _check_in_browser(path, n_images):
 
 
 def test_default_report_in_chromium(default_out):
-    _check_in_browser(default_out / "report.html", 4)
+    rep = _check_in_browser(default_out / "report.html", 4)
+    # the first screen, without scrolling, shows the deployed verdict and b*
+    s = json.loads((default_out / "design.json").read_text())
+    c = s["certificates"]["deployed_loop"]
+    first = dict(rep.first_screen)
+    assert first.get("verdict") == ("passive" if c["passive"] else "not passive"), first
+    assert first.get("b-star", "").startswith(f"{c['b_star']:.4g}"), first
+    assert "delay-margin" in first and "contact" in first and "bandwidth" in first, first
+    assert "deployed loop" in rep.first_screen_text
 
 
 def test_nonpassive_report_in_chromium(nonpassive_out):

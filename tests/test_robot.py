@@ -353,5 +353,12 @@ def test_index_html_in_chromium(leg):
     assert rep.requests == [path.resolve().as_uri()], rep.requests
     assert rep.images == 2 and rep.images_decoded == 2
     assert all(rep.sections.values()), rep.sections
+    # the first screen marks the joints unstable against the human contact (design.json's
+    # verdict), and no other
+    for name in ("hip", "knee", "ankle"):
+        s = json.loads((leg / name / "design.json").read_text())
+        unstable = s["certificates"]["deployed_loop"]["contact"]["verdict"] == "unstable"
+        line = next(ln for ln in rep.first_screen_text.splitlines() if ln.startswith(name))
+        assert ("unstable against a human contact" in line) == unstable, (name, line)
     std, inked = pixel_stats(rep.screenshot)
     assert std > 20 and inked > 0.02, (std, inked)
