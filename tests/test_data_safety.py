@@ -198,18 +198,22 @@ def test_design_refuses_a_folder_in_place_of_a_figure(tmp_path, capsys, no_compu
     assert "regular file" in _one_line(capsys.readouterr().err)
 
 
-def test_atomic_write_keeps_a_symlink_and_the_mode(tmp_path):
+def test_atomic_write_replaces_a_symlink_and_keeps_the_mode(tmp_path):
+    """A link at the target is replaced, never written through (issue 25 item 4)."""
     from sea_design._outputs import atomic_write
 
     real = tmp_path / "real.txt"
     real.write_text("old")
     os.chmod(real, 0o640)
+    with atomic_write(real) as tmp:
+        tmp.write_text("newer")
+    assert real.read_text() == "newer" and stat.S_IMODE(os.stat(real).st_mode) == 0o640
     link = tmp_path / "link.txt"
     link.symlink_to(real)
     with atomic_write(link) as tmp:
         tmp.write_text("new")
-    assert link.is_symlink() and real.read_text() == "new"
-    assert stat.S_IMODE(os.stat(real).st_mode) == 0o640
+    assert not link.is_symlink() and link.read_text() == "new"
+    assert real.read_text() == "newer"
     assert _tree(tmp_path) == ["link.txt", "real.txt"]
 
 

@@ -91,10 +91,25 @@ def _options():
             else:
                 continue  # free text: paths and names have their own tables below
             rows.append((words, flag, a.dest, kind, a.nargs, has_json))
+            TYPES[(tuple(words), flag)] = a.type
     return rows
 
 
+#: (command words, flag) -> the option's argparse type
+TYPES: dict = {}
 OPTIONS = _options()
+
+
+def _accepted(words, flag, value: str) -> bool:
+    """Whether the option's own type accepts ``value`` (``0`` is valid for a count from 0)."""
+    parse = TYPES.get((tuple(words), flag))
+    if parse is None:
+        return False
+    try:
+        parse(value)
+    except (argparse.ArgumentTypeError, ValueError, TypeError):
+        return False
+    return True
 
 
 def _values(kind: str, index: int) -> list[str]:
@@ -169,6 +184,8 @@ def test_every_option_refuses_hostile_values(
         del base[i : i + 2]
     index = OPTIONS.index((words, flag, dest, kind, nargs, has_json))
     for value in _values(kind, index):
+        if kind == "integer" and _accepted(words, flag, value):
+            continue  # a valid value of this option's range (the table is shared)
         # "--flag=value" keeps values like "" unambiguous; two-value options get two
         opt = [flag, value, value] if nargs == 2 else [f"{flag}={value}"]
         # a JSON object is due whenever --json is given, also where the command has none

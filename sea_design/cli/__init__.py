@@ -11,8 +11,10 @@ from __future__ import annotations
 import contextlib
 import importlib
 import io
+import os
 import sys
-from collections.abc import Sequence
+import typing
+from collections.abc import Iterator, Sequence
 
 from ..errors import InfeasibleDesign, SeaDesignError
 from ._common import Parser, UsageError, emit_json, json_emitted, json_session
@@ -49,6 +51,18 @@ def _parser() -> Parser:
     return p
 
 
+#: Options that name input files: no output of the run may replace one (docs/outputs.md).
+INPUT_OPTIONS = ("data", "actuator", "controller", "config")
+
+
+def _protect_inputs(args: object) -> None:
+    """Register the run's input files with :mod:`sea_design._outputs`: no output may be one."""
+    from .._outputs import protect_inputs
+
+    given = {name: getattr(args, name, None) for name in INPUT_OPTIONS}
+    protect_inputs({k: v for k, v in given.items() if isinstance(v, (str, os.PathLike))})
+
+
 def _wants_json(argv: list[str]) -> bool:
     """Whether ``--json`` (or an abbreviation argparse would accept) is among the options."""
     for tok in argv:
@@ -70,15 +84,118 @@ def main(argv: Sequence[str] | None = None) -> int:
     run also prints exactly one JSON object on stdout, errors included:
     ``{"error": message, "field": option or null, "exit_code": code, ...}``.
     """
+    from .._outputs import inputs_of_run
+
     args_list = list(sys.argv[1:] if argv is None else argv)
     want_json = _wants_json(args_list)
-    with json_session():
+    with json_session(), inputs_of_run(), _json_stdout(want_json):
         code, message, field, extra = _run(args_list, want_json)
         if message:
             print(message, file=sys.stderr)
             if want_json and not json_emitted():
                 emit_json({"error": message, "field": field, "exit_code": code, **extra})
     return code
+
+
+def _flush_c_stdio() -> None:
+    """Flush the C library's stdio buffers (text a library printf'd but did not flush)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError, TypeError):  # no libc to ask (not POSIX): nothing buffered
+        pass
+
+
+class _JsonRouter(io.TextIOBase):
+    """``sys.stdout`` of a ``--json`` run: :func:`emit_json` reaches stdout, all else stderr."""
+
+    def __init__(self, json_out: typing.TextIO, other: typing.TextIO) -> None:
+        super().__init__()
+        self._json, self._other = json_out, other
+
+    def _target(self) -> typing.TextIO:
+        caller = sys._getframe(2).f_code
+        return self._json if caller is _EMIT_CODE else self._other
+
+    def write(self, text: str) -> int:
+        return self._target().write(text)
+
+    def flush(self) -> None:
+        self._json.flush()
+        self._other.flush()
+
+    def writable(self) -> bool:
+        return True
+
+    @property
+    def encoding(self) -> str:  # type: ignore[override]
+        return getattr(self._json, "encoding", None) or "utf-8"
+
+    def isatty(self) -> bool:
+        return False
+
+
+_EMIT_CODE = emit_json.__code__
+
+
+@contextlib.contextmanager
+def _json_stdout(want_json: bool) -> Iterator[None]:
+    """With ``--json``: stdout carries the one JSON object and nothing else.
+
+    Whatever else is printed while the command runs goes to stderr: Python
+    prints through ``sys.stdout`` (a router that passes only
+    :func:`~sea_design.cli._common.emit_json` through), and writes of compiled
+    libraries to the process's file descriptor 1 (LAPACK's ``** On entry to
+    DLASCL``), which is pointed at stderr (``os.dup2``) for the run; the JSON
+    goes to the saved real stdout. C stdio buffers are flushed before fd 1 is
+    restored, so buffered library text lands on stderr too.
+    """
+    if not want_json:
+        yield
+        return
+    real = sys.stdout
+    try:
+        real.flush()
+        sys.stderr.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError, AttributeError):  # no fd 1 (closed): Python level only
+        saved = None
+    own: typing.TextIO | None = None
+    try:
+        try:
+            on_fd1 = saved is not None and real.fileno() == 1
+        except (OSError, ValueError, AttributeError, io.UnsupportedOperation):
+            on_fd1 = False  # a capture object (pytest) or a redirected stream
+        if on_fd1:
+            assert saved is not None
+            own = open(
+                saved,
+                "w",
+                encoding=getattr(real, "encoding", None) or "utf-8",
+                errors=getattr(real, "errors", None) or "strict",
+                closefd=False,
+            )
+        json_out = own if own is not None else real
+        if saved is not None:
+            os.dup2(2, 1)
+        sys.stdout = _JsonRouter(json_out, sys.stderr)
+        try:
+            yield
+        finally:
+            sys.stdout = real
+            _flush_c_stdio()
+            if own is not None:
+                own.flush()
+    finally:
+        if saved is not None:
+            try:
+                sys.stderr.flush()
+            finally:
+                os.dup2(saved, 1)
+                os.close(saved)
+        if own is not None:
+            own.close()
 
 
 def _run(args_list: list[str], want_json: bool) -> tuple[int, str, str | None, dict]:
@@ -103,6 +220,7 @@ def _run(args_list: list[str], want_json: bool) -> tuple[int, str, str | None, d
                 "sea-design: no command given (sea-design --help lists them)", field="command"
             )
         prog = f"sea-design {args.command}"
+        _protect_inputs(args)
         if getattr(args, "kind", None) and args.command == "plot":
             prog += f" {args.kind}"
         with allow_large(bool(getattr(args, "allow_large", False))):

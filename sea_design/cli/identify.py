@@ -116,12 +116,18 @@ def _provenance(a: argparse.Namespace, r: Any, ignored: tuple[str, ...]) -> dict
 
 
 def run(a: argparse.Namespace) -> int:
+    from .._outputs import protect_inputs
     from ..estimation.fit import identify_actuator
     from ..estimation.predict import load_controller_design
     from ..estimation.records import TimeSeriesRecord, read_record
     from ..model.actuator_file import write_actuator_file
 
     try:
+        # no output is an input of the run (--force or not), checked before any work
+        protect_inputs(
+            {"data": a.data, "controller": a.controller, "actuator": a.actuator},
+            outputs={"output": a.output},
+        )
         prior = actuator_file_from_args(a)
         record, ignored = read_record(a.data)
         controller = None if a.controller is None else load_controller_design(a.controller)

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._inputs import MAX_DATA_BYTES, read_input_text
 from .._validate import positive
 from ..errors import InvalidData
 
@@ -241,24 +242,26 @@ def read_record(path: str | Path) -> tuple[TimeSeriesRecord | FrequencyRecord, t
     Raises
     ------
     InvalidData
-        One line naming the problem: no or an unknown header, a row of the
+        One line naming the problem: not a regular file (a FIFO, a device),
+        over :data:`~sea_design._inputs.MAX_DATA_BYTES`, not UTF-8, not CSV
+        (a field over the csv module's limit), no or an unknown header, a row of the
         wrong length, a cell that is not a number or is NaN/inf (with its line
         and column), non-monotonic or non-uniform time, too few rows.
     """
-    p = Path(path)
     name = str(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise InvalidData(f"{name}: cannot read ({exc.strerror or exc})") from None
-    except UnicodeDecodeError:
-        raise InvalidData(f"{name}: not a UTF-8 text (CSV) file") from None
+    # a regular file of at most MAX_DATA_BYTES (a FIFO or /dev/zero is refused unread)
+    text = read_input_text(path, field="data", max_bytes=MAX_DATA_BYTES)
     rows: list[tuple[int, list[str]]] = []
-    for lineno, row in enumerate(csv.reader(text.splitlines()), start=1):
-        cells = [c.strip() for c in row]
-        if not any(cells) or cells[0].startswith("#"):
-            continue
-        rows.append((lineno, cells))
+    reader = csv.reader(text.splitlines())
+    try:
+        for lineno, row in enumerate(reader, start=1):
+            cells = [c.strip() for c in row]
+            if not any(cells) or cells[0].startswith("#"):
+                continue
+            rows.append((lineno, cells))
+    except csv.Error as exc:  # a field over the csv module's limit, a stray quote, ...
+        raise InvalidData(f"{name} line {reader.line_num}: not a CSV row ({exc})") from None
+    del text
     if not rows:
         raise InvalidData(f"{name}: no header row and no data")
     head_line, header = rows[0]

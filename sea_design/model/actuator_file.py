@@ -166,17 +166,16 @@ def read_actuator_file(path: str | Path) -> ActuatorFile:
     Raises
     ------
     InvalidData
-        Unreadable or invalid TOML, a missing/unknown/ill-typed key, or a
+        Not a regular file (a FIFO, a device), over
+        :data:`~sea_design._inputs.MAX_CONFIG_BYTES`, unreadable or invalid
+        TOML (also nested too deeply), a missing/unknown/ill-typed key, or a
         value outside its domain; the message names the file and the key.
     """
+    from .._inputs import loads_toml, read_input_text
+
     where = str(path)
-    try:
-        with open(path, "rb") as fh:
-            doc = tomllib.load(fh)
-    except OSError as exc:
-        raise InvalidData(f"{where}: cannot read ({exc.strerror or exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InvalidData(f"{where}: not valid TOML ({exc})") from None
+    # a regular file of at most MAX_CONFIG_BYTES; a deeply nested document is InvalidData
+    doc = loads_toml(read_input_text(path, field="actuator"), where)
     if set(doc) == {"actuator"} and isinstance(doc["actuator"], dict):
         doc = doc["actuator"]  # the parameters in an [actuator] table (robot files)
     return actuator_from_table(doc, where, default_name=Path(path).stem)
