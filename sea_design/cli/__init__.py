@@ -135,6 +135,9 @@ class _JsonRouter(io.TextIOBase):
     def isatty(self) -> bool:
         return False
 
+    def fileno(self) -> int:  # a library writing to "stdout" by descriptor reaches stderr
+        return self._other.fileno()
+
 
 _EMIT_CODE = emit_json.__code__
 
