@@ -24,7 +24,9 @@ floats; intervals [lo, hi] of reals become balls by :func:`from_interval`.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -43,10 +45,45 @@ __all__ = [
     "polyval_ball",
     "adaptive_lower_bound",
     "LowerBoundResult",
+    "quiet",
 ]
 
 REL = 2.0**-50
 TINY = 2.0**-1070
+
+_QUIET = threading.local()
+
+
+class quiet:
+    """Context manager: numpy's invalid/overflow/divide warnings off for a batch of ball
+    operations (which return infinite radii there, never wrong values). Inside, each
+    operation skips its own ``np.errstate`` (a few µs each); outside, every operation
+    still sets it. Thread-local."""
+
+    __slots__ = ("_es",)
+
+    def __enter__(self) -> quiet:
+        depth = getattr(_QUIET, "depth", 0)
+        if depth == 0:
+            self._es = np.errstate(invalid="ignore", over="ignore", divide="ignore")
+            self._es.__enter__()
+        _QUIET.depth = depth + 1
+        return self
+
+    def __exit__(self, *exc) -> None:
+        _QUIET.depth -= 1
+        if _QUIET.depth == 0:
+            self._es.__exit__(*exc)
+
+
+def _err():
+    """The per-operation error state: a no-op inside :class:`quiet`."""
+    if getattr(_QUIET, "depth", 0):
+        return _NULL
+    return np.errstate(invalid="ignore", over="ignore", divide="ignore")
+
+
+_NULL = contextlib.nullcontext()
 
 
 def _up(x: np.ndarray) -> np.ndarray:
@@ -54,8 +91,9 @@ def _up(x: np.ndarray) -> np.ndarray:
 
 
 def _safe(r: np.ndarray) -> np.ndarray:
-    """A radius with NaN (0·∞ of an unbounded operand) replaced by ∞."""
-    return np.where(np.isnan(r), np.inf, r)
+    """A radius with NaN (0·∞ of an unbounded operand) replaced by ∞ (fmin returns the
+    non-NaN operand: one ufunc instead of isnan + where)."""
+    return np.fmin(r, np.inf)
 
 
 class CBall:
@@ -103,7 +141,7 @@ class CBall:
 
     def abs_hi(self) -> np.ndarray:
         """Upper bound of |z|."""
-        with np.errstate(invalid="ignore", over="ignore"):
+        with _err():
             return _safe(_up(self.absmid * (1.0 + REL) + self.rad))
 
     def abs_lo(self) -> np.ndarray:
@@ -129,7 +167,7 @@ class CBall:
     def __add__(self, other):
         if isinstance(other, CJet):
             return NotImplemented
-        with np.errstate(invalid="ignore", over="ignore"):
+        with _err():
             if not isinstance(other, CBall):
                 c = np.asarray(other)
                 m = self.mid + c
@@ -154,7 +192,7 @@ class CBall:
     def __mul__(self, other):
         if isinstance(other, CJet):
             return NotImplemented
-        with np.errstate(invalid="ignore", over="ignore"):
+        with _err():
             if not isinstance(other, CBall):
                 c = np.asarray(other)
                 ac = np.abs(c)
@@ -171,7 +209,7 @@ class CBall:
         gap = (am * (1.0 - REL) - TINY) - self.rad * (1.0 + REL)
         gap = gap * (1.0 - REL) - TINY
         ok = gap > 0
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with _err():
             m = np.where(ok, 1.0 / np.where(ok, self.mid, 1.0), 0.0)
             inv_am = 1.0 / np.where(ok, am, 1.0)
             r = np.where(
@@ -256,12 +294,13 @@ class CJet:
     arithmetic (which adds absolute values along every path).
     """
 
-    __slots__ = ("ds", "r", "v")
+    __slots__ = ("_rg", "ds", "r", "v")
 
     def __init__(self, v: CBall, ds: tuple[CBall, ...], r: tuple[np.ndarray, ...]) -> None:
         self.v = v
         self.ds = ds
         self.r = r
+        self._rg: CBall | None = None
 
     @staticmethod
     def variable(centre: np.ndarray, radius: np.ndarray, index: int = 0, n: int = 1) -> CJet:
@@ -287,12 +326,15 @@ class CJet:
         return out
 
     def range(self) -> CBall:
-        """A ball containing every value on the box."""
-        rad = self.v.rad
-        with np.errstate(invalid="ignore", over="ignore"):
-            for d, r in zip(self.ds, self.r):
-                rad = rad + d.abs_hi() * r
-            return CBall(self.v.mid, _safe(_up(rad)))
+        """A ball containing every value on the box (computed once: jets are immutable)."""
+        rg = self._rg
+        if rg is None:
+            rad = self.v.rad
+            with _err():
+                for d, r in zip(self.ds, self.r):
+                    rad = rad + d.abs_hi() * r
+                rg = self._rg = CBall(self.v.mid, _safe(_up(rad)))
+        return rg
 
     def _co(self, o) -> CJet:
         if isinstance(o, CJet):
@@ -309,7 +351,15 @@ class CJet:
     def rad(self) -> np.ndarray:
         return self.range().rad
 
+    # A constant operand (a ball or a number: no dependence on the variables) takes the
+    # exact rules (f + c)' = f', (c f)' = c f' — tighter than a zero-derivative jet, and
+    # fewer operations.
+    def _same_shape(self, o) -> bool:
+        return not isinstance(o, CBall) or o.mid.shape == self.v.mid.shape
+
     def __add__(self, o) -> CJet:
+        if not isinstance(o, CJet) and self._same_shape(o):
+            return CJet(self.v + o, self.ds, self.r)
         o = self._co(o)
         return CJet(self.v + o.v, tuple(a + b for a, b in zip(self.ds, o.ds)), self.r)
 
@@ -319,13 +369,14 @@ class CJet:
         return CJet(-self.v, tuple(-a for a in self.ds), self.r)
 
     def __sub__(self, o) -> CJet:
-        return self + (-self._co(o))
+        return self + (-o)
 
     def __rsub__(self, o) -> CJet:
-        return self._co(o) + (-self)
+        return (-self) + o
 
     def __mul__(self, o) -> CJet:
-        o = self._co(o)
+        if not isinstance(o, CJet):
+            return CJet(self.v * o, tuple(a * o for a in self.ds), self.r)
         ra, rb = self.range(), o.range()
         ds = tuple(ra * b + a * rb for a, b in zip(self.ds, o.ds))
         return CJet(self.v * o.v, ds, self.r)
@@ -338,10 +389,12 @@ class CJet:
         return CJet(self.v.inv(), tuple(a * m for a in self.ds), self.r)
 
     def __truediv__(self, o) -> CJet:
-        return self * self._co(o).inv()
+        if not isinstance(o, CJet):
+            return self * (o if isinstance(o, CBall) else CBall.exact(o)).inv()
+        return self * o.inv()
 
     def __rtruediv__(self, o) -> CJet:
-        return self._co(o) * self.inv()
+        return self.inv() * o
 
     def conj(self) -> CJet:
         return CJet(self.v.conj(), tuple(a.conj() for a in self.ds), self.r)
@@ -381,7 +434,7 @@ def exp_i(x):
         er = exp_i(x.range())
         return CJet(exp_i(x.v), tuple(er * a * 1j for a in x.ds), x.r)
     m = np.exp(1j * x.mid)
-    with np.errstate(invalid="ignore", over="ignore"):
+    with _err():
         am = np.exp(-x.mid.imag)  # |e^{jx}|
         # |e^{jy} - e^{jx_m}| <= |e^{jx_m}| (e^{r} - 1) for |y - x_m| <= r
         r = am * (np.expm1(np.minimum(x.rad, 700.0)) + 4.0 * REL)
@@ -397,14 +450,42 @@ def polyval_ball(coeffs: CBall, x):
         val = polyval_ball(coeffs, x.v)
         if n == 1:
             return x._co(val)
-        k = np.arange(1, n)
-        dco = CBall(coeffs.mid[1:] * k, _up(coeffs.rad[1:] * k))
-        dp = polyval_ball(dco, x.range())
+        dp = polyval_ball(_derivative(coeffs), x.range())
         return CJet(val, tuple(dp * d for d in x.ds), x.r)
-    acc = CBall(np.full(shape, coeffs.mid[n - 1]), np.full(shape, coeffs.rad[n - 1]))
-    for i in range(n - 2, -1, -1):
-        acc = acc * x + CBall(np.full(shape, coeffs.mid[i]), np.full(shape, coeffs.rad[i]))
-    return acc
+    # Horner, the ball product and sum rules of CBall inlined (the same radii; NaN, from
+    # 0·∞, propagates through + and · and becomes ∞ at the end)
+    cm, cr = coeffs.mid, coeffs.rad
+    m = np.full(shape, cm[n - 1])
+    r = np.full(shape, cr[n - 1])
+    xm, xr = x.mid, x.rad
+    with _err():
+        xa = x.absmid
+        xs, rx = xa + xr, REL * xa
+        for i in range(n - 2, -1, -1):
+            am = np.abs(m)
+            r = (am * xr + r * xs + am * rx) * (1.0 + REL) + TINY
+            m = m * xm
+            r = (r + cr[i] + REL * (np.abs(m) + abs(cm[i]))) * (1.0 + REL) + TINY
+            m = m + cm[i]
+        return CBall(m, _safe(r))
+
+
+_DERIV: dict = {}
+
+
+def _derivative(coeffs: CBall) -> CBall:
+    """Ball coefficients of p' (the rounding of k·c_k covered; cached per coefficient array)."""
+    key = (id(coeffs.mid), id(coeffs.rad))
+    hit = _DERIV.get(key)
+    if hit is not None and hit[0] is coeffs.mid and hit[1] is coeffs.rad:
+        return hit[2]
+    k = np.arange(1, coeffs.mid.size)
+    dm = coeffs.mid[1:] * k
+    out = CBall(dm, _up(coeffs.rad[1:] * k + REL * np.abs(dm)))
+    if len(_DERIV) > 1024:
+        _DERIV.clear()
+    _DERIV[key] = (coeffs.mid, coeffs.rad, out)
+    return out
 
 
 @dataclass(frozen=True)
@@ -479,7 +560,7 @@ def adaptive_lower_bound(
         if np.any(b - a < floor):
             return LowerBoundResult("budget", None, None, evaluated, done)
         margin = up_c - threshold
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with _err():
             need = 2.0 * (up_c - low) / margin
         need = np.where(np.isfinite(low) & np.isfinite(up_c) & (margin > 0), need, 1.0)
         need = np.where(np.isfinite(up_c) & ~np.isfinite(low), float(max_split) ** 2, need)

@@ -92,15 +92,21 @@ class PoleGroup:
     upper: bool
     period: float
 
-    def __post_init__(self) -> None:
-        t = self.period
-        object.__setattr__(self, "e", exp_i(self.poles * (t if self.upper else -t)))
+    @property
+    def e(self) -> CBall:
+        """e^{±jpT} (balls; computed on first use: float-only groups never need it)."""
+        e = self.__dict__.get("_e")
+        if e is None:
+            t = self.period
+            e = exp_i(self.poles * (t if self.upper else -t))
+            object.__setattr__(self, "_e", e)
+        return e
 
     def kernel(self, w: CBall, z: CBall) -> CBall:
         """(n, N) balls of the kernel at the θ-balls (w = e^{−jθT}, z = e^{jθT})."""
         if self.upper:
-            return (1.0 - w.reshape(1, -1) * self.e).inv()  # type: ignore[attr-defined]
-        return (1.0 - z.reshape(1, -1) * self.e).inv() * z.reshape(1, -1)  # type: ignore[attr-defined]
+            return (1.0 - w.reshape(1, -1) * self.e).inv()
+        return (1.0 - z.reshape(1, -1) * self.e).inv() * z.reshape(1, -1)
 
     def consts(self, res: CBall, phi: CBall | float) -> CBall:
         """Residue × jT e^{jpφT} (upper) or × (−jT) e^{−jp(1−φ)T} (lower)."""
@@ -167,11 +173,15 @@ class HarmonicSum:
     direct: tuple | None = None
     ecoef: CBall | None = None
 
-    def __post_init__(self) -> None:
-        if self.phi is not None:
-            object.__setattr__(
-                self, "_consts", tuple(g.consts(r, self.phi) for g, r in self.groups)
-            )
+    @property
+    def _consts(self) -> tuple:
+        """The pole constants at the fixed φ (balls; computed on first use)."""
+        c = self.__dict__.get("_consts_v")
+        if c is None:
+            assert self.phi is not None
+            c = tuple(g.consts(r, self.phi) for g, r in self.groups)
+            object.__setattr__(self, "_consts_v", c)
+        return c
 
     def __call__(self, theta: CBall, phi: CBall | None = None, cache: dict | None = None) -> CBall:
         """Enclosures of S at the θ-balls (rad/s, 1-D).
@@ -190,7 +200,7 @@ class HarmonicSum:
             ph = phi.reshape(1, -1) if phi.mid.size > 1 else phi
             consts = tuple(g.consts(r, ph) for g, r in self.groups)
         elif self.phi is not None:
-            consts = self._consts  # type: ignore[attr-defined]
+            consts = self._consts
         else:
             raise ValueError("this sum needs phi")
         acc = CBall.exact(np.zeros(n, dtype=complex))
@@ -588,7 +598,8 @@ def harmonic_sum_float(
             if m:
                 den = den * (sig * 1j) ** m
             roots = (-1j * sig) * _froots(c)
-        den = np.polymul(den[::-1], fac[::-1])[::-1]
+        # = np.polymul (no leading zeros: fmpq_poly coefficients end with a nonzero one)
+        den = np.convolve(den[::-1], fac[::-1])[::-1]
         poles.extend(roots.tolist())
     nc = _float_gpoly(num)
     mn = 0

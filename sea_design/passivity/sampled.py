@@ -30,7 +30,7 @@ import numpy as np
 
 from .._validate import nonnegative
 from ..errors import CertificationError
-from ..numerics.balls import adaptive_lower_bound, ball
+from ..numerics.balls import adaptive_lower_bound, ball, quiet
 from .sampled_operator import SampledOperator
 from .sampled_port import SampledPort
 
@@ -306,6 +306,13 @@ def check_sampled(
     SampledCheck
     """
     b = nonnegative("env_damping", env_damping)
+    with quiet():
+        return _check_sampled(port, b, operator, budget)
+
+
+def _check_sampled(
+    port: SampledPort, b: float, operator: SampledOperator | None, budget: int
+) -> SampledCheck:
     op = operator or SampledOperator(port)
     band = op.band
     st = op.stability()
@@ -437,7 +444,12 @@ def env_damping_bracket(
     DampingBracket
         ``upper = inf`` when the closed loop is not stable.
     """
-    op = operator or SampledOperator(port)
+    with quiet():
+        return _bracket(operator or SampledOperator(port), rel, budget)
+
+
+def _bracket(op: SampledOperator, rel: float, budget: int) -> DampingBracket:
+    """:func:`env_damping_bracket` of a prepared operator."""
     st = op.stability()
     _, w_worst, up = first_harmonic_min(op)
     b1 = max(0.0, -up)  # proven: Re G00 + B < 0 at w_worst for every B < -up

@@ -45,7 +45,7 @@ import flint
 import numpy as np
 
 from ..errors import CertificationError
-from ..numerics.balls import CBall, CJet, ball, exp_i, from_interval, polyval_ball
+from ..numerics.balls import CBall, CJet, ball, exp_i, from_interval, polyval_ball, quiet
 from ..numerics.exact import q as qx
 from .harmonic import (
     PREC,
@@ -357,24 +357,33 @@ class SampledOperator:
         self._gram[key] = out
         return out
 
+    def _float_parts(self) -> tuple:
+        """The B-independent numerators and factors of :meth:`gram_float` (built once)."""
+        fp = self.__dict__.get("_fparts")
+        if fp is None:
+            p, T = self.port, self.T
+            num_ab = gmul(gmul(at_jw(p.n_p, -1), at_jw(p.n_m, -1)), self.d_j)
+            scale = 1 / (2 * T)
+            fp = self._fparts = (
+                (gabs2(self.np_j), Poly([])),
+                ("w", Poly([0, 0, 1])),
+                (self.num_bb, Poly([])),
+                ("w", self.dy2_red),
+                (num_ab[0] * scale, num_ab[1] * scale),
+                (("s", _S, -1), ("s", p.d_y, -1)),
+                self.td if self.td is not None else qx(0),
+            )
+        return fp
+
     def gram_float(self, damping: float) -> GramSums:
         """:meth:`gram` with float64 poles and residues (estimates; not enclosures)."""
         bq = qx(float(damping))
         rb = self.re_zd + bq * self.d2
-        T, p = self.T, self.port
-        aa = harmonic_sum_float(
-            (gabs2(self.np_j), Poly([])), [("w", Poly([0, 0, 1])), ("w", rb)], T, qx(0), "cos"
-        )
-        bb = harmonic_sum_float((self.num_bb, Poly([])), [("w", self.dy2_red), ("w", rb)], T, qx(0))
-        num_ab = gmul(gmul(at_jw(p.n_p, -1), at_jw(p.n_m, -1)), self.d_j)
-        scale = 1 / (2 * T)
-        ab = harmonic_sum_float(
-            (num_ab[0] * scale, num_ab[1] * scale),
-            [("s", _S, -1), ("s", p.d_y, -1), ("w", rb)],
-            T,
-            self.td if self.td is not None else qx(0),
-            "hold+",
-        )
+        T = self.T
+        n_aa, f_aa, n_bb, f_bb, n_ab, f_ab, td = self._float_parts()
+        aa = harmonic_sum_float(n_aa, [f_aa, ("w", rb)], T, qx(0), "cos")
+        bb = harmonic_sum_float(n_bb, [f_bb, ("w", rb)], T, qx(0))
+        ab = harmonic_sum_float(n_ab, [*f_ab, ("w", rb)], T, td, "hold+")
         return GramSums(float(damping), aa, bb, ab)
 
     def criterion_float(
@@ -473,10 +482,11 @@ class SampledOperator:
         r = np.maximum(b - c, c - a) * (1.0 + 2.0**-50)
         high = a >= self.switch_frequency(damping)
         lo, hi = np.empty(a.shape), np.empty(a.shape)
-        for sel, h in ((~high, False), (high, True)):
-            if np.any(sel):
-                f = self.criterion(CJet.variable(c[sel], r[sel]), damping, high=h)
-                lo[sel], hi[sel] = f.real_lo, f.v.real_hi
+        with quiet():
+            for sel, h in ((~high, False), (high, True)):
+                if np.any(sel):
+                    f = self.criterion(CJet.variable(c[sel], r[sel]), damping, high=h)
+                    lo[sel], hi[sel] = f.real_lo, f.v.real_hi
         return lo, hi
 
     def minor(self, theta: float, k: int, damping: float) -> tuple[float, float, float]:

@@ -30,6 +30,7 @@ float it is), optionally rounded to single precision (``precision="float"``).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Literal
 
@@ -163,6 +164,11 @@ class DobKy:
         x = 1.0 - beta * (qv - g0)
         return c * x + (1.0 + c) * beta * fv, x
 
+    @functools.cached_property
+    def _balls(self) -> tuple[CBall, CBall]:
+        """Enclosures of G0 and β (computed once)."""
+        return from_interval(*enclose_q(self.g0)), from_interval(*enclose_q(self.beta))
+
     def evaluate(self, w: CBall, beta: CBall | None = None) -> tuple[CBall, CBall]:
         """(C X' + (1 + C) β F, X') at the w-balls; ``beta`` overrides β (a ball)."""
 
@@ -175,17 +181,21 @@ class DobKy:
 
         c = _pv(self.pd_b, w) / _pv(self.pd_a, w)
         qv, fv = ratio(self.q_b, self.q_a), ratio(self.f_b, self.f_a)
-        lo, hi = enclose_q(self.g0)
-        g0 = from_interval(lo, hi)
+        g0, beta0 = self._balls
         if beta is None:
-            lo, hi = enclose_q(self.beta)
-            beta = from_interval(lo, hi)
+            beta = beta0
         x = 1.0 - beta * (qv - g0)
         return c * x + (1.0 + c) * beta * fv, x
 
 
+@functools.lru_cache(maxsize=1024)
+def _coef_ball(c: tuple[float, ...]) -> CBall:
+    """Exact ball coefficients of a stage (cached: one array per stage)."""
+    return CBall.exact(np.array(c, dtype=complex))
+
+
 def _pv(c: tuple[float, ...], w: CBall) -> CBall:
-    return polyval_ball(CBall.exact(np.array(c, dtype=complex)), w)
+    return polyval_ball(_coef_ball(tuple(c)), w)
 
 
 @dataclass(frozen=True, eq=False)
