@@ -1,0 +1,162 @@
+"""The fast sampled-data certificate gives the verdicts and b* brackets of the reference code.
+
+The reference is the certificate as it was before the speed work (issue 22): the eight
+modules of the enclosure (``sampled*.py``, ``harmonic*.py``, ``numerics/balls.py``,
+``numerics/interval.py``) read from git at :data:`REF` into a copy of the package
+(``sea_design_ref``), imported next to ``sea_design`` in the same process. Every value
+compared is computed here, at run time, by both.
+
+* verdicts (passive, certified, witness kind) identical, at B = 0 and at dampings on
+  both sides of b* (the band proof and its counterexamples);
+* witness bounds equal or tighter (a rigorous upper bound < 0: smaller is tighter);
+* b* brackets: the new one inside the old one (lower ≥, upper ≤), both certified alike.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import random
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import sea_design as sd
+from sea_design.passivity.sampled import check_sampled, env_damping_bracket
+from sea_design.passivity.sampled_port import actuator_port
+
+ROOT = Path(__file__).resolve().parents[1]
+#: the commit the speed work started from (the reference implementation)
+REF = "d4183e16eee4a15e472bca5a71e8808cd9489a84"
+FILES = [
+    "passivity/sampled.py",
+    "passivity/sampled_operator.py",
+    "passivity/sampled_port.py",
+    "passivity/harmonic.py",
+    "passivity/harmonic_kernels.py",
+    "passivity/harmonic_poly.py",
+    "numerics/balls.py",
+    "numerics/interval.py",
+]
+REL = 1e-12
+
+
+def reference_package(dest: Path, name: str = "sea_design_ref"):
+    """A copy of ``sea_design`` with the certificate's modules as they were at REF."""
+    shutil.copytree(ROOT / "sea_design", dest / name, ignore=shutil.ignore_patterns("__pycache__"))
+    for f in FILES:
+        txt = subprocess.run(
+            ["git", "-C", str(ROOT), "show", f"{REF}:sea_design/{f}"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+        (dest / name / f).write_text(txt)
+    sys.path.insert(0, str(dest))
+    try:
+        return (
+            importlib.import_module(f"{name}.passivity.sampled"),
+            importlib.import_module(f"{name}.passivity.sampled_port"),
+        )
+    finally:
+        sys.path.remove(str(dest))
+
+
+@pytest.fixture(scope="module")
+def ref(tmp_path_factory):
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("the reference implementation is read from git (no git checkout here)")
+    probe = subprocess.run(
+        ["git", "-C", str(ROOT), "cat-file", "-e", f"{REF}^{{commit}}"], capture_output=True
+    )
+    if probe.returncode != 0:
+        pytest.skip(f"reference commit {REF[:10]} not in this clone")
+    return reference_package(tmp_path_factory.mktemp("ref"))
+
+
+def _design(wd: float, zd: float, delays: bool, rate: float):
+    act = sd.Actuator.symbitron()
+    act = act if delays else act.without_delays()
+    free = act.without_delays()
+    pd = sd.tune_pd(free, wd, zd)
+    alpha = sd.alpha_max(free, pd, 10.0).alpha
+    return sd.discretize(act, pd, alpha, sd.DobFilter(10.0), rate), act
+
+
+def _cases(n: int, seed: int):
+    rng = random.Random(seed)
+    out = [(30.0, 1.0, True, 1000.0), (30.0, 1.0, False, 1000.0)]
+    while len(out) < n:
+        out.append(
+            (
+                rng.choice([20.0, 30.0, 40.0, 50.0]),
+                rng.choice([0.7, 0.9, 1.1, 1.3]),
+                rng.random() < 0.5,
+                rng.choice([1000.0, 2000.0]),
+            )
+        )
+    return out[:n]
+
+
+def _same_verdict(new, old) -> None:
+    assert new.passive == old.passive
+    assert new.certified == old.certified
+    assert new.stable == old.stable
+    assert (new.witness is None) == (old.witness is None)
+    if new.witness is not None:
+        assert new.witness.kind == old.witness.kind
+        assert new.witness.harmonic == old.witness.harmonic
+        assert new.witness.omega == pytest.approx(old.witness.omega, rel=1e-9)
+        # a rigorous upper bound of a negative quantity: equal or tighter (smaller)
+        assert new.witness.bound <= old.witness.bound + 1e-9 * abs(old.witness.bound)
+    assert new.min_re == old.min_re
+    assert new.omega_worst == old.omega_worst
+
+
+def _inside(new, old) -> None:
+    assert new.certified == old.certified
+    assert new.lower >= old.lower * (1 - REL)
+    assert new.upper <= old.upper * (1 + REL)
+    assert new.lower < new.upper
+    assert new.first_harmonic == pytest.approx(old.first_harmonic, rel=1e-9)
+
+
+def _compare(ref, wd, zd, delays, rate) -> None:
+    rs, rp = ref
+    design, act = _design(wd, zd, delays, rate)
+    port, rport = actuator_port(design, act), rp.actuator_port(design, act)
+    _same_verdict(check_sampled(port, 0.0), rs.check_sampled(rport, 0.0))
+    br, rbr = env_damping_bracket(port), rs.env_damping_bracket(rport)
+    _inside(br, rbr)
+    if not math.isfinite(rbr.upper):
+        return
+    # the band proof: proven passive above b*, a counterexample or witness below
+    for b in (1.02 * rbr.upper, 0.5 * (rbr.lower + rbr.first_harmonic) or 0.9 * rbr.lower):
+        _same_verdict(check_sampled(port, b), rs.check_sampled(rport, b))
+
+
+def test_deployed_design_matches_reference(ref):
+    """The Table I deployed design (implemented tuning, 1 kHz, measured delays)."""
+    rs, rp = ref
+    act = sd.Actuator.symbitron()
+    d = sd.tune_pd(act, 30.0, 1.0, method="implemented", rate_hz=1000.0)
+    des = sd.discretize(act, d, d.alpha, sd.DobFilter(10.0), 1000.0)
+    for prec in ("double", "float"):
+        port, rport = actuator_port(des, act, prec), rp.actuator_port(des, act, prec)
+        _same_verdict(check_sampled(port, 0.0), rs.check_sampled(rport, 0.0))
+        _inside(env_damping_bracket(port), rs.env_damping_bracket(rport))
+
+
+@pytest.mark.parametrize("case", _cases(3, seed=22))
+def test_designs_match_reference(ref, case):
+    _compare(ref, *case)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", _cases(20, seed=2022)[2:])
+def test_random_designs_match_reference(ref, case):
+    """A seeded random set: Table I conditions, with and without delays, 1 and 2 kHz."""
+    _compare(ref, *case)
