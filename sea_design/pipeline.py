@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -33,9 +34,10 @@ from typing import Any
 import numpy as np
 
 from ._aliases import renamed_keywords
+from ._inputs import MAX_CONFIG_BYTES, read_input_text
 from ._json import dumps
 from ._limits import check_simulation
-from ._outputs import check_file, check_folder, make_parents, write_text
+from ._outputs import check_file, check_folder, check_folder_inputs, make_parents, write_text
 from .bench.identify import (
     identify_impedance,
     identify_torque_transfer,
@@ -59,6 +61,7 @@ from .discrete import DiscreteController, discretize
 from .errors import SeaDesignError
 from .export import design_export, render_export
 from .export.files import OutputExists
+from .export.render import export_file_names
 from .model.actuator import Actuator
 from .model.gains import BUTTERWORTH_DAMPING, DobFilter, PDGains
 from .passivity.certify import alpha_max
@@ -73,6 +76,7 @@ __all__ = [
     "build_design",
     "write_design",
     "check_design_dir",
+    "check_design_targets",
     "check_design_budget",
     "MARKER",
     "Progress",
@@ -449,34 +453,52 @@ def check_design_budget(rate_hz: float, periods: float, *, field: str = "rate_hz
     )
 
 
-def _check_targets(out: Path, c_names: tuple[str, ...] = ()) -> None:
-    """Every file the design writes into ``out`` may be (re)written: absent or a regular file."""
-    check_folder(out, field="output")
-    if not out.is_dir():
-        return  # a new folder: nothing in the way
-    for name in (*DESIGN_FILES, REPORT_FILE):
-        check_file(out / name, field="output")
-    if (out / "c").exists() or c_names:
-        check_folder(out / "c", field="output")
-    if (out / "c").is_dir():
-        for name in c_names:
-            check_file(out / "c" / name, field="output")
+def check_design_targets(
+    out: Path,
+    c_names: Iterable[str] = (),
+    *,
+    allow_link: bool = True,
+    field: str = "output",
+) -> None:
+    """Every file the design writes into ``out`` may be (re)written: absent or a regular file.
 
-
-def check_design_dir(out: Path, force: bool) -> None:
-    """Refuse an output folder the design cannot (or may not) write, before anything is computed.
-
-    The folder's parent must exist; files the design writes must be absent or
-    regular files (also with ``force``); a non-empty folder must be a
-    previous design result unless ``force``.
+    ``c_names``: the C export's files (in ``c/``, never through a link);
+    ``allow_link=False``: ``out`` itself must not be a link (a joint folder
+    the robot creates inside the folder the user named). No target may be an
+    input of the run (:func:`sea_design._outputs.protect_inputs`).
     """
     out = Path(out)
-    _check_targets(out)
+    c_names = tuple(c_names)
+    names = (*DESIGN_FILES, REPORT_FILE)
+    check_folder(out, field=field, allow_link=allow_link)
+    check_folder_inputs(out, (*names, *(f"c/{n}" for n in c_names)), field=field)
+    if not out.is_dir():
+        return  # a new folder: nothing in the way
+    for name in names:
+        check_file(out / name, field=field)
+    if (out / "c").exists() or os.path.islink(out / "c") or c_names:
+        check_folder(out / "c", field=field, allow_link=False)
+    if (out / "c").is_dir():
+        for name in c_names:
+            check_file(out / "c" / name, field=field)
+
+
+def check_design_dir(out: Path, force: bool, prefix: str = "sea_controller") -> None:
+    """Refuse an output folder the design cannot (or may not) write, before anything is computed.
+
+    The folder's parent must exist; files the design writes (``prefix``: of
+    its C export) must be absent or regular files (also with ``force``), none
+    an input of the run; a non-empty folder must be a previous design result
+    unless ``force``.
+    """
+    out = Path(out)
+    check_design_targets(out, export_file_names(prefix))
     if not out.is_dir() or not any(out.iterdir()) or force:
         return
     try:
-        ours = json.loads((out / "design.json").read_text()).get("tool") == MARKER
-    except (OSError, ValueError, AttributeError):
+        text = read_input_text(out / "design.json", field="output", max_bytes=MAX_CONFIG_BYTES)
+        ours = json.loads(text).get("tool") == MARKER
+    except (OSError, ValueError, AttributeError, RecursionError):
         ours = False
     if not ours:
         raise OutputExists(
@@ -486,19 +508,24 @@ def check_design_dir(out: Path, force: bool) -> None:
 
 
 def write_design(
-    r: DesignRun, out_dir: str | Path, *, report: dict[str, Any] | None = None
+    r: DesignRun,
+    out_dir: str | Path,
+    *,
+    report: dict[str, Any] | None = None,
+    allow_link: bool = True,
 ) -> list[Path]:
     """Write design.json, the figures, ``c/`` and ``report.html`` into ``out_dir``.
 
     Every target is checked before the first file is written; each file is
     written atomically (:mod:`sea_design._outputs`); missing parent folders
     are created. ``report``: options of :func:`sea_design.report.write_report`
-    (``command``, ``joint``). Returns the paths written.
+    (``command``, ``joint``); ``allow_link=False``: ``out_dir`` must not be a
+    symbolic link (a robot's joint folder). Returns the paths written.
     """
     out = Path(out_dir)
     make_parents(out / "design.json")
     c_names = tuple(r.c_files) if r.c_files is not None else ()
-    _check_targets(out, c_names)
+    check_design_targets(out, c_names, allow_link=allow_link)
     res = r.result
     plot_step([r.step], path=out / "step.png")
     plot_identification([r.torque], [r.models["torque"]], path=out / "torque_bode.png")

@@ -44,7 +44,8 @@ def _progress():
 
 
 def run_robot(a: argparse.Namespace) -> int:
-    from ..robot import RobotConfigError, build_robot, check_robot_dir, load_robot, write_robot
+    from ..robot import RobotConfigError, build_robot, load_robot, write_robot
+    from ..robot.build import check_robot_dir, check_robot_targets
 
     base = _defaults()
     given = [f for f in ROBOT_IGNORED_FLAGS if getattr(a, f) != getattr(base, f)]
@@ -57,6 +58,7 @@ def run_robot(a: argparse.Namespace) -> int:
     check_robot_dir(out, a.force)
     try:
         config = load_robot(a.config)
+        check_robot_targets(config, out, a.force)  # every output of the run, before any work
         robot = build_robot(config, None if a.quiet else _progress())
     except RobotConfigError as exc:
         for line in exc.problems:

@@ -42,6 +42,7 @@ __all__ = [
     "render_header",
     "render_source",
     "render_design_header",
+    "export_file_names",
     "render_design_source",
     "render_makefile",
     "render_example",
@@ -469,6 +470,13 @@ def render_example(
     return _render("example_main.c.j2", design, prefix, precision, gains)
 
 
+def export_file_names(prefix: str = "sea_controller") -> tuple[str, ...]:
+    """The files of an export with ``prefix`` (those of :func:`render_all`, then design.json)."""
+    p = validate_prefix(prefix)
+    return (f"{p}.h", f"{p}.c", f"{p}_design.h", f"{p}_design.c", "Makefile", "example_main.c",
+            "design.json")  # fmt: skip
+
+
 def render_all(
     design: DiscreteControllerDesign,
     prefix: str = "sea_controller",
@@ -481,11 +489,12 @@ def render_all(
     design.json's ``gains``), named in the summary of the files; None: not recorded.
     """
     p = validate_prefix(prefix)
-    return {
-        f"{p}.h": render_header(design, p, precision, gains),
-        f"{p}.c": render_source(design, p, precision, gains),
-        f"{p}_design.h": render_design_header(p),
-        f"{p}_design.c": render_design_source(p),
-        "Makefile": render_makefile(p),
-        "example_main.c": render_example(design, p, precision, gains),
-    }
+    texts = (
+        render_header(design, p, precision, gains),
+        render_source(design, p, precision, gains),
+        render_design_header(p),
+        render_design_source(p),
+        render_makefile(p),
+        render_example(design, p, precision, gains),
+    )
+    return dict(zip(export_file_names(p), texts, strict=False))

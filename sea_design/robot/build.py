@@ -21,12 +21,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .._inputs import read_input_text
 from .._json import dumps
-from .._outputs import write_text
+from .._outputs import check_file, check_folder, check_folder_inputs, protect_inputs, write_text
 from ..errors import InfeasibleDesign, InvalidParameter, SeaDesignError
 from ..export.files import OutputExists
+from ..export.render import export_file_names
 from ..model.gains import DobFilter
+from ..pipeline import build_design, check_design_targets, write_design
+from ..report import reproduce_command
 from .config import JointSpec, RobotConfig, RobotConfigError
+from .index import INDEX_NAME, write_index
+from .library import render_library
 
 __all__ = [
     "ROBOT_MARKER",
@@ -34,12 +40,16 @@ __all__ = [
     "RobotRun",
     "build_robot",
     "check_robot_dir",
+    "check_robot_targets",
+    "library_file_names",
     "write_robot",
     "robot_command",
 ]
 
 #: ``robot.json`` "tool" entry that marks a folder as ours (safe to overwrite).
 ROBOT_MARKER = "sea-design design --config"
+#: The robot's own record of the run, next to ``index.html``.
+ROBOT_FILE = "robot.json"
 
 #: progress(joint, step, of, what)
 RobotProgress = Callable[[str, int, int, str], None]
@@ -97,8 +107,7 @@ def _q(j: JointSpec) -> DobFilter:
 
 def build_robot(config: RobotConfig, progress: RobotProgress | None = None) -> RobotRun:
     """Design every joint; raise :class:`RobotConfigError` naming each joint that is refused."""
-    from ..export.bundle import design_export
-    from ..pipeline import build_design
+    from ..export.bundle import design_export  # lazy: export.bundle imports casadi paths
 
     file = config.path.name
     problems = []
@@ -145,14 +154,57 @@ def check_robot_dir(out: Path, force: bool) -> None:
     if not out.is_dir() or not any(out.iterdir()) or force:
         return
     try:
-        ours = json.loads((out / "robot.json").read_text()).get("tool") == ROBOT_MARKER
-    except (OSError, ValueError, AttributeError):
+        ours = json.loads(read_input_text(out / "robot.json", field="output")).get("tool")
+        ours = ours == ROBOT_MARKER
+    except (OSError, ValueError, AttributeError, RecursionError):
         ours = False
     if not ours:
         raise OutputExists(
             f"output folder {str(out)!r} is not empty and not a previous "
             f"'sea-design design --config' result (use --force)"
         )
+
+
+def library_file_names(config: RobotConfig) -> tuple[str, ...]:
+    """The files of the robot's C library in ``OUT/c`` (:func:`~.library.render_library`)."""
+    names: list[str] = []
+    for j in config.joints:
+        p = j.prefix
+        names += [f"{p}.h", f"{p}.c", f"{p}_design.h", f"{p}_design.c"]
+    n = config.name
+    return (*names, f"{n}.h", f"{n}_example.c", "Makefile", "design.json")
+
+
+def check_robot_targets(config: RobotConfig, out_dir: str | Path, force: bool) -> None:
+    """Every output of the whole robot run, checked before any computation.
+
+    The folder (ours or empty, unless ``force``), ``index.html`` and
+    ``robot.json``, the library folder ``c/`` and its files, and every joint's
+    folder and files (:func:`~sea_design.pipeline.check_design_targets`): each
+    absent or a regular, writable file (a folder where a folder goes), no
+    joint folder or ``c/`` a symbolic link, no output an input of the run (the
+    robot file and the actuator files it names are registered as inputs).
+    """
+    out = Path(out_dir)
+    inputs: dict[str, str | Path | None] = {"config": config.path}
+    for j in config.joints:
+        if j.actuator_source not in ("", "inline"):
+            inputs[f"joint {j.name} actuator"] = config.path.parent / j.actuator_source
+    protect_inputs(inputs)
+    check_robot_dir(out, force)
+    check_folder(out, field="output")
+    lib = library_file_names(config)
+    check_folder_inputs(out, (INDEX_NAME, ROBOT_FILE, *(f"c/{n}" for n in lib)), field="output")
+    if not out.is_dir():
+        return  # a new folder: nothing in the way
+    for name in (INDEX_NAME, ROBOT_FILE):
+        check_file(out / name, field="output")
+    check_folder(out / "c", field="output", allow_link=False)
+    if (out / "c").is_dir():
+        for name in lib:
+            check_file(out / "c" / name, field="output")
+    for j in config.joints:
+        check_design_targets(out / j.name, export_file_names(j.prefix), allow_link=False)
 
 
 def robot_command(config: RobotConfig, out_dir: str | Path) -> str:
@@ -166,11 +218,6 @@ def _sha256(path: Path) -> str:
 
 def write_robot(r: RobotRun, out_dir: str | Path) -> list[Path]:
     """Write the joint folders, ``c/``, ``index.html`` and ``robot.json``; return the paths."""
-    from ..pipeline import write_design
-    from ..report import reproduce_command
-    from .index import write_index
-    from .library import render_library
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -182,7 +229,9 @@ def write_robot(r: RobotRun, out_dir: str | Path) -> list[Path]:
             f"{cmd}\n\n# this joint alone (its C prefix {jr.spec.prefix!r} is set by the robot "
             f"file; alone it exports as sea_controller):\n{alone}"
         )
-        written += write_design(jr.run, jdir, report={"command": command, "joint": jr.spec.name})
+        written += write_design(
+            jr.run, jdir, report={"command": command, "joint": jr.spec.name}, allow_link=False
+        )
     lib = render_library(
         r.config.name,
         [
@@ -197,10 +246,12 @@ def write_robot(r: RobotRun, out_dir: str | Path) -> list[Path]:
         config=r.config.path.name,
     )
     cdir = out / "c"
+    check_folder(cdir, field="output", allow_link=False)
     cdir.mkdir(exist_ok=True)
     for name, text in lib.items():
         written.append(write_text(cdir / name, text))
-    index = write_index(r, out, written, command=cmd)
+    manifest = json.loads(lib["design.json"]).get("files")
+    index = write_index(r, out, written, command=cmd, manifest=manifest)
     written.append(index)
     meta = {
         "tool": ROBOT_MARKER,
@@ -221,5 +272,5 @@ def write_robot(r: RobotRun, out_dir: str | Path) -> list[Path]:
         },
         "files": {p.relative_to(out).as_posix(): _sha256(p) for p in written},
     }
-    written.append(write_text(out / "robot.json", dumps(meta, indent=2) + "\n"))
+    written.append(write_text(out / ROBOT_FILE, dumps(meta, indent=2) + "\n"))
     return written

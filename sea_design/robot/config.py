@@ -38,13 +38,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .._inputs import read_input_text
 from ..errors import InvalidData, SeaDesignError
 from ..export.render import RESERVED_PREFIXES, validate_prefix
 from ..model.actuator import Actuator
 from ..model.actuator_file import actuator_from_table, read_actuator_file
 from ..model.gains import BUTTERWORTH_DAMPING
 
-__all__ = ["JOINT_KEYS", "JointSpec", "RobotConfig", "RobotConfigError", "load_robot"]
+__all__ = [
+    "JOINT_KEYS",
+    "RESERVED_JOINT_NAMES",
+    "JointSpec",
+    "RobotConfig",
+    "RobotConfigError",
+    "load_robot",
+]
 
 #: Joint keys and their defaults (those of ``sea-design design``).
 JOINT_KEYS: dict[str, Any] = {
@@ -70,6 +78,9 @@ _POSITIVE = ("wd_hz", "zd", "wq_hz", "zq", "rate_hz", "d_filter_hz", "step_filte
 _CHOICES = {"method": ("implemented", "corrected", "naive"), "solver": ("root", "casadi")}
 _BOOLEAN = ("allow_nonpassive", "passivity_layer")
 _NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,47}")
+#: Joint names that would be the robot's own entries in OUT (compared case-insensitively:
+#: some file systems are); the robot's files (index.html, robot.json) have a dot, joints none.
+RESERVED_JOINT_NAMES = ("c",)
 
 
 class RobotConfigError(SeaDesignError, ValueError):
@@ -191,16 +202,16 @@ def load_robot(path: str | Path) -> RobotConfig:
     """Read and validate a robot file; raise :class:`RobotConfigError` listing every problem."""
     p = Path(path)
     file = p.name
+    if not p.exists():
+        raise RobotConfigError([f"{p!s}: robot file not found"])
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RobotConfigError([f"{p!s}: robot file not found"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotConfigError([f"{p!s}: cannot read: {exc}"]) from None
+        text = read_input_text(p, field="config")  # regular files only, size-capped
+    except InvalidData as exc:
+        raise RobotConfigError([str(exc)]) from None
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotConfigError([f"{file}: not valid TOML: {exc}"]) from None
+    except (tomllib.TOMLDecodeError, RecursionError) as exc:
+        raise RobotConfigError([f"{file}: not valid TOML: {exc or 'nested too deeply'}"]) from None
     problems: list[str] = []
     for key in data:
         if key not in ("robot", "joint"):
@@ -238,6 +249,16 @@ def load_robot(path: str | Path) -> RobotConfig:
         if not _NAME_RE.fullmatch(jname):
             problems.append(
                 _line(file, jname, "", "the joint name must be a letter, then letters, digits or _")
+            )
+        elif jname.lower() in RESERVED_JOINT_NAMES:
+            problems.append(
+                _line(
+                    file,
+                    jname,
+                    "",
+                    f"the name {jname!r} is the robot's C library folder (OUT/c); "
+                    "name the joint otherwise",
+                )
             )
         opts = {**defaults, **table}
         bad = _option_problems(table) + _rate_problem(opts)

@@ -11,7 +11,6 @@ overlay figures (torque Bode, identified impedance) are drawn by
 from __future__ import annotations
 
 import dataclasses
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -262,10 +261,19 @@ def render_index(
     return str(html_environment().get_template("robot_index.html.j2").render(**ctx))
 
 
-def write_index(r: Any, out_dir: str | Path, written: Sequence[Path], *, command: str = "") -> Path:
-    """Write ``index.html`` into ``out_dir``, listing the library files of ``written``."""
+def write_index(
+    r: Any,
+    out_dir: str | Path,
+    written: Sequence[Path],
+    *,
+    command: str = "",
+    manifest: dict[str, str] | None = None,
+) -> Path:
+    """Write ``index.html`` into ``out_dir``, listing the library files of ``written``.
+
+    ``manifest``: {file in ``c/``: sha256} the library recorded (its design.json).
+    """
     out = Path(out_dir)
     lib = [p for p in written if p.parent == out / "c"]
-    manifest = json.loads((out / "c" / "design.json").read_text(encoding="utf-8")).get("files")
     rows = file_entries(out, lib, manifest)
     return write_text(out / INDEX_NAME, render_index(r, files=rows, command=command))
