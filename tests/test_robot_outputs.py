@@ -53,7 +53,9 @@ def _tree(root: Path) -> dict[str, float | None]:
 
 def test_a_joint_named_like_the_library_folder_is_refused(tmp_path):
     for name in ("c", "C"):
-        cfg = _robot(tmp_path, f"[joint.{name}]\nactuator = {ACT}\n[joint.knee]\nactuator = {ACT}\n")
+        cfg = _robot(
+            tmp_path, f"[joint.{name}]\nactuator = {ACT}\n[joint.knee]\nactuator = {ACT}\n"
+        )
         out = tmp_path / f"out_{name}"
         line = _one_error(_run(["--config", str(cfg), "-o", str(out)]))
         assert f"joint '{name}'" in line and "library folder" in line, line
