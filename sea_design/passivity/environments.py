@@ -40,7 +40,7 @@ import numpy as np
 
 from .._validate import nonnegative
 from ..errors import InvalidParameter
-from ..numerics.balls import CBall, CJet, adaptive_lower_bound, from_interval
+from ..numerics.balls import CBall, CJet, from_interval
 from .harmonic import at_jw
 from .sampled import DampingBracket, theta_grid
 from .sampled_operator import SampledOperator
@@ -336,6 +336,99 @@ def _member(op: SampledOperator, fam: EnvironmentFamily, theta: float) -> dict |
     return None
 
 
+def _member_at(fam: EnvironmentFamily, theta: float, g00: complex, b: float) -> dict | None:
+    """The member with damping b whose reactance m θ − k_e/θ equals −Im Ĝ_00(θ) (None: no
+    mass and stiffness of the family reach it); m > 0 (the bench needs a mass)."""
+    if not (theta > 0 and fam.damping[0] <= b <= fam.damping[1]):
+        return None
+    x = -g00.imag  # want m θ − k/θ = x, i.e. k = (m θ − x) θ
+    m_lo, m_hi = max(fam.mass[0], 1e-6), max(fam.mass[1], 1e-6)
+    k_lo = max(fam.stiffness[0], (m_lo * theta - x) * theta)
+    k_hi = min(fam.stiffness[1], (m_hi * theta - x) * theta)
+    if not k_lo <= k_hi:
+        return None
+    k = k_lo  # the lightest member that reaches it
+    m = min(max((x + k / theta) / theta, m_lo), m_hi)
+    return {"mass": float(m), "damping": float(b), "stiffness": float(k), "omega": float(theta)}
+
+
+def _member_candidates(
+    op: SampledOperator, fam: EnvironmentFamily, open_set: list[tuple[float, float]]
+) -> tuple[list[dict], float]:
+    """Members that resonate with −Ĝ_00(θ) with less damping than the first-harmonic deficit
+    −Re Ĝ_00(θ), on a grid of the band and of the intervals the exclusion left open; the
+    member of the largest deficit first. Also returns the largest deficit."""
+    th = theta_grid(op, 800)
+    pts = [np.linspace(a, b, 9) for a, b in open_set[:200]]
+    grid = np.unique(np.concatenate([th, *pts]))
+    grid = grid[grid > 0]
+    g = op.first_harmonic_float(grid)
+    need = -g.real
+    need_max = float(np.max(need))
+    out: list[tuple[float, dict]] = []
+    # first the member of the first-harmonic peak (5 % less damping, lightest mass on a grid)
+    i0 = int(np.argmax(need))
+    if need[i0] > fam.damping[0]:
+        c0 = _member(op, fam, float(grid[i0]))
+        if c0 is not None:
+            out.append((-math.inf, c0))
+    for i in np.argsort(-need)[:400]:
+        d = float(need[i])
+        if not d > fam.damping[0]:
+            break
+        for b in (0.95 * d, 0.8 * d, fam.damping[0]):
+            b = min(max(b, fam.damping[0]), fam.damping[1])
+            if b >= d:
+                continue
+            c = _member_at(fam, float(grid[i]), complex(g[i]), b)
+            if c is not None:
+                out.append((-d, c))
+                break
+    out.sort(key=lambda r: r[0])
+    # spread: at most one member per 1 % of θ
+    chosen: list[dict] = []
+    for _, c in out:
+        if all(abs(c["omega"] - o["omega"]) > 0.01 * o["omega"] for o in chosen):
+            chosen.append(c)
+        if len(chosen) >= 12:
+            break
+    return chosen, need_max
+
+
+def _open_band(a: np.ndarray, b: np.ndarray) -> list[tuple[float, float]]:
+    """The union of the intervals [a_i, b_i], merged where they touch, sorted."""
+    if a.size == 0:
+        return []
+    idx = np.argsort(a)
+    out: list[list[float]] = []
+    for lo, hi in zip(a[idx], b[idx]):
+        if out and lo <= out[-1][1] * (1 + 1e-12):
+            out[-1][1] = max(out[-1][1], float(hi))
+        else:
+            out.append([float(lo), float(hi)])
+    return [(lo, hi) for lo, hi in out]
+
+
+def _exclude(enclose, edges: np.ndarray, budget: int, min_rel: float = 1e-9):
+    """Bisect the θ-intervals until each is excluded (margin > 0) or the budget or the
+    width floor is reached. Returns (proven, evaluated, open a, open b)."""
+    a, b = edges[:-1].copy(), edges[1:].copy()
+    floor = min_rel * float(edges[-1])
+    evaluated = 0
+    while a.size:
+        evaluated += a.size
+        m = enclose(a, b)
+        keep = ~(m > 0)
+        a, b = a[keep], b[keep]
+        if a.size == 0:
+            break
+        if evaluated + 2 * a.size > budget or np.any(b - a < floor):
+            return False, evaluated, a, b
+        c = 0.5 * (a + b)
+        a, b = np.concatenate([a, c]), np.concatenate([c, b])
+    return True, evaluated, a, b
+
+
 def coupled_stability(
     port: SampledPort,
     family: EnvironmentFamily = HUMAN_CONTACT,
@@ -390,15 +483,11 @@ def coupled_stability(
     tail = _tail_bound(op, family.damping[0])
     edges = np.concatenate([[0.0], np.geomspace(1e-3 * top, top, 256)])
 
-    def enclose(lo_: np.ndarray, hi_: np.ndarray):
-        m = _excluded(op, lo_, hi_, family, tail)
-        return m, np.full(m.shape, np.inf)  # no point counterexamples: split until proven
+    def enclose(lo_: np.ndarray, hi_: np.ndarray) -> np.ndarray:
+        return _excluded(op, lo_, hi_, family, tail)  # > 0: excluded; split until proven
 
-    res = adaptive_lower_bound(
-        enclose, 0.0, top, threshold=0.0, edges=edges, max_evaluated=budget, min_rel_width=1e-9
-    )
-    used = res.evaluated
-    if res.status == "proven":
+    proven, used, open_a, open_b = _exclude(enclose, edges, budget)
+    if proven:
         return CoupledStability(
             "stable",
             True,
@@ -410,39 +499,76 @@ def coupled_stability(
             f"[0, {top:.6g}] rad/s with {used} intervals)",
             {"intervals": used},
         )
-    worst = res.x_cex
-    # not excluded: look for the member that resonates with -G00 where it fails
-    th = theta_grid(op, 800)
-    g = op.first_harmonic_float(th)
-    need = -g.real
-    i = int(np.argmax(need))
-    cand = _member(op, family, float(th[i])) if need[i] > family.damping[0] else None
-    if cand is not None and actuator is not None and design is not None:
-        rho = _member_radius(actuator, design, cand)
-        cand["spectral_radius"] = rho
-        if rho > 1.0:
-            return CoupledStability(
-                "unstable",
-                False,
-                method + "; member confirmed by float closed-loop eigenvalues",
-                family,
-                float(th[i]),
-                cand,
-                f"unstable member m={cand['mass']:.4g}, b={cand['damping']:.4g}, "
-                f"k={cand['stiffness']:.4g} (spectral radius {rho:.6f} > 1): it resonates "
-                f"at {th[i]:.4g} rad/s where the first-harmonic deficit "
-                f"{need[i]:.4g} N*m*s/rad exceeds b_lo = {family.damping[0]:g}",
-            )
+    open_set = _open_band(open_a, open_b)
+    band = (open_set[0][0], open_set[-1][1])
+    open_width = float(sum(hi - lo for lo, hi in open_set))
+    extra = {
+        "intervals": used,
+        "open_band": [band[0], band[1]],
+        "open_intervals": len(open_set),
+        "open_width": open_width,
+    }
+    # not excluded: look for a member that resonates with -G00 in (or near) the open band,
+    # and confirm it with the closed-loop eigenvalues of the exact ZOH model
+    cands, need_max = _member_candidates(op, family, open_set)
+    whole = actuator is not None and design is not None and _whole_samples(actuator, design)
+    tried: list[dict] = []
+    if whole:
+        for cand in cands:
+            rho = _member_radius(actuator, design, cand)
+            cand["spectral_radius"] = rho
+            tried.append(cand)
+            if rho > 1.0:
+                th_c = cand["omega"]
+                g = complex(op.first_harmonic_float(np.array([th_c]))[0])
+                return CoupledStability(
+                    "unstable",
+                    False,
+                    method + "; member confirmed by float closed-loop eigenvalues",
+                    family,
+                    th_c,
+                    cand,
+                    f"unstable member m={cand['mass']:.4g}, b={cand['damping']:.4g}, "
+                    f"k={cand['stiffness']:.4g} (spectral radius {rho:.6f} > 1): it resonates "
+                    f"at {th_c:.4g} rad/s where the first-harmonic deficit "
+                    f"{-g.real:.4g} N*m*s/rad exceeds its damping (b_lo = "
+                    f"{family.damping[0]:g}); zero exclusion open on [{band[0]:.4g}, "
+                    f"{band[1]:.4g}] rad/s",
+                    extra,
+                )
+    why = (
+        f"{len(tried)} resonant members checked, none unstable"
+        if tried
+        else (
+            "no member of the family resonates with a first-harmonic deficit"
+            if not cands
+            else "the closed-loop confirmation needs the actuator and design with whole-sample "
+            "delays"
+        )
+    )
+    best = tried[0] if tried else (cands[0] if cands else None)
     return CoupledStability(
         "undecided",
         False,
         method,
         family,
-        worst,
-        cand,
-        f"zero exclusion failed near {worst if worst is not None else float('nan'):.4g} rad/s "
-        f"(b_lo = {family.damping[0]:g}; first-harmonic deficit up to {need[i]:.4g} N*m*s/rad)",
+        0.5 * (band[0] + band[1]),
+        best,
+        f"zero exclusion left open {len(open_set)} interval(s) in [{band[0]:.4g}, "
+        f"{band[1]:.4g}] rad/s ([{band[0] / (2 * math.pi):.4g}, {band[1] / (2 * math.pi):.4g}] "
+        f"Hz; total width {open_width:.3g} rad/s) after {used} intervals "
+        f"(b_lo = {family.damping[0]:g}; first-harmonic deficit up to {need_max:.4g} "
+        f"N*m*s/rad); {why}",
+        extra,
     )
+
+
+def _whole_samples(actuator, design) -> bool:
+    """The loop delays are whole samples (the eigenvalue model rounds them)."""
+    from ..model.plant import delay_samples
+
+    rate = design.rate_hz
+    return all(abs(delay_samples(d, rate)[1]) * rate < 1e-9 for d in (actuator.ti, actuator.to))
 
 
 def _member_radius(actuator, design, member: dict) -> float:

@@ -9,11 +9,12 @@ The proofs are those of :mod:`.sampled` (necessary and sufficient criterion).
 * **b*** (``env_damping_needed``): the bracket of :func:`.sampled.env_damping_bracket`.
 * **delay margin** (``delay_margin_s``): the largest total loop delay T_d for
   which the loop with the given environment damping B stays passive. A float
-  scan over T_d (grid of T/2, then bisection) locates the first loss; the
-  bracket ends are then proven — passive at ``lower``, not passive at
-  ``upper`` — but passivity at the delays *between* 0 and ``lower`` is only
-  checked on the float grid (stated in the note). With B = 0 there is none:
-  no delay makes the sampled loop passive (aliasing).
+  scan over T_d (grid of T/2, then bisection) proposes where the first loss
+  is; the bracket is bisected on rigorous verdicts — passive proven at
+  ``lower``, not passive proven at ``upper``, at every rate — but passivity
+  at the delays *between* 0 and ``lower`` is only checked on the T/2 grid
+  (stated in the note). With B = 0 there is none: no delay makes the sampled
+  loop passive (aliasing).
 * **α_max(B)**: float bisection in α of the same criterion, then proven ends
   (passive at ``alpha``, not passive at ``alpha_upper``); the α below
   ``alpha`` are checked on a float grid only.
@@ -102,9 +103,16 @@ class ImplementedVerdict:
 
 
 def _passive_float(op: SampledOperator, b: float) -> bool:
-    """Float estimate: stable and min over a θ grid of f(θ; B) ≥ 0 (B > 0)."""
+    """Float estimate: stable and min over a θ grid of f(θ; B) ≥ 0 (B > 0).
+
+    Only orders the work of the proofs (:func:`delay_margin_sampled`,
+    :func:`alpha_max_sampled`). Stability is the Schur–Cohn verdict (the float
+    spectral radius is unreliable just above whole-sample delays, where a
+    coefficient of χ nearly vanishes); undecided falls back on the estimate.
+    """
     st = op.stability()
-    if not st.spectral_radius < 1.0:
+    stable = st.stable if st.stable is not None else bool(st.spectral_radius < 1.0)
+    if not stable:
         return False
     th = theta_grid(op, 500)
     kap = op.kappa_float(th)
@@ -115,10 +123,27 @@ def _passive_float(op: SampledOperator, b: float) -> bool:
     return bool(np.all(np.isfinite(f)) and np.min(f) >= 0.0)
 
 
+def _proven(port: SampledPort, b: float, td: float) -> bool | None:
+    """The rigorous verdict at total delay T_d: True passive, False not passive (both
+    proofs of :func:`.sampled.check_sampled`), None undecided."""
+    c = check_sampled(port.with_delay(td), b)
+    return c.passive if c.certified else None
+
+
 def delay_margin_sampled(
     port: SampledPort, env_damping: float, *, t_max: float | None = None, rel: float = 2e-3
 ) -> DelayMargin:
     """Largest total delay T_d with the sampled loop passive with damping B (see the module).
+
+    A float scan of the criterion (grid T/2, then float bisection) proposes a
+    bracket of the first loss of passivity; the bracket itself is found by
+    bisection on rigorous verdicts (:func:`.sampled.check_sampled`): ``lower``
+    is proven passive, ``upper`` proven not passive, ``upper − lower ≤ rel·upper``.
+    A wrong proposal only costs more proofs (the bracket moves down or up by
+    proofs on the T/2 grid), never a wrong end. Passivity at the delays between
+    0 and ``lower`` is checked at every point of the T/2 grid (float criterion,
+    or proven where the float scan and the proofs disagreed), not proven on
+    the whole interval.
 
     Parameters
     ----------
@@ -143,43 +168,108 @@ def delay_margin_sampled(
             t_max,
             "no environment damping: the sampled loop is not passive for any delay (aliasing)",
         )
-    grid = np.arange(0.0, t_max + 0.25 * ts, 0.5 * ts)
+    step = 0.5 * ts
+    grid = np.arange(0.0, t_max + 0.25 * ts, step)
+    grid = grid[grid <= t_max * (1 + 1e-12)]
+    proofs = {"n": 0}
 
     def ok(td: float) -> bool:
         return _passive_float(SampledOperator(port.with_delay(td)), b)
 
-    if not ok(0.0):
-        return DelayMargin(None, 0.0, False, b, t_max, f"not passive with B = {b:g} at T_d = 0")
-    lo, hi = 0.0, None
+    def proven(td: float) -> bool | None:
+        proofs["n"] += 1
+        return _proven(port, b, td)
+
+    tail = f"(B = {b:g} N*m*s/rad; bisection on proofs)"
+    interior = (
+        "delays between 0 and the lower end checked on the T/2 grid only (float criterion, "
+        "proofs where they disagreed), not proven on the whole interval"
+    )
+    # -- the float scan proposes where the first loss is ------------------------------
+    f_hi: float | None = None
+    f_lo = 0.0
     for td in grid[1:]:
         if ok(float(td)):
-            lo = float(td)
+            f_lo = float(td)
         else:
-            hi = float(td)
+            f_hi = float(td)
             break
-    if hi is None:
-        c = check_sampled(port.with_delay(lo), b)
+    if f_hi is not None:
+        for _ in range(60):
+            if f_hi - f_lo <= 0.25 * rel * f_hi:
+                break
+            mid = 0.5 * (f_lo + f_hi)
+            f_lo, f_hi = (mid, f_hi) if ok(mid) else (f_lo, mid)
+    # -- proven ends: lower passive, upper not passive ---------------------------------
+    lo: float | None = None  # largest delay proven passive (below hi)
+    hi: float | None = None  # smallest delay proven not passive
+    undecided: list[float] = []
+    cand = f_lo * (1 - 0.375 * rel) if f_hi is not None else f_lo
+    while lo is None:  # walk down the T/2 grid until a delay is proven passive
+        v = proven(cand)
+        if v is True:
+            lo = cand
+        else:
+            if v is False:
+                hi = cand
+            else:
+                undecided.append(cand)
+            if cand == 0.0:
+                break
+            cand = max(0.0, (math.ceil(cand / step - 1e-9) - 1) * step)  # grid point below
+    if lo is None:
+        if hi == 0.0:
+            return DelayMargin(
+                None, 0.0, True, b, t_max, f"not passive with B = {b:g} at T_d = 0 (proven)"
+            )
         return DelayMargin(
-            lo if c.passive else None,
+            None, hi, False, b, t_max, f"passivity at T_d = 0 undecided with B = {b:g}"
+        )
+    if hi is None:  # walk up from the proposal until a delay is proven not passive
+        cand = f_hi * (1 + 0.375 * rel) if f_hi is not None else t_max
+        while True:
+            cand = min(max(cand, lo), t_max)
+            v = proven(cand)
+            if v is False:
+                hi = cand
+                break
+            if v is True:
+                lo = cand
+            else:
+                undecided.append(cand)
+            if cand >= t_max:
+                break
+            cand = (math.floor(cand / step + 1e-9) + 1) * step
+    if hi is None:
+        return DelayMargin(
+            lo,
             None,
-            c.passive,
+            lo >= t_max,
             b,
             t_max,
-            f"passive at every grid delay up to {t_max:g} s (grid T/2; proven at the last)",
+            f"passive proven at {lo:.6g} s, no loss of passivity found up to {t_max:g} s "
+            f"{tail}; {interior}",
         )
+    # -- bisection on proofs -------------------------------------------------------------
     while hi - lo > rel * hi:
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-    t_lo, t_hi = lo * (1 - rel), hi * (1 + rel)
-    c_lo = check_sampled(port.with_delay(t_lo), b) if t_lo > 0 else check_sampled(port, b)
-    c_hi = check_sampled(port.with_delay(t_hi), b)
-    certified = c_lo.passive and c_lo.certified and (not c_hi.passive) and c_hi.certified
+        v = proven(mid)
+        if v is None:  # try off-centre once before giving up on the width
+            undecided.append(mid)
+            mid = lo + 0.3 * (hi - lo)
+            v = proven(mid)
+            if v is None:
+                undecided.append(mid)
+                break
+        lo, hi = (mid, hi) if v else (lo, mid)
+    tight = hi - lo <= rel * hi
     note = (
-        f"passive {'proven' if c_lo.passive else 'NOT proven'} at {t_lo:.6g} s, not passive "
-        f"{'proven' if not c_hi.passive and c_hi.certified else 'NOT proven'} at {t_hi:.6g} s "
-        f"(B = {b:g} N*m*s/rad); smaller delays checked on a float grid of T/2, not proven"
+        f"passive proven at {lo:.6g} s, not passive proven at {hi:.6g} s {tail}, "
+        f"{proofs['n']} proofs"
+        + ("" if tight else f"; bracket wider than rel = {rel:g} (undecided proofs)")
+        + f"; {interior}"
     )
-    return DelayMargin(t_lo if c_lo.passive else None, t_hi, certified, b, t_max, note)
+    return DelayMargin(lo, hi, True, b, t_max, note)
 
 
 def check_design(
