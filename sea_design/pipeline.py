@@ -38,6 +38,7 @@ from ._inputs import MAX_CONFIG_BYTES, read_input_text
 from ._json import dumps
 from ._limits import check_simulation
 from ._outputs import check_file, check_folder, check_folder_inputs, make_parents, write_text
+from ._validate import physical
 from .bench.identify import (
     identify_impedance,
     identify_torque_transfer,
@@ -198,6 +199,10 @@ def build_design(
     SeaDesignError
         (``ValueError`` subclasses) on infeasible or refused demands.
     """
+    # the boundary: the same ranges as the CLI flags and the robot file's keys
+    step_amplitude = physical("step_amplitude", step_amplitude, "step_amplitude")
+    step_filter_hz = physical("step_filter_hz", step_filter_hz, "frequency")
+    periods = physical("periods", periods, "periods")
     check_design_budget(rate_hz, periods)
     say = progress or (lambda i, n, what: None)
     n = 6

@@ -38,7 +38,7 @@ from typing import Protocol
 import numpy as np
 
 from .._limits import check_simulation
-from .._validate import positive
+from .._validate import physical, positive
 from ..errors import InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
@@ -438,6 +438,7 @@ def step_response(
     (4.3, 0.089)
     """
     rate_hz = positive("rate_hz", rate_hz)
+    amplitude = physical("amplitude", amplitude, "step_amplitude")  # metrics divide by it
     check_simulation("rate_hz", rate_hz, record_samples=positive("duration", duration) * rate_hz)
     n = round(duration * rate_hz)
     t = np.arange(n) / rate_hz

@@ -71,13 +71,16 @@ alignas alignof bool constexpr false nullptr static_assert thread_local true typ
 typeof_unqual""".split()
 )  # C99 keywords and those C23 adds
 #: Names of files every export writes besides PREFIX*.[ch] (a prefix must not collide).
-_FIXED_FILES = frozenset({"example_main"})
+#: Stems of the export's other files; and make's makefile names (``make`` would rebuild
+#: ``Makefile`` from ``Makefile.c`` by its implicit rule).
+_FIXED_FILES = frozenset({"example_main", "makefile", "gnumakefile"})
 #: Prefixes whose files (PREFIX.h) would shadow a C99 standard header.
 RESERVED_PREFIXES = frozenset(
     """assert complex ctype errno fenv float inttypes iso646 limits
 locale math setjmp signal stdarg stdbool stddef stdint stdio stdlib string tgmath time wchar
-wctype""".split()
-)
+wctype stdalign stdatomic stdnoreturn threads uchar stdckdint stdbit
+unistd pthread fcntl sched semaphore dirent termios poll strings""".split()
+)  # C99/C11/C23 standard headers and the POSIX headers firmware commonly includes
 
 
 def validate_prefix(prefix: str) -> str:
@@ -85,9 +88,10 @@ def validate_prefix(prefix: str) -> str:
 
     A letter then letters, digits or ``_`` (at most 48 characters, the whole
     string: no trailing newline), not a C99/C23 keyword, not the name of a C
-    standard header in any letter case (``PREFIX.h`` would shadow it, also on
-    case-insensitive file systems), not the stem of another exported file
-    (``example_main``), not ending in ``_`` (the renderer adds one).
+    standard or common POSIX header in any letter case (``PREFIX.h`` would shadow it,
+    also on case-insensitive file systems), not the stem of another exported file
+    (``example_main``) nor a makefile name (``Makefile``: make would rebuild it from
+    ``Makefile.c``), not ending in ``_`` (the renderer adds one).
 
     Raises
     ------
@@ -107,7 +111,7 @@ def validate_prefix(prefix: str) -> str:
             prefix,
             "must be a C identifier (a letter, then letters, "
             "digits or '_', at most 48, not ending in '_'), not a C keyword, "
-            "not a C standard header name and not example_main",
+            "not a C standard or POSIX header name and not example_main or Makefile",
         )
     return prefix
 

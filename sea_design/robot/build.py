@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import shlex
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -209,7 +210,7 @@ def check_robot_targets(config: RobotConfig, out_dir: str | Path, force: bool) -
 
 def robot_command(config: RobotConfig, out_dir: str | Path) -> str:
     """The command that recomputes the whole robot."""
-    return f"sea-design design --config {config.path} -o {out_dir}"
+    return shlex.join(["sea-design", "design", "--config", str(config.path), "-o", str(out_dir)])
 
 
 def _sha256(path: Path) -> str:

@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from .._inputs import read_input_text
+from .._validate import PHYSICAL_RANGES
 from ..errors import InvalidData, SeaDesignError
 from ..export.render import RESERVED_PREFIXES, validate_prefix
 from ..model.actuator import Actuator
@@ -74,7 +75,20 @@ JOINT_KEYS: dict[str, Any] = {
     "step_filter_hz": 20.0,
     "periods": 10.0,
 }
-_POSITIVE = ("wd_hz", "zd", "wq_hz", "zq", "rate_hz", "d_filter_hz", "step_filter_hz")
+#: The physical range (sea_design._validate.PHYSICAL_RANGES, docs/input_ranges.md) of
+#: every numeric joint key: the same table as the CLI flags and the API arguments.
+_KINDS = {
+    "wd_hz": "frequency",
+    "zd": "damping_ratio",
+    "wq_hz": "frequency",
+    "zq": "damping_ratio",
+    "rate_hz": "rate",
+    "d_filter_hz": "frequency",
+    "step_filter_hz": "frequency",
+    "step_amplitude": "step_amplitude",
+    "periods": "periods",
+    "alpha": "fraction",
+}
 _CHOICES = {"method": ("implemented", "corrected", "naive"), "solver": ("root", "casadi")}
 _BOOLEAN = ("allow_nonpassive", "passivity_layer")
 _NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,47}")
@@ -134,12 +148,9 @@ def _option_problems(opts: Mapping[str, Any]) -> list[tuple[str, str]]:
                 out.append((key, f"must be true or false (got {v!r})"))
         elif not _number(v):
             out.append((key, f"must be a finite number (got {v!r})"))
-        elif key in _POSITIVE and v <= 0:
-            out.append((key, f"must be > 0 (got {v!r})"))
-        elif key == "alpha" and not 0.0 <= v <= 1.0:
-            out.append((key, f"must lie in [0, 1] (got {v!r})"))
-        elif key == "periods" and v < 2.25:
-            out.append((key, f"must be >= 2.25 (got {v!r})"))
+        elif key in _KINDS and not PHYSICAL_RANGES[_KINDS[key]].contains(float(v)):
+            r = PHYSICAL_RANGES[_KINDS[key]]
+            out.append((key, f"outside the physical range {r.text()} of a {r.what} (got {v!r})"))
     return out
 
 
