@@ -9,12 +9,16 @@ import re
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
-from .._json import dumps
+# The parsers import only light modules: ``--help``, ``--version`` and argument
+# errors answer without numpy or the design stack (tests/test_cli_startup.py).
 from .._validate import PHYSICAL_RANGES
 from ..errors import SeaDesignError
-from ..model.actuator import Actuator
+from ._defaults import TABLE_I
+
+if TYPE_CHECKING:
+    from ..model.actuator import Actuator
 
 __all__ = [
     "UsageError",
@@ -183,7 +187,7 @@ def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = Tru
     compatibility and ignored.
     """
     del delays_default
-    t = Actuator.symbitron()
+    t = TABLE_I  # Actuator.symbitron(), without importing the model
     g = p.add_argument_group(
         "actuator (defaults: --actuator FILE, else Table I with its measured delays)"
     )
@@ -198,28 +202,31 @@ def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = Tru
         "--jm",
         type=quantity("inertia"),
         default=None,
-        help=f"reflected motor inertia, kg*m^2 ({t.jm})",
+        help=f"reflected motor inertia, kg*m^2 ({t['jm']})",
     )
     g.add_argument(
         "--bm",
         type=quantity("motor_damping"),
         default=None,
-        help=f"reflected motor damping, N*m*s/rad ({t.bm})",
+        help=f"reflected motor damping, N*m*s/rad ({t['bm']})",
     )
     g.add_argument(
-        "--k", type=quantity("stiffness"), default=None, help=f"spring stiffness, N*m/rad ({t.k})"
+        "--k",
+        type=quantity("stiffness"),
+        default=None,
+        help=f"spring stiffness, N*m/rad ({t['k']})",
     )
     g.add_argument(
         "--ti",
         type=quantity("delay"),
         default=None,
-        help=f"delay controller->motor, s (default {t.ti:g}, Table I)",
+        help=f"delay controller->motor, s (default {t['ti']:g}, Table I)",
     )
     g.add_argument(
         "--to",
         type=quantity("delay"),
         default=None,
-        help=f"delay sensor->controller, s (default {t.to:g}, Table I)",
+        help=f"delay sensor->controller, s (default {t['to']:g}, Table I)",
     )
     g.add_argument(
         "--no-delays",
@@ -230,7 +237,7 @@ def add_actuator_flags(p: argparse.ArgumentParser, *, delays_default: bool = Tru
         "--tau-max",
         type=quantity("torque_limit"),
         default=None,
-        help=f"motor torque limit, N*m (default {t.tau_max})",
+        help=f"motor torque limit, N*m (default {t['tau_max']})",
     )
 
 
@@ -238,7 +245,7 @@ def actuator_file_from_args(a: argparse.Namespace):
     """The :class:`~sea_design.model.actuator_file.ActuatorFile` of ``--actuator`` (or None)."""
     if getattr(a, "actuator", None) is None:
         return None
-    from ..model.actuator_file import read_actuator_file
+    from ..model.actuator_file import read_actuator_file  # lazy: the model needs scipy
 
     return read_actuator_file(a.actuator)
 
@@ -250,6 +257,8 @@ def actuator_from_args(a: argparse.Namespace) -> Actuator:
     that are not given explicitly (also a file's). InvalidParameter /
     InvalidData propagate as exit 2.
     """
+    from ..model.actuator import Actuator  # lazy: the model needs scipy
+
     f = actuator_file_from_args(a)
     base = f.actuator if f else Actuator.symbitron()
     kw = {n: getattr(a, n) for n in ("jm", "bm", "k", "ti", "to", "tau_max")}
@@ -344,8 +353,8 @@ def tune_from_args(
     InfeasibleDesign
         The demand (main() reports it, exit 2).
     """
-    from ..model.gains import DobFilter
-    from ..tuning.pd import tune_pd
+    from ..model.gains import DobFilter  # lazy: keeps --help free of the design stack
+    from ..tuning.pd import tune_pd  # lazy: keeps --help free of the design stack
 
     if a.method != "implemented":
         if getattr(a, "peak_db", None) is not None:
@@ -446,6 +455,8 @@ def json_emitted() -> int:
 
 def emit_json(obj: dict[str, Any]) -> None:
     """One JSON object on one line of stdout (the one encoder :mod:`sea_design._json`)."""
+    from .._json import dumps  # lazy: the encoder needs numpy, --help does not
+
     sys.stdout.write(dumps(obj) + "\n")
     log = _EMITTED.get()
     if log is not None:

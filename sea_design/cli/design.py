@@ -13,7 +13,6 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..model.gains import DobFilter
 from ._common import (
     UsageError,
     actuator_from_args,
@@ -209,6 +208,8 @@ def run(a: argparse.Namespace) -> int:
             "sea-design design: --periods must be >= 2.25 (the first period and "
             "the last quarter are dropped)"
         )
+    # lazy: keeps --help free of the design stack
+    from ..model.gains import DobFilter
     from ..pipeline import build_design, check_design_budget, check_design_dir, write_design
 
     out = Path(a.output)

@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING, Any
 
-from ..discrete.passivity_layer import PassivityLayer
-from ..export import SYNTHESIZE, check_output_dir, design_export, render_export, write_export
-from ..model.actuator import Actuator
-from ..model.gains import DobFilter
+from .._outputs import check_folder_inputs, protect_inputs
 from ._common import (
     UsageError,
     actuator_from_args,
@@ -20,6 +18,11 @@ from ._common import (
     print_table,
     quantity,
 )
+from ._defaults import PASSIVITY_LAYER
+
+if TYPE_CHECKING:  # the CLI answers --help without importing the design stack
+    from ..export import ExportBundle
+    from ..model.actuator import Actuator
 
 __all__ = ["register", "run", "add_runtime_flags", "runtime_options", "check_option_literals"]
 
@@ -101,7 +104,6 @@ def add_runtime_flags(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="add the runtime passivity layer: PREFIX_step_pc(c, tau_d, tau_meas, omega_motor)",
     )
-    d = PassivityLayer()
     for flag, field, unit, kind in (
         ("--pc-energy-tolerance", "energy_tolerance", "J", "energy"),
         ("--pc-energy-capacity", "energy_capacity", "J", "energy"),
@@ -112,7 +114,7 @@ def add_runtime_flags(p: argparse.ArgumentParser) -> None:
             flag,
             dest=f"pc_{field}",
             type=quantity(kind),
-            default=getattr(d, field),
+            default=PASSIVITY_LAYER[field],  # PassivityLayer()'s
             help=f"passivity layer: {field.replace('_', ' ')}, {unit} (default %(default)s)",
         )
     g.add_argument(
@@ -134,6 +136,9 @@ def runtime_options(a: argparse.Namespace) -> dict:
     """The keyword arguments of :func:`~sea_design.export.design_export` for the runtime flags."""
     layer = None
     if getattr(a, "passivity_layer", False):
+        # lazy: keeps --help free of the design stack
+        from ..discrete.passivity_layer import PassivityLayer
+
         layer = PassivityLayer(
             a.pc_energy_tolerance,
             a.pc_energy_capacity,
@@ -161,6 +166,7 @@ def check_option_literals(
     magnitude (:func:`sea_design.export.render.check_runtime_literals`; the
     whole design is checked again when it is rendered).
     """
+    # lazy (run's checks): keeps --help free of the design stack
     from ..discrete.design import default_input_limit
     from ..discrete.passivity_layer import layer_design
     from ..export.render import check_runtime_literals, validate_precision
@@ -177,8 +183,21 @@ def check_option_literals(
     )
 
 
+def design_export(*args: Any, **kwargs: Any) -> ExportBundle:
+    """:func:`sea_design.export.design_export`, imported when a run reaches it.
+
+    The one computing entry point of ``export-c`` (tests replace it to prove
+    that bad input is refused before the design).
+    """
+    from ..export import design_export as compute  # lazy: keeps --help free of the design stack
+
+    return compute(*args, **kwargs)
+
+
 def run(a: argparse.Namespace) -> int:
-    from ..export import validate_prefix
+    # lazy: keeps --help free of the design stack
+    from ..export import SYNTHESIZE, check_output_dir, render_export, validate_prefix, write_export
+    from ..model.gains import DobFilter
 
     if a.wq is None and not getattr(a, "q_synth", False):
         raise UsageError("sea-design export-c: the following arguments are required: --wq")
@@ -245,8 +264,6 @@ def run(a: argparse.Namespace) -> int:
 
 def _protect_inputs(a: argparse.Namespace, prefix: str) -> None:
     """No file of the export replaces an input of the run (--actuator), --force or not."""
-    from .._outputs import check_folder_inputs, protect_inputs
-
     protect_inputs({"actuator": getattr(a, "actuator", None)})
     names = (f"{prefix}.c", f"{prefix}.h", f"{prefix}_design.c", f"{prefix}_design.h")
     check_folder_inputs(a.output, (*names, "Makefile", "example_main.c", "design.json"))

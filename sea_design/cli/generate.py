@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import argparse
 
+from .._outputs import check_folder
+
 __all__ = ["register"]
 
 
@@ -20,11 +22,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(a: argparse.Namespace) -> int:
-    from .._outputs import check_folder
-
     if a.out is not None:
         check_folder(a.out, field="out")  # before the (slow) derivation
-    from derivations.__main__ import main as derive
+    from derivations.__main__ import main as derive  # lazy: sympy, only to regenerate
 
     argv = (["--out", a.out] if a.out is not None else []) + (["--check"] if a.check else [])
     return derive(argv)

@@ -6,6 +6,8 @@ import argparse
 import sys
 from typing import Any
 
+from .._outputs import protect_inputs
+from .._version import __version__
 from ..errors import SeaDesignError
 from ._common import actuator_file_from_args, emit_json, quantity
 
@@ -97,8 +99,6 @@ def _fail(a: argparse.Namespace, exc: SeaDesignError) -> int:
 
 
 def _provenance(a: argparse.Namespace, r: Any, ignored: tuple[str, ...]) -> dict[str, Any]:
-    from .._version import __version__
-
     return {
         "tool": f"sea-design {__version__} identify",
         "source": str(a.data),
@@ -116,7 +116,7 @@ def _provenance(a: argparse.Namespace, r: Any, ignored: tuple[str, ...]) -> dict
 
 
 def run(a: argparse.Namespace) -> int:
-    from .._outputs import protect_inputs
+    # lazy: keeps --help free of the design stack (scipy)
     from ..estimation.fit import identify_actuator
     from ..estimation.predict import load_controller_design
     from ..estimation.records import TimeSeriesRecord, read_record
@@ -181,7 +181,7 @@ def run(a: argparse.Namespace) -> int:
 
 
 def _print(a: argparse.Namespace, r: Any, prior: Any, ignored: tuple, written: Any) -> None:
-    from ..estimation.result import UNITS
+    from ..estimation.result import UNITS  # lazy (run's output): needs numpy
 
     pct = f"{100 * r.confidence:g}%"
     print(f"identified from {a.data} ({r.kind}, {r.n_data} residuals, rate {r.rate_hz:g} Hz)")

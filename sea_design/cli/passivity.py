@@ -6,7 +6,7 @@ import argparse
 import math
 from typing import Any
 
-from ..passivity.certify import alpha_max, check_passivity
+from ..errors import InvalidParameter
 from ._common import (
     UsageError,
     actuator_from_args,
@@ -162,7 +162,7 @@ def _fmt(x: float | None) -> str:
 
 
 def _env_family(text: str):
-    from ..errors import InvalidParameter
+    # lazy: parses --env only when it is given; --help stays free of the design stack
     from ..passivity.environments import parse_environment_family
 
     try:
@@ -179,6 +179,8 @@ def nonnegative_number(text: str) -> float:
 
 
 def run_alpha_max(a: argparse.Namespace) -> int:
+    from ..passivity.certify import alpha_max  # lazy: keeps --help free of the design stack
+
     unc = _uncertainty(a, "alpha-max")
     act, d = _design(a, "alpha-max")
     r = alpha_max(act, d, a.wq, a.zq, **_model_options(a, unc))
@@ -229,6 +231,8 @@ def _model_name(a: argparse.Namespace, act, d) -> str:
 
 
 def run_check(a: argparse.Namespace) -> int:
+    from ..passivity.certify import check_passivity  # lazy: keeps --help free of the design stack
+
     unc = _uncertainty(a, "check")
     act, d = _design(a, "check")
     if a.env is not None and a.model != "implemented":
@@ -294,6 +298,7 @@ def run_check(a: argparse.Namespace) -> int:
 
 
 def _coupled(act, d, a: argparse.Namespace):
+    # lazy (run_check's --env): keeps --help free of the design stack
     from ..discrete.design import discretize
     from ..model.gains import DobFilter
     from ..passivity.environments import coupled_stability

@@ -8,12 +8,13 @@ import signal
 import sys
 import warnings
 from pathlib import Path
-from typing import Literal
-
-import numpy as np
+from typing import TYPE_CHECKING, Literal
 
 from ._common import UsageError, add_allow_large_flag, count, quantity
 from ._uncertainty import add_uncertainty_flag, parse_uncertainty
+
+if TYPE_CHECKING:  # the parser answers --help without numpy
+    import numpy as np
 
 __all__ = ["register", "parse_range"]
 
@@ -69,6 +70,8 @@ def _range_spec(
 
 
 def _build(spec: tuple[float, float, int], *, log: bool) -> np.ndarray:
+    import numpy as np  # lazy: keeps --help free of numpy
+
     start, stop, n = spec
     if n == 1:
         return np.array([start])
@@ -294,6 +297,8 @@ def _report(log: list[warnings.WarningMessage]) -> None:
 
 
 def _run_implemented(a: argparse.Namespace) -> int:
+    import numpy as np  # lazy: keeps --help free of numpy
+
     from .._outputs import check_file
     from ..model.gains import DobFilter
     from ..sweeps.implemented import implemented_map
@@ -355,6 +360,8 @@ def _run_implemented(a: argparse.Namespace) -> int:
 
 
 def run(a: argparse.Namespace) -> int:
+    import numpy as np  # lazy: keeps --help free of numpy
+
     from .._limits import check_sweep
     from .._outputs import check_distinct, check_file, check_folder
     from ..plotting.figure import FIGURE_FORMATS
@@ -518,6 +525,8 @@ def _map_actuator(a: argparse.Namespace):
 
 
 def _span(da) -> str:
+    import numpy as np  # lazy: keeps --help free of numpy
+
     v = np.asarray(da.values, dtype=float)
     v = v[np.isfinite(v)]
     return "[-]" if v.size == 0 else f"[{v.min():.4g}, {v.max():.4g}]"

@@ -4,17 +4,10 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from .._outputs import check_file, write_text
 from ..errors import InvalidParameter
-from ..synthesis import (
-    DEFAULT_SAMPLED_MARGIN,
-    DesignMetrics,
-    markdown_report,
-    parse_band,
-    synthesize_q,
-)
-from ..tuning.pd import tune_pd
 from ._common import (
     actuator_from_args,
     actuator_line,
@@ -24,6 +17,10 @@ from ._common import (
     positive_number,
     quantity,
 )
+from ._defaults import SAMPLED_MARGIN as DEFAULT_SAMPLED_MARGIN
+
+if TYPE_CHECKING:  # the CLI answers --help without importing the design stack
+    from ..synthesis import DesignMetrics, QSynthesis
 
 __all__ = ["register", "KEEP_MARKER"]
 
@@ -32,6 +29,9 @@ KEEP_MARKER = "<!-- hand-written below: kept by sea-design synthesize-q --markdo
 
 
 def _band(text: str) -> tuple[float, float]:
+    # lazy: parses --band only when it is given; --help stays free of the design stack
+    from ..synthesis import parse_band
+
     try:
         lo, hi = parse_band(text)
     except ValueError as exc:
@@ -154,7 +154,20 @@ def _row(m: DesignMetrics) -> str:
     )
 
 
+def synthesize_q(*args: Any, **kwargs: Any) -> QSynthesis:
+    """:func:`sea_design.synthesis.synthesize_q`, imported when a run reaches it.
+
+    The one computing entry point of ``synthesize-q`` (tests replace it to
+    prove that bad input is refused before the synthesis).
+    """
+    from ..synthesis import synthesize_q as compute  # lazy: keeps --help free of cvxpy
+
+    return compute(*args, **kwargs)
+
+
 def run(a: argparse.Namespace) -> int:
+    from ..tuning.pd import tune_pd  # lazy: keeps --help free of the design stack
+
     if a.markdown is not None:
         check_file(a.markdown, field="markdown")
     act = actuator_from_args(a)
@@ -264,6 +277,10 @@ def _sampled_kwargs(a: argparse.Namespace) -> dict:
 def _write_markdown(a: argparse.Namespace, act, results: list, done: list) -> None:
     """The report; with --rate, ``results`` go to the sampled section next to re-solved
     designs without the option. Text after :data:`KEEP_MARKER` in FILE is kept."""
+    # lazy (run's --markdown): keeps --help free of the design stack
+    from ..synthesis import markdown_report
+    from ..tuning.pd import tune_pd
+
     sampled = None
     if a.rate is not None:
         sampled = results
