@@ -550,8 +550,10 @@ def _float_coeffs(p: Poly) -> np.ndarray:
 
 def _float_gpoly(g: GPoly) -> np.ndarray:
     re, im = _float_coeffs(g[0]), _float_coeffs(g[1])
-    n = max(re.size, im.size, 1)
-    return np.pad(re, (0, n - re.size)) + 1j * np.pad(im, (0, n - im.size))
+    out = np.zeros(max(re.size, im.size, 1), dtype=complex)
+    out.real[: re.size] = re
+    out.imag[: im.size] = im
+    return out
 
 
 _FROOTS: dict = {}

@@ -277,7 +277,11 @@ def _prove(op: SampledOperator, damping: float, budget: int):
         return op.criterion_box(a, b, damping)
 
     lo, top = op.band
-    return adaptive_lower_bound(enclose, lo, top, edges=band_edges(op), max_evaluated=budget)
+    edges = band_edges(op)
+    sw = op.switch_frequency(damping)
+    if lo < sw < top:  # an edge at the switch of forms: no interval needs both
+        edges = np.unique(np.concatenate([edges, [sw]]))
+    return adaptive_lower_bound(enclose, lo, top, edges=edges, max_evaluated=budget)
 
 
 def check_sampled(

@@ -415,16 +415,34 @@ class SampledOperator:
             return hs.rational_at(theta, cache) - hs.term0(theta, cache)
         return hs.rest(theta, cache)
 
-    def kappa_split(self, theta, high: bool = False):
-        """(κ, N, D, P_d,r, D + N P_d): κ with P_d = (k = 0 term) + (the aliases) P_d,r,
-        or from the rational P_d when ``high`` (then P_d,r = P_d − k = 0 term)."""
+    def theta_parts(self, theta) -> tuple:
+        """The pieces of :meth:`criterion` that depend on θ alone (not on B, not on the
+        form): (w = e^{−jθT}, N_K, D_K, Z_p, a_0, b_0, the k = 0 term of P_d or None).
+        Elementwise in θ: the parts of a subset of balls are the subset of the parts."""
         w = exp_i(theta * (-self.t))
         nk, dk = self.port.controller.evaluate(w)
+        zp, pp, mm = self.port_values(theta)
+        a0 = pp * self.hold(theta) * self.t
+        b0 = mm * self.delay_phase(theta) * (1.0 / self.t)
+        p0 = None if self.pd is None else self.pd.term0(theta, {"w": w, "z": w.conj()})
+        return w, nk, dk, zp, a0, b0, p0
+
+    def kappa_split(self, theta, high: bool = False, parts: tuple | None = None):
+        """(κ, N, D, P_d,r, D + N P_d): κ with P_d = (k = 0 term) + (the aliases) P_d,r,
+        or from the rational P_d when ``high`` (then P_d,r = P_d − k = 0 term).
+        ``parts``: :meth:`theta_parts` at ``theta`` (computed when not given)."""
+        if parts is None:
+            w = exp_i(theta * (-self.t))
+            nk, dk = self.port.controller.evaluate(w)
+            p0 = None
+        else:
+            w, nk, dk, _, _, _, p0 = parts
         if self.pd is None:
             zero = CBall.exact(np.zeros(theta.mid.shape, dtype=complex))
             return nk / dk, nk, dk, zero, dk
-        cache: dict = {}
-        p0 = self.pd.term0(theta, cache)
+        cache: dict = {"w": w, "z": w.conj()}
+        if p0 is None:
+            p0 = self.pd.term0(theta, cache)
         if high:
             pdv = self.pd.rational_at(theta, cache)
             pdr = pdv - p0
@@ -434,7 +452,7 @@ class SampledOperator:
         den = dk + pdv * nk
         return nk / den, nk, dk, pdr, den
 
-    def criterion(self, theta, damping: float, high: bool = False):
+    def criterion(self, theta, damping: float, high: bool = False, parts: tuple | None = None):
         """φ(θ) = (d_0/2) f(θ), N·m·s/rad, with the k = 0 harmonic split off (fixed delay).
 
         With Γ = Γ_0 + Γ_r (Γ_0 = w_0 w_0*/d_0, w_0 = [ā_0, b_0]ᵀ, the baseband part), the matrix
@@ -445,17 +463,17 @@ class SampledOperator:
 
         (sums ",r" over k ≠ 0): the first-harmonic damping minus what aliasing
         costs. φ ≥ 0 ⇔ M(θ) ⪰ 0. ``high``: rational forms (above
-        :meth:`switch_frequency`).
+        :meth:`switch_frequency`); ``parts``: :meth:`theta_parts` at ``theta``.
         """
         gs = self.gram(damping)
-        cache: dict = {}
+        if parts is None:
+            parts = self.theta_parts(theta)
+        w, _, _, zp, a0, b0, _ = parts
+        cache: dict = {"w": w, "z": w.conj()}
         gaa = self._rests(gs.aa, theta, cache, high).real()
         gbb = self._rests(gs.bb, theta, cache, high).real()
         gab = self._rests(gs.ab, theta, cache, high)
-        kap, nk, dk, pdr, den = self.kappa_split(theta, high)
-        zp, pp, mm = self.port_values(theta)
-        a0 = pp * self.hold(theta) * self.t
-        b0 = mm * self.delay_phase(theta) * (1.0 / self.t)
+        kap, nk, dk, pdr, den = self.kappa_split(theta, high, parts)
         ab0 = a0 * b0
         re_z = zp.real() + damping
         d0 = re_z * 2.0
@@ -483,10 +501,17 @@ class SampledOperator:
         high = a >= self.switch_frequency(damping)
         lo, hi = np.empty(a.shape), np.empty(a.shape)
         with quiet():
+            theta = CJet.variable(c, r)
+            parts = self.theta_parts(theta)  # once for both forms
             for sel, h in ((~high, False), (high, True)):
-                if np.any(sel):
-                    f = self.criterion(CJet.variable(c[sel], r[sel]), damping, high=h)
-                    lo[sel], hi[sel] = f.real_lo, f.v.real_hi
+                if np.all(sel):
+                    f = self.criterion(theta, damping, high=h, parts=parts)
+                elif np.any(sel):
+                    sub = tuple(None if x is None else x[sel] for x in parts)
+                    f = self.criterion(theta[sel], damping, high=h, parts=sub)
+                else:
+                    continue
+                lo[sel], hi[sel] = f.real_lo, f.v.real_hi
         return lo, hi
 
     def minor(self, theta: float, k: int, damping: float) -> tuple[float, float, float]:
