@@ -55,7 +55,7 @@ def test_an_in_range_robot_file_still_loads(tmp_path):
 @pytest.mark.parametrize(
     "argv, field",
     [
-        (["design", "--step-amplitude", "0"], "step_amplitude"),
+        (["design", "--step-amplitude", "0"], "step-amplitude"),
         (["design", "--tau-max", "1e-320"], "tau-max"),
         (["plot", "step", "--amplitude", "0"], "amplitude"),
     ],

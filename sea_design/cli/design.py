@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ._common import (
-    UsageError,
     actuator_from_args,
     actuator_line,
     add_actuator_flags,
@@ -22,7 +21,6 @@ from ._common import (
     add_design_flags,
     add_dob_flags,
     number,
-    positive_number,
     print_table,
     quantity,
 )
@@ -152,7 +150,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="D-filter cutoff, Hz (default of sea_design.discrete; the implemented "
         "tuning tunes for it)",
     )
-    p.add_argument("--step-amplitude", type=quantity("torque"), default=70.0, help="step, N*m (70)")
+    p.add_argument(
+        "--step-amplitude", type=quantity("step_amplitude"), default=70.0, help="step, N*m (70)"
+    )
     p.add_argument(
         "--step-filter-hz",
         type=quantity("frequency"),
@@ -161,7 +161,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--periods",
-        type=positive_number,
+        type=quantity("periods"),
         default=10.0,
         help="periods per identification sine (10; >= 2.25)",
     )
@@ -203,11 +203,6 @@ def run(a: argparse.Namespace) -> int:
         from .design_robot import run_robot
 
         return run_robot(a)
-    if a.periods < 2.25:
-        raise UsageError(
-            "sea-design design: --periods must be >= 2.25 (the first period and "
-            "the last quarter are dropped)"
-        )
     # lazy: keeps --help free of the design stack
     from ..model.gains import DobFilter
     from ..pipeline import build_design, check_design_budget, check_design_dir, write_design

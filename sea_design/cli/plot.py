@@ -107,7 +107,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--zd", type=_ZETA, nargs="+", default=[0.7, 1.1])
     s.add_argument("--alpha", type=_alpha, default=0.7, help="DOB gain, 'max' or 'auto' (0.7)")
     s.add_argument("--rate", type=quantity("rate"), default=1000.0, help="control rate, Hz")
-    s.add_argument("--amplitude", type=quantity("torque"), default=70.0, help="step, N*m (70)")
+    s.add_argument(
+        "--amplitude", type=quantity("step_amplitude"), default=70.0, help="step, N*m (70)"
+    )
     s.add_argument("--filter-hz", type=_FREQ, default=20.0, help="step low-pass corner, Hz (20)")
     s.add_argument("--duration", type=quantity("duration"), default=0.6, help="record, s (0.6)")
     i = kinds.add_parser("identification", help="Figs. 8/9: stepped-sine identification")
