@@ -27,6 +27,8 @@ __all__ = [
     "e_coefficients",
     "e_kernel",
     "d2_kernel",
+    "stack_rows",
+    "prefill_e_kernels",
 ]
 
 
@@ -86,8 +88,22 @@ E_TERMS = 14
 E_RADIUS = 1.0
 
 
+_ECOEF: dict = {}
+
+
 def e_coefficients(phi: flint.fmpq, terms: int = E_TERMS) -> CBall:
-    """a_n = B_n(φ)(−j)ⁿ/n!, n = 1…terms (E_φ(y) = Σ a_n y^{n−1}), as balls."""
+    """a_n = B_n(φ)(−j)ⁿ/n!, n = 1…terms (E_φ(y) = Σ a_n y^{n−1}), as balls (cached per
+    exact φ: a delay's phase is the same for every damping B)."""
+    key = (int(phi.p), int(phi.q), terms)
+    hit = _ECOEF.get(key)
+    if hit is None:
+        if len(_ECOEF) > 256:
+            _ECOEF.clear()
+        hit = _ECOEF[key] = _e_coefficients(phi, terms)
+    return hit
+
+
+def _e_coefficients(phi: flint.fmpq, terms: int) -> CBall:
     old = flint.ctx.prec
     flint.ctx.prec = PREC
     try:
@@ -227,3 +243,54 @@ def d2_kernel(y):
         return (1.0 - exp_i(yy * (-1.0))).abs2().inv() - (yy * yy).inv()
 
     return _piecewise(y, near, series, closed)
+
+
+def stack_rows(parts: list):
+    """Balls or Taylor models of shapes (n_i, N) stacked along the first axis."""
+    if isinstance(parts[0], CJet):
+        shape = [p.v.mid.shape for p in parts]
+        v = CBall(
+            np.concatenate([p.v.mid for p in parts]), np.concatenate([p.v.rad for p in parts])
+        )
+        ds = tuple(
+            CBall(
+                np.concatenate([np.broadcast_to(p.ds[i].mid, s) for p, s in zip(parts, shape)]),
+                np.concatenate([np.broadcast_to(p.ds[i].rad, s) for p, s in zip(parts, shape)]),
+            )
+            for i in range(len(parts[0].ds))
+        )
+        r = tuple(
+            np.concatenate([np.broadcast_to(p.r[i], s) for p, s in zip(parts, shape)])
+            for i in range(len(parts[0].r))
+        )
+        return CJet(v, ds, r)
+    return CBall(np.concatenate([p.mid for p in parts]), np.concatenate([p.rad for p in parts]))
+
+
+def prefill_e_kernels(sums, theta, t: float, cache: dict) -> None:
+    """The kernels E_φ that ``HarmonicSum.rest`` of each of ``sums`` needs at the θ-balls,
+    computed with one :func:`e_kernel` call per phase φ (rows of all pole groups and the
+    pole at 0 stacked; E_φ is elementwise, so each row is what its own call gives) and
+    stored in ``cache`` under the keys ``rest`` looks up."""
+    by_phi: dict = {}
+    for hs in sums:
+        if hs is None or hs.ecoef is None or hs.direct is None:
+            continue
+        pkey = float(hs.phi.mid.real) if hs.phi is not None else 0.0
+        coef, phi, rows = by_phi.setdefault(pkey, (hs.ecoef, hs.phi, {}))
+        for g, _ in hs.groups:
+            key = ("E", id(g), pkey)
+            if key not in cache and key not in rows:
+                rows[key] = (theta.reshape(1, -1) - g.poles) * t
+        if hs.order0 >= 1 and ("E0", pkey) not in cache:
+            rows.setdefault(("E0", pkey), (theta * t).reshape(1, -1))
+    for coef, phi, rows in by_phi.values():
+        if len(rows) < 2:
+            continue  # nothing to share: rest() computes it
+        keys = list(rows)
+        ker = e_kernel(stack_rows([rows[k] for k in keys]), coef, phi)
+        i = 0
+        for k in keys:
+            n = rows[k].mid.shape[0]
+            cache[k] = ker[i] if k[0] == "E0" else ker[i : i + n]
+            i += n

@@ -459,31 +459,38 @@ def _bracket(op: SampledOperator, rel: float, budget: int) -> DampingBracket:
     b1 = max(0.0, -up)  # proven: Re G00 + B < 0 at w_worst for every B < -up
     if st.stable is not True:
         return DampingBracket(0.0, math.inf, math.nan, False, b1, 0, "closed loop not stable")
+    memo: dict = {}  # (grid, B) -> f on the grid: the search asks some B twice
+
+    def fvals(grid: np.ndarray, k: np.ndarray, b: float) -> np.ndarray:
+        key = (id(grid), b)
+        hit = memo.get(key)
+        if hit is None:
+            hit = memo[key] = (grid, _fgrid(op, grid, k, b))  # keeps the grid (its id) alive
+        return hit[1]
+
     theta = theta_grid(op, 600)
     kap = op.kappa_float(theta)
     lo = b1 if b1 > 0 else 0.0
     hi = max(2.0 * lo, 1e-6)
-    f_lo = float(np.min(_fgrid(op, theta, kap, lo))) if lo > 0 else -math.inf
+    f_lo = float(np.min(fvals(theta, kap, lo))) if lo > 0 else -math.inf
     for _ in range(80):
-        f_hi = float(np.min(_fgrid(op, theta, kap, hi)))
+        f_hi = float(np.min(fvals(theta, kap, hi)))
         if f_hi >= 0:
             break
         lo, f_lo, hi = hi, f_hi, 2.0 * hi
     else:
         return DampingBracket(lo, math.inf, math.nan, False, b1, 0, "no passive damping found")
-    lo, hi = _illinois(lambda b: float(np.min(_fgrid(op, theta, kap, b))), lo, f_lo, hi, f_hi, 1e-4)
-    i = int(np.argmin(_fgrid(op, theta, kap, hi)))
+    lo, hi = _illinois(lambda b: float(np.min(fvals(theta, kap, b))), lo, f_lo, hi, f_hi, 1e-4)
+    i = int(np.argmin(fvals(theta, kap, hi)))
     # refine: a local grid around the critical frequency
     loc = np.linspace(theta[max(i - 2, 0)], theta[min(i + 2, theta.size - 1)], 201)
     kl = op.kappa_float(loc)
     lo = lo * (1 - 1e-3)
-    f_lo, f_hi = (float(np.min(_fgrid(op, loc, kl, b))) for b in (lo, hi))
+    f_lo, f_hi = (float(np.min(fvals(loc, kl, b))) for b in (lo, hi))
     if f_lo < 0 <= f_hi:
-        lo, hi = _illinois(
-            lambda b: float(np.min(_fgrid(op, loc, kl, b))), lo, f_lo, hi, f_hi, 1e-6
-        )
+        lo, hi = _illinois(lambda b: float(np.min(fvals(loc, kl, b))), lo, f_lo, hi, f_hi, 1e-6)
     b_est = hi
-    w_star = float(loc[int(np.argmin(_fgrid(op, loc, kl, b_est)))])
+    w_star = float(loc[int(np.argmin(fvals(loc, kl, b_est)))])
     evaluated = 0
     note = ""
     upper = math.inf
@@ -502,16 +509,16 @@ def _bracket(op: SampledOperator, rel: float, budget: int) -> DampingBracket:
         loc = np.linspace(w_star * (1 - 1e-3), w_star * (1 + 1e-3), 101)
         kl = op.kappa_float(loc)
         lo, hi = b_hi, 2 * b_hi
-        while np.min(_fgrid(op, loc, kl, hi)) < 0:
+        while np.min(fvals(loc, kl, hi)) < 0:
             hi *= 2
         for _ in range(50):
             mid = 0.5 * (lo + hi)
-            if np.min(_fgrid(op, loc, kl, mid)) >= 0:
+            if np.min(fvals(loc, kl, mid)) >= 0:
                 hi = mid
             else:
                 lo = mid
         b_est = hi
-        w_star = float(loc[int(np.argmin(_fgrid(op, loc, kl, b_est)))])
+        w_star = float(loc[int(np.argmin(fvals(loc, kl, b_est)))])
     lower, w_low = b1, w_worst
     for fac in (1.0 - rel, 1.0 - 2.5 * rel, 1.0 - 10 * rel):
         cand = b_est * fac

@@ -54,7 +54,7 @@ from .harmonic import (
     harmonic_sum,
 )
 from .harmonic_float import harmonic_sum_float
-from .harmonic_kernels import SINC_MAX, sinc_half
+from .harmonic_kernels import SINC_MAX, prefill_e_kernels, sinc_half
 from .sampled_port import SampledPort, _cpoly, poly_ball
 from .sampled_stability import Stability, operator_stability, schur_cohn
 
@@ -388,10 +388,13 @@ class SampledOperator:
         p0 = None if self.pd is None else self.pd.term0(theta, {"w": w, "z": w.conj()})
         return w, nk, dk, zp, a0, b0, p0
 
-    def kappa_split(self, theta, high: bool = False, parts: tuple | None = None):
+    def kappa_split(
+        self, theta, high: bool = False, parts: tuple | None = None, cache: dict | None = None
+    ):
         """(κ, N, D, P_d,r, D + N P_d): κ with P_d = (k = 0 term) + (the aliases) P_d,r,
         or from the rational P_d when ``high`` (then P_d,r = P_d − k = 0 term).
-        ``parts``: :meth:`theta_parts` at ``theta`` (computed when not given)."""
+        ``parts``: :meth:`theta_parts` at ``theta`` (computed when not given); ``cache``:
+        the kernel cache of the sums at ``theta`` (shared with :meth:`criterion`)."""
         if parts is None:
             w = exp_i(theta * (-self.t))
             nk, dk = self.port.controller.evaluate(w)
@@ -401,7 +404,8 @@ class SampledOperator:
         if self.pd is None:
             zero = CBall.exact(np.zeros(theta.mid.shape, dtype=complex))
             return nk / dk, nk, dk, zero, dk
-        cache: dict = {"w": w, "z": w.conj()}
+        if cache is None:
+            cache = {"w": w, "z": w.conj()}
         if p0 is None:
             p0 = self.pd.term0(theta, cache)
         if high:
@@ -431,10 +435,12 @@ class SampledOperator:
             parts = self.theta_parts(theta)
         w, _, _, zp, a0, b0, _ = parts
         cache: dict = {"w": w, "z": w.conj()}
+        if not high:  # the E_φ kernels of the four sums, one call per phase
+            prefill_e_kernels((gs.aa, gs.bb, gs.ab, self.pd), theta, self.t, cache)
         gaa = self._rests(gs.aa, theta, cache, high).real()
         gbb = self._rests(gs.bb, theta, cache, high).real()
         gab = self._rests(gs.ab, theta, cache, high)
-        kap, nk, dk, pdr, den = self.kappa_split(theta, high, parts)
+        kap, nk, dk, pdr, den = self.kappa_split(theta, high, parts, cache)
         ab0 = a0 * b0
         re_z = zp.real() + damping
         d0 = re_z * 2.0
