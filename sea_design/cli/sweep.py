@@ -8,7 +8,7 @@ import signal
 import sys
 import warnings
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any
 
 from ._common import UsageError, add_allow_large_flag, count, quantity
 from ._uncertainty import add_uncertainty_flag, parse_uncertainty
@@ -18,7 +18,7 @@ if TYPE_CHECKING:  # the parser answers --help without numpy
 
 __all__ = ["register", "parse_range"]
 
-_KINDS = {"jm-bm": "time_constant", "wd": "frequency", "zd": "damping_ratio"}
+_KINDS = {"jm-bm": "time_constant", "wd": "frequency", "zd": "damping_ratio", "rate": "rate"}
 
 
 def _range_spec(
@@ -98,7 +98,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "instead of the paper's corrected ones. The output and the file's attributes "
         "(gains_method, gains_*) name the gains used.",
     )
-    p.add_argument("--jm-bm", default="0.1:10:25", help="j_m/b_m range, s (default %(default)s)")
+    p.add_argument(
+        "--jm-bm", default=None, help="j_m/b_m range, s (default 0.1:10:25; not --map implemented)"
+    )
     p.add_argument("--wd", default="20:50:31", help="bandwidth range, Hz (default %(default)s)")
     p.add_argument("--zd", default="0.7:1.5:5", help="damping range (default %(default)s)")
     p.add_argument(
@@ -148,19 +150,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--method implemented)",
     )
     g.add_argument(
-        "--delay-ms", default="0:4:5", help="total delay T_i + T_o, ms (linear; %(default)s)"
+        "--delay-ms", default=None, help="total delay T_i + T_o, ms (linear; default 0:4:5)"
     )
     g.add_argument(
         "--ti-fraction",
         type=quantity("fraction"),
-        default=1.0 / 3.0,
-        help="T_i / (T_i + T_o) (Table I: 1/3)",
+        default=None,
+        help="T_i / (T_i + T_o) (default Table I: 1/3)",
     )
     g.add_argument(
         "--alpha",
-        default="max",
+        default=None,
         help="DOB gain, or max: certified alpha_max of the paper's gains / the implemented "
-        "fixed point (default max)",
+        "fixed point (default max; --map implemented and env-damping)",
     )
     g.add_argument(
         "--tune",
@@ -181,7 +183,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--chunk-size",
         type=count(1, 10**8),
         default=None,
-        help="points per chunk/checkpoint (default 16384; 32 with --method implemented)",
+        help="points per chunk/checkpoint (default 16384; 32 with --method implemented; "
+        "4 for env-damping and alpha-implemented; --map implemented: one (rate, delay) pair)",
     )
     p.add_argument(
         "--checkpoint",
@@ -189,7 +192,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="checkpoint folder: new, empty or this sweep's (default: OUTPUT.chunks)",
     )
     p.add_argument("--resume", action="store_true", help="finish an interrupted sweep")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no progress (a bar with ETA on a terminal, else a line every 10 s) or summary",
+    )
     add_allow_large_flag(p)
     add_uncertainty_flag(p)
     g = p.add_argument_group(
@@ -199,14 +207,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument(
         "--env-damping",
         type=quantity("environment_damping"),
-        default=0.0,
+        default=None,
         help="environment damping for --map alpha-implemented, N*m*s/rad (0)",
     )
     g.add_argument(
-        "--ti", type=quantity("delay"), default=1e-3, help="delay controller->motor, s (0.001)"
+        "--ti", type=quantity("delay"), default=None, help="delay controller->motor, s (0.001)"
     )
     g.add_argument(
-        "--to", type=quantity("delay"), default=2e-3, help="delay sensor->controller, s (0.002)"
+        "--to", type=quantity("delay"), default=None, help="delay sensor->controller, s (0.002)"
     )
     p.set_defaults(run=run)
 
@@ -236,52 +244,6 @@ def _sigterm(signum, frame):  # finished chunks are already on disk
     raise KeyboardInterrupt
 
 
-def _run_sampled(a: argparse.Namespace) -> int:
-    """``--map env-damping|alpha-implemented``: b* or alpha_max(B) of the implemented loop."""
-    from .._outputs import check_file
-    from ..sweeps.sampled import sampled_map
-    from ..sweeps.store import DATA_FORMATS, write_dataset
-
-    jm_bm = parse_range(a.jm_bm, "jm-bm", log=True, default_n=25)
-    wd = parse_range(a.wd, "wd", log=False, default_n=31)
-    zd = parse_range(a.zd, "zd", log=False, default_n=5)
-    rate = parse_range("1000" if a.rate is None else a.rate, "rate", log=True, default_n=1)
-    if rate.size != 1:
-        raise UsageError(f"sea-design sweep: --rate {a.rate!r}: one rate for --map {a.map}")
-    out = check_file(
-        "sampled_map.nc" if a.output is None else a.output, field="output", suffixes=DATA_FORMATS
-    )
-    act = _map_actuator(a)
-    metric: Literal["env-damping", "alpha-max"] = (
-        "env-damping" if a.map == "env-damping" else "alpha-max"
-    )
-    ds = sampled_map(
-        jm_bm,
-        wd,
-        zd,
-        a.wq,
-        a.zq,
-        rate_hz=float(rate[0]),
-        actuator=act,
-        metric=metric,
-        env_damping=a.env_damping,
-        workers=a.workers,
-        method=a.method,
-    )
-    write_dataset(ds, out)
-    n = int(ds["feasible"].size)
-    ok = int(ds["feasible"].sum())
-    cert = int(ds["certified"].sum())
-    var = "env_damping_needed" if metric == "env-damping" else "alpha_max"
-    if not a.quiet:
-        print(
-            f"sweep (implemented loop, {var}): {n} points, {ok} feasible, {cert} certified; "
-            f"{var} in [{float(ds[var].min()):.4g}, {float(ds[var].max()):.4g}] -> {out}"
-        )
-        print(f"  {_gains_line(a.method, ds, float(rate[0]), act)}")
-    return 0 if cert == ok else 1
-
-
 def _report(log: list[warnings.WarningMessage]) -> None:
     """One stderr line per distinct warning of the run (checkpoint notes first)."""
     from ..sweeps.store import CheckpointWarning
@@ -296,55 +258,275 @@ def _report(log: list[warnings.WarningMessage]) -> None:
         print(f"sea-design sweep: {kind}: {text}", file=sys.stderr)
 
 
-def _run_implemented(a: argparse.Namespace) -> int:
+#: flag (dest) -> the maps it applies to (every other flag applies to every map)
+_APPLIES = {
+    "jm_bm": ("alpha", "env-damping", "alpha-implemented"),
+    "delay_ms": ("implemented",),
+    "ti_fraction": ("implemented",),
+    "alpha": ("implemented", "env-damping"),
+    "env_damping": ("alpha-implemented",),
+    "ti": ("alpha", "env-damping", "alpha-implemented"),
+    "to": ("alpha", "env-damping", "alpha-implemented"),
+    "omega_n": ("alpha",),
+    "uncertainty": ("alpha",),
+    "chunk_size": ("alpha", "env-damping", "alpha-implemented"),
+}
+_WHY = {
+    "jm_bm": "(its axes are --rate x --delay-ms x --wd x --zd, at Table I's j_m/b_m)",
+    "delay_ms": "(the delays are --ti/--to)",
+    "ti_fraction": "(the delays are --ti/--to)",
+    "env_damping": "(only --map alpha-implemented certifies against an environment damping)",
+    "omega_n": "(only the alpha map of the corrected gains decides K_P > 0 at omega_n)",
+    "uncertainty": "(only the alpha map has a robust variant)",
+    "chunk_size": "(a chunk is one (rate, delay) pair)",
+}
+
+
+def _check_flags(a: argparse.Namespace) -> None:
+    """Refuse every flag given that does not apply to the chosen map, naming it."""
+    for dest, maps in _APPLIES.items():
+        if getattr(a, dest, None) is None or a.map in maps:
+            continue
+        why = _WHY.get(dest, "")
+        if dest == "alpha" and a.map == "alpha-implemented":
+            why = "(alpha_max is the map's variable)"
+        elif dest in ("ti", "to") and a.map == "implemented":
+            why = "(the delays are the --delay-ms axis split by --ti-fraction)"
+        elif dest == "alpha" and a.map == "alpha":
+            why = "(alpha_max is the map's variable)"
+        raise UsageError(
+            f"sea-design sweep: --{dest.replace('_', '-')}: does not apply to --map {a.map}"
+            + (f" {why}" if why else ""),
+            field=dest,
+        )
+    if a.map == "alpha" and a.method != "implemented":
+        for dest in ("ti", "to"):
+            if getattr(a, dest) is not None:
+                raise UsageError(
+                    f"sea-design sweep: --{dest}: does not apply to the alpha map of the "
+                    "corrected gains (delay-free); --method implemented tunes with the delays",
+                    field=dest,
+                )
+
+
+def _alpha_arg(a: argparse.Namespace):
+    """--alpha: None (max) or a DOB gain in [0, 1)."""
+    from .._validate import in_range
+
+    if a.alpha is None or a.alpha == "max":
+        return None
+    try:
+        value = float(a.alpha)
+    except ValueError:
+        raise UsageError(
+            f"sea-design sweep: --alpha {a.alpha!r}: a number or max", field="alpha"
+        ) from None
+    return in_range("alpha", value, 0.0, 1.0, hi_open=True)
+
+
+def _guard_ranges(ranges: dict[str, tuple[float, float, int]]) -> None:
+    """The memory guard on the grid's size, before any axis is built."""
+    import numpy as np
+
+    from .._limits import check_sweep
+
+    shape = [r[2] for r in ranges.values()]
+    check_sweep("grid", " x ".join(map(str, shape)), float(np.prod(shape, dtype=float)))
+
+
+def _map_spec(a: argparse.Namespace) -> tuple[Any, dict[str, Any], str]:
+    """(spec, sweep keywords, default output) of the chosen map: validated and size-guarded
+    (memory, and the estimated run time), before anything is computed or written."""
+    from ..model.gains import DobFilter
+    from ..sweeps.engine import sweep_spec
+    from ..sweeps.implemented import implemented_spec
+    from ..sweeps.sampled import DEFAULT_CHUNK_SIZE, sampled_spec
+
+    distributed = a.scheduler is not None
+    if a.map == "implemented":
+        ranges = {
+            "rate": _range_spec("500:4000:7" if a.rate is None else a.rate, "rate", 7),
+            "delay-ms": _range_spec(
+                "0:4:5" if a.delay_ms is None else a.delay_ms, "delay-ms", 5, allow_zero=True
+            ),
+            "wd": _range_spec(a.wd, "wd", 31),
+            "zd": _range_spec(a.zd, "zd", 5),
+        }
+        _guard_ranges(ranges)
+        alpha = _alpha_arg(a)
+        spec = implemented_spec(
+            _build(ranges["rate"], log=True),
+            _build(ranges["delay-ms"], log=False) * 1e-3,
+            _build(ranges["wd"], log=False),
+            _build(ranges["zd"], log=False),
+            ti_fraction=1.0 / 3.0 if a.ti_fraction is None else a.ti_fraction,
+            q=DobFilter(a.wq, a.zq),
+            alpha="max" if alpha is None else alpha,
+            tune=a.tune or a.method == "implemented",
+            workers=a.workers,
+            distributed=distributed,
+        )
+        return spec, {}, "implemented_map.nc"
+    ranges = {
+        "jm-bm": _range_spec("0.1:10:25" if a.jm_bm is None else a.jm_bm, "jm-bm", 25),
+        "wd": _range_spec(a.wd, "wd", 31),
+        "zd": _range_spec(a.zd, "zd", 5),
+    }
+    _guard_ranges(ranges)
+    axes = (
+        _build(ranges["jm-bm"], log=True),
+        _build(ranges["wd"], log=False),
+        _build(ranges["zd"], log=False),
+    )
+    act = _map_actuator(a)
+    if a.map == "alpha":
+        rate_hz = _alpha_map_rate(a)
+        if a.chunk_size is None:
+            a.chunk_size = 32 if a.method == "implemented" else 16384
+        kw: dict[str, Any] = {
+            "omega_n": a.omega_n,
+            "chunk_size": a.chunk_size,
+            "uncertainty": _relative_box(a.uncertainty),
+            "method": a.method,
+            "rate_hz": rate_hz,
+        }
+        if a.method == "implemented":
+            kw["actuator"] = act
+        alpha_spec = sweep_spec(*axes, a.wq, a.zq, workers=a.workers, distributed=distributed, **kw)
+        return alpha_spec, {"axes": axes, **kw}, "alpha_map.nc"
+    rate = _range_spec("1000" if a.rate is None else a.rate, "rate", 1)
+    if rate[2] != 1:
+        raise UsageError(
+            f"sea-design sweep: --rate {a.rate!r}: one rate for --map {a.map}", field="rate"
+        )
+    sampled = sampled_spec(
+        *axes,
+        a.wq,
+        a.zq,
+        rate_hz=rate[0],
+        actuator=act,
+        metric="env-damping" if a.map == "env-damping" else "alpha-max",
+        env_damping=0.0 if a.env_damping is None else a.env_damping,
+        alpha=_alpha_arg(a),
+        method=a.method,
+        chunk_size=DEFAULT_CHUNK_SIZE if a.chunk_size is None else a.chunk_size,
+        workers=a.workers,
+        distributed=distributed,
+    )
+    return sampled, {}, "sampled_map.nc"
+
+
+def run(a: argparse.Namespace) -> int:
+    from .._outputs import check_distinct, check_file, check_folder
+    from ..plotting.figure import FIGURE_FORMATS
+    from ..sweeps import engine
+    from ..sweeps.store import DATA_FORMATS, ChunkStore, remove_checkpoint, write_dataset
+
+    _check_method(a)
+    _check_flags(a)
+    # everything is validated and size-guarded, and every output path checked, before
+    # anything is computed or created (a refusal writes nothing)
+    spec, kw, default_out = _map_spec(a)
+    target = default_out if a.output is None else a.output
+    out = check_file(target, field="output", suffixes=DATA_FORMATS)
+    plot = None
+    if not a.no_plot:
+        target = a.plot if a.plot is not None else out.with_suffix(".png")
+        plot = check_file(target, field="plot", suffixes=FIGURE_FORMATS)
+    ckpt = Path(a.checkpoint) if a.checkpoint is not None else Path(str(out) + ".chunks")
+    check_folder(a.checkpoint if a.checkpoint is not None else ckpt, field="checkpoint")
+    check_distinct({"output": out, "plot": plot, "checkpoint": ckpt})
+    if a.resume and not ckpt.is_dir():
+        raise UsageError(
+            f"sea-design sweep: --resume: no checkpoint folder {str(ckpt)!r}", field="resume"
+        )
+    ChunkStore.check(ckpt, spec, resume=a.resume)
+    client = engine.connect(a.scheduler) if a.scheduler is not None else None
+    old = signal.signal(signal.SIGTERM, _sigterm)
+    try:
+        with warnings.catch_warnings(record=True) as log:
+            warnings.simplefilter("always")
+            run_kw: dict[str, Any] = {
+                "workers": a.workers,
+                "scheduler": client,
+                "checkpoint": str(ckpt),
+                "resume": a.resume,
+                "progress": not a.quiet,
+            }
+            if a.map == "alpha":
+                jm, wd, zd = kw.pop("axes")
+                ds = engine.sweep(jm, wd, zd, a.wq, a.zq, **kw, **run_kw)
+            else:
+                ds = spec.assemble(engine.run_map(spec, **run_kw))
+    except KeyboardInterrupt:
+        print(
+            f"sea-design sweep: interrupted; finished chunks kept in {str(ckpt)!r}, "
+            "rerun with --resume",
+            file=sys.stderr,
+        )
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        if client is not None:
+            client.close()
+    _report(log)
+    write_dataset(ds, out)
+    if plot is not None:
+        from ..plotting import plot_sweep_map
+
+        plot_sweep_map(ds, plot)
+    remove_checkpoint(ckpt)  # the result is written: remove what the sweep wrote, nothing else
+    if a.map == "implemented":
+        return _summary_implemented(a, ds, out)
+    if a.map != "alpha":
+        return _summary_sampled(a, ds, out, spec)
+    n = ds.sizes["jm_bm"] * ds.sizes["wd_hz"] * ds.sizes["zd"]
+    cert = int(ds["certified"].sum())
+    kd = int(ds["kd_feasible"].sum())
+    if not a.quiet:
+        print(
+            f"sweep: {n} points, {kd} with K_D >= 0, {cert} certified; "
+            f"alpha_max in [{float(ds.alpha_max.min()):.4f}, {float(ds.alpha_max.max()):.4f}] "
+            f"-> {out}"
+        )
+        print(f"  {_gains_line(a.method, ds, kw.get('rate_hz'), _map_actuator(a))}")
+    return 0 if cert == kd else 1
+
+
+def _summary_sampled(a: argparse.Namespace, ds, out: Path, spec) -> int:
+    """``--map env-damping|alpha-implemented``: b* or alpha_max(B) of the implemented loop."""
+    n = int(ds["feasible"].size)
+    ok = int(ds["feasible"].sum())
+    cert = int(ds["certified"].sum())
+    var = "env_damping_needed" if spec.metric == "env-damping" else "alpha_max"
+    if not a.quiet:
+        print(
+            f"sweep (implemented loop, {var}): {n} points, {ok} feasible, {cert} certified; "
+            f"{var} in [{float(ds[var].min()):.4g}, {float(ds[var].max()):.4g}] -> {out}"
+        )
+        print(f"  {_gains_line(a.method, ds, spec.rate_hz, spec.actuator)}")
+    return 0 if cert == ok else 1
+
+
+def _summary_implemented(a: argparse.Namespace, ds, out: Path) -> int:
     import numpy as np  # lazy: keeps --help free of numpy
 
-    from .._outputs import check_file
-    from ..model.gains import DobFilter
-    from ..sweeps.implemented import implemented_map
-    from ..sweeps.store import DATA_FORMATS, write_dataset
-
-    rates = parse_range("500:4000:7" if a.rate is None else a.rate, "rate", log=True, default_n=7)
-    delays = parse_range(a.delay_ms, "delay-ms", log=False, default_n=5, allow_zero=True)
-    wd = parse_range(a.wd, "wd", log=False, default_n=31)
-    zd = parse_range(a.zd, "zd", log=False, default_n=5)
-    if a.alpha == "max":
-        alpha: float | Literal["max"] = "max"
-    else:
-        try:
-            alpha = float(a.alpha)
-        except ValueError:
-            raise UsageError(f"sea-design sweep: --alpha {a.alpha!r}: a number or max") from None
-    tune = a.tune or a.method == "implemented"
-    out = check_file(
-        "implemented_map.nc" if a.output is None else a.output,
-        field="output",
-        suffixes=DATA_FORMATS,
-    )
-    ds = implemented_map(
-        rates,
-        delays * 1e-3,
-        wd,
-        zd,
-        ti_fraction=a.ti_fraction,
-        q=DobFilter(a.wq, a.zq),
-        alpha=alpha,
-        tune=tune,
-        workers=a.workers,
-    )
-    write_dataset(ds, out)
     if not a.quiet:
-        err = ds["paper_bandwidth_error"]
+        rates, delays = ds["rate_hz"].values, ds["delay_s"].values * 1e3
+        err = ds["paper_bandwidth_error"].values
         print("paper's gains on the implemented loop: median bandwidth error over wd x zd, %")
         print("  rate Hz \\ delay ms " + " ".join(f"{d:>7.3g}" for d in delays))
         for i, r in enumerate(rates):
-            med = [float(np.nanmedian(err.values[i, j])) * 100 for j in range(len(delays))]
+            med = []
+            for j in range(len(delays)):
+                cell = err[i, j][np.isfinite(err[i, j])]
+                med.append(float(np.median(cell)) * 100 if cell.size else math.nan)
             print(f"  {r:>17.6g} " + " ".join(f"{m:>+7.1f}" for m in med))
         print(
             "  gains: corrected (paper_*: eq. 13 on the delay-free model; not at any rate), "
             f"K_P in {_span(ds['paper_kp'])}, K_D in {_span(ds['paper_kd'])} s"
         )
-        if tune:
+        if "implemented_feasible" in ds:
             ok = ds["implemented_feasible"]
             print(
                 f"implemented tuning: {int(np.nansum(ok.values))} of "
@@ -357,116 +539,6 @@ def _run_implemented(a: argparse.Namespace) -> int:
             )
         print(f"-> {out}")
     return 0
-
-
-def run(a: argparse.Namespace) -> int:
-    import numpy as np  # lazy: keeps --help free of numpy
-
-    from .._limits import check_sweep
-    from .._outputs import check_distinct, check_file, check_folder
-    from ..plotting.figure import FIGURE_FORMATS
-    from ..sweeps.engine import sweep_spec
-    from ..sweeps.store import DATA_FORMATS, ChunkStore, remove_checkpoint, write_dataset
-
-    _check_method(a)
-    if a.map == "implemented":
-        return _run_implemented(a)
-    if a.map in ("env-damping", "alpha-implemented"):
-        return _run_sampled(a)
-    rate_hz = _alpha_map_rate(a)
-    act = _map_actuator(a)
-    if a.chunk_size is None:
-        a.chunk_size = 32 if a.method == "implemented" else 16384
-    if a.output is None:
-        a.output = "alpha_map.nc"
-    ranges = {
-        "jm-bm": _range_spec(a.jm_bm, "jm-bm", 25),
-        "wd": _range_spec(a.wd, "wd", 31),
-        "zd": _range_spec(a.zd, "zd", 5),
-    }
-    shape = [r[2] for r in ranges.values()]
-    check_sweep("grid", " x ".join(map(str, shape)), float(np.prod(shape, dtype=float)))
-    # every output path is checked before anything is computed or created
-    out = check_file(a.output, field="output", suffixes=DATA_FORMATS)
-    plot = None
-    if not a.no_plot:
-        target = a.plot if a.plot is not None else out.with_suffix(".png")
-        plot = check_file(target, field="plot", suffixes=FIGURE_FORMATS)
-    ckpt = Path(a.checkpoint) if a.checkpoint is not None else Path(str(out) + ".chunks")
-    check_folder(a.checkpoint if a.checkpoint is not None else ckpt, field="checkpoint")
-    check_distinct({"output": out, "plot": plot, "checkpoint": ckpt})
-    if a.resume and not ckpt.is_dir():
-        raise UsageError(
-            f"sea-design sweep: --resume: no checkpoint folder {str(ckpt)!r}", field="resume"
-        )
-    axes = (
-        _build(ranges["jm-bm"], log=True),
-        _build(ranges["wd"], log=False),
-        _build(ranges["zd"], log=False),
-    )
-    box = _relative_box(a.uncertainty)
-    gains_kw = {"method": a.method, "rate_hz": rate_hz}
-    if a.method == "implemented":
-        gains_kw["actuator"] = act
-    spec = sweep_spec(
-        *axes,
-        a.wq,
-        a.zq,
-        omega_n=a.omega_n,
-        chunk_size=a.chunk_size,
-        uncertainty=box,
-        workers=a.workers,
-        distributed=a.scheduler is not None,
-        **gains_kw,
-    )
-    ChunkStore.check(ckpt, spec, resume=a.resume)
-    from ..sweeps.engine import sweep
-
-    old = signal.signal(signal.SIGTERM, _sigterm)
-    try:
-        with warnings.catch_warnings(record=True) as log:
-            warnings.simplefilter("always")
-            ds = sweep(
-                *axes,
-                a.wq,
-                a.zq,
-                omega_n=a.omega_n,
-                chunk_size=a.chunk_size,
-                workers=a.workers,
-                scheduler=a.scheduler,
-                checkpoint=str(ckpt),
-                resume=a.resume,
-                progress=not a.quiet,
-                uncertainty=box,
-                **gains_kw,
-            )
-    except KeyboardInterrupt:
-        print(
-            f"sea-design sweep: interrupted; finished chunks kept in {str(ckpt)!r}, "
-            "rerun with --resume",
-            file=sys.stderr,
-        )
-        return 130
-    finally:
-        signal.signal(signal.SIGTERM, old)
-    _report(log)
-    write_dataset(ds, out)
-    if plot is not None:
-        from ..plotting import plot_sweep_map
-
-        plot_sweep_map(ds, plot)
-    remove_checkpoint(ckpt)  # the result is written: remove what the sweep wrote, nothing else
-    n = ds.sizes["jm_bm"] * ds.sizes["wd_hz"] * ds.sizes["zd"]
-    cert = int(ds["certified"].sum())
-    kd = int(ds["kd_feasible"].sum())
-    if not a.quiet:
-        print(
-            f"sweep: {n} points, {kd} with K_D >= 0, {cert} certified; "
-            f"alpha_max in [{float(ds.alpha_max.min()):.4f}, {float(ds.alpha_max.max()):.4f}] "
-            f"-> {out}"
-        )
-        print(f"  {_gains_line(a.method, ds, rate_hz, act)}")
-    return 0 if cert == kd else 1
 
 
 def _check_method(a: argparse.Namespace) -> None:
@@ -521,7 +593,9 @@ def _map_actuator(a: argparse.Namespace):
     from ..model.actuator import Actuator
 
     t = Actuator.symbitron()
-    return Actuator(t.jm, t.bm, t.k, a.ti, a.to, t.tau_max)
+    ti = 1e-3 if a.ti is None else a.ti
+    to = 2e-3 if a.to is None else a.to
+    return Actuator(t.jm, t.bm, t.k, ti, to, t.tau_max)
 
 
 def _span(da) -> str:

@@ -1,11 +1,19 @@
 """Certified alpha_max maps over j_m/b_m, omega_d and zeta_d (Fig. 6), chunked and resumable;
-maps of the implemented loop (the paper's gains and the implemented tuning) over rate and delay."""
+maps of the implemented loop (the paper's gains and the implemented tuning) over rate and delay,
+and of its sampled-data certificate (b*, alpha_max(B)); every map runs on one engine
+(:func:`run_map`: chunks, bound checkpoints, resume, local processes or Dask, size guard,
+progress)."""
 
 from __future__ import annotations
 
-from .engine import compute_chunk, sweep, sweep_spec
-from .implemented import IMPLEMENTED_VARIABLES, ImplementedMapSpec, implemented_map
-from .sampled import SAMPLED_VARIABLES, sampled_map
+from .engine import compute_chunk, run_map, sweep, sweep_spec
+from .implemented import (
+    IMPLEMENTED_VARIABLES,
+    ImplementedMapSpec,
+    implemented_map,
+    implemented_spec,
+)
+from .sampled import SAMPLED_VARIABLES, SampledMapSpec, sampled_map, sampled_spec
 from .spec import VARIABLES, SweepSpec
 from .store import (
     CheckpointMismatch,
@@ -21,6 +29,7 @@ __all__ = [
     "sweep",
     "sweep_spec",
     "compute_chunk",
+    "run_map",
     "VARIABLES",
     "ChunkStore",
     "assemble",
@@ -31,6 +40,9 @@ __all__ = [
     "implemented_map",
     "ImplementedMapSpec",
     "sampled_map",
+    "sampled_spec",
+    "SampledMapSpec",
+    "implemented_spec",
     "SAMPLED_VARIABLES",
     "IMPLEMENTED_VARIABLES",
 ]

@@ -18,6 +18,7 @@ import sys
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed as as_completed_local
 
 import numpy as np
 
@@ -42,6 +43,10 @@ __all__ = [
     "variables",
     "MAX_WORKERS",
     "IMPLEMENTED_SECONDS_PER_POINT",
+    "run_map",
+    "connect",
+    "axis",
+    "estimate_procs",
 ]
 
 #: Most local worker processes a sweep may start.
@@ -183,11 +188,6 @@ def _implemented_chunk(spec: SweepSpec, tau, fd, zd) -> dict[str, np.ndarray]:
     }
 
 
-def _compute_chunk_task(args):
-    spec, i = args
-    return i, compute_chunk(spec, i)
-
-
 def _watch_parent(parent_pid: int, interval: float = 0.5) -> None:
     while True:
         time.sleep(interval)
@@ -218,23 +218,227 @@ def _die_with_parent(parent_pid: int) -> None:
     ).start()
 
 
-class _Progress:
-    def __init__(self, total: int, enabled: bool) -> None:
-        self.total, self.done = total, 0
-        self.enabled = enabled and sys.stderr.isatty()
+#: Seconds between two progress lines when stderr is not a terminal.
+PROGRESS_INTERVAL_S = 10.0
+#: Fraction of the reused chunks recomputed on resume (at least one; see :func:`run_map`).
+RESUME_CHECK_FRACTION = 0.03
 
-    def update(self, n: int = 1) -> None:
-        self.done += n
-        if self.enabled:
-            pct = 100.0 * self.done / self.total
+
+def _duration(t: float) -> str:
+    if not math.isfinite(t):
+        return "?"
+    t = max(0.0, t)
+    if t >= 3600:
+        return f"{int(t // 3600)} h {int(t % 3600 // 60):02d} min"
+    if t >= 60:
+        return f"{int(t // 60)} min {int(t % 60):02d} s"
+    return f"{t:.0f} s"
+
+
+class _Progress:
+    """Progress of a map on stderr: a bar with ETA on a terminal, else a line every
+    :data:`PROGRESS_INTERVAL_S` seconds; nothing when disabled."""
+
+    def __init__(self, total: int, points: int, enabled: bool, label: str = "sweep") -> None:
+        self.total, self.points, self.label = total, points, label
+        self.done = self.done_points = self.reused_points = 0
+        self.enabled = enabled
+        self.tty = enabled and sys.stderr.isatty()
+        self.t0 = self.last = time.monotonic()
+
+    def reuse(self, chunks: int, points: int) -> None:
+        self.done += chunks
+        self.done_points += points
+        self.reused_points += points
+
+    def update(self, points: int) -> None:
+        self.done += 1
+        self.done_points += points
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        computed = self.done_points - self.reused_points
+        rate = computed / (now - self.t0) if now > self.t0 and computed else math.nan
+        left = self.points - self.done_points
+        eta = left / rate if rate > 0 else math.nan
+        pct = 100.0 * self.done / self.total
+        text = (
+            f"{self.label}: {self.done}/{self.total} chunks ({pct:5.1f}%), "
+            f"{rate:.3g} points/s, ETA {_duration(eta)}"
+        )
+        if self.tty:
             bar = "#" * int(pct // 5)
-            sys.stderr.write(f"\rsweep [{bar:<20}] {self.done}/{self.total} chunks ({pct:5.1f}%)")
+            sys.stderr.write(f"\r{self.label} [{bar:<20}] {text[len(self.label) + 2 :]}  ")
             if self.done == self.total:
                 sys.stderr.write("\n")
             sys.stderr.flush()
+        elif now - self.last >= PROGRESS_INTERVAL_S and self.done < self.total:
+            self.last = now
+            print(text, file=sys.stderr, flush=True)
 
 
-def _axis(name: str, values, kind: str) -> tuple[float, ...]:
+def estimate_procs(workers) -> int:
+    """The processes a run-time estimate may count on (``workers``, at most the cores)."""
+    try:
+        return 1 if not workers else max(1, min(int(workers), os.cpu_count() or 1))
+    except (TypeError, ValueError):
+        return 1
+
+
+def connect(scheduler):
+    """A ``dask.distributed.Client`` for ``scheduler`` (an address or a Client).
+
+    Raises :class:`InvalidParameter` (field ``scheduler``) for a malformed or unreachable
+    address, before anything of the sweep is written.
+    """
+    try:
+        from dask.distributed import Client
+    except ImportError as exc:  # optional dependency
+        raise InvalidParameter("scheduler", scheduler, f"needs dask.distributed ({exc})") from None
+    if isinstance(scheduler, Client):
+        return scheduler
+    if not isinstance(scheduler, str) or not scheduler.strip():
+        raise InvalidParameter("scheduler", scheduler, "must be a scheduler address or a Client")
+    try:
+        return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
+    except (OSError, ValueError, TypeError) as exc:
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        raise InvalidParameter("scheduler", scheduler, f"cannot connect: {msg}") from None
+
+
+#: Seconds to wait for a Dask scheduler before refusing it.
+SCHEDULER_TIMEOUT_S = 10
+
+
+def _compute(spec, i: int) -> dict[str, np.ndarray]:
+    """Chunk ``i`` of any map (picklable: runs on local processes and Dask workers)."""
+    if isinstance(spec, SweepSpec):
+        return compute_chunk(spec, i)
+    return spec.compute_chunk(i)
+
+
+def _task(args):
+    spec, i = args
+    return i, _compute(spec, i)
+
+
+def _same(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> bool:
+    """Bit for bit the same arrays (names, dtypes, shapes, bytes)."""
+    if set(a) != set(b):
+        return False
+    for k in a:
+        x, y = np.asarray(a[k]), np.asarray(b[k])
+        if x.dtype != y.dtype or x.shape != y.shape or x.tobytes() != y.tobytes():
+            return False
+    return True
+
+
+def run_map(
+    spec,
+    *,
+    workers: int | None = None,
+    scheduler=None,
+    checkpoint: str | None = None,
+    resume: bool = False,
+    progress: bool = False,
+) -> dict[int, dict[str, np.ndarray]]:
+    """Every chunk of ``spec`` (any map: a :class:`SweepSpec`, a sampled or an implemented
+    map), computed in-process, on ``workers`` local processes or on a Dask cluster
+    (``scheduler``: an address or a ``Client``), each finished chunk checkpointed into
+    ``checkpoint`` (:class:`~sea_design.sweeps.store.ChunkStore`).
+
+    On ``resume`` the finished chunks are verified (hash, binding), and a random sample
+    of them (:data:`RESUME_CHECK_FRACTION`, at least one, drawn from ``os.urandom``) is
+    recomputed first: a chunk whose stored values differ from its recomputation is
+    refused (:class:`~sea_design.sweeps.store.CheckpointMismatch` naming it) — the hash
+    proves integrity, the recomputation that the values are this code's.
+
+    Raises
+    ------
+    InvalidParameter
+        ``workers`` out of range, an unusable ``scheduler`` (before anything is written).
+    sea_design.sweeps.store.CheckpointMismatch
+        The checkpoint cannot be used, or a recomputed sample disagrees with it.
+    """
+    import random
+
+    from . import store as sweep_store
+
+    if workers is not None:
+        workers = integer("workers", workers, 1, MAX_WORKERS)
+    client = connect(scheduler) if scheduler is not None else None
+    try:
+        store = sweep_store.ChunkStore(checkpoint, spec, resume=resume) if checkpoint else None
+        results: dict[int, dict[str, np.ndarray]] = {}
+        if store is not None:
+            results.update(store.load_finished())
+        label = "sweep" if isinstance(spec, SweepSpec) else f"sweep ({spec.map_name} map)"
+        bar = _Progress(spec.n_chunks, spec.size, progress, label)
+        sample: list[int] = []
+        if results:
+            k = max(1, math.ceil(RESUME_CHECK_FRACTION * len(results)))
+            sample = sorted(random.SystemRandom().sample(sorted(results), k))
+            reused = [i for i in results if i not in sample]
+            bar.reuse(len(reused), sum(spec.chunk_len(i) for i in reused))
+
+        def check(i: int, chunk: dict[str, np.ndarray]) -> None:
+            if not _same(results[i], chunk):
+                assert store is not None
+                raise sweep_store.CheckpointMismatch(
+                    f"checkpoint={str(store.folder)!r}: chunk {store.chunk_name(i)} holds "
+                    "values that differ from their recomputation (a random spot check on "
+                    "resume): it was altered, or written by other code; refusing the "
+                    "checkpoint (nothing was deleted): remove it or choose another folder"
+                )
+            bar.update(spec.chunk_len(i))
+
+        def finish(i: int, chunk: dict[str, np.ndarray]) -> None:
+            results[i] = chunk
+            if store is not None:
+                store.save(i, chunk)
+            bar.update(spec.chunk_len(i))
+
+        todo = [i for i in range(spec.n_chunks) if i not in results]
+        for indices, done in ((sample, check), (todo, finish)):
+            if indices:
+                _execute(spec, indices, done, workers, client)
+        return results
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+
+
+def _execute(spec, indices: list[int], done, workers: int | None, client) -> None:
+    """Compute the chunks ``indices`` of ``spec``, calling ``done(i, chunk)`` as each ends."""
+    if client is not None:
+        from dask.distributed import as_completed
+
+        futures = client.map(_compute, [spec] * len(indices), indices, pure=False)
+        index = {f.key: i for f, i in zip(futures, indices)}
+        try:
+            for fut in as_completed(futures):
+                done(index[fut.key], fut.result())
+        finally:
+            client.cancel(futures)
+    elif workers and workers > 1 and len(indices) > 1:
+        with ProcessPoolExecutor(
+            max_workers=min(workers, len(indices)),
+            initializer=_die_with_parent,
+            initargs=(os.getpid(),),
+        ) as pool:
+            futs = [pool.submit(_task, (spec, i)) for i in indices]
+            try:
+                for f in as_completed_local(futs):
+                    done(*f.result())
+            finally:
+                for f in futs:
+                    f.cancel()
+    else:
+        for i in indices:
+            done(i, _compute(spec, i))
+
+
+def axis(name: str, values, kind: str) -> tuple[float, ...]:
     """A non-empty 1-D axis of real numbers inside ``PHYSICAL_RANGES[kind]``."""
     if isinstance(values, (str, bytes)) or values is None:
         raise InvalidType(name, values, "must be a 1-D array of real numbers")
@@ -249,6 +453,9 @@ def _axis(name: str, values, kind: str) -> tuple[float, ...]:
     if bad.any():
         physical(name, float(arr[np.argmax(bad)]), kind)  # raises, naming the first bad value
     return tuple(float(v) for v in arr)
+
+
+_axis = axis
 
 
 def _relative(unc) -> tuple[float, float] | None:
@@ -301,7 +508,7 @@ def sweep_spec(
     if gains is not None:
         from .._limits import check_budget
 
-        procs = 1 if not workers else max(1, min(int(workers), os.cpu_count() or 1))
+        procs = estimate_procs(workers)
         check_budget(
             "grid",
             grid_text,
@@ -459,42 +666,12 @@ def sweep(
         workers=workers,
         distributed=scheduler is not None,
     )
-    if workers is not None:
-        workers = integer("workers", workers, 1, MAX_WORKERS)
-    store = sweep_store.ChunkStore(checkpoint, spec, resume=resume) if checkpoint else None
-    results: dict[int, dict[str, np.ndarray]] = {}
-    if store is not None:
-        results.update(store.load_finished())
-    todo = [i for i in range(spec.n_chunks) if i not in results]
-    bar = _Progress(spec.n_chunks, progress)
-    if results:
-        bar.update(len(results))
-
-    def finish(i: int, chunk: dict[str, np.ndarray]) -> None:
-        results[i] = chunk
-        if store is not None:
-            store.save(i, chunk)
-        bar.update()
-
-    if scheduler is not None:
-        from dask.distributed import Client, as_completed
-
-        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
-        try:
-            futures = client.map(compute_chunk, [spec] * len(todo), todo, pure=False)
-            index = {f.key: i for f, i in zip(futures, todo)}
-            for fut in as_completed(futures):
-                finish(index[fut.key], fut.result())
-        finally:
-            if client is not scheduler:
-                client.close()
-    elif workers and workers > 1 and len(todo) > 1:
-        with ProcessPoolExecutor(
-            max_workers=workers, initializer=_die_with_parent, initargs=(os.getpid(),)
-        ) as pool:
-            for i, chunk in pool.map(_compute_chunk_task, [(spec, i) for i in todo]):
-                finish(i, chunk)
-    else:
-        for i in todo:
-            finish(i, compute_chunk(spec, i))
+    results = run_map(
+        spec,
+        workers=workers,
+        scheduler=scheduler,
+        checkpoint=checkpoint,
+        resume=resume,
+        progress=progress,
+    )
     return sweep_store.assemble(spec, results)

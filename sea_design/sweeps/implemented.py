@@ -14,27 +14,33 @@ For every sample rate and total delay T_i + T_o (split with a fixed fraction
   (:func:`~sea_design.tuning.tune_implemented`, one IPOPT problem per point),
   with its refusals (``lowest_peak_db``).
 
-The (rate, delay) pairs are the chunks of work, run in-process or on local
-processes (``workers``).
+The (rate, delay) pairs are the chunks of work of the sweep engine
+(:func:`sea_design.sweeps.engine.run_map`): in-process, on local processes
+(``workers``) or a Dask cluster, checkpointed and resumable.
 """
 
 from __future__ import annotations
 
 import math
-import os
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
 
 from .._units import TWO_PI
-from .._validate import in_range, nonnegative, positive
-from ..errors import InfeasibleDesign
+from .._validate import in_range, instance
+from ..discrete.bilinear import MIN_RATE_FACTOR
+from ..errors import InfeasibleDesign, InvalidParameter, SeaDesignError
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter
 
-__all__ = ["ImplementedMapSpec", "implemented_map", "IMPLEMENTED_VARIABLES"]
+__all__ = [
+    "ImplementedMapSpec",
+    "implemented_map",
+    "implemented_spec",
+    "IMPLEMENTED_VARIABLES",
+    "SECONDS_PER_POINT",
+]
 
 _LEVEL_DB = -10.0 * math.log10(2.0)
 
@@ -72,9 +78,46 @@ class ImplementedMapSpec:
     alpha: float | Literal["max"]
     tune: bool
 
+    map_name = "implemented"
+
     @property
     def shape(self) -> tuple[int, int, int, int]:
         return (len(self.rate_hz), len(self.delay_s), len(self.wd_hz), len(self.zd))
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    @property
+    def n_chunks(self) -> int:
+        """A chunk is one (rate, delay) pair: all its demands (wd × zd)."""
+        return len(self.rate_hz) * len(self.delay_s)
+
+    def chunk_len(self, i: int) -> int:
+        return len(self.wd_hz) * len(self.zd)
+
+    def variables(self) -> dict[str, tuple[str, str]]:
+        return {
+            n: v
+            for n, v in IMPLEMENTED_VARIABLES.items()
+            if self.tune or not n.startswith(("implemented_", "lowest_"))
+        }
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["actuator"] = {k: v for k, v in d["actuator"].items() if k != "name"}
+        d["map"] = self.map_name
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+    def compute_chunk(self, i: int) -> dict[str, np.ndarray]:
+        """Chunk ``i`` = the (rate, delay) pair ``divmod(i, len(delay_s))``, flattened."""
+        ir, idl = divmod(i, len(self.delay_s))
+        out = _chunk(self, ir, idl)
+        return {n: np.asarray(out[n], dtype=float).ravel() for n in self.variables()}
+
+    def assemble(self, results: dict[int, dict[str, np.ndarray]]):
+        """The xarray.Dataset of the finished map."""
+        return _dataset(self, results)
 
     def actuator_at(self, delay_s: float) -> Actuator:
         ti = self.ti_fraction * delay_s
@@ -186,6 +229,8 @@ def _tune_chunk(
         except InfeasibleDesign as exc:
             out["lowest_peak_db"][i, j] = exc.details.get("lowest_peak_db", math.nan)
             continue
+        except SeaDesignError:  # e.g. the gains it reaches break the rate rule at this rate
+            continue
         out["implemented_feasible"][i, j] = 1.0
         out["implemented_kp"][i, j] = d.kp
         out["implemented_kd"][i, j] = d.kd
@@ -194,17 +239,82 @@ def _tune_chunk(
         out["implemented_peak_db"][i, j] = d.peak_db_achieved
 
 
-def _task(args: tuple[ImplementedMapSpec, int, int]) -> tuple[int, int, dict]:
-    spec, ir, idl = args
-    return ir, idl, _chunk(spec, ir, idl)
+#: One (rate, delay, demand) point of the paper's gains (vectorized measurement and the
+#: exact stability check), per process, for the size guard (measured ~5-50 ms).
+SECONDS_PER_POINT = 0.02
 
 
-def _axis(name: str, values: Any, *, allow_zero: bool = False) -> tuple[float, ...]:
-    arr = np.atleast_1d(np.asarray(values, dtype=float))
-    if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"{name}: must be a non-empty 1-D array")
-    check = nonnegative if allow_zero else positive
-    return tuple(check(name, float(v)) for v in arr)
+def implemented_spec(
+    rate_hz: Any,
+    delay_s: Any,
+    wd_hz: Any,
+    zd: Any,
+    *,
+    actuator: Actuator | None = None,
+    ti_fraction: float = 1.0 / 3.0,
+    q: DobFilter | None = None,
+    alpha: float | Literal["max"] = "max",
+    tune: bool = False,
+    workers: int | None = None,
+    distributed: bool = False,
+) -> ImplementedMapSpec:
+    """The validated :class:`ImplementedMapSpec` of :func:`implemented_map`; checks the size
+    guard (memory, and the run time unless on a cluster) before anything is computed.
+
+    Raises
+    ------
+    InvalidParameter, InvalidType
+        Naming the parameter (ranges: ``docs/input_ranges.md``); also a rate below
+        10 × every demanded bandwidth (nothing of the map could be computed at it).
+    sea_design.errors.TooLarge
+        Over the memory or time limit (``with sea_design.allow_large():``).
+    """
+    from .._limits import check_budget
+    from .engine import IMPLEMENTED_SECONDS_PER_POINT, axis, estimate_procs
+
+    if not (alpha == "max" or isinstance(alpha, (int, float))):
+        raise InvalidParameter("alpha", alpha, "a number in [0, 1) or 'max'")
+    sizes = [
+        np.size(v) if not isinstance(v, (str, bytes)) else 1 for v in (rate_hz, delay_s, wd_hz, zd)
+    ]
+    n = float(np.prod(sizes, dtype=float))
+    per_point = (IMPLEMENTED_SECONDS_PER_POINT if tune else 0.0) + SECONDS_PER_POINT
+    procs = estimate_procs(workers)
+    check_budget(
+        "grid",
+        " x ".join(map(str, sizes)),
+        what=f"{n:.3g} points"
+        + (" tuned on the implemented loop" if tune else " of the paper's gains on the loop")
+        + f" (~{per_point:g} s a point, {procs} process(es))",
+        memory_bytes=n * 8.0 * len(IMPLEMENTED_VARIABLES) * 3,
+        seconds=n * per_point / procs,
+        check_time=not distributed,
+    )
+    rates = axis("rate_hz", rate_hz, "rate")
+    wds = axis("wd_hz", wd_hz, "frequency")
+    slow = [r for r in rates if r < MIN_RATE_FACTOR * min(wds)]
+    if slow:
+        raise InvalidParameter(
+            "rate_hz",
+            slow[0],
+            f"below {MIN_RATE_FACTOR:g} x every demanded bandwidth (the lowest is "
+            f"{min(wds):g} Hz): nothing of the map can be computed at this rate",
+        )
+    if actuator is not None:
+        instance("actuator", actuator, Actuator, "an Actuator")
+    if q is not None:
+        instance("q", q, DobFilter, "a DobFilter")
+    return ImplementedMapSpec(
+        rates,
+        axis("delay_s", delay_s, "delay"),
+        wds,
+        axis("zd", zd, "damping_ratio"),
+        actuator or Actuator.symbitron(),
+        in_range("ti_fraction", ti_fraction, 0.0, 1.0),
+        q or DobFilter(),
+        alpha if alpha == "max" else in_range("alpha", float(alpha), 0.0, 1.0 - 1e-9),
+        bool(tune),
+    )
 
 
 def implemented_map(
@@ -219,8 +329,16 @@ def implemented_map(
     alpha: float | Literal["max"] = "max",
     tune: bool = False,
     workers: int | None = None,
+    scheduler=None,
+    checkpoint: str | None = None,
+    resume: bool = False,
+    progress: bool = False,
 ):
     """The paper's gains (and optionally the implemented tuning) on the implemented loop.
+
+    Runs on the sweep engine (:func:`sea_design.sweeps.engine.run_map`): a chunk is one
+    (rate, delay) pair, in-process, on ``workers`` local processes or a Dask
+    ``scheduler``, checkpointed into ``checkpoint`` and resumable (``resume``).
 
     Parameters
     ----------
@@ -243,6 +361,8 @@ def implemented_map(
         Also run the implemented tuning at every point (one NLP each).
     workers : int, optional
         Local processes over the (rate, delay) pairs.
+    scheduler, checkpoint, resume, progress
+        As in :func:`~sea_design.sweeps.engine.sweep`.
 
     Returns
     -------
@@ -251,52 +371,45 @@ def implemented_map(
         :data:`IMPLEMENTED_VARIABLES` (NaN where not computed: infeasible
         paper demand, rate below 10 wd, unstable loop, or ``tune=False``).
     """
+    from .engine import run_map
+
+    spec = implemented_spec(
+        rate_hz,
+        delay_s,
+        wd_hz,
+        zd,
+        actuator=actuator,
+        ti_fraction=ti_fraction,
+        q=q,
+        alpha=alpha,
+        tune=tune,
+        workers=workers,
+        distributed=scheduler is not None,
+    )
+    results = run_map(
+        spec,
+        workers=workers,
+        scheduler=scheduler,
+        checkpoint=checkpoint,
+        resume=resume,
+        progress=progress,
+    )
+    return spec.assemble(results)
+
+
+def _dataset(spec: ImplementedMapSpec, results: dict[int, dict[str, np.ndarray]]):
     import xarray as xr
 
-    if not (alpha == "max" or isinstance(alpha, (int, float))):
-        raise ValueError(f"alpha={alpha!r}: a number in [0, 1) or 'max'")
-    spec = ImplementedMapSpec(
-        _axis("rate_hz", rate_hz),
-        _axis("delay_s", delay_s, allow_zero=True),
-        _axis("wd_hz", wd_hz),
-        _axis("zd", zd),
-        actuator or Actuator.symbitron(),
-        in_range("ti_fraction", ti_fraction, 0.0, 1.0),
-        q or DobFilter(),
-        alpha if alpha == "max" else in_range("alpha", float(alpha), 0.0, 1.0 - 1e-9),
-        bool(tune),
-    )
-    if spec.tune:  # one NLP a point: ~1000x the vectorized measurement of the paper's gains
-        from .._limits import check_budget
-        from .engine import IMPLEMENTED_SECONDS_PER_POINT
+    from .._version import __version__
 
-        n = float(np.prod(spec.shape))
-        procs = 1 if not workers else max(1, min(int(workers), os.cpu_count() or 1))
-        check_budget(
-            "grid",
-            " x ".join(map(str, spec.shape)),
-            what=f"{n:.3g} points tuned on the implemented loop "
-            f"(~{IMPLEMENTED_SECONDS_PER_POINT:g} s a point, {procs} process(es))",
-            memory_bytes=n * 8.0 * len(IMPLEMENTED_VARIABLES) * 3,
-            seconds=n * IMPLEMENTED_SECONDS_PER_POINT / procs,
-        )
-    tasks = [(spec, i, j) for i in range(spec.shape[0]) for j in range(spec.shape[1])]
-    data = {n: np.full(spec.shape, np.nan) for n in IMPLEMENTED_VARIABLES}
-    if workers and workers > 1 and len(tasks) > 1:
-        with ProcessPoolExecutor(max_workers=int(workers)) as pool:
-            results = list(pool.map(_task, tasks))
-    else:
-        results = [_task(t) for t in tasks]
-    for i, j, chunk in results:
-        for n, v in chunk.items():
-            data[n][i, j] = v
+    names = spec.variables()
+    data = {
+        n: np.concatenate([results[i][n] for i in range(spec.n_chunks)]).reshape(spec.shape)
+        for n in names
+    }
     dims = ("rate_hz", "delay_s", "wd_hz", "zd")
     ds = xr.Dataset(
-        {
-            n: (dims, data[n], {"long_name": IMPLEMENTED_VARIABLES[n][0], "units": u})
-            for n, (_, u) in IMPLEMENTED_VARIABLES.items()
-            if spec.tune or not n.startswith(("implemented_", "lowest_"))
-        },
+        {n: (dims, data[n], {"long_name": long, "units": u}) for n, (long, u) in names.items()},
         coords={
             "rate_hz": ("rate_hz", list(spec.rate_hz), {"units": "Hz"}),
             "delay_s": ("delay_s", list(spec.delay_s), {"units": "s"}),
@@ -315,6 +428,7 @@ def implemented_map(
         q_damping=spec.q.damping,
         alpha=str(spec.alpha),
         tuned=int(spec.tune),
+        sea_design_version=__version__,
         gains_method="implemented" if spec.tune else "corrected",
         gains="paper_*: the paper's corrected tuning (eq. 13, delay-free)"
         + (

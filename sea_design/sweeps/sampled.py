@@ -12,25 +12,44 @@ the point's certified delay-free α_max; implemented: the fixed point
 :mod:`sea_design.passivity.sampled`. Each point takes up to seconds (measured on
 Table I at 1 kHz, b*: 0.57 s a point with the corrected gains, 0.27 s with the
 implemented ones, tuning included; the implemented method is not slower here):
-this is for small grids (``workers`` local processes help).
+maps run on the sweep engine (chunks, checkpoints, ``--resume``, local processes
+or Dask, the size guard, progress).
 """
 
 from __future__ import annotations
 
 import math
-from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
 from typing import Literal
 
 import numpy as np
 
-from .._validate import nonnegative, positive
-from ..errors import SeaDesignError
+from .._limits import check_budget
+from .._validate import in_range, instance, integer, physical
+from .._version import __version__
+from ..discrete.bilinear import MIN_RATE_FACTOR
+from ..errors import InvalidParameter, SeaDesignError
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter
 
-__all__ = ["SAMPLED_VARIABLES", "sampled_map", "sampled_point"]
+__all__ = [
+    "SAMPLED_VARIABLES",
+    "SampledMapSpec",
+    "sampled_map",
+    "sampled_point",
+    "sampled_spec",
+    "SECONDS_PER_POINT",
+    "DEFAULT_CHUNK_SIZE",
+]
 
 Metric = Literal["env-damping", "alpha-max"]
+
+#: A point's certificate (tuning, discretization, b* bracket or α_max(B)) per process,
+#: for the size guard's estimate (measured: 0.13 s a point on average over the default
+#: grid, 0.05-0.3 s single points; the estimate allows a factor ~2).
+SECONDS_PER_POINT = 0.3
+#: Points per chunk of a sampled map (each takes up to a second).
+DEFAULT_CHUNK_SIZE = 4
 
 #: output variables: name -> (long name, units)
 SAMPLED_VARIABLES = {
@@ -113,6 +132,239 @@ def sampled_point(args: tuple) -> dict[str, float]:
     return out
 
 
+@dataclass(frozen=True)
+class SampledMapSpec:
+    """A map of the implemented loop (b* or α_max(B)): its axes and fixed parameters.
+
+    What a checkpoint must match; a chunk is ``chunk_size`` consecutive grid points
+    (C order over ``jm_bm`` × ``wd_hz`` × ``zd``), each evaluated by :func:`sampled_point`.
+    """
+
+    jm_bm: tuple[float, ...]
+    wd_hz: tuple[float, ...]
+    zd: tuple[float, ...]
+    q_cutoff_hz: float
+    q_damping: float
+    rate_hz: float
+    metric: str
+    env_damping: float
+    alpha: float | None
+    method: str
+    actuator: Actuator
+    chunk_size: int
+
+    map_name = "sampled"
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return (len(self.jm_bm), len(self.wd_hz), len(self.zd))
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    @property
+    def n_chunks(self) -> int:
+        return max(1, math.ceil(self.size / self.chunk_size))
+
+    def chunk_len(self, i: int) -> int:
+        return max(0, min((i + 1) * self.chunk_size, self.size) - i * self.chunk_size)
+
+    def variables(self) -> dict[str, tuple[str, str]]:
+        return SAMPLED_VARIABLES
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["actuator"] = {k: v for k, v in d["actuator"].items() if k != "name"}
+        d["map"] = self.map_name
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+    def point_args(self, i: int) -> list[tuple]:
+        """The :func:`sampled_point` arguments of chunk ``i``'s points."""
+        flat = np.arange(i * self.chunk_size, min((i + 1) * self.chunk_size, self.size))
+        a, b, c = np.unravel_index(flat, self.shape)
+        q = DobFilter(self.q_cutoff_hz, self.q_damping)
+        return [
+            (
+                self.actuator,
+                self.jm_bm[x],
+                self.wd_hz[y],
+                self.zd[z],
+                q,
+                self.rate_hz,
+                self.metric,
+                self.env_damping,
+                self.alpha,
+                self.method,
+            )
+            for x, y, z in zip(a.tolist(), b.tolist(), c.tolist())
+        ]
+
+    def compute_chunk(self, i: int) -> dict[str, np.ndarray]:
+        """Chunk ``i``: the per-point certificate of each of its points (a pure function)."""
+        rows = [sampled_point(x) for x in self.point_args(i)]
+        return {k: np.array([r[k] for r in rows], dtype=float) for k in SAMPLED_VARIABLES}
+
+    def assemble(self, results: dict[int, dict[str, np.ndarray]]):
+        """The xarray.Dataset of the finished map (the layout of every sweep's NetCDF)."""
+        import xarray as xr
+
+        data = {
+            k: (
+                ("jm_bm", "wd_hz", "zd"),
+                np.concatenate([results[i][k] for i in range(self.n_chunks)]).reshape(self.shape),
+                {"long_name": long, "units": units},
+            )
+            for k, (long, units) in SAMPLED_VARIABLES.items()
+        }
+        ds = xr.Dataset(data, coords=grid_coords(self.jm_bm, self.wd_hz, self.zd))
+        ds.attrs.update(self.attrs())
+        return ds
+
+    def attrs(self) -> dict:
+        base, method, alpha = self.actuator, self.method, self.alpha
+        return {
+            "title": "sea-design: map of the implemented loop (sampled-data certificate)",
+            "metric": self.metric,
+            "gains_method": method,
+            "gains": (
+                "tuned on the implemented loop at rate_hz with the delays ti, to "
+                "(tune_pd method='implemented'), for alpha"
+                if method == "implemented"
+                else "the paper's corrected tuning (eq. 13) on the delay-free model"
+            ),
+            "gains_rate_hz": self.rate_hz
+            if method == "implemented"
+            else "none (delay-free tuning)",
+            "gains_ti": base.ti if method == "implemented" else 0.0,
+            "gains_to": base.to if method == "implemented" else 0.0,
+            "gains_alpha": (
+                ("max: the fixed point alpha = alpha_max(gains(alpha))" if alpha is None else alpha)
+                if method == "implemented"
+                else "none (the tuning has no DOB)"
+            ),
+            "gains_d_filter": "default rule of sea_design.discrete (at the gains found)",
+            "alpha_used": (
+                "each point's delay-free alpha_max"
+                if alpha is None and method == "corrected"
+                else "the fixed point the gains were tuned for"
+                if alpha is None
+                else alpha
+            )
+            if self.metric == "env-damping"
+            else "the variable (alpha_max)",
+            "rate_hz": self.rate_hz,
+            "env_damping": self.env_damping,
+            "q_cutoff_hz": self.q_cutoff_hz,
+            "q_damping": self.q_damping,
+            "bm": base.bm,
+            "k": base.k,
+            "ti": base.ti,
+            "to": base.to,
+            "model": "implemented: exported coefficients, ZOH plant with the delays (sampled-data)",
+            "sea_design_version": __version__,
+        }
+
+
+def grid_coords(jm_bm, wd_hz, zd) -> dict:
+    """The coordinates (with long names and units) of a map over j_m/b_m × ω_d × ζ_d."""
+    return {
+        "jm_bm": (
+            "jm_bm",
+            np.asarray(jm_bm, dtype=float),
+            {"long_name": "motor inertia / damping j_m/b_m", "units": "s"},
+        ),
+        "wd_hz": (
+            "wd_hz",
+            np.asarray(wd_hz, dtype=float),
+            {"long_name": "demanded bandwidth", "units": "Hz"},
+        ),
+        "zd": (
+            "zd",
+            np.asarray(zd, dtype=float),
+            {"long_name": "demanded damping ratio", "units": "1"},
+        ),
+    }
+
+
+def sampled_spec(
+    jm_bm,
+    wd_hz,
+    zd,
+    q_cutoff_hz: float = 10.0,
+    q_damping: float = BUTTERWORTH_DAMPING,
+    *,
+    rate_hz: float = 1000.0,
+    actuator: Actuator | None = None,
+    metric: Metric = "env-damping",
+    env_damping: float = 0.0,
+    alpha: float | None = None,
+    method: str = "corrected",
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    workers: int | None = None,
+    distributed: bool = False,
+) -> SampledMapSpec:
+    """The validated :class:`SampledMapSpec` of :func:`sampled_map`; checks the size guard
+    (memory, and the run time at :data:`SECONDS_PER_POINT` a point and process unless it
+    runs on a cluster) before anything is computed.
+
+    Raises
+    ------
+    InvalidParameter, InvalidType
+        Naming the parameter (ranges: ``docs/input_ranges.md``); also a rate below
+        10 × every demanded bandwidth (no point of the map could be discretized).
+    sea_design.errors.TooLarge
+        Over the memory or time limit (``with sea_design.allow_large():``).
+    """
+    from .engine import MAX_CHUNK_SIZE, axis, estimate_procs
+
+    if metric not in ("env-damping", "alpha-max"):
+        raise InvalidParameter("metric", metric, "must be 'env-damping' or 'alpha-max'")
+    if method not in ("corrected", "implemented"):
+        raise InvalidParameter("method", method, "must be 'corrected' or 'implemented'")
+    sizes = [np.size(v) if not isinstance(v, (str, bytes)) else 1 for v in (jm_bm, wd_hz, zd)]
+    n = float(np.prod(sizes, dtype=float))
+    procs = estimate_procs(workers)
+    check_budget(
+        "grid",
+        " x ".join(map(str, sizes)),
+        what=f"{n:.3g} points certified on the sampled loop "
+        f"(~{SECONDS_PER_POINT:g} s a point, {procs} process(es))",
+        memory_bytes=n * 8.0 * len(SAMPLED_VARIABLES) * 4,
+        seconds=n * SECONDS_PER_POINT / procs,
+        check_time=not distributed,
+    )
+    axes = (
+        axis("jm_bm", jm_bm, "time_constant"),
+        axis("wd_hz", wd_hz, "frequency"),
+        axis("zd", zd, "damping_ratio"),
+    )
+    rate = physical("rate_hz", rate_hz, "rate")
+    if rate < MIN_RATE_FACTOR * min(axes[1]):
+        raise InvalidParameter(
+            "rate_hz",
+            rate_hz,
+            f"below {MIN_RATE_FACTOR:g} x every demanded bandwidth (the lowest is "
+            f"{min(axes[1]):g} Hz): no point of the map can be discretized",
+        )
+    if actuator is not None:
+        instance("actuator", actuator, Actuator, "an Actuator")
+    if alpha is not None:
+        alpha = in_range("alpha", alpha, 0.0, 1.0, hi_open=True)
+    return SampledMapSpec(
+        *axes,
+        physical("q_cutoff_hz", q_cutoff_hz, "frequency"),
+        physical("q_damping", q_damping, "damping_ratio"),
+        rate,
+        metric,
+        physical("env_damping", env_damping, "environment_damping"),
+        alpha,
+        method,
+        actuator or Actuator.symbitron(),
+        integer("chunk_size", chunk_size, 1, MAX_CHUNK_SIZE),
+    )
+
+
 def sampled_map(
     jm_bm,
     wd_hz,
@@ -127,8 +379,18 @@ def sampled_map(
     alpha: float | None = None,
     workers: int | None = None,
     method: str = "corrected",
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    scheduler=None,
+    checkpoint: str | None = None,
+    resume: bool = False,
+    progress: bool = False,
 ):
     """b* (``metric="env-damping"``) or α_max(B) (``"alpha-max"``) of the implemented loop.
+
+    Runs on the sweep engine (:func:`sea_design.sweeps.engine.run_map`): chunks of
+    ``chunk_size`` points, in-process, on ``workers`` local processes or a Dask
+    ``scheduler``, checkpointed into ``checkpoint`` and resumable (``resume``), as
+    :func:`~sea_design.sweeps.engine.sweep`.
 
     Parameters
     ----------
@@ -151,76 +413,40 @@ def sampled_map(
         The gains certified: the paper's corrected ones (default) or those tuned on
         the implemented loop at ``rate_hz`` with the actuator's delays (the ones
         ``sea-design design`` deploys; tuned for ``alpha``, default the fixed point).
+    chunk_size : int
+        Points per chunk (the unit of work and of checkpointing).
+    scheduler, checkpoint, resume, progress
+        As in :func:`~sea_design.sweeps.engine.sweep`.
 
     Returns
     -------
     xarray.Dataset
         Dims ``jm_bm``, ``wd_hz``, ``zd``; variables :data:`SAMPLED_VARIABLES`.
     """
-    import xarray as xr
+    from .engine import run_map
 
-    if metric not in ("env-damping", "alpha-max"):
-        raise ValueError(f"metric={metric!r}: must be 'env-damping' or 'alpha-max'")
-    if method not in ("corrected", "implemented"):
-        raise ValueError(f"method={method!r}: must be 'corrected' or 'implemented'")
-    axes = [np.atleast_1d(np.asarray(v, dtype=float)) for v in (jm_bm, wd_hz, zd)]
-    for name, ax in zip(("jm_bm", "wd_hz", "zd"), axes):
-        for v in ax:
-            positive(name, v)
-    base = actuator or Actuator.symbitron()
-    q = DobFilter(q_cutoff_hz, q_damping)
-    rate = positive("rate_hz", rate_hz)
-    b = nonnegative("env_damping", env_damping)
-    grid = [(t, w, z) for t in axes[0] for w in axes[1] for z in axes[2]]
-    args = [(base, t, w, z, q, rate, metric, b, alpha, method) for t, w, z in grid]
-    if workers and workers > 1 and len(args) > 1:
-        with ProcessPoolExecutor(max_workers=int(workers)) as pool:
-            rows = list(pool.map(sampled_point, args))
-    else:
-        rows = [sampled_point(x) for x in args]
-    shape = tuple(ax.size for ax in axes)
-    data = {
-        k: (("jm_bm", "wd_hz", "zd"), np.array([r[k] for r in rows]).reshape(shape))
-        for k in SAMPLED_VARIABLES
-    }
-    ds = xr.Dataset(data, coords={"jm_bm": axes[0], "wd_hz": axes[1], "zd": axes[2]})
-    for k, (long, units) in SAMPLED_VARIABLES.items():
-        ds[k].attrs.update(long_name=long, units=units)
-    ds.attrs.update(
+    spec = sampled_spec(
+        jm_bm,
+        wd_hz,
+        zd,
+        q_cutoff_hz,
+        q_damping,
+        rate_hz=rate_hz,
+        actuator=actuator,
         metric=metric,
-        gains_method=method,
-        gains=(
-            "tuned on the implemented loop at rate_hz with the delays ti, to "
-            "(tune_pd method='implemented'), for alpha"
-            if method == "implemented"
-            else "the paper's corrected tuning (eq. 13) on the delay-free model"
-        ),
-        gains_rate_hz=rate if method == "implemented" else "none (delay-free tuning)",
-        gains_ti=base.ti if method == "implemented" else 0.0,
-        gains_to=base.to if method == "implemented" else 0.0,
-        gains_alpha=(
-            ("max: the fixed point alpha = alpha_max(gains(alpha))" if alpha is None else alpha)
-            if method == "implemented"
-            else "none (the tuning has no DOB)"
-        ),
-        gains_d_filter="default rule of sea_design.discrete (at the gains found)",
-        alpha_used=(
-            "each point's delay-free alpha_max"
-            if alpha is None and method == "corrected"
-            else "the fixed point the gains were tuned for"
-            if alpha is None
-            else alpha
-        )
-        if metric == "env-damping"
-        else "the variable (alpha_max)",
-        rate_hz=rate,
-        env_damping=b,
-        q_cutoff_hz=q.cutoff_hz,
-        q_damping=q.damping,
-        bm=base.bm,
-        k=base.k,
-        ti=base.ti,
-        to=base.to,
-        model="implemented: exported coefficients, ZOH plant with the delays (sampled-data)",
+        env_damping=env_damping,
+        alpha=alpha,
+        method=method,
+        chunk_size=chunk_size,
+        workers=workers,
+        distributed=scheduler is not None,
     )
-    return ds
+    results = run_map(
+        spec,
+        workers=workers,
+        scheduler=scheduler,
+        checkpoint=checkpoint,
+        resume=resume,
+        progress=progress,
+    )
+    return spec.assemble(results)

@@ -71,7 +71,9 @@ _IMPLEMENTED_FEASIBLE = (
 
 def variables(spec: SweepSpec) -> dict[str, tuple[str, str]]:
     """The output variables of a sweep: VARIABLES, plus ROBUST_VARIABLES when robust,
-    plus IMPLEMENTED_GAIN_VARIABLES with the implemented gains."""
+    plus IMPLEMENTED_GAIN_VARIABLES with the implemented gains; another map's own."""
+    if not isinstance(spec, SweepSpec):
+        return spec.variables()
     if spec.gains is not None:
         return {
             **VARIABLES,
@@ -117,6 +119,8 @@ class SweepSpec:
     #: the implemented tuning at every point (None: the paper's corrected gains)
     gains: ImplementedGains | None = None
 
+    map_name = "alpha"
+
     @property
     def gains_method(self) -> str:
         return "corrected" if self.gains is None else "implemented"
@@ -132,6 +136,10 @@ class SweepSpec:
     @property
     def n_chunks(self) -> int:
         return max(1, math.ceil(self.size / self.chunk_size))
+
+    def chunk_len(self, i: int) -> int:
+        """Points of chunk ``i``."""
+        return max(0, min((i + 1) * self.chunk_size, self.size) - i * self.chunk_size)
 
     def chunk_points(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         flat = np.arange(i * self.chunk_size, min((i + 1) * self.chunk_size, self.size))

@@ -128,7 +128,10 @@ def _unpack(data: bytes) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     return header["binding"], {k: v.copy() for k, v in out.items()}
 
 
-def _n_chunks(spec_dict: dict[str, Any]) -> int:
+def _n_chunks(manifest: dict[str, Any]) -> int:
+    if isinstance(manifest.get("n_chunks"), int):
+        return int(manifest["n_chunks"])
+    spec_dict = manifest["spec"]
     size = len(spec_dict["jm_bm"]) * len(spec_dict["wd_hz"]) * len(spec_dict["zd"])
     return max(1, math.ceil(size / int(spec_dict["chunk_size"])))
 
@@ -181,6 +184,7 @@ class ChunkStore:
                 "sea_design_version": _version_now(),
                 "spec_hash": self.hash,
                 "created_folder": created,
+                "n_chunks": spec.n_chunks,
                 "spec": spec.to_dict(),
             }
             write_text(self.folder / MANIFEST, json.dumps(manifest, indent=1), field="checkpoint")
@@ -231,8 +235,13 @@ class ChunkStore:
             )
         return manifest
 
+    @staticmethod
+    def chunk_name(i: int) -> str:
+        """The file name of chunk ``i``."""
+        return f"chunk_{i:06d}.chunk"
+
     def _path(self, i: int) -> Path:
-        return self.folder / f"chunk_{i:06d}.chunk"
+        return self.folder / self.chunk_name(i)
 
     def save(self, i: int, chunk: dict[str, np.ndarray]) -> None:
         """Write chunk ``i`` with its binding (atomically: a reader sees it whole or not at all)."""
@@ -252,7 +261,7 @@ class ChunkStore:
             raise _Bad("belongs to another sweep (other axes, parameters or version)")
         if binding.get("chunk") != i:
             raise _Bad(f"holds chunk {binding.get('chunk')}, not chunk {i} (renamed or copied)")
-        n = len(self.spec.chunk_points(i)[0])
+        n = self.spec.chunk_len(i)
         names = variables(self.spec)
         if set(data) != set(names) or any(np.shape(v) != (n,) for v in data.values()):
             raise _Bad(f"does not hold the {len(names)} variables of {n} points")
@@ -303,7 +312,7 @@ def remove_checkpoint(folder: str | os.PathLike) -> list[Path]:
     manifest = _read_manifest(folder)
     if manifest is None:
         return []
-    n = _n_chunks(manifest["spec"])
+    n = _n_chunks(manifest)
     gone: list[Path] = []
     for p in sorted(folder.iterdir()):
         m = _CHUNK_RE.fullmatch(p.name)
@@ -331,9 +340,13 @@ def remove_checkpoint(folder: str | os.PathLike) -> list[Path]:
 
 
 def assemble(spec, results: dict[int, dict[str, np.ndarray]]):
-    """The xarray.Dataset of a finished sweep."""
+    """The xarray.Dataset of a finished sweep (of any map: its own ``assemble``)."""
     import xarray as xr
 
+    from .spec import SweepSpec
+
+    if not isinstance(spec, SweepSpec):
+        return spec.assemble(results)
     data = {}
     for name, (long_name, units) in variables(spec).items():
         flat = np.concatenate([results[i][name] for i in range(spec.n_chunks)])
