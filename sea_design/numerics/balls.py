@@ -43,6 +43,7 @@ __all__ = [
     "from_acb",
     "exp_i",
     "polyval_ball",
+    "polyval_rows",
     "adaptive_lower_bound",
     "LowerBoundResult",
     "quiet",
@@ -468,6 +469,61 @@ def polyval_ball(coeffs: CBall, x):
             r = (r + cr[i] + REL * (np.abs(m) + abs(cm[i]))) * (1.0 + REL) + TINY
             m = m + cm[i]
         return CBall(m, _safe(r))
+
+
+def polyval_rows(polys: Sequence[CBall], x) -> list:
+    """[polyval_ball(p, x) for p in polys] in one Horner pass over stacked rows.
+
+    Row by row the same operations as :func:`polyval_ball` (each row starts at its own
+    leading coefficient; the rows are sorted by degree so the active ones are a prefix):
+    the same enclosures, with the numpy call overhead of one polynomial."""
+    if isinstance(x, CJet):
+        vals = polyval_rows(polys, x.v)
+        ders = polyval_rows([_derivative(p) for p in polys if p.mid.size > 1], x.range())
+        out, k = [], 0
+        for p, v in zip(polys, vals):
+            if p.mid.size == 1:
+                out.append(x._co(v))
+            else:
+                out.append(CJet(v, tuple(ders[k] * d for d in x.ds), x.r))
+                k += 1
+        return out
+    if len(polys) == 1:
+        return [polyval_ball(polys[0], x)]
+    shape = x.mid.shape
+    degs = np.array([p.mid.size - 1 for p in polys])
+    order = np.argsort(-degs, kind="stable")
+    dmax = int(degs[order[0]])
+    cm = np.zeros((len(polys), dmax + 1), dtype=complex)
+    cr = np.zeros((len(polys), dmax + 1))
+    for row, i in enumerate(order):
+        cm[row, : degs[i] + 1], cr[row, : degs[i] + 1] = polys[i].mid, polys[i].rad
+    sdeg = degs[order]
+    ext = (slice(None),) + (None,) * len(shape)
+    m = np.zeros((len(polys),) + shape, dtype=complex)
+    r = np.zeros((len(polys),) + shape)
+    xm, xr = x.mid, x.rad
+    with _err():
+        xa = x.absmid
+        xs, rx = xa + xr, REL * xa
+        for i in range(dmax, -1, -1):
+            k = int(np.count_nonzero(sdeg > i))  # rows already started: a Horner step
+            if k:
+                c, cc = cm[:k, i][ext], cr[:k, i][ext]
+                mk = m[:k]
+                am = np.abs(mk)
+                rk = (am * xr + r[:k] * xs + am * rx) * (1.0 + REL) + TINY
+                mk = mk * xm
+                r[:k] = (rk + cc + REL * (np.abs(mk) + np.abs(c))) * (1.0 + REL) + TINY
+                m[:k] = mk + c
+            j = np.flatnonzero(sdeg == i)  # rows that start here: their leading coefficient
+            if j.size:
+                m[j] = cm[j, i][ext]
+                r[j] = cr[j, i][ext]
+    out = [None] * len(polys)
+    for row, i in enumerate(order):
+        out[i] = CBall(m[row], _safe(r[row]))
+    return out
 
 
 _DERIV: dict = {}

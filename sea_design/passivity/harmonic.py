@@ -40,7 +40,7 @@ import flint
 import numpy as np
 
 from ..errors import CertificationError
-from ..numerics.balls import CBall, exp_i, from_acb, from_interval, polyval_ball
+from ..numerics.balls import CBall, exp_i, from_acb, from_interval, polyval_rows
 from ..numerics.interval import enclose_q
 from .harmonic_kernels import d2_kernel, e_coefficients, e_kernel, sinc_half
 from .harmonic_poly import (
@@ -72,6 +72,8 @@ __all__ = [
     "partial_fractions",
     "Prefactor",
     "PREC",
+    "polyvals",
+    "prefill_polyvals",
 ]
 
 Poly = flint.fmpq_poly
@@ -113,6 +115,26 @@ class PoleGroup:
         if self.upper:
             return res * exp_i(self.poles * (phi * t)) * (1j * t)
         return res * exp_i(self.poles * ((1.0 - phi) * (-t))) * (-1j * t)
+
+
+def polyvals(cache: dict, polys: list, x, tag: str) -> list:
+    """The coefficient balls ``polys`` evaluated at ``x`` (θ or w, named by ``tag``) through
+    ``cache``: the ones not there yet in one :func:`polyval_rows` pass."""
+    keys = [("pv", tag, id(p)) for p in polys]
+    miss = [p for p, k in zip(polys, keys) if k not in cache]
+    if miss:
+        for p, v in zip(miss, polyval_rows(miss, x)):
+            cache[("pv", tag, id(p))] = (p, v)  # p kept: its id stays unique
+    return [cache[k][1] for k in keys]
+
+
+def prefill_polyvals(cache: dict, theta, at_theta, at_w) -> None:
+    """The polynomials of ``term0`` (at θ) of the sums ``at_theta`` and of ``rational_at``
+    (at w = ``cache["w"]``) of the sums ``at_w``, each set in one pass."""
+    ps = [q for hs in at_theta if hs is not None and hs.direct is not None for q in hs.direct[:2]]
+    polyvals(cache, ps, theta, "theta")
+    rs = [q for hs in at_w if hs is not None and hs.rational is not None for q in hs.rational[1:]]
+    polyvals(cache, rs, cache["w"], "w")
 
 
 _GROUPS: dict = {}
@@ -231,7 +253,8 @@ class HarmonicSum:
             cache["w"] = exp_i(theta * (-self.period))
             cache["z"] = cache["w"].conj()
         w = cache["w"]
-        val = polyval_ball(nb, w) / polyval_ball(db, w)
+        n, d = polyvals(cache, [nb, db], w, "w")
+        val = n / d
         if e:
             val = val * exp_i(theta * (-self.period) * float(e))
         return val
@@ -268,7 +291,8 @@ class HarmonicSum:
         if "w" not in cache:
             cache["w"] = exp_i(theta * (-self.period))
             cache["z"] = cache["w"].conj()
-        val = polyval_ball(nb, theta) / polyval_ball(db, theta)
+        n, d = polyvals(cache, [nb, db], theta, "theta")
+        val = n / d
         if tau is not None and not (tau.mid == 0 and tau.rad == 0):
             val = val * exp_i(theta * tau)
         pre = self._pref_over(theta, cache["w"], cache["z"])

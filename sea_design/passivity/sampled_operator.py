@@ -44,7 +44,7 @@ import flint
 import numpy as np
 
 from ..errors import CertificationError
-from ..numerics.balls import CBall, CJet, ball, exp_i, from_interval, polyval_ball, quiet
+from ..numerics.balls import CBall, CJet, ball, exp_i, from_interval, quiet
 from ..numerics.exact import q as qx
 from .harmonic import (
     HarmonicSum,
@@ -52,6 +52,8 @@ from .harmonic import (
     gabs2,
     gmul,
     harmonic_sum,
+    polyvals,
+    prefill_polyvals,
 )
 from .harmonic_float import harmonic_sum_float
 from .harmonic_kernels import SINC_MAX, prefill_e_kernels, sinc_half
@@ -127,6 +129,9 @@ class SampledOperator:
         self.p_num = _cpoly(self.np_j)
         self.m_num, self.m_den = _cpoly(self.nm_j), _cpoly(self.dy_j)
         self.m_is_zp = (p.n_m == p.n_z) and (p.d_y == p.d)
+        self._port_polys = [self.z_den, self.z_num, self.p_num]
+        if not self.m_is_zp:
+            self._port_polys += [self.m_num, self.m_den]
 
     # -- the B-independent parts ------------------------------------------------------
     def _phi_pd(self, phi: CBall | None) -> CBall | None:
@@ -160,15 +165,14 @@ class SampledOperator:
                 mods.append(float(np.max(np.abs(g.poles.mid))))
         return min(max(4.0 * max(mods), 0.3 * np.pi / self.t), np.pi / self.t)
 
-    def port_values(self, omega: Any) -> tuple[Any, Any, Any]:
-        """(Z_p, P, M) at jω (ω-balls)."""
-        den = polyval_ball(self.z_den, omega)
-        zp = polyval_ball(self.z_num, omega) / den
-        pp = polyval_ball(self.p_num, omega) / den
+    def port_values(self, omega: Any, cache: dict | None = None) -> tuple[Any, Any, Any]:
+        """(Z_p, P, M) at jω (ω-balls; ``cache``: the polynomial values at these ω)."""
+        vals = polyvals({} if cache is None else cache, self._port_polys, omega, "theta")
+        zp = vals[1] / vals[0]
+        pp = vals[2] / vals[0]
         if self.m_is_zp:  # M = Z_p (the SEA measures its port output): the same enclosure
             return zp, pp, zp
-        mm = polyval_ball(self.m_num, omega) / polyval_ball(self.m_den, omega)
-        return zp, pp, mm
+        return zp, pp, vals[3] / vals[4]
 
     def hold(self, omega):
         """H(jω)/T = (1 − e^{−jωT})/(jωT) (a ball or a Taylor model in ω ≥ 0).
@@ -382,10 +386,13 @@ class SampledOperator:
         Elementwise in θ: the parts of a subset of balls are the subset of the parts."""
         w = exp_i(theta * (-self.t))
         nk, dk = self.port.controller.evaluate(w)
-        zp, pp, mm = self.port_values(theta)
+        cache: dict = {"w": w, "z": w.conj()}
+        extra = [] if self.pd is None or self.pd.direct is None else list(self.pd.direct[:2])
+        polyvals(cache, self._port_polys + extra, theta, "theta")  # P_d's k = 0 term's too
+        zp, pp, mm = self.port_values(theta, cache)
         a0 = pp * self.hold(theta) * self.t
         b0 = mm * self.delay_phase(theta) * (1.0 / self.t)
-        p0 = None if self.pd is None else self.pd.term0(theta, {"w": w, "z": w.conj()})
+        p0 = None if self.pd is None else self.pd.term0(theta, cache)
         return w, nk, dk, zp, a0, b0, p0
 
     def kappa_split(
@@ -435,7 +442,9 @@ class SampledOperator:
             parts = self.theta_parts(theta)
         w, _, _, zp, a0, b0, _ = parts
         cache: dict = {"w": w, "z": w.conj()}
-        if not high:  # the E_φ kernels of the four sums, one call per phase
+        if high:  # the polynomials of the four sums, one pass at θ and one at w
+            prefill_polyvals(cache, theta, (gs.aa, gs.bb, gs.ab), (gs.aa, gs.bb, gs.ab, self.pd))
+        else:  # the E_φ kernels of the four sums, one call per phase
             prefill_e_kernels((gs.aa, gs.bb, gs.ab, self.pd), theta, self.t, cache)
         gaa = self._rests(gs.aa, theta, cache, high).real()
         gbb = self._rests(gs.bb, theta, cache, high).real()

@@ -40,7 +40,7 @@ import numpy as np
 from .._validate import nonnegative, positive
 from ..errors import InvalidParameter
 from ..model.actuator import Actuator
-from ..numerics.balls import CBall, from_acb, from_interval, polyval_ball
+from ..numerics.balls import CBall, from_acb, from_interval, polyval_ball, polyval_rows
 from ..numerics.exact import q as qx
 from ..numerics.interval import enclose_q
 from .harmonic_poly import PREC
@@ -172,15 +172,22 @@ class DobKy:
     def evaluate(self, w: CBall, beta: CBall | None = None) -> tuple[CBall, CBall]:
         """(C X' + (1 + C) β F, X') at the w-balls; ``beta`` overrides β (a ball)."""
 
-        def ratio(bs, as_) -> CBall:
-            out = None
+        # every stage polynomial in one Horner pass (polyval_rows: the same enclosures)
+        stages = [self.pd_b, self.pd_a]
+        for bs, as_ in ((self.q_b, self.q_a), (self.f_b, self.f_a)):
             for b, a in zip(bs, as_):
-                r = _pv(b, w) / _pv(a, w)
+                stages += [b, a]
+        vals = iter(polyval_rows([_coef_ball(tuple(x)) for x in stages], w))
+
+        def ratio(n: int) -> CBall:
+            out = None
+            for _ in range(n):
+                r = next(vals) / next(vals)
                 out = r if out is None else out * r
             return out if out is not None else CBall.exact(np.ones(w.mid.shape))
 
-        c = _pv(self.pd_b, w) / _pv(self.pd_a, w)
-        qv, fv = ratio(self.q_b, self.q_a), ratio(self.f_b, self.f_a)
+        c = ratio(1)
+        qv, fv = ratio(len(self.q_b)), ratio(len(self.f_b))
         g0, beta0 = self._balls
         if beta is None:
             beta = beta0
