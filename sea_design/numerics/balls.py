@@ -480,7 +480,8 @@ def polyval_rows(polys: Sequence[CBall], x) -> list:
     if isinstance(x, CJet):
         vals = polyval_rows(polys, x.v)
         ders = polyval_rows([_derivative(p) for p in polys if p.mid.size > 1], x.range())
-        out, k = [], 0
+        out: list = []
+        k = 0
         for p, v in zip(polys, vals):
             if p.mid.size == 1:
                 out.append(x._co(v))
@@ -488,8 +489,8 @@ def polyval_rows(polys: Sequence[CBall], x) -> list:
                 out.append(CJet(v, tuple(ders[k] * d for d in x.ds), x.r))
                 k += 1
         return out
-    if len(polys) == 1:
-        return [polyval_ball(polys[0], x)]
+    if len(polys) <= 1:
+        return [polyval_ball(p, x) for p in polys]
     shape = x.mid.shape
     degs = np.array([p.mid.size - 1 for p in polys])
     order = np.argsort(-degs, kind="stable")
@@ -520,10 +521,10 @@ def polyval_rows(polys: Sequence[CBall], x) -> list:
             if j.size:
                 m[j] = cm[j, i][ext]
                 r[j] = cr[j, i][ext]
-    out = [None] * len(polys)
+    res: list = [None] * len(polys)
     for row, i in enumerate(order):
-        out[i] = CBall(m[row], _safe(r[row]))
-    return out
+        res[i] = CBall(m[row], _safe(r[row]))
+    return res
 
 
 _DERIV: dict = {}
