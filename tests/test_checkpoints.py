@@ -249,3 +249,90 @@ def test_resume_without_chunks_and_stale_temp_files(tmp_path):
     ds = _checkpointed(tmp_path, resume=True)
     xr.testing.assert_identical(ds, ref)
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+# --- issue 25 item 5: the hash gives integrity, not authenticity ------------------------------
+
+
+def _forge(path: Path, change) -> None:
+    """Alter a chunk's values and recompute its SHA-256 (a well-formed, deliberate forgery)."""
+    from sea_design.sweeps import store
+
+    binding, arrays = store._unpack(path.read_bytes())
+    change(arrays)
+    path.write_bytes(store._pack(arrays, binding))
+
+
+def _raise_alpha(arrays) -> None:
+    arrays["alpha_max"] = arrays["alpha_max"] + 0.01
+
+
+def test_forged_chunk_with_a_valid_hash_is_refused_on_resume(tmp_path, monkeypatch):
+    import sea_design.sweeps.engine as engine
+
+    _checkpointed(tmp_path)
+    _forge(tmp_path / "chunk_000003.chunk", _raise_alpha)
+    monkeypatch.setattr(engine, "RESUME_CHECK_FRACTION", 1.0)  # every reused chunk is checked
+    with pytest.raises(CheckpointMismatch, match=r"chunk_000003\.chunk.*recomputation"):
+        _checkpointed(tmp_path, resume=True)
+    assert (tmp_path / "chunk_000003.chunk").exists()  # nothing deleted
+
+
+def test_resume_recomputes_at_least_one_random_reused_chunk(tmp_path, monkeypatch):
+    import sea_design.sweeps.engine as engine
+
+    ref = sweep(JM_BM, WD, ZD, 10.0, chunk_size=7)
+    _checkpointed(tmp_path)  # 9 finished chunks
+    calls: list[int] = []
+    real = engine.compute_chunk
+    monkeypatch.setattr(engine, "compute_chunk", lambda s, i: calls.append(i) or real(s, i))
+    draws: list[int] = []
+    monkeypatch.setattr(engine.random, "SystemRandom", _Recorder.factory(draws))
+    xr.testing.assert_identical(_checkpointed(tmp_path, resume=True), ref)
+    # a complete checkpoint: only the spot check (ceil(3 % of 9) = 1 chunk) is computed,
+    # drawn by an os.urandom-seeded generator (random.SystemRandom)
+    assert len(calls) == 1 and calls == draws, (calls, draws)
+
+
+class _Recorder:
+    """random.SystemRandom that records the chunks it draws."""
+
+    @staticmethod
+    def factory(draws: list[int]):
+        import random
+
+        class Recorded(random.SystemRandom):
+            def sample(self, population, k, **kw):
+                got = super().sample(population, k, **kw)
+                draws.extend(got)
+                return got
+
+        return Recorded
+
+
+def test_forged_single_chunk_checkpoint_is_refused_by_the_cli(tmp_path, capsys):
+    axes = [
+        parse_range(v, n, log=n == "jm-bm", default_n=1)
+        for v, n in (("0.2:5:3", "jm-bm"), ("30", "wd"), ("1", "zd"))
+    ]
+    ck = tmp_path / "ck"
+    sweep(*axes, 10.0, chunk_size=16384, checkpoint=str(ck))  # one chunk: it is the sample
+    _forge(ck / "chunk_000000.chunk", _raise_alpha)
+    args = ["sweep", "--jm-bm", "0.2:5:3", "--wd", "30", "--zd", "1", "--quiet", "--no-plot"]
+    rc = main([*args, "-o", str(tmp_path / "m.nc"), "--checkpoint", str(ck), "--resume"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "chunk_000000.chunk" in err[0], err
+    assert not (tmp_path / "m.nc").exists()
+
+
+# --- issue 25 item 16: a refused scheduler writes nothing ------------------------------------
+
+
+@pytest.mark.parametrize("m", ["alpha", "env-damping"])
+def test_refused_scheduler_leaves_no_checkpoint(m, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    grid = ["--jm-bm", "0.5", "--wd", "30", "--zd", "1", "--map", m]
+    assert main(["sweep", *grid, "--scheduler", "bogus", "-o", "m.nc", "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "scheduler" in err[0], err
+    assert list(tmp_path.iterdir()) == []  # no m.nc.chunks/spec.json

@@ -227,3 +227,105 @@ def test_cli_writes_netcdf_csv_and_plot(tmp_path):
     assert rc == 0
     text = (tmp_path / "m.csv").read_text()
     assert "alpha_max" in text.splitlines()[0]
+
+
+# --- issue 25: flags that do not apply, ranges of every map, defaults that run -------------
+
+
+def _forbid_compute(monkeypatch):
+    import sea_design.sweeps.engine as engine
+    from sea_design.sweeps.implemented import ImplementedMapSpec
+    from sea_design.sweeps.sampled import SampledMapSpec
+
+    def forbidden(*a, **k):
+        raise AssertionError("computed before the refusal")
+
+    monkeypatch.setattr(SampledMapSpec, "compute_chunk", forbidden)
+    monkeypatch.setattr(ImplementedMapSpec, "compute_chunk", forbidden)
+    monkeypatch.setattr(engine, "compute_chunk", forbidden)
+
+
+def _refused(argv, tmp_path, monkeypatch, capsys) -> str:
+    _forbid_compute(monkeypatch)
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", *argv, "-o", "m.nc"]) == 2
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1 and cap.out == "", cap.err
+    assert list(tmp_path.iterdir()) == []  # refused before anything was computed or written
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    "argv, flag",
+    [
+        (["--alpha", "nan"], "--alpha"),
+        (["--alpha", "0.5"], "--alpha"),
+        (["--rate", "a:b"], "--rate"),
+        (["--delay-ms", "3"], "--delay-ms"),
+        (["--ti-fraction", "0.5"], "--ti-fraction"),
+        (["--env-damping", "1"], "--env-damping"),
+        (["--ti", "0.001"], "--ti"),
+        (["--map", "env-damping", "--delay-ms", "0:4"], "--delay-ms"),
+        (["--map", "env-damping", "--env-damping", "1"], "--env-damping"),
+        (["--map", "env-damping", "--omega-n", "40"], "--omega-n"),
+        (["--map", "env-damping", "--uncertainty", "jm=10%"], "--uncertainty"),
+        (["--map", "alpha-implemented", "--alpha", "0.5"], "--alpha"),
+        (["--map", "implemented", "--jm-bm", "1"], "--jm-bm"),
+        (["--map", "implemented", "--chunk-size", "4"], "--chunk-size"),
+        (["--map", "implemented", "--ti", "0.001"], "--ti"),
+        (["--map", "implemented", "--env-damping", "1"], "--env-damping"),
+    ],
+)
+def test_a_flag_that_does_not_apply_to_the_map_is_refused(
+    argv, flag, tmp_path, monkeypatch, capsys
+):
+    line = _refused(argv, tmp_path, monkeypatch, capsys)
+    assert line.startswith(f"sea-design sweep: {flag}") or f"--{flag.lstrip('-')}" in line, line
+
+
+def test_alpha_applies_to_the_env_damping_map(tmp_path, capsys):
+    out = tmp_path / "b.nc"
+    grid = ["--jm-bm", "0.5", "--wd", "30", "--zd", "1", "--alpha", "0.3"]
+    assert main(["sweep", "--map", "env-damping", *grid, "-q", "--no-plot", "-o", str(out)]) == 0
+    with xr.open_dataset(out) as ds:
+        assert float(ds["alpha"].values.ravel()[0]) == 0.3 and ds.attrs["alpha_used"] == 0.3
+
+
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["--map", "implemented", "--rate", "1e-300:1e-299:3"], "rate"),
+        (["--map", "env-damping", "--rate", "1e15"], "rate"),
+        (["--map", "env-damping", "--rate", "1e308:1e308:2"], "rate"),
+        (["--map", "env-damping", "--rate", "100"], "rate"),  # < 10 x every bandwidth
+        (["--map", "implemented", "--rate", "100:4000:3", "--tune"], "rate"),
+        (["--map", "implemented", "--delay-ms", "0:5000:2"], "delay"),
+        (["--map", "alpha-implemented", "--env-damping", "1e300"], "env"),
+    ],
+)
+def test_sweep_ranges_are_checked_before_any_work(argv, field, tmp_path, monkeypatch, capsys):
+    line = _refused(argv, tmp_path, monkeypatch, capsys)
+    assert field in line, line
+
+
+def test_implemented_tune_at_500_hz_is_a_valid_run(tmp_path, capsys):
+    """The default --map implemented --tune grid starts at 500 Hz, where the tuning reaches
+    gains that break the rate rule for 45-50 Hz demands: those points are refused (NaN),
+    the run is valid (it exited 2 after 45 s)."""
+    out = tmp_path / "i.nc"
+    grid = ["--rate", "500", "--delay-ms", "0:4:2", "--wd", "45:50:2", "--zd", "0.7:1.5:2"]
+    assert main(["sweep", "--map", "implemented", *grid, "--tune", "-o", str(out), "-q"]) == 0
+    with xr.open_dataset(out) as ds:
+        ok = ds["implemented_feasible"].values
+        assert np.all(np.isin(ok, [0.0, 1.0])) and ok.sum() >= 1
+
+
+def test_default_implemented_tune_grid_passes_its_guards():
+    from sea_design.sweeps.implemented import implemented_spec
+
+    rates, delays = np.geomspace(500, 4000, 7), np.linspace(0, 4e-3, 5)
+    spec = implemented_spec(
+        rates, delays, np.linspace(20, 50, 31), np.linspace(0.7, 1.5, 5), tune=True
+    )
+    assert spec.n_chunks == 35 and spec.chunk_len(0) == 155

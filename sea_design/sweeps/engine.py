@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import random
 import signal
 import sys
 import threading
@@ -300,8 +301,17 @@ def connect(scheduler):
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise InvalidParameter("scheduler", scheduler, "must be a scheduler address or a Client")
     try:
+        from distributed.comm.addressing import parse_address, parse_host_port
+
+        scheme, loc = parse_address(scheduler.strip())
+        if scheme in ("tcp", "tls", "ucx", "ws", "wss"):
+            parse_host_port(loc)
+    except (ValueError, TypeError) as exc:
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        raise InvalidParameter("scheduler", scheduler, f"not a scheduler address: {msg}") from None
+    try:
         return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
-    except (OSError, ValueError, TypeError) as exc:
+    except Exception as exc:  # whatever fails here, the scheduler is unusable
         msg = " ".join(str(exc).split()) or type(exc).__name__
         raise InvalidParameter("scheduler", scheduler, f"cannot connect: {msg}") from None
 
@@ -360,8 +370,6 @@ def run_map(
     sea_design.sweeps.store.CheckpointMismatch
         The checkpoint cannot be used, or a recomputed sample disagrees with it.
     """
-    import random
-
     from . import store as sweep_store
 
     if workers is not None:
