@@ -272,15 +272,38 @@ def _gram_converges(op: SampledOperator, damping: float) -> bool:
     return True
 
 
-def _prove(op: SampledOperator, damping: float, budget: int):
+def focus_edges(op: SampledOperator, critical: float | None = None) -> np.ndarray:
+    """Extra edges where the band proof needs short intervals (a float heuristic: any
+    partition is sound). Uniform ones over ±15 % of each lightly damped resonance of the
+    port's plant (ζ < 0.3: Z_p varies fast there) and over ±12 % of ``critical`` (where
+    f is smallest, e.g. b*'s critical frequency), geometric ones down to 10⁻⁶ π/T."""
+    lo, top = op.band
+    d = np.array([float(c) for c in op.port.d.coeffs()])[::-1]
+    parts = [np.geomspace(max(1e-6 * top, lo, 1e-300), 1e-3 * top, 20)]
+    for p in np.roots(d) if d.size > 2 else ():
+        wn = abs(p)
+        if p.imag > 0 and wn > 0 and -p.real < 0.3 * wn:
+            parts.append(np.linspace(0.85 * wn, 1.15 * wn, 61))
+    if critical is not None and math.isfinite(critical) and critical > 0:
+        parts.append(np.linspace(0.88 * critical, 1.12 * critical, 121))
+    e = np.concatenate(parts)
+    return e[(e > lo) & (e < top)]
+
+
+def _prove(op: SampledOperator, damping: float, budget: int, extra: np.ndarray | None = None):
     def enclose(a: np.ndarray, b: np.ndarray):
         return op.criterion_box(a, b, damping)
 
     lo, top = op.band
     edges = band_edges(op)
     sw = op.switch_frequency(damping)
+    add: list[np.ndarray] = [edges]
     if lo < sw < top:  # an edge at the switch of forms: no interval needs both
-        edges = np.unique(np.concatenate([edges, [sw]]))
+        add.append(np.array([sw]))
+    if extra is not None:
+        add.append(extra)
+    if len(add) > 1:
+        edges = np.unique(np.concatenate(add))
     return adaptive_lower_bound(enclose, lo, top, edges=edges, max_evaluated=budget)
 
 
@@ -496,7 +519,7 @@ def _bracket(op: SampledOperator, rel: float, budget: int) -> DampingBracket:
     upper = math.inf
     for _ in range(6):
         b_hi = b_est * (1.0 + rel)
-        res = _prove(op, b_hi, budget)
+        res = _prove(op, b_hi, budget, focus_edges(op, w_star))  # one round, typically
         evaluated += res.evaluated
         if res.status == "proven":
             upper = b_hi
