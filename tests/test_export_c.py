@@ -537,8 +537,9 @@ def _layer_args(tol, cap, gmax, vel):
 
 #: the extremes each type holds: tolerances whose reciprocal is just finite, normal minima
 EXTREME_IN_RANGE = {
-    "float": ["--float", "--tau-max", "1.2e-38", *_layer_args(3e-39, 1.2e-38, 1.2e-38, 1.2e-38)],
-    "double": ["--tau-max", "1e-300", *_layer_args(1e-308, 2.3e-308, 2.3e-308, 2.3e-308)],
+    # tau_max: the smallest of its physical range (docs/input_ranges.md), which both types hold
+    "float": ["--float", "--tau-max", "1e-06", *_layer_args(3e-39, 1.2e-38, 1.2e-38, 1.2e-38)],
+    "double": ["--tau-max", "1e-06", *_layer_args(1e-308, 2.3e-308, 2.3e-308, 2.3e-308)],
 }
 
 
@@ -583,10 +584,7 @@ def test_extreme_in_range_options_compile_strictly_with_their_values(cc, tmp_pat
         (["--passivity-layer", "--pc-energy-tolerance", "1e-320"], "energy_tolerance", "1e-320"),
         (["--passivity-layer", "--pc-energy-tolerance", "5e-309"], "energy_tolerance", "5e-309"),
         (["--passivity-layer", "--pc-energy-capacity", "2.2e-308"], "energy_capacity", "2.2e-308"),
-        (["--tau-max", "1e-310"], "tau_max", "1e-310"),
         # float: beyond the float range (reciprocals), below its normal range
-        (["--float", "--tau-max", "1e-300"], "tau_max", "1e-300"),
-        (["--float", "--tau-max", "1e-39"], "tau_max", "1e-39"),
         (["--float", "--passivity-layer", "--pc-energy-tolerance", "2.9e-39"],
          "energy_tolerance", "2.9e-39"),
         (["--float", "--passivity-layer", "--pc-energy-tolerance", "1e-300"],
@@ -606,6 +604,16 @@ def test_numbers_the_c_type_cannot_hold_are_refused(tmp_path, capsys, extra, fie
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"{field}={float(value)!r}" in err, err
     assert ("float" if "--float" in extra else "double") in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("extra", [["--tau-max", "1e-310"], ["--float", "--tau-max", "1e-39"]])
+def test_a_torque_limit_below_its_physical_range_is_refused(tmp_path, capsys, extra):
+    """Below 1e-6 N m no torque limit is physical (and the C could not hold some): refused first."""
+    out = tmp_path / "ex"
+    assert main(BASE + extra + ["-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--tau-max" in err and "physical range" in err, err
     assert not out.exists()
 
 
