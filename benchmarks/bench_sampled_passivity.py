@@ -4,9 +4,9 @@ For the paper's 19 conditions of Table I (deployed α = delay-free α_max, 1 kHz
 on the delay-free actuator and with the measured delays (38 designs):
 
 * **implemented verdict** — ``check_sampled(port)`` (B = 0: stability, the
-  first-harmonic witness or the aliasing minor; target ≤ 20 ms median);
+  first-harmonic witness or the aliasing minor; target ≤ 10 ms median);
 * **b*** — ``env_damping_bracket(port)`` (estimate, band proof of the upper
-  end, witness of the lower end; target ≤ 100 ms);
+  end, witness of the lower end; target ≤ 50 ms median);
 * **continuous delayed certificate** — ``check_passivity(..., sample_rate_hz=1000)``
   (eq. 7 on [0, Nyquist], interval grid and argument principle);
 * **python-control ``ispassive``** on a discretized model: the loop closed in
@@ -16,6 +16,12 @@ on the delay-free actuator and with the measured delays (38 designs):
   positive realness; ``ispassive`` itself ignores ``dt``) and checked with
   the cvxopt LMI. It cannot see the aliases or the intersample motion.
 
+The verdict and b* are also timed with the **reference implementation** (the
+certificate's modules as they were before the speed work of issue 22, read from git at
+:data:`REF` into a temporary copy of the package, ``sea_design_ref``), design by design
+in the same run, and their results compared (verdicts identical, the new bracket inside
+the old one). ``--no-reference`` skips it (no git checkout).
+
 Times are CPU seconds (``time.process_time``; the machine is shared, wall
 times vary). Run: ``python benchmarks/bench_sampled_passivity.py [--designs N]``.
 """
@@ -23,9 +29,15 @@ times vary). Run: ``python benchmarks/bench_sampled_passivity.py [--designs N]``
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
+import shutil
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy.linalg import expm
@@ -35,6 +47,43 @@ from sea_design.model.gains import DobFilter
 from sea_design.model.sampled import controller_state_space
 from sea_design.passivity.sampled import check_sampled, env_damping_bracket
 from sea_design.passivity.sampled_port import actuator_port
+
+ROOT = Path(__file__).resolve().parents[1]
+#: the commit the speed work (issue 22) started from: the reference implementation
+REF = "d4183e16eee4a15e472bca5a71e8808cd9489a84"
+REF_FILES = [
+    "passivity/sampled.py",
+    "passivity/sampled_operator.py",
+    "passivity/sampled_port.py",
+    "passivity/harmonic.py",
+    "passivity/harmonic_kernels.py",
+    "passivity/harmonic_poly.py",
+    "numerics/balls.py",
+    "numerics/interval.py",
+]
+
+
+def reference_modules(name: str = "sea_design_ref"):
+    """(sampled, sampled_port) of a copy of the package with the certificate at REF."""
+    dest = Path(tempfile.mkdtemp(prefix="sd_ref_"))
+    shutil.copytree(ROOT / "sea_design", dest / name, ignore=shutil.ignore_patterns("__pycache__"))
+    for f in REF_FILES:
+        txt = subprocess.run(
+            ["git", "-C", str(ROOT), "show", f"{REF}:sea_design/{f}"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+        (dest / name / f).write_text(txt)
+    sys.path.insert(0, str(dest))
+    try:
+        return (
+            importlib.import_module(f"{name}.passivity.sampled"),
+            importlib.import_module(f"{name}.passivity.sampled_port"),
+        )
+    finally:
+        sys.path.remove(str(dest))
+
 
 CONDITIONS = [
     (wd, zd)
@@ -112,7 +161,9 @@ def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--designs", type=int, default=38, help="how many of the 38 designs")
     p.add_argument("--no-control", action="store_true", help="skip python-control")
+    p.add_argument("--no-reference", action="store_true", help="skip the reference code")
     a = p.parse_args()
+    ref = None if a.no_reference else reference_modules()
     t_act = sd.Actuator.symbitron()
     cases = []
     for act in (t_act.without_delays(), t_act):
@@ -128,6 +179,12 @@ def main() -> None:
         port = actuator_port(design, act)
         chk, t_v = cpu(lambda port=port: check_sampled(port))
         br, t_b = cpu(lambda port=port: env_damping_bracket(port))
+        old = (None, None, math.nan, math.nan)
+        if ref is not None:
+            rport = ref[1].actuator_port(design, act)
+            o_chk, o_tv = cpu(lambda rp=rport: ref[0].check_sampled(rp))
+            o_br, o_tb = cpu(lambda rp=rport: ref[0].env_damping_bracket(rp))
+            old = (o_chk, o_br, o_tv, o_tb)
         gains = sd.model.gains.PDGains(pd.kp, pd.kd, design.d_filter_tau)
         act_d = act if act.has_delays else sd.Actuator(act.jm, act.bm, act.k, 0.0, 1e-9)
         cont, t_c = cpu(
@@ -138,7 +195,7 @@ def main() -> None:
         pc, t_p = (None, math.nan)
         if not a.no_control:
             pc, t_p = cpu(lambda d=design, a_=act: control_verdict(d, a_))
-        rows.append((act.has_delays, wd, zd, chk, br, cont, pc, t_v, t_b, t_c, t_p))
+        rows.append((act.has_delays, wd, zd, chk, br, cont, pc, t_v, t_b, t_c, t_p, *old))
 
     def med(i):
         v = [r[i] for r in rows if not math.isnan(r[i])]
@@ -151,14 +208,40 @@ def main() -> None:
     n_cert = sum(r[3].certified for r in rows)
     print(
         f"| implemented verdict (check_sampled, B = 0) | {med(7)[0] * 1e3:.1f} ms | "
-        f"{med(7)[1] * 1e3:.1f} ms | <= 20 ms | {n_np}/{len(rows)} not passive, "
+        f"{med(7)[1] * 1e3:.1f} ms | <= 10 ms | {n_np}/{len(rows)} not passive, "
         f"{n_cert} certified |"
     )
     tight = sum(r[4].certified and r[4].tight for r in rows)
     print(
         f"| b* bracket (env_damping_bracket) | {med(8)[0] * 1e3:.0f} ms | {med(8)[1] * 1e3:.0f} ms"
-        f" | <= 100 ms | {tight}/{len(rows)} certified within 1 % |"
+        f" | <= 50 ms | {tight}/{len(rows)} certified within 1 % |"
     )
+    if ref is not None:
+        same = sum(
+            r[3].passive == r[11].passive
+            and r[3].certified == r[11].certified
+            and (r[3].witness and r[3].witness.kind) == (r[11].witness and r[11].witness.kind)
+            for r in rows
+        )
+        inside = sum(
+            r[4].certified == r[12].certified
+            and r[4].lower >= r[12].lower * (1 - 1e-12)
+            and r[4].upper <= r[12].upper * (1 + 1e-12)
+            for r in rows
+        )
+        print(
+            f"| reference verdict (before issue 22, same run) | {med(13)[0] * 1e3:.1f} ms | "
+            f"{med(13)[1] * 1e3:.1f} ms | - | {same}/{len(rows)} verdicts identical |"
+        )
+        print(
+            f"| reference b* bracket (before issue 22, same run) | {med(14)[0] * 1e3:.0f} ms | "
+            f"{med(14)[1] * 1e3:.0f} ms | - | {inside}/{len(rows)} new brackets inside |"
+        )
+        ratio = [r[14] / r[8] for r in rows]
+        print(
+            f"| b* speed-up, design by design (reference / new) | median "
+            f"{statistics.median(ratio):.2f}x | min {min(ratio):.2f}x | - | - |"
+        )
     cp = sum(r[5].passive for r in rows)
     print(
         f"| continuous delayed certificate (eq. 7, check_passivity) | {med(9)[0] * 1e3:.0f} ms | "
@@ -172,15 +255,22 @@ def main() -> None:
             f"{pcp}/{len(rows)} passive |"
         )
     print()
-    print("| delays | wd | zd | implemented | b* | eq. (7) | python-control (discretized) |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| delays | wd | zd | implemented | b* bracket | b* ms | reference b* bracket | "
+        "reference ms | eq. (7) | python-control (discretized) |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         d, wd, zd, chk, br, cont, pc = r[:7]
         kind = chk.witness.kind if chk.witness else "-"
+        o_br = r[12]
+        old = "-" if o_br is None else f"[{o_br.lower:.5g}, {o_br.upper:.5g}]"
         print(
             f"| {'1+2 ms' if d else 'none'} | {wd:g} | {zd:g} | "
             f"{'passive' if chk.passive else 'not passive'} ({kind}) | "
-            f"{br.upper:.4g} | {'passive' if cont.passive else 'not passive'} | "
+            f"[{br.lower:.5g}, {br.upper:.5g}] | {r[8] * 1e3:.0f} | {old} | "
+            f"{'-' if o_br is None else f'{r[14] * 1e3:.0f}'} | "
+            f"{'passive' if cont.passive else 'not passive'} | "
             f"{'-' if pc is None else ('passive' if pc else 'not passive')} |"
         )
 
