@@ -336,3 +336,10 @@ def test_refused_scheduler_leaves_no_checkpoint(m, tmp_path, monkeypatch, capsys
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "scheduler" in err[0], err
     assert list(tmp_path.iterdir()) == []  # no m.nc.chunks/spec.json
+
+
+def test_checkpoint_of_the_wrong_type_is_refused_naming_it():
+    from sea_design.errors import InvalidType
+
+    with pytest.raises(InvalidType, match="checkpoint"):
+        sweep(JM_BM, WD, ZD, 10.0, checkpoint=123)  # type: ignore[arg-type]

@@ -374,6 +374,8 @@ def run_map(
 
     if workers is not None:
         workers = integer("workers", workers, 1, MAX_WORKERS)
+    if checkpoint is not None and not isinstance(checkpoint, (str, os.PathLike)):
+        raise InvalidType("checkpoint", checkpoint, "must be a folder path (str or os.PathLike)")
     client = connect(scheduler) if scheduler is not None else None
     try:
         store = sweep_store.ChunkStore(checkpoint, spec, resume=resume) if checkpoint else None
