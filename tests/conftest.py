@@ -17,6 +17,7 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 # -- shared runs of the expensive user journeys (one per test session) ------------
 
+import functools
 import io
 from contextlib import redirect_stderr, redirect_stdout
 from dataclasses import dataclass
@@ -57,3 +58,91 @@ def robot_run(tmp_path_factory) -> CliRun:
     """``sea-design design --config examples/robot.toml``, once per session."""
     out = tmp_path_factory.mktemp("robot") / "leg"
     return _run_cli(["design", "--config", str(EXAMPLE_ROBOT)], out)
+
+
+# -- the notebooks, executed once per session (tests/test_notebooks.py, tests/test_docs.py) ----
+
+REPO = Path(__file__).resolve().parent.parent
+NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
+#: per cell; a hung widget or simulation fails instead of blocking CI
+NOTEBOOK_CELL_TIMEOUT_S = 120
+#: the kernels' environment on top of ours: the reduced run, no display
+NOTEBOOK_ENV = {"SEA_DESIGN_SMALL": "1", "MPLBACKEND": "Agg"}
+
+
+class ExecutedNotebooks(dict):
+    """name -> the notebook executed top to bottom; a notebook that failed raises its error."""
+
+    def __getitem__(self, name: str):
+        value = super().__getitem__(name)
+        if isinstance(value, BaseException):
+            raise value
+        return value
+
+    def write_docs_copies(self, dest: Path) -> None:
+        """Write the notebooks that ran into ``dest`` (the docs build's ``site/notebooks``)."""
+        import nbformat
+
+        dest.mkdir(parents=True, exist_ok=True)
+        for name, nb in self.items():
+            if not isinstance(nb, BaseException):
+                _docs_ext()._write_atomic(dest / name, (nbformat.writes(nb) + "\n").encode())
+
+
+@functools.cache
+def _docs_ext():
+    """``docs/_ext/sea_docs.py`` (stdlib imports only): the docs build's cache key of a copy."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "sea_docs", REPO / "docs" / "_ext" / "sea_docs.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="session")
+def executed_notebooks(tmp_path_factory) -> ExecutedNotebooks:
+    """Every notebook run top to bottom by nbclient in its ``SEA_DESIGN_SMALL=1`` mode, once.
+
+    Fresh every session (never a cached copy), two kernels at a time. Each executed copy
+    carries the docs build's cache key (``sea_docs.source_hash``, taken before the run), so
+    the docs build of the same session (``site`` in tests/test_docs.py) renders these
+    copies instead of executing the notebooks again.
+    """
+    import asyncio
+
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    pytest.importorskip("ipykernel")
+    docs = _docs_ext()
+    library = docs.library_hash()
+    env = {**os.environ, **NOTEBOOK_ENV}
+    done = ExecutedNotebooks()
+
+    async def one(path: Path, limit: asyncio.Semaphore) -> None:
+        nb = nbformat.read(path, as_version=4)
+        key = docs.source_hash(path, library)
+        cwd = tmp_path_factory.mktemp(f"nb-{path.stem}")
+        client = nbclient.NotebookClient(
+            nb,
+            timeout=NOTEBOOK_CELL_TIMEOUT_S,
+            kernel_name="python3",
+            resources={"metadata": {"path": str(cwd)}},
+        )
+        async with limit:
+            try:
+                await client.async_execute(env=env)
+            except Exception as exc:  # reported by the notebook's own test
+                done[path.name] = exc
+                return
+        nb.metadata[docs.KEY] = key
+        done[path.name] = nb
+
+    async def run() -> None:
+        limit = asyncio.Semaphore(2)  # as many kernels as CI has cores
+        await asyncio.gather(*(one(p, limit) for p in NOTEBOOKS))
+
+    asyncio.run(run())
+    return done

@@ -26,8 +26,6 @@ from sea_design.cli import _parser
 REPO = Path(__file__).resolve().parent.parent
 DOCS = REPO / "docs"
 
-pytestmark = pytest.mark.slow
-
 
 def _have_sphinx() -> bool:
     try:
@@ -40,12 +38,29 @@ def _have_sphinx() -> bool:
     return True
 
 
+def _seed_executed_notebooks(request) -> None:
+    """Put this session's executed notebooks (conftest.py) where the build looks for them.
+
+    Each copy carries the build's cache key taken before it ran, so the build renders it
+    instead of executing the notebook a second time; a notebook that failed, or whose key
+    no longer holds (a source changed meanwhile), is left to the build to execute.
+    """
+    if os.environ.get("SEA_DESIGN_SMALL", "1") != "1":
+        return  # the build executes the full-size notebooks itself
+    try:
+        executed = request.getfixturevalue("executed_notebooks")
+    except pytest.skip.Exception:
+        return
+    executed.write_docs_copies(DOCS / "site" / "notebooks")
+
+
 @pytest.fixture(scope="module")
-def site(tmp_path_factory):
+def site(tmp_path_factory, request):
     if not _have_sphinx():
         if os.environ.get("CI"):
             pytest.fail("the docs extra is not installed (.ci/run installs .[docs])")
         pytest.skip("the docs extra is not installed: pip install -e '.[docs]'")
+    _seed_executed_notebooks(request)
     out = tmp_path_factory.mktemp("docs") / "html"
     # the default build: notebooks executed (SEA_DOCS_EXECUTE unset), so their pages have figures
     env = {k: v for k, v in os.environ.items() if k != "SEA_DOCS_EXECUTE"}
@@ -84,6 +99,7 @@ def _commands(parser: argparse.ArgumentParser) -> list[str]:
     return found
 
 
+@pytest.mark.slow
 def test_every_public_name_is_documented(site):
     html = (site / "site" / "api.html").read_text(encoding="utf-8")
     missing = [n for n in sd.__all__ if f'id="sea_design.{n}"' not in html]
@@ -92,6 +108,7 @@ def test_every_public_name_is_documented(site):
     assert "Reflected motor inertia j_m" in html and "Tune K_P, K_D" in html
 
 
+@pytest.mark.slow
 def test_every_cli_command_is_documented(site):
     html = (site / "site" / "cli.html").read_text(encoding="utf-8")
     commands = _commands(_parser())
@@ -109,6 +126,7 @@ def test_every_cli_command_is_documented(site):
                             assert opt in text, (sub.prog, opt)
 
 
+@pytest.mark.slow
 def test_theory_pages_notebooks_and_errata_are_built(site):
     for md in sorted(DOCS.glob("*.md")):
         if md.stem == "index":
@@ -125,6 +143,7 @@ def test_theory_pages_notebooks_and_errata_are_built(site):
         assert (site / "site" / "notebooks" / f"{nb.stem}.html").is_file(), nb.name
 
 
+@pytest.mark.slow
 def test_every_notebook_page_shows_its_figures(site):
     # an <img> of a PNG that was written (myst-nb copies the outputs into _images/)
     for nb in sorted((REPO / "notebooks").glob("*.ipynb")):

@@ -17,7 +17,6 @@ EXPECTED = [
     "03_virtual_experiments.ipynb",
     "04_c_export.ipynb",
 ]
-CELL_TIMEOUT_S = 120  # per cell; a hung widget or simulation fails instead of blocking CI
 
 
 def test_all_notebooks_present():
@@ -36,18 +35,12 @@ def test_notebook_is_stored_without_outputs(path):
     assert "import sea_design" in " ".join(c.source for c in nb.cells if c.cell_type == "code")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_notebook_executes(path, monkeypatch, tmp_path):
-    monkeypatch.setenv("SEA_DESIGN_SMALL", "1")
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    nb = nbformat.read(path, as_version=4)
-    client = nbclient.NotebookClient(
-        nb,
-        timeout=CELL_TIMEOUT_S,
-        kernel_name="python3",
-        resources={"metadata": {"path": str(tmp_path)}},
-    )
-    client.execute()
+def test_notebook_executes(path, executed_notebooks):
+    # executed once per session (conftest.py: SEA_DESIGN_SMALL=1, MPLBACKEND=Agg, a fresh
+    # folder, 120 s a cell); a cell that raised re-raises here
+    nb = executed_notebooks[path.name]
     errors = [
         o
         for c in nb.cells
