@@ -18,7 +18,7 @@ import xarray as xr
 from sea_design.cli import main
 from sea_design.model.actuator import Actuator
 from sea_design.model.gains import DobFilter
-from sea_design.sweeps import engine
+from sea_design.sweeps import engine, runtime
 from sea_design.sweeps.implemented import ImplementedMapSpec, implemented_map
 from sea_design.sweeps.sampled import (
     SAMPLED_VARIABLES,
@@ -56,7 +56,7 @@ def test_env_damping_map_is_the_per_point_certificate_exactly():
 
 
 def test_progress_line_when_stderr_is_not_a_terminal(monkeypatch, capsys):
-    monkeypatch.setattr(engine, "PROGRESS_INTERVAL_S", 0.0)
+    monkeypatch.setattr(runtime, "PROGRESS_INTERVAL_S", 0.0)
     sampled_map([0.5], [30.0], [0.9, 1.0], metric="alpha-max", chunk_size=1, progress=True)
     err = capsys.readouterr().err
     assert "1/2 chunks" in err and "points/s" in err and "ETA" in err
