@@ -366,8 +366,7 @@ class HarmonicSum:
         ph = float(np.ravel(self.phi.mid.real)[0]) if phi is None and self.phi is not None else phi
         if ph is None:
             raise ValueError("this sum needs phi")
-        w = np.exp(-1j * th * t)
-        z = np.conj(w)
+        w, z, one_cos, leads = _float_theta(th, t)
         acc = np.zeros(th.shape, dtype=complex)
         for g, r in self.groups:
             p, rr = g.poles.mid, r.mid
@@ -383,8 +382,10 @@ class HarmonicSum:
                     / (1.0 - z * np.exp(-1j * p * t)),
                     0,
                 )
-        lead = np.exp(1j * th * t * self.shift)
-        pref = {"none": 1.0, "hold-": 1.0 - w, "hold+": 1.0 - z, "cos": 1.0 - np.cos(th * t)}
+        lead = leads.get(self.shift)
+        if lead is None:
+            lead = leads[self.shift] = np.exp(1j * th * t * self.shift)
+        pref: dict[str, Any] = {"none": 1.0, "hold-": 1.0 - w, "hold+": 1.0 - z, "cos": one_cos}
         acc = acc * lead * pref[self.pref]
         c1 = complex(np.ravel(self.c1.mid)[0]) * 1j * t
         c2 = complex(np.ravel(self.c2.mid)[0]) * t * t
@@ -404,6 +405,22 @@ class HarmonicSum:
             else:
                 acc = acc + c2 / np.abs(1.0 - w) ** 2 * pre
         return acc
+
+
+_FTHETA: dict = {}
+
+
+def _float_theta(th: np.ndarray, t: float) -> tuple:
+    """(e^{−jθT}, e^{jθT}, 1 − cos θT, {M: e^{jθMT}}) of a float θ grid (cached: a search
+    evaluates many sums on the same grid; the grid is kept, so its id stays unique)."""
+    key = (id(th), t)
+    hit = _FTHETA.get(key)
+    if hit is None or hit[0] is not th:
+        if len(_FTHETA) > 16:
+            _FTHETA.clear()
+        w = np.exp(-1j * th * t)
+        hit = _FTHETA[key] = (th, w, np.conj(w), 1.0 - np.cos(th * t), {})
+    return hit[1:]
 
 
 def harmonic_sum(

@@ -49,6 +49,48 @@ def _froots(c: np.ndarray) -> np.ndarray:
     return r
 
 
+def _factor(f: Factor, den: np.ndarray, order0: int, poles: list) -> tuple[np.ndarray, int]:
+    """Multiply the float denominator by one factor, collecting its roots."""
+    c = _float_coeffs(f[1])
+    m = 0
+    while c.size and c[0] == 0:
+        c, m = c[1:], m + 1
+    order0 += m
+    if f[0] == "w":
+        fac = c.astype(complex)
+        roots = _froots(c)
+    else:
+        sig = f[2]
+        fac = c * (sig * 1j) ** np.arange(c.size)
+        if m:
+            den = den * (sig * 1j) ** m
+        roots = (-1j * sig) * _froots(c)
+    # = np.polymul (no leading zeros: fmpq_poly coefficients end with a nonzero one)
+    den = np.convolve(den[::-1], fac[::-1])[::-1]
+    poles.extend(roots.tolist())
+    return den, order0
+
+
+_PREFIX: dict = {}
+
+
+def _prefix(factors: tuple) -> tuple[np.ndarray, int, tuple]:
+    """(denominator, order at 0, poles) of all factors but the last — the ones that do not
+    depend on the damping B (cached by identity; the factors are kept, so ids stay unique);
+    the same operations, in the same order, as without the cache."""
+    key = tuple(id(f) for f in factors)
+    hit = _PREFIX.get(key)
+    if hit is None or any(a is not b for a, b in zip(hit[0], factors)):
+        if len(_PREFIX) > 256:
+            _PREFIX.clear()
+        den, order0 = np.array([1.0 + 0j]), 0
+        poles: list = []
+        for f in factors:
+            den, order0 = _factor(f, den, order0, poles)
+        hit = _PREFIX[key] = (factors, den, order0, tuple(poles))
+    return hit[1], hit[2], hit[3]
+
+
 def harmonic_sum_float(
     num: GPoly,
     factors: Sequence[Factor],
@@ -62,26 +104,9 @@ def harmonic_sum_float(
     are *not* enclosures. Used where many environment dampings are tried.
     """
     t = float(period)
-    den = np.array([1.0 + 0j])
-    order0, poles = 0, []
-    for f in factors:
-        c = _float_coeffs(f[1])
-        m = 0
-        while c.size and c[0] == 0:
-            c, m = c[1:], m + 1
-        order0 += m
-        if f[0] == "w":
-            fac = c.astype(complex)
-            roots = _froots(c)
-        else:
-            sig = f[2]
-            fac = c * (sig * 1j) ** np.arange(c.size)
-            if m:
-                den = den * (sig * 1j) ** m
-            roots = (-1j * sig) * _froots(c)
-        # = np.polymul (no leading zeros: fmpq_poly coefficients end with a nonzero one)
-        den = np.convolve(den[::-1], fac[::-1])[::-1]
-        poles.extend(roots.tolist())
+    den, order0, fixed = _prefix(tuple(factors[:-1]))
+    poles = list(fixed)
+    den, order0 = _factor(factors[-1], den, order0, poles)
     nc = _float_gpoly(num)
     mn = 0
     while nc.size > 1 and nc[0] == 0:

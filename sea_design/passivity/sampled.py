@@ -272,20 +272,30 @@ def _gram_converges(op: SampledOperator, damping: float) -> bool:
     return True
 
 
-def focus_edges(op: SampledOperator, critical: float | None = None) -> np.ndarray:
+def focus_edges(
+    op: SampledOperator, critical: float | None = None, switch: float | None = None
+) -> np.ndarray:
     """Extra edges where the band proof needs short intervals (a float heuristic: any
-    partition is sound). Uniform ones over ±15 % of each lightly damped resonance of the
-    port's plant (ζ < 0.3: Z_p varies fast there) and over ±12 % of ``critical`` (where
-    f is smallest, e.g. b*'s critical frequency), geometric ones down to 10⁻⁶ π/T."""
+    partition is sound; it saves the proof's second round). Around each lightly damped
+    resonance of the port's plant (ζ < 0.3: Z_p varies fast there) bands of halving width
+    from ±15 %; over 0.7–1.45 × ``critical`` (where f is smallest, e.g. b*'s critical
+    frequency); below ``switch`` (the split form's conditioning degrades toward it);
+    geometric ones down to 10⁻⁶ π/T."""
     lo, top = op.band
     d = np.array([float(c) for c in op.port.d.coeffs()])[::-1]
     parts = [np.geomspace(max(1e-6 * top, lo, 1e-300), 1e-3 * top, 20)]
     for p in np.roots(d) if d.size > 2 else ():
         wn = abs(p)
         if p.imag > 0 and wn > 0 and -p.real < 0.3 * wn:
-            parts.append(np.linspace(0.85 * wn, 1.15 * wn, 61))
+            for j in range(8):
+                h = 0.15 * 2.0**-j
+                parts.append(wn * (1.0 + np.linspace(h / 2, h, 9)))
+                parts.append(wn * (1.0 - np.linspace(h / 2, h, 9)))
     if critical is not None and math.isfinite(critical) and critical > 0:
-        parts.append(np.linspace(0.88 * critical, 1.12 * critical, 121))
+        parts.append(np.geomspace(0.7 * critical, 1.45 * critical, 161))
+    if switch is not None and math.isfinite(switch):
+        parts.append(np.linspace(0.85 * switch, 0.97 * switch, 41))
+        parts.append(np.linspace(0.97 * switch, switch, 33))
     e = np.concatenate(parts)
     return e[(e > lo) & (e < top)]
 
@@ -519,7 +529,8 @@ def _bracket(op: SampledOperator, rel: float, budget: int) -> DampingBracket:
     upper = math.inf
     for _ in range(6):
         b_hi = b_est * (1.0 + rel)
-        res = _prove(op, b_hi, budget, focus_edges(op, w_star))  # one round, typically
+        focus = focus_edges(op, w_star, op.switch_frequency(b_hi))
+        res = _prove(op, b_hi, budget, focus)  # one round, typically
         evaluated += res.evaluated
         if res.status == "proven":
             upper = b_hi
