@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import sys
 
 import pytest
@@ -20,6 +21,7 @@ def default_run(design_run):
     return design_run.rc, design_run.out, None
 
 
+@pytest.mark.slow
 def test_default_design_succeeds(default_run):
     rc, out, _ = default_run
     assert rc == 0
@@ -33,6 +35,7 @@ def test_default_design_succeeds(default_run):
         assert (out / name).stat().st_size > 1000, name
 
 
+@pytest.mark.slow
 def test_design_json_content(default_run):
     _, out, _ = default_run
     s = json.loads((out / "design.json").read_text())
@@ -73,6 +76,7 @@ def test_design_json_content(default_run):
     assert all(w["severity"] in ("action", "caution") for w in s["warnings"])
 
 
+@pytest.mark.slow
 def test_simulated_controller_is_the_exported_one(default_run):
     _, out, _ = default_run
     ours = json.loads((out / "design.json").read_text())["controller"]
@@ -92,14 +96,16 @@ def test_simulated_controller_is_the_exported_one(default_run):
     assert (out / "c" / "sea_controller.c").stat().st_size > 0
 
 
-def test_summary_table_and_progress(tmp_path, capsys):
-    rc = main(["design", "--wd", "20", "--zd", "0.7", "--periods", "3", "-o", str(tmp_path / "d")])
-    cap = capsys.readouterr()
+@pytest.mark.slow
+def test_summary_table_and_progress(design_run, tmp_path, capsys):
+    # the session's default run (conftest.py) printed its table and progress
+    rc, out, err = design_run.rc, design_run.stdout, design_run.stderr
     assert rc == 0
-    assert "alpha_max (delay-free)" in cap.out and "step overshoot" in cap.out
-    assert "[1/6" in cap.err and "[6/6" in cap.err
-    assert "deployed loop" in cap.out and "b* (env damping needed)" in cap.out
-    # rerunning into our own output folder is allowed
+    assert "alpha_max (delay-free)" in out and "step overshoot" in out
+    assert "[1/6" in err and "[6/6" in err
+    assert "deployed loop" in out and "b* (env damping needed)" in out
+    # rerunning into our own output folder (a copy of that run's) is allowed
+    shutil.copytree(design_run.out, tmp_path / "d")
     assert (
         main(
             [
