@@ -114,15 +114,16 @@ def _reference_margin(design, act, lo, hi, b, res):
 
 # -- the cases --------------------------------------------------------------------------
 
+SLOW = pytest.mark.slow  # the fast tier keeps the paper's case (Table I delays, 1 kHz)
 CASES = [
     # the example: 50 Hz, zd 0.7, alpha 0, delay-free plant (the rate varies)
-    pytest.param(FREE, 50.0, 0.7, 0.0, 4000.0, id="50Hz-alpha0-4kHz"),
-    pytest.param(FREE, 50.0, 0.7, 0.0, 2000.0, id="50Hz-alpha0-2kHz"),
-    pytest.param(FREE, 50.0, 0.7, 0.0, 1000.0, id="50Hz-alpha0-1kHz"),
-    pytest.param(FREE, 30.0, 1.0, 0.6, 4000.0, id="30Hz-alpha0.6-4kHz"),
-    pytest.param(FREE, 30.0, 1.0, 0.6, 2000.0, id="30Hz-alpha0.6-2kHz"),
+    pytest.param(FREE, 50.0, 0.7, 0.0, 4000.0, id="50Hz-alpha0-4kHz", marks=SLOW),
+    pytest.param(FREE, 50.0, 0.7, 0.0, 2000.0, id="50Hz-alpha0-2kHz", marks=SLOW),
+    pytest.param(FREE, 50.0, 0.7, 0.0, 1000.0, id="50Hz-alpha0-1kHz", marks=SLOW),
+    pytest.param(FREE, 30.0, 1.0, 0.6, 4000.0, id="30Hz-alpha0.6-4kHz", marks=SLOW),
+    pytest.param(FREE, 30.0, 1.0, 0.6, 2000.0, id="30Hz-alpha0.6-2kHz", marks=SLOW),
     pytest.param(TABLE_I, 30.0, 1.0, 0.6485, 1000.0, id="tableI-delays-1kHz"),
-    pytest.param(TABLE_I, 20.0, 0.7, 0.6, 2000.0, id="tableI-20Hz-delays-2kHz"),
+    pytest.param(TABLE_I, 20.0, 0.7, 0.6, 2000.0, id="tableI-20Hz-delays-2kHz", marks=SLOW),
 ]
 
 

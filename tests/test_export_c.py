@@ -496,6 +496,7 @@ def test_cli_allow_nonpassive_records_verdict(tmp_path):
     assert "float sea_controller_step(" in (out / "sea_controller.h").read_text()
 
 
+@pytest.mark.slow
 def test_cli_subprocess(tmp_path):
     out = tmp_path / "ex"
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))

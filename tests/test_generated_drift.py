@@ -64,6 +64,7 @@ def test_headers_name_module_and_carry_no_versions():
         assert sympy.__version__ not in text, f"{name} embeds the sympy version"
 
 
+@pytest.mark.slow
 def test_cli_check_detects_drift(tmp_path):
     env = dict(os.environ, PYTHONHASHSEED="4321")  # a different hash seed than ours
     cmd = [sys.executable, "-m", "derivations", "--out", str(tmp_path)]

@@ -126,6 +126,7 @@ def fig8():
     return out
 
 
+@pytest.mark.slow
 def test_identified_impedance_matches_the_model(fig8):
     for al, (sim_r, model) in fig8.items():
         assert sim_r.meta["max_saturation_fraction"] == 0.0
@@ -137,6 +138,7 @@ def test_identified_impedance_matches_the_model(fig8):
         )
 
 
+@pytest.mark.slow
 def test_identified_impedance_phase_and_level_follow_alpha(fig8):
     # Fig. 8: alpha = 0.9 crosses +90 deg, alpha = 0 does not; a larger alpha lowers |Z| at 0.1 Hz
     assert fig8[0.0][0].max_phase_deg < 90.0 < fig8[0.9][0].max_phase_deg

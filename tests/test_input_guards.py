@@ -131,6 +131,7 @@ def test_design_and_plot_step_high_rate_refused_before_computing(tmp_path, capsy
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="RLIMIT_AS semantics (Linux)")
 def test_high_rate_fails_cleanly_under_a_memory_cap(tmp_path):
     r = _limited(["plot", "step", "--rate", "1e9", "-o", str(tmp_path / "s.png")])

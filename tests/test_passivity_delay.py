@@ -206,7 +206,10 @@ def test_deficit_matches_exact_delay_free():
 # -- (2) Symbitron with delays against a dense grid ---------------------------------------------
 
 
-@pytest.mark.parametrize("wd,zd", CONDITIONS)
+@pytest.mark.parametrize(
+    "wd,zd",  # the fast tier keeps one condition
+    [c if c == (30.0, 1.1) else pytest.param(*c, marks=pytest.mark.slow) for c in CONDITIONS],
+)
 def test_symbitron_with_delays_dense_grid(wd, zd):
     g = _gains(wd, zd)
     w = np.linspace(0.0, NYQUIST, 1_000_001)
@@ -228,8 +231,10 @@ def test_symbitron_with_delays_dense_grid(wd, zd):
 @pytest.mark.parametrize(
     "act,band,wd,zd",
     [
-        (SYMB, 2 * math.pi * 50.0, 30.0, 1.1),  # Table I delays on a 50 Hz band
-        (_with_delay(3e-4), NYQUIST, 30.0, 1.1),  # shorter delays on the Nyquist band
+        # Table I delays on a 50 Hz band
+        pytest.param(SYMB, 2 * math.pi * 50.0, 30.0, 1.1, marks=pytest.mark.slow),
+        # shorter delays on the Nyquist band
+        pytest.param(_with_delay(3e-4), NYQUIST, 30.0, 1.1, marks=pytest.mark.slow),
         (_with_delay(1e-4), NYQUIST, 50.0, 0.7),
     ],
 )
@@ -249,6 +254,7 @@ def test_positive_alpha_with_delays_dense_grid(act, band, wd, zd):
 # -- (3) adversarial: lightly damped Q, narrow negative band -------------------------------------
 
 
+@pytest.mark.slow
 def test_narrow_negative_band_is_found():
     g = _gains(30.0, 1.1)
     q = DobFilter(10.0, 0.02)
@@ -269,6 +275,7 @@ def test_narrow_negative_band_is_found():
     assert exact.alpha - ALPHA_TOL <= r.alpha <= exact.alpha_upper
 
 
+@pytest.mark.slow
 def test_narrow_dip_with_delay_confirmed_in_mpmath():
     act, g, q = _with_delay(1e-4), _gains(30.0, 1.1), DobFilter(10.0, 0.02)
     r = alpha_max_delay(act, g, q, NYQUIST)

@@ -161,6 +161,7 @@ def test_lossless_and_impact_environments_stay_bounded(designs, omega_w):
         assert np.max(np.abs(tk1[-300:])) <= 1.05 * np.max(np.abs(tk1[: n // 3]))
 
 
+@pytest.mark.slow
 def test_observer_energy_matches_the_port_energy_integral(designs):
     """10 s of slow output motion with tau_d = 0: the layer's energy (delayed sensors,
     midpoint rule) against the RK4 integral of tau_k (-w_l) up to the last sample it saw."""

@@ -62,6 +62,7 @@ def test_model_figures(tmp_path, ext):
         _check(tmp_path / f"{name}.{ext}", ext)
 
 
+@pytest.mark.slow
 def test_bench_figures(tmp_path):
     d = sd.tune_pd(FREE, 30.0, 0.7)
     steps = [

@@ -249,6 +249,7 @@ def ident(dz):
     }
 
 
+@pytest.mark.slow
 def test_identified_impedance_of_the_synthesized_q_matches_the_model(dz, ident):
     r = ident[("synth", False)]
     assert r.meta["max_saturation_fraction"] == 0.0
@@ -263,6 +264,7 @@ def test_identified_impedance_of_the_synthesized_q_matches_the_model(dz, ident):
     assert np.max(np.abs(model - np.abs(z_model(dz, "pd", BAND_F)))) > 5.0
 
 
+@pytest.mark.slow
 def test_synthesized_q_has_the_lower_worst_case_impedance(dz, ident):
     zs, zb = (np.abs(ident[(w, False)].response) for w in ("synth", "butter"))
     ms, mb = (np.abs(z_model(dz, w, BAND_F)) for w in ("synth", "butter"))
@@ -274,6 +276,7 @@ def test_synthesized_q_has_the_lower_worst_case_impedance(dz, ident):
     assert list(zs < zb) == [False, False, True, True, True]
 
 
+@pytest.mark.slow
 def test_delays_barely_change_the_band_impedance(dz, ident):
     for w in ("synth", "butter"):
         r = ident[(w, True)]
@@ -315,6 +318,7 @@ FAMILY_SUBSET = (
 )
 
 
+@pytest.mark.slow
 def test_coupled_runs_agree_with_the_delay_free_certificates(dz):
     """Both certified passive: stable with every environment on the delay-free bench (5 kHz).
 

@@ -30,8 +30,6 @@ import sea_design as sd
 from sea_design.cli import _parser, main
 from sea_design.report import certificate_views, render_report
 
-pytestmark = pytest.mark.slow
-
 SECTIONS = ("summary", "warnings", "actuator", "gains", "figures", "certificates",
             "discrepancies", "files", "reproduce")  # fmt: skip
 
@@ -72,6 +70,7 @@ def _section(page: str, name: str) -> str:
     return _text(m.group(1))
 
 
+@pytest.mark.slow
 def test_report_is_self_contained(default_out):
     page = (default_out / "report.html").read_text(encoding="utf-8")
     assert "<script" not in page.lower()
@@ -88,6 +87,7 @@ def test_report_is_self_contained(default_out):
         assert "<image" not in base64.b64decode(uri.split(",", 1)[1]).decode()  # vector
 
 
+@pytest.mark.slow
 def test_default_report_names_its_gains_and_certificates(default_out):
     page = (default_out / "report.html").read_text(encoding="utf-8")
     s = json.loads((default_out / "design.json").read_text())
@@ -119,6 +119,7 @@ def test_default_report_names_its_gains_and_certificates(default_out):
     assert "deployed" in _section(page, "summary") and "delay margin" in _section(page, "summary")
 
 
+@pytest.mark.slow
 def test_paper_report_content(paper_out):
     page = (paper_out / "report.html").read_text(encoding="utf-8")
     s = json.loads((paper_out / "design.json").read_text())
@@ -143,6 +144,7 @@ def test_paper_report_content(paper_out):
     assert f"{s['deployed']['kp']:.6g}" in gains and f"{s['deployed']['kd']:.6g}" in gains
 
 
+@pytest.mark.slow
 def test_discrepancy_compares_like_with_like(default_out):
     """The quoted 0.702 is compared with the paper's gains' α_max, not the deployed gains'."""
     page = (default_out / "report.html").read_text(encoding="utf-8")
@@ -153,6 +155,7 @@ def test_discrepancy_compares_like_with_like(default_out):
     assert "other gains" in disc
 
 
+@pytest.mark.slow
 def test_report_lists_every_file_with_its_sha256(default_out):
     page = (default_out / "report.html").read_text(encoding="utf-8")
     files = _section(page, "files")
@@ -167,6 +170,7 @@ def test_report_lists_every_file_with_its_sha256(default_out):
     assert "DIFFERS" not in files
 
 
+@pytest.mark.slow
 def test_reproduce_command_parses_to_the_design(default_out):
     page = (default_out / "report.html").read_text(encoding="utf-8")
     cmd = html.unescape(re.search(r"<pre>(.*?)</pre>", page, re.S).group(1))
@@ -185,6 +189,7 @@ def test_reproduce_command_parses_to_the_design(default_out):
     assert "sea-design" in _section(page, "reproduce") and sd.__version__ in page
 
 
+@pytest.mark.slow
 def test_nonpassive_report_says_so(nonpassive_out):
     page = (nonpassive_out / "report.html").read_text(encoding="utf-8")
     free = sd.Actuator.symbitron(delays=False)
@@ -215,6 +220,7 @@ def _check_in_browser(path, n_images):
     return rep
 
 
+@pytest.mark.slow
 def test_default_report_in_chromium(default_out):
     rep = _check_in_browser(default_out / "report.html", 4)
     # the first screen, without scrolling, shows the deployed verdict and b*
@@ -227,6 +233,7 @@ def test_default_report_in_chromium(default_out):
     assert "deployed loop" in rep.first_screen_text
 
 
+@pytest.mark.slow
 def test_nonpassive_report_in_chromium(nonpassive_out):
     _check_in_browser(nonpassive_out / "report.html", 4)
 

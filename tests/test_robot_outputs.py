@@ -51,6 +51,7 @@ def _tree(root: Path) -> dict[str, float | None]:
     }
 
 
+@pytest.mark.slow
 def test_a_joint_named_like_the_library_folder_is_refused(tmp_path):
     for name in ("c", "C"):
         cfg = _robot(
@@ -80,6 +81,7 @@ def test_a_fifo_at_index_html_is_refused_without_hanging(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["index.html"]
 
 
+@pytest.mark.slow
 def test_a_linked_joint_folder_or_library_folder_is_refused(tmp_path):
     outside = tmp_path / "outside"
     outside.mkdir()

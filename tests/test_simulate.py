@@ -202,6 +202,7 @@ def test_bandwidth_with_delays_follows_the_sampled_model():
     assert fr.bandwidth_hz > 1.5 * 30.0  # the 3 ms delay raises it (differs from Fig. 9)
 
 
+@pytest.mark.slow
 def test_coupled_stability_agrees_with_the_delay_free_certificate():
     d = sd.tune_pd(FREE, 30.0, 1.0)
     am = sd.alpha_max(FREE, d, 10.0).alpha

@@ -255,6 +255,7 @@ def test_cli_bad_input_exit_2(argv):
     assert main(["synthesize-q", *argv]) == 2
 
 
+@pytest.mark.slow
 def test_cli_text_and_markdown(tmp_path, capsys):
     md = tmp_path / "q.md"
     assert main(["synthesize-q", "--wd", "40", "--zd", "0.7", "--markdown", str(md)]) == 0

@@ -280,6 +280,7 @@ def _trial(pd, res, env, duration=8.0):
 EDGE_F = np.array([9.0, 10.0, 10.5, 11.0, 11.5, 12.0])
 
 
+@pytest.mark.slow
 def test_bench_identified_re_z_is_nonnegative(pd, new, old):
     """Identified Re Z of the new design >= 0 over the band (default excitation) and at the
     band edge; there it matches the sampled model, which also predicts the old dip."""
@@ -296,6 +297,7 @@ def test_bench_identified_re_z_is_nonnegative(pd, new, old):
         np.testing.assert_allclose(ident.response.real, model.real, atol=RE_ID_ABS, rtol=0)
 
 
+@pytest.mark.slow
 def test_bench_tuned_mass_spring_is_stable(pd, new, old):
     """The worst environment of the sampled loop near the band edge: grows with the old Q,
     decays with the new one (several contact masses)."""
@@ -365,6 +367,7 @@ def test_cli_rate_bad_exit_2(argv):
     assert main(["synthesize-q", "--wd", "30", "--zd", "1", *argv]) == 2
 
 
+@pytest.mark.slow
 def test_cli_markdown_section_and_kept_notes(tmp_path, capsys):
     md = tmp_path / "q.md"
     md.write_text("old text\n" + KEEP_MARKER + "\nhand-written notes\n")
