@@ -230,6 +230,14 @@ def first_harmonic_min(op: SampledOperator) -> tuple[float, float, float]:
     return v, x, up
 
 
+def _first_harmonic(op: SampledOperator) -> tuple[float, float, float]:
+    """:func:`first_harmonic_min` of an operator, computed once (it does not depend on B)."""
+    hit = op.__dict__.get("_first_harmonic")
+    if hit is None:
+        hit = op.__dict__["_first_harmonic"] = first_harmonic_min(op)
+    return hit
+
+
 def _alias_witness(op: SampledOperator, damping: float, thetas) -> SampledWitness | None:
     """A two-tone witness: the minor of M(θ) on {0, K} proven negative, K = 1, 2, 4, …"""
     for th in thetas:
@@ -353,7 +361,7 @@ def _check_sampled(
     op = operator or SampledOperator(port)
     band = op.band
     st = op.stability()
-    min_re, w_worst, up = first_harmonic_min(op)
+    min_re, w_worst, up = _first_harmonic(op)
     details: dict = {
         "criterion": CRITERION,
         "method": METHOD,
@@ -488,7 +496,7 @@ def env_damping_bracket(
 def _bracket(op: SampledOperator, rel: float, budget: int) -> DampingBracket:
     """:func:`env_damping_bracket` of a prepared operator."""
     st = op.stability()
-    _, w_worst, up = first_harmonic_min(op)
+    _, w_worst, up = _first_harmonic(op)
     b1 = max(0.0, -up)  # proven: Re G00 + B < 0 at w_worst for every B < -up
     if st.stable is not True:
         return DampingBracket(0.0, math.inf, math.nan, False, b1, 0, "closed loop not stable")

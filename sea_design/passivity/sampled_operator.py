@@ -239,9 +239,13 @@ class SampledOperator:
         p0 = ev(p.n_py, s) / ev(p.d_y, s) * hold * np.exp(-1j * th * float(self.td or 0))
         return pd, p0
 
-    @staticmethod
-    def _fpoly(q: Poly, s: np.ndarray) -> np.ndarray:
-        return np.polyval(np.array([float(c) for c in q.coeffs()] or [0.0])[::-1], s)
+    def _fpoly(self, q: Poly, s: np.ndarray) -> np.ndarray:
+        """q(s) in float64 (the coefficients converted once per polynomial of the port)."""
+        fc = self.__dict__.setdefault("_fcoef", {})
+        hit = fc.get(id(q))
+        if hit is None or hit[0] is not q:
+            hit = fc[id(q)] = (q, np.array([float(c) for c in q.coeffs()] or [0.0])[::-1])
+        return np.polyval(hit[1], s)
 
     def first_harmonic_float(self, theta: np.ndarray) -> np.ndarray:
         """Ĝ_00 in float64 at real θ (estimates; the product form for self-measured ports)."""
@@ -252,7 +256,7 @@ class SampledOperator:
         p = self.port
 
         def ev(q: Poly) -> np.ndarray:
-            return np.polyval(np.array([float(c) for c in q.coeffs()] or [0.0])[::-1], s)
+            return self._fpoly(q, s)
 
         zp = ev(p.n_z) / ev(p.d)
         pd, p0 = self.plant_float(th)

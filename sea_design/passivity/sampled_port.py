@@ -160,9 +160,14 @@ class DobKy:
             qv = qv * pv(b, w) / pv(a, w)
         for b, a in zip(self.f_b, self.f_a):
             fv = fv * pv(b, w) / pv(a, w)
-        beta, g0 = float(self.beta), float(self.g0)
+        beta, g0 = self._floats
         x = 1.0 - beta * (qv - g0)
         return c * x + (1.0 + c) * beta * fv, x
+
+    @functools.cached_property
+    def _floats(self) -> tuple[float, float]:
+        """float(β), float(G0) (computed once)."""
+        return float(self.beta), float(self.g0)
 
     @functools.cached_property
     def _balls(self) -> tuple[CBall, CBall]:
