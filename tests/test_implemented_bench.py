@@ -188,8 +188,10 @@ def check_row(r: Row, bench: bool) -> None:
     assert r.paper["ref_bw"] > 1.3 * r.wd
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("wd, zd", CONDITIONS)
+@pytest.mark.parametrize(
+    "wd, zd",  # the fast tier keeps one condition
+    [c if c == (30.0, 0.9) else pytest.param(*c, marks=pytest.mark.slow) for c in CONDITIONS],
+)
 def test_condition_on_the_reference(wd, zd):
     """All 19 conditions (design default: α = the certified fixed point) on the reference."""
     check_row(condition_row(wd, zd, "max", bench=False), bench=False)
