@@ -133,7 +133,10 @@ def prefill_polyvals(cache: dict, theta, at_theta, at_w) -> None:
     (at w = ``cache["w"]``) of the sums ``at_w``, each set in one pass."""
     ps = [q for hs in at_theta if hs is not None and hs.direct is not None for q in hs.direct[:2]]
     polyvals(cache, ps, theta, "theta")
-    rs = [q for hs in at_w if hs is not None and hs.rational is not None for q in hs.rational[1:]]
+    rs = []
+    for hs in at_w:
+        if hs is not None and hs.rational is not None:
+            rs += hs.rational_parts[1:]
     polyvals(cache, rs, cache["w"], "w")
 
 
@@ -173,7 +176,8 @@ class HarmonicSum:
         "none", "hold-" (1 − e^{−jθT}), "hold+" (1 − e^{jθT}) or "cos" (1 − cos θT).
     rational : tuple or None
         (e, N, D) of S = w^e N(w)/D(w), w = e^{−jθT}, for a fixed delay: the
-        well-conditioned form at high θ (:meth:`rational_at`).
+        well-conditioned form at high θ (:meth:`rational_at`); built on first use
+        (:attr:`rational_parts`).
     direct : tuple or None
         (N, Den, τ) ball coefficients of F = N/(ω^m Den) and the delay ball, for
         the k = 0 term (:meth:`term0`).
@@ -190,7 +194,7 @@ class HarmonicSum:
     shift: int
     phi: CBall | None
     pref: str
-    rational: tuple | None = None
+    rational: tuple | _LazyRational | None = None
     direct: tuple | None = None
     ecoef: CBall | None = None
 
@@ -243,11 +247,22 @@ class HarmonicSum:
             acc = acc * ((1.0 - w).abs2() * 0.5)
         return acc + self._zero_terms(w, z, lead, n)
 
+    @property
+    def rational_parts(self) -> tuple:
+        """(e, N, D) of the rational form (built in Arb on first use: only the high band
+        needs it)."""
+        r = self.rational
+        if isinstance(r, _LazyRational):
+            r = r.build()
+            object.__setattr__(self, "rational", r)
+        assert r is not None
+        return r
+
     def rational_at(self, theta, cache: dict | None = None):
         """S(θ) from the rational form w^e N(w)/D(w) (balls or Taylor models in θ)."""
         if self.rational is None:
             raise ValueError("no rational form (variable delay)")
-        e, nb, db = self.rational
+        e, nb, db = self.rational_parts
         cache = {} if cache is None else cache
         if "w" not in cache:
             cache["w"] = exp_i(theta * (-self.period))
@@ -490,7 +505,7 @@ def harmonic_sum(
         rational = direct = ecoef = None
         if tau is not None:
             phq = tau / period - m_shift
-            rational = _rational_form(pf, sc, period, phq, m_shift, pref)
+            rational = _LazyRational(pf, sc, period, phq, m_shift, pref)
             assert pf.num is not None and pf.den is not None and pf.const is not None
             nb = _cpoly_ball(pf.num)
             db = _cpoly_ball(pf.den, pf.const / sc)
@@ -510,6 +525,23 @@ def _cpoly_ball(g: GPoly, scale: flint.acb | None = None) -> CBall:
     if scale is not None:
         p = p * scale
     return from_acb(p.coeffs() or [flint.acb(0)])
+
+
+class _LazyRational:
+    """The arguments of :func:`_rational_form`, built when first needed (at PREC)."""
+
+    __slots__ = ("args",)
+
+    def __init__(self, *args) -> None:
+        self.args = args
+
+    def build(self) -> tuple:
+        old = flint.ctx.prec
+        flint.ctx.prec = PREC
+        try:
+            return _rational_form(*self.args)
+        finally:
+            flint.ctx.prec = old
 
 
 def _rational_form(pf, sc, period, phi, shift: int, pref: str):

@@ -23,8 +23,18 @@ __all__ = ["harmonic_sum_float"]
 Poly = flint.fmpq_poly
 
 
+_FCOEF: dict = {}
+
+
 def _float_coeffs(p: Poly) -> np.ndarray:
-    return np.array([float(c) for c in p.coeffs()], dtype=float)
+    """float64 coefficients (lowest first), converted once per polynomial object (kept, so
+    its id stays unique while cached)."""
+    hit = _FCOEF.get(id(p))
+    if hit is None or hit[0] is not p:
+        if len(_FCOEF) > 512:
+            _FCOEF.clear()
+        hit = _FCOEF[id(p)] = (p, np.array([float(c) for c in p.coeffs()], dtype=float))
+    return hit[1]
 
 
 def _float_gpoly(g: GPoly) -> np.ndarray:
@@ -47,6 +57,11 @@ def _froots(c: np.ndarray) -> np.ndarray:
             _FROOTS.clear()
         r = _FROOTS[key] = np.roots(c[::-1]) if c.size > 1 else np.zeros(0)
     return r
+
+
+def _at0(c: np.ndarray):
+    """np.polyval(c, 0.0) (highest first): Horner at 0 leaves the constant coefficient."""
+    return c[-1] + 0.0
 
 
 def _factor(f: Factor, den: np.ndarray, order0: int, poles: list) -> tuple[np.ndarray, int]:
@@ -119,15 +134,15 @@ def harmonic_sum_float(
     p = np.array(poles, dtype=complex)
     nhi = nc[::-1]
     res = np.polyval(nhi, p) / (np.polyval(dd, p) * p**order0) if p.size else p
-    den0, dden0 = np.polyval(hi, 0.0), np.polyval(dd, 0.0)
-    g0 = np.polyval(nhi, 0.0) / den0
+    den0, dden0 = _at0(hi), _at0(dd)  # = np.polyval(·, 0.0)
+    g0 = _at0(nhi) / den0
     c1: Any = 0.0
     c2: Any = 0.0
     if order0 == 1:
         c1 = g0
     elif order0 == 2:
         c2 = g0
-        dn0 = np.polyval(np.polyder(nhi), 0.0) if nhi.size > 1 else 0.0
+        dn0 = _at0(np.polyder(nhi)) if nhi.size > 1 else 0.0
         c1 = (dn0 * den0 - nc[0] * dden0) / den0**2
     x = tau / period
     m_shift = int(x.floor())

@@ -495,7 +495,7 @@ def env_damping_bracket(
 
 def _bracket(op: SampledOperator, rel: float, budget: int) -> DampingBracket:
     """:func:`env_damping_bracket` of a prepared operator."""
-    st = op.stability()
+    st = op.stability(radius=False)  # b* needs the verdict only
     _, w_worst, up = _first_harmonic(op)
     b1 = max(0.0, -up)  # proven: Re G00 + B < 0 at w_worst for every B < -up
     if st.stable is not True:

@@ -37,6 +37,8 @@ principal minor of M(θ) on the harmonics {0, K} that is proven negative.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -58,7 +60,7 @@ from .harmonic import (
 from .harmonic_float import harmonic_sum_float
 from .harmonic_kernels import SINC_MAX, prefill_e_kernels, sinc_half
 from .sampled_port import SampledPort, _cpoly, poly_ball
-from .sampled_stability import Stability, operator_stability, schur_cohn
+from .sampled_stability import Stability, operator_stability, schur_cohn, spectral_radius_of
 
 __all__ = ["SampledOperator", "Stability", "schur_cohn", "GramSums", "poly_ball"]
 
@@ -515,12 +517,15 @@ class SampledOperator:
         return float(m00.real_hi[0]), float(mkk.real_hi[0]), float(det.real_hi[0])
 
     # -- stability -------------------------------------------------------------------------
-    def stability(self) -> Stability:
-        """Schur–Cohn test of χ(w) = D_Pd D_K + N_Pd N_K (:func:`.sampled_stability.stability`;
-        computed once per operator)."""
+    def stability(self, radius: bool = True) -> Stability:
+        """Schur–Cohn test of χ(w) = D_Pd D_K + N_Pd N_K
+        (:func:`.sampled_stability.operator_stability`; decided once per operator).
+        ``radius=False``: the spectral radius may be NaN (not needed, not computed)."""
         st = self.__dict__.get("_stability")
         if st is None:
-            st = self._stability = operator_stability(self)
+            st = self._stability = operator_stability(self, radius)
+        if radius and math.isnan(st.spectral_radius) and "_chi_coeffs" in self.__dict__:
+            st = self._stability = dataclasses.replace(st, spectral_radius=spectral_radius_of(self))
         return st
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import CertificationError
 from .harmonic import PREC, at_jw, partial_fractions
 
-__all__ = ["Stability", "schur_cohn", "operator_stability"]
+__all__ = ["Stability", "schur_cohn", "operator_stability", "spectral_radius_of"]
 
 _S = flint.fmpq_poly([0, 1])
 
@@ -65,13 +65,14 @@ class Stability:
     degree: int
 
 
-def operator_stability(op: Any) -> Stability:
+def operator_stability(op: Any, radius: bool = True) -> Stability:
     """Schur–Cohn test of χ(w) = D_Pd D_K + N_Pd N_K (roots |w| > 1 ⇔ stable).
 
     χ is built in Arb at 200 bits and, while the test is undecided (high
     degree, roots near the unit circle), again at 400, 800 and 1600 bits.
     The spectral radius is from the roots of χ (Arb root isolation at the
-    deciding precision; a float estimate when that fails).
+    deciding precision; a float estimate when that fails); ``radius=False``: not
+    computed (NaN; :func:`spectral_radius_of` computes it later from ``op``).
     """
     if op.variable_delay is not None:
         raise ValueError("stability is decided for a fixed delay")
@@ -92,10 +93,23 @@ def operator_stability(op: Any) -> Stability:
             verdict = schur_cohn(rev) if rev and not rev[-1].contains(0) else None
             if verdict is not None:
                 break
-        rho = _spectral_radius(coeffs)
+        op.__dict__["_chi_coeffs"] = (coeffs, flint.ctx.prec)
+        if radius:
+            rho = _spectral_radius(coeffs)
     finally:
         flint.ctx.prec = old
     return Stability(verdict, rho, degree)
+
+
+def spectral_radius_of(op: Any) -> float:
+    """The spectral radius from the χ of the last :func:`operator_stability` of ``op``."""
+    coeffs, prec = op.__dict__["_chi_coeffs"]
+    old = flint.ctx.prec
+    flint.ctx.prec = prec
+    try:
+        return _spectral_radius(coeffs)
+    finally:
+        flint.ctx.prec = old
 
 
 def _chi(op: Any) -> flint.acb_poly:
