@@ -34,10 +34,12 @@ Refusals raise :class:`~sea_design.errors.OutputRefused` (an
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import secrets
 import stat
+import tempfile
 import time
 from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
@@ -113,6 +115,28 @@ def _check_parent(field: str, path: Path) -> None:
         raise OutputRefused(field, str(path), f"{str(parent)!r} is not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputRefused(field, str(path), f"folder {str(parent)!r} is not writable")
+    _probe(field, str(path), parent)
+
+
+def _probe(field: str, target: str, folder: Path) -> None:
+    """Create and remove a file in ``folder``: the permission bits do not tell.
+
+    ``os.access`` says yes for root in ``/proc`` or ``/sys`` (pseudo file
+    systems that refuse new files), on read-only mounts and where a security
+    module says no; the write would fail after the work (``OSError``, exit 1).
+    """
+    try:
+        fd, name = tempfile.mkstemp(prefix=".sea-design-probe.", suffix=TEMP_SUFFIX, dir=folder)
+    except OSError as exc:
+        raise OutputRefused(
+            field,
+            target,
+            f"folder {str(folder)!r} does not accept new files "
+            f"({exc.strerror or type(exc).__name__})",
+        ) from None
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(name)
 
 
 # ---------------------------------------------------------------------------
@@ -309,6 +333,7 @@ def check_folder(
             raise OutputRefused(field, str(p), f"exists and is {_kind(st.st_mode)}, not a folder")
         if not os.access(p, os.W_OK | os.X_OK):
             raise OutputRefused(field, str(p), "folder is not writable")
+        _probe(field, str(p), p)
         return p
     _check_parent(field, p)
     return p

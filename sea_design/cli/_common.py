@@ -36,11 +36,14 @@ __all__ = [
     "emit_json",
     "print_table",
     "number",
+    "parse_float",
+    "parse_int",
     "positive_number",
     "quantity",
     "count",
     "MAX_MAGNITUDE",
     "add_allow_large_flag",
+    "guard_implemented",
     "verdict_exit_code",
     "json_session",
     "json_emitted",
@@ -98,9 +101,39 @@ class Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}", field=_field_of(message))
 
 
+#: A number on the command line: ASCII only, ``[-+]digits[.digits][e[-+]digits]``
+#: (``.5`` and ``5.`` too), or a name of inf/nan (refused as non-finite where a
+#: finite number is due). Python's float() also takes ``５``, ``٣``, ``1_000``
+#: and surrounding Unicode spaces: those are not numbers here.
+NUMBER_RE = re.compile(
+    r"[-+]?(?:(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|inf|infinity|nan)",
+    re.IGNORECASE,
+)
+#: An integer on the command line: ASCII digits with an optional sign.
+INTEGER_RE = re.compile(r"[-+]?[0-9]+")
+
+
+def parse_float(text: str) -> float:
+    """``float(text)`` for the ASCII forms of :data:`NUMBER_RE` only; else ValueError.
+
+    The one number syntax of the command line (flags, ``START:STOP[:N]``
+    ranges, ``KEY=VALUE`` lists).
+    """
+    if not isinstance(text, str) or NUMBER_RE.fullmatch(text) is None:
+        raise ValueError(f"not a number: {text!r}")
+    return float(text)
+
+
+def parse_int(text: str) -> int:
+    """``int(text)`` for ASCII digits with an optional sign only; else ValueError."""
+    if not isinstance(text, str) or INTEGER_RE.fullmatch(text) is None:
+        raise ValueError(f"not an integer: {text!r}")
+    return int(text)
+
+
 def _finite(text: str) -> float:
     try:
-        x = float(text)
+        x = parse_float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
     if not math.isfinite(x):
@@ -146,7 +179,7 @@ def count(lo: int, hi: int) -> Callable[[str], int]:
 
     def parse(text: str) -> int:
         try:
-            n = int(text)
+            n = parse_int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
         if not lo <= n <= hi:
@@ -164,6 +197,36 @@ def add_allow_large_flag(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="run even if the estimated memory or time exceeds the limit (4 GiB, 1 h)",
     )
+
+
+def guard_implemented(
+    command: str, a: argparse.Namespace, act: Actuator, *, certificate: str | None = None
+) -> None:
+    """The size guard of ``--method implemented`` / ``--model implemented`` at ``--rate``.
+
+    Before any work: the tuning (``--method implemented``) and the certificate
+    (``certificate``: ``"check"``, ``"margins"`` or ``"alpha_max"``, when
+    ``--model implemented``) are estimated together from ``--rate`` and the
+    actuator's delays (:func:`sea_design._limits.check_implemented`) and refused
+    past the limit (``--allow-large``); a run estimated over
+    :data:`~sea_design._limits.ANNOUNCE_AFTER_S` says so on stderr first.
+    """
+    from .._limits import ANNOUNCE_AFTER_S, check_implemented, describe_seconds
+
+    rate = getattr(a, "rate", None)
+    parts = (("tuning",) if getattr(a, "method", None) == "implemented" else ()) + (
+        (certificate,) if certificate and getattr(a, "model", None) == "implemented" else ()
+    )
+    if rate is None or not parts:
+        return
+    seconds = check_implemented("rate", rate, rate_hz=rate, delay_s=act.ti + act.to, what=parts)
+    if seconds > ANNOUNCE_AFTER_S:
+        print(
+            f"sea-design {command}: the implemented loop at {rate:g} Hz "
+            f"({' + '.join(parts)}): estimated ~{describe_seconds(seconds)}; working",
+            file=sys.stderr,
+            flush=True,
+        )
 
 
 def verdict_exit_code(*, passive: bool, certified: bool) -> int:

@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .._limits import check_simulation
+from .._limits import check_figure, check_simulation
 from ..bench.identify import impedance_frequencies, paper_torque_frequencies
 from ..model.gains import DobFilter
 from ..plotting import plot_alpha_map, plot_bode, plot_gains, plot_impedance
@@ -47,15 +47,25 @@ def _budget(a: argparse.Namespace, records_s: list[float]) -> None:
     )
 
 
+def _lists(a: argparse.Namespace, *names: str) -> tuple[str, int]:
+    """The longest value list among ``names`` (its option, for the error) and its length."""
+    sizes = [(n, len(v)) for n in names if isinstance(v := getattr(a, n, None), list)]
+    return max(sizes, key=lambda t: t[1], default=(names[0], 1))
+
+
 def _gains(a, act, out):
+    check_figure("wd", f"{len(a.wd)} values", curves=2 * len(a.wd))  # naive and corrected
     plot_gains(act, a.wd, path=out)
 
 
 def _bode(a, act, out):
+    check_figure("zd", f"{len(a.zd)} values", curves=2 * len(a.zd) * (2 if a.delays else 1))
     plot_bode(act, a.wd, a.zd, delays=a.delays, path=out)
 
 
 def _impedance(a, act, out):
+    n = len(a.alpha) if a.alpha is not None else 3
+    check_figure("alpha", f"{n} values", curves=n * (2 if a.delays else 1))
     q = _q(a)
     alphas = None
     if a.alpha is not None:
@@ -65,6 +75,16 @@ def _impedance(a, act, out):
 
 
 def _alpha_map(a, act, out):
+    field, _ = _lists(a, "zd", "wd")
+    if a.points > max(len(a.wd), len(a.zd)):
+        field = "points"
+    check_figure(
+        field,
+        f"{len(a.wd)} --wd x {len(a.zd)} --zd x {a.points} points",
+        curves=len(a.wd) * len(a.zd),
+        panels=len(a.zd),
+        points=float(len(a.wd)) * len(a.zd) * a.points,
+    )
     r = np.geomspace(a.jm_bm[0], a.jm_bm[1], a.points)
     plot_alpha_map(r, a.wd, a.zd, _q(a), actuator=act, path=out)
 

@@ -43,6 +43,45 @@ def _progress():
     return say
 
 
+def _guard_joints(a: argparse.Namespace, config) -> None:
+    """Refuse a robot estimated past the limits (``--allow-large``); announce a long one.
+
+    Every joint costs :data:`~sea_design._limits.DESIGN_SECONDS_PER_JOINT`, plus the
+    implemented loop's tuning and certificate at its rate (which grow with
+    (T_i + T_o) x rate_hz, :func:`~sea_design._limits.implemented_seconds`).
+    """
+    from .._limits import (
+        ANNOUNCE_AFTER_S,
+        DESIGN_BYTES_PER_JOINT,
+        DESIGN_SECONDS_PER_JOINT,
+        check_budget,
+        describe_seconds,
+        implemented_seconds,
+    )
+
+    n = len(config.joints)
+    seconds = 0.0
+    for j in config.joints:
+        seconds += DESIGN_SECONDS_PER_JOINT
+        if j.option("method") == "implemented":
+            rate, delay = float(j.option("rate_hz")), j.actuator.ti + j.actuator.to
+            seconds += implemented_seconds(rate, delay, "tuning")
+            seconds += implemented_seconds(rate, delay, "margins")
+    check_budget(
+        "config",
+        str(a.config),
+        what=f"designs of {n} joint{'s' if n != 1 else ''}",
+        memory_bytes=n * DESIGN_BYTES_PER_JOINT,
+        seconds=seconds,
+    )
+    if seconds > ANNOUNCE_AFTER_S and not a.quiet:
+        print(
+            f"sea-design design: {n} joints, estimated ~{describe_seconds(seconds)}",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
 def run_robot(a: argparse.Namespace) -> int:
     from ..robot import RobotConfigError, build_robot, load_robot, write_robot
     from ..robot.build import check_robot_dir, check_robot_targets
@@ -58,6 +97,7 @@ def run_robot(a: argparse.Namespace) -> int:
     check_robot_dir(out, a.force)
     try:
         config = load_robot(a.config)
+        _guard_joints(a, config)  # the run's estimate, before any work
         check_robot_targets(config, out, a.force)  # every output of the run, before any work
         robot = build_robot(config, None if a.quiet else _progress())
     except RobotConfigError as exc:

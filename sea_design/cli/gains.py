@@ -10,10 +10,12 @@ from ._common import (
     actuator_from_args,
     actuator_line,
     add_actuator_flags,
+    add_allow_large_flag,
     add_design_flags,
     emit_json,
     gains_line,
     gains_record,
+    guard_implemented,
     number,
     positive_number,
     print_table,
@@ -75,6 +77,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--kp-max", type=positive_number, default=None, help="upper limit of K_P")
     g.add_argument("--kd-max", type=positive_number, default=None, help="upper limit of K_D, s")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_allow_large_flag(p)
     p.set_defaults(run=run)
 
 
@@ -97,6 +100,7 @@ def _tune(a: argparse.Namespace, act):
 
 def run(a: argparse.Namespace) -> int:
     act = actuator_from_args(a)
+    guard_implemented("gains", a, act)
     # an infeasible demand raises InfeasibleDesign: main() reports it (exit 2)
     d = _tune(a, act)
     if a.json:

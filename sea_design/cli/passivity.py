@@ -12,11 +12,13 @@ from ._common import (
     actuator_from_args,
     actuator_line,
     add_actuator_flags,
+    add_allow_large_flag,
     add_design_flags,
     add_dob_flags,
     emit_json,
     gains_line,
     gains_record,
+    guard_implemented,
     number,
     print_table,
     quantity,
@@ -66,6 +68,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     )
     add_uncertainty_flag(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_allow_large_flag(p)
 
 
 def _uncertainty(a: argparse.Namespace, command: str):
@@ -151,6 +154,11 @@ def _design(a: argparse.Namespace, command: str):
     ``implemented``: tuned at ``--rate`` for ``--alpha`` -- alpha-max: the certified
     fixed point -- and ``--d-filter-hz``); an infeasible demand raises (exit 2)."""
     act = actuator_from_args(a)
+    if command == "check":
+        guard_implemented(command, a, act, certificate="check" if a.no_margins else "margins")
+    else:
+        cert = "alpha_max" if a.env_damping > 0 else "check"  # B = 0: no bisection
+        guard_implemented(command, a, act, certificate=cert)
     d_filter = a.d_filter_hz if a.method == "implemented" else None
     return act, tune_from_args(
         a, act, command, alpha=getattr(a, "alpha", "max"), d_filter_hz=d_filter

@@ -6,14 +6,17 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .._limits import check_synthesis
 from .._outputs import check_file, write_text
-from ..errors import InvalidParameter
+from ..errors import CertificationError, InfeasibleDesign, InvalidParameter
 from ._common import (
     actuator_from_args,
     actuator_line,
     add_actuator_flags,
+    add_allow_large_flag,
     emit_json,
     number,
+    parse_float,
     positive_number,
     quantity,
 )
@@ -32,6 +35,13 @@ def _band(text: str) -> tuple[float, float]:
     # lazy: parses --band only when it is given; --help stays free of the design stack
     from ..synthesis import parse_band
 
+    for part in text.split(":"):
+        try:
+            parse_float(part)  # the command line's ASCII number syntax (not float()'s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: LO and HI must be numbers (ASCII, e.g. 0.1:10)"
+            ) from None
     try:
         lo, hi = parse_band(text)
     except ValueError as exc:
@@ -143,6 +153,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "existing FILE is kept",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_allow_large_flag(p)
     p.set_defaults(run=run)
 
 
@@ -165,6 +176,31 @@ def synthesize_q(*args: Any, **kwargs: Any) -> QSynthesis:
     return compute(*args, **kwargs)
 
 
+def _progress(n: int, seconds: float):
+    """Progress on stderr, one line a condition, for runs estimated over ANNOUNCE_AFTER_S."""
+    import sys
+    import time
+
+    from .._limits import ANNOUNCE_AFTER_S, describe_seconds
+
+    if seconds <= ANNOUNCE_AFTER_S:
+        return lambda what: None
+    print(
+        f"sea-design synthesize-q: {n} conditions, estimated ~{describe_seconds(seconds)}",
+        file=sys.stderr,
+        flush=True,
+    )
+    t0, done = time.perf_counter(), [0]
+
+    def say(what: str) -> None:
+        done[0] += 1
+        print(
+            f"[{done[0]}/{n} {time.perf_counter() - t0:7.1f} s] {what}", file=sys.stderr, flush=True
+        )
+
+    return say
+
+
 def run(a: argparse.Namespace) -> int:
     from ..tuning.pd import tune_pd  # lazy: keeps --help free of the design stack
 
@@ -172,13 +208,22 @@ def run(a: argparse.Namespace) -> int:
         check_file(a.markdown, field="markdown")
     act = actuator_from_args(a)
     conditions = [(wd, zd) for wd in a.wd for zd in a.zd]
+    solves = 2 if a.markdown is not None and a.rate is not None else 1
+    seconds = check_synthesis(
+        "wd",
+        f"{len(a.wd)} --wd x {len(a.zd)} --zd",
+        conditions=len(conditions),
+        sampled=a.rate is not None,
+        solves=solves,
+    )
+    say = _progress(len(conditions), seconds)
     # every demand is tuned before any synthesis: an infeasible one raises
     # InfeasibleDesign at once (main() reports it, exit 2)
     tuned = [tune_pd(act, wd, zd, method=a.method) for wd, zd in conditions]
     results, done = [], []
     for (wd, zd), gains in zip(conditions, tuned):
-        results.append(
-            synthesize_q(
+        try:
+            res = synthesize_q(
                 act,
                 gains,
                 a.band,
@@ -187,8 +232,15 @@ def run(a: argparse.Namespace) -> int:
                 dc_gain=a.q0,
                 **_sampled_kwargs(a),
             )
-        )
+        except CertificationError as exc:  # the solver broke down or found no solution
+            raise InfeasibleDesign(
+                f"no certified Q for the demand --wd {wd:g} Hz, --zd {zd:g} "
+                f"(K_P = {gains.kp:.6g}, K_D = {gains.kd:.6g} s): {exc}",
+                constraint="solver",
+            ) from None
+        results.append(res)
         done.append((wd, zd))
+        say(f"wd = {wd:g} Hz, zd = {zd:g}")
     ok = all(r.certified and (r.sampled is None or r.sampled.margin_ok) for r in results)
     if a.markdown is not None:
         _write_markdown(a, act, results, done)

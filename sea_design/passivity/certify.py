@@ -23,6 +23,7 @@ import math
 from typing import Any, Literal
 
 from .._aliases import renamed_keywords
+from .._limits import check_implemented
 from .._validate import finite, in_range, instance, nonnegative, physical, positive
 from ..errors import InvalidParameter, InvalidType
 from ..model.actuator import Actuator
@@ -269,7 +270,10 @@ def check_passivity(
         from .rational import check_rational, rational_model
 
         m = rational_model(actuator.jm, actuator.bm, actuator.k, kp, kd, q.omega_q, q.damping)
-        c = check_rational(m, alpha)
+        try:
+            c = check_rational(m, alpha)
+        except OverflowError:  # gains ~1e150+: the float witness overflows, the proof does not
+            c = _check_rational_exact(m, alpha)
         cert = Certificate(
             "exact rational (flint/Arb real-root isolation; Routh-Hurwitz)",
             (0.0, math.inf),
@@ -317,6 +321,44 @@ def check_passivity(
 # -- model dispatch (the implemented loop, env damping, delay margins) --------------------
 
 
+def _check_rational_exact(m: Any, alpha: float) -> Any:
+    """The exact verdict of :func:`~.rational.check_rational` without its float witness.
+
+    For models whose coefficients overflow a float (gains of ~1e150 and
+    more): stability and the sign of Re Z are decided exactly as always; the
+    worst Re Z and the deficit are not estimated (deficit inf, not certified).
+    """
+    from ..numerics.exact import halfline_sign, q
+    from .rational import RationalCheck, _r_exact
+
+    stable = m.stable_exact()
+    sign = halfline_sign(_r_exact(m, q(alpha)))
+    passive = stable and sign.nonnegative
+    if passive:
+        statement = (
+            "proven: Z_DOB stable (Routh-Hurwitz) and Re Z_DOB(jw) >= 0 for all w >= 0 "
+            "(no positive real root of odd multiplicity of its numerator)"
+        )
+    elif not stable:
+        statement = "Z_DOB is unstable: not positive real"
+    else:
+        roots = ", ".join(f"{math.sqrt(float(x)):.6g}" for x in sign.sign_change_roots)
+        statement = (
+            f"proven: Re Z_DOB changes sign at w = {roots} rad/s "
+            "(the coefficients overflow a float: no estimate of the deficit)"
+        )
+    return RationalCheck(
+        passive,
+        stable,
+        0.0 if passive else -math.inf,
+        math.inf,
+        0.0 if passive else math.inf,
+        passive or not stable,
+        bool(sign.touch_roots),
+        statement,
+    )
+
+
 def _model(model: str) -> Model:
     if model not in ("auto", "delay-free", "delayed", "implemented"):
         raise InvalidParameter(
@@ -353,7 +395,15 @@ def _continuous_extras(
         cert = replace(cert, statement=f"{cert.statement}; with B = {b:g}: {txt}")
     mg = None
     if margins:
-        mg = delay_margin_continuous(actuator, gains, res.alpha, q, w_band, b)
+        try:
+            mg = delay_margin_continuous(actuator, gains, res.alpha, q, w_band, b)
+        except OverflowError:
+            raise InvalidParameter(
+                "gains",
+                f"kp={gains.kp:g}, kd={gains.kd:g}",
+                "too large for the delay margin: the loop's coefficients overflow a float "
+                "(the verdict without margins=True is exact)",
+            ) from None
     return replace(
         res,
         passive=passive,
@@ -383,6 +433,13 @@ def _check_implemented(actuator, gains, alpha, q, rate, b, d_filter_hz, precisio
     from .implemented import check_design
 
     design = _discrete(actuator, gains, alpha, q, rate, d_filter_hz)
+    check_implemented(
+        "sample_rate_hz",
+        rate,
+        rate_hz=rate,
+        delay_s=actuator.ti + actuator.to,
+        what="margins" if margins else "check",
+    )
     return implemented_result(
         check_design(design, actuator, b, precision=precision, bracket=margins, margin=margins),
         alpha,
@@ -445,6 +502,14 @@ def _alpha_max_implemented(actuator, gains, q, rate, b, d_filter_hz, precision: 
             "sample_rate_hz", rate, "the implemented model needs the controller's sample rate"
         )
     b = nonnegative("env_damping", b)
+    rate = positive("sample_rate_hz", rate)
+    check_implemented(
+        "sample_rate_hz",
+        rate,
+        rate_hz=rate,
+        delay_s=actuator.ti + actuator.to,
+        what="alpha_max" if b > 0 else "check",  # B = 0: answered without bisection
+    )
     r = alpha_max_sampled(
         actuator,
         gains,

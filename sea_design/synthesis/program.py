@@ -81,7 +81,12 @@ def solve_program(
     else:
         goal = mean
     prob = cp.Problem(cp.Minimize(goal), cons)
-    prob.solve(solver=solver)
+    try:
+        prob.solve(solver=solver)
+    except cp.error.SolverError as exc:  # numerical breakdown (e.g. gains of a 10 kHz demand)
+        raise CertificationError(
+            f"cvxpy/{solver} could not solve the program ({str(exc).splitlines()[0]})"
+        ) from None
     if prob.status not in ("optimal", "optimal_inaccurate") or th.value is None:
         raise CertificationError(f"cvxpy/{solver} returned status {prob.status!r}")
     return np.asarray(th.value, dtype=float), float(prob.value)

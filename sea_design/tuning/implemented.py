@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
+from .._limits import check_implemented
 from .._units import TWO_PI
 from .._validate import in_range
 from ..errors import InfeasibleDesign, InvalidParameter
@@ -165,6 +166,8 @@ def tune_implemented(
     dm = make_demand(
         actuator, bandwidth_hz, damping, rate_hz, q, d_filter_hz, peak_db, kp_max, kd_max
     )
+    # the size guard, before any polynomial of (T_i + T_o)·rate coefficients exists
+    check_implemented("rate_hz", dm.rate_hz, rate_hz=dm.rate_hz, delay_s=actuator.ti + actuator.to)
     paper = tune_pd(actuator.without_delays(), bandwidth_hz, damping)
     sol: Solution
     if alpha == "max":
