@@ -331,7 +331,7 @@ def test_robot_guard_lifts_with_allow_large(tmp_path, monkeypatch, capsys):
     argv = ["design", "--config", str(cfg), "-o", str(tmp_path / "out"), "--allow-large"]
     assert main(argv) == 1
     err = capsys.readouterr().err
-    assert "150 joints, estimated ~1.25 h" in err and "Reached" in err
+    assert "[big: 150 joints, estimated ~1.25 h]" in err and "Reached" in err
 
 
 @pytest.mark.parametrize(

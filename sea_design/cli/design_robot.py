@@ -76,7 +76,7 @@ def _guard_joints(a: argparse.Namespace, config) -> None:
     )
     if seconds > ANNOUNCE_AFTER_S and not a.quiet:
         print(
-            f"sea-design design: {n} joints, estimated ~{describe_seconds(seconds)}",
+            f"[{config.name}: {n} joints, estimated ~{describe_seconds(seconds)}]",
             file=sys.stderr,
             flush=True,
         )
