@@ -164,27 +164,50 @@ def main() -> None:
     p.add_argument("--no-reference", action="store_true", help="skip the reference code")
     a = p.parse_args()
     ref = None if a.no_reference else reference_modules()
+    if not a.no_control:
+        try:
+            import cvxopt  # noqa: F401  (python-control's ispassive needs it)
+        except ModuleNotFoundError:
+            print("python-control ispassive skipped: cvxopt missing (pip install '.[bench]')")
+            a.no_control = True
     t_act = sd.Actuator.symbitron()
     cases = []
     for act in (t_act.without_delays(), t_act):
         for wd, zd in CONDITIONS:
             cases.append((act, wd, zd))
     cases = cases[: a.designs]
-    rows = []
-    for act, wd, zd in cases:
+    # pass 1: the implemented-loop certificates, new and reference (alternating which
+    # runs first); pass 2: the baselines (cvxopt's BLAS threads may keep spinning after
+    # an LMI and bill CPU time to whatever is timed next)
+    designs, certs = [], []
+    for n, (act, wd, zd) in enumerate(cases):
         free = act.without_delays()
         pd = sd.tune_pd(free, wd, zd)
         alpha = sd.alpha_max(free, pd, 10.0).alpha
         design = sd.discretize(act, pd, alpha, DobFilter(10.0), 1000.0)
+        designs.append((act, wd, zd, pd, alpha, design))
         port = actuator_port(design, act)
-        chk, t_v = cpu(lambda port=port: check_sampled(port))
-        br, t_b = cpu(lambda port=port: env_damping_bracket(port))
-        old = (None, None, math.nan, math.nan)
-        if ref is not None:
+
+        def new(port=port):
+            chk, t_v = cpu(lambda: check_sampled(port))
+            br, t_b = cpu(lambda: env_damping_bracket(port))
+            return chk, br, t_v, t_b
+
+        def reference(design=design, act=act):
+            if ref is None:
+                return (None, None, math.nan, math.nan)
             rport = ref[1].actuator_port(design, act)
-            o_chk, o_tv = cpu(lambda rp=rport: ref[0].check_sampled(rp))
-            o_br, o_tb = cpu(lambda rp=rport: ref[0].env_damping_bracket(rp))
-            old = (o_chk, o_br, o_tv, o_tb)
+            o_chk, o_tv = cpu(lambda: ref[0].check_sampled(rport))
+            o_br, o_tb = cpu(lambda: ref[0].env_damping_bracket(rport))
+            return o_chk, o_br, o_tv, o_tb
+
+        if n % 2:
+            old, mine = reference(), new()
+        else:
+            mine, old = new(), reference()
+        certs.append((mine, old))
+    rows = []
+    for (act, wd, zd, pd, alpha, design), ((chk, br, t_v, t_b), old) in zip(designs, certs):
         gains = sd.model.gains.PDGains(pd.kp, pd.kd, design.d_filter_tau)
         act_d = act if act.has_delays else sd.Actuator(act.jm, act.bm, act.k, 0.0, 1e-9)
         cont, t_c = cpu(
