@@ -219,16 +219,15 @@ def test_ascii_number_forms_still_parse():
         parse_int("1.0")
 
 
-@pytest.mark.xfail(
-    reason="range/KEY=VALUE parsers in cli/sweep.py and cli/_uncertainty.py "
-    "(other agents' files) must call cli._common.parse_float/parse_int"
-)
 @pytest.mark.parametrize("text", ["٣٠", "1_0"])
 def test_ranges_and_lists_are_ascii_only(text, tmp_path, capsys):
     assert main(["sweep", "--wd", f"{text}:50", "-o", str(tmp_path / "m.nc"), "--quiet"]) == 2
     capsys.readouterr()
     argv = ["alpha-max", "--wd", "30", "--zd", "1", "--no-delays", "--uncertainty", f"jm={text}%"]
     assert main(argv) == 2
+    capsys.readouterr()
+    argv = ["check", "--wd", "30", "--zd", "1", "--alpha", "0.5", "--model", "implemented"]
+    assert main([*argv, "--env", f"m=0:{text},b=0.5:5,k=0:1e5"]) == 2
 
 
 @pytest.mark.parametrize(

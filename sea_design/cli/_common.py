@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 # The parsers import only light modules: ``--help``, ``--version`` and argument
 # errors answer without numpy or the design stack (tests/test_cli_startup.py).
+from .._numbers import parse_float, parse_int
 from .._validate import PHYSICAL_RANGES
 from ..errors import SeaDesignError
 from ._defaults import TABLE_I
@@ -99,36 +100,6 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         raise UsageError(f"{self.prog}: {message}", field=_field_of(message))
-
-
-#: A number on the command line: ASCII only, ``[-+]digits[.digits][e[-+]digits]``
-#: (``.5`` and ``5.`` too), or a name of inf/nan (refused as non-finite where a
-#: finite number is due). Python's float() also takes ``５``, ``٣``, ``1_000``
-#: and surrounding Unicode spaces: those are not numbers here.
-NUMBER_RE = re.compile(
-    r"[-+]?(?:(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|inf|infinity|nan)",
-    re.IGNORECASE,
-)
-#: An integer on the command line: ASCII digits with an optional sign.
-INTEGER_RE = re.compile(r"[-+]?[0-9]+")
-
-
-def parse_float(text: str) -> float:
-    """``float(text)`` for the ASCII forms of :data:`NUMBER_RE` only; else ValueError.
-
-    The one number syntax of the command line (flags, ``START:STOP[:N]``
-    ranges, ``KEY=VALUE`` lists).
-    """
-    if not isinstance(text, str) or NUMBER_RE.fullmatch(text) is None:
-        raise ValueError(f"not a number: {text!r}")
-    return float(text)
-
-
-def parse_int(text: str) -> int:
-    """``int(text)`` for ASCII digits with an optional sign only; else ValueError."""
-    if not isinstance(text, str) or INTEGER_RE.fullmatch(text) is None:
-        raise ValueError(f"not an integer: {text!r}")
-    return int(text)
 
 
 def _finite(text: str) -> float:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from ._common import UsageError
+from ._common import UsageError, parse_float
 
 __all__ = ["add_uncertainty_flag", "parse_uncertainty", "format_params"]
 
@@ -38,13 +38,13 @@ def parse_uncertainty(
             raise UsageError(f"{where}: {key} given twice")
         try:
             if value.endswith("%"):
-                r = float(value[:-1]) / 100.0
+                r = parse_float(value[:-1]) / 100.0
                 if not math.isfinite(r) or r < 0:
                     raise ValueError
                 out[key] = r
             elif ":" in value:
                 lo_s, hi_s = value.split(":", 1)
-                lo, hi = float(lo_s), float(hi_s)
+                lo, hi = parse_float(lo_s), parse_float(hi_s)
                 if not (math.isfinite(lo) and math.isfinite(hi)):
                     raise ValueError
                 out[key] = (lo, hi)

@@ -11,6 +11,7 @@ from ._common import (
     actuator_from_args,
     actuator_line,
     add_actuator_flags,
+    add_allow_large_flag,
     add_design_flags,
     add_dob_flags,
     count,
@@ -93,6 +94,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_runtime_flags(p)
     p.add_argument("--force", action="store_true", help="write into a non-empty folder")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
+    add_allow_large_flag(p)
     p.set_defaults(run=run)
 
 

@@ -10,7 +10,7 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ._common import UsageError, add_allow_large_flag, count, quantity
+from ._common import UsageError, add_allow_large_flag, count, parse_float, parse_int, quantity
 from ._uncertainty import add_uncertainty_flag, parse_uncertainty
 
 if TYPE_CHECKING:  # the parser answers --help without numpy
@@ -37,7 +37,7 @@ def _range_spec(
     if len(parts) not in (1, 2, 3):
         raise bad("expected START:STOP[:N]")
     try:
-        vals = [float(p) for p in parts[:2]]
+        vals = [parse_float(p) for p in parts[:2]]
     except ValueError:
         raise bad("not a number") from None
     if not all(math.isfinite(v) for v in vals):
@@ -59,7 +59,7 @@ def _range_spec(
     n = default_n
     if len(parts) == 3:
         try:
-            n = int(parts[2])
+            n = parse_int(parts[2])
         except ValueError:
             raise bad("N must be an integer") from None
         if n < 1:

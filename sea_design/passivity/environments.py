@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._numbers import NUMBER_PATTERN
 from .._validate import nonnegative
 from ..errors import InvalidParameter
 from ..numerics.balls import CBall, CJet, from_interval
@@ -103,7 +104,9 @@ class EnvironmentFamily:
 #: 0.5–5 N·m·s/rad, stiffness up to 1e5 N·m/rad (from a relaxed limb to a braced contact).
 HUMAN_CONTACT = EnvironmentFamily((0.0, 0.5), (0.5, 5.0), (0.0, 1e5), "human contact")
 
-_ENV_RE = re.compile(r"^\s*([mbk])\s*=\s*([^:,\s]+)\s*:\s*([^:,\s]+)\s*$")
+_ENV_RE = re.compile(
+    rf"^\s*([mbk])\s*=\s*({NUMBER_PATTERN})\s*:\s*({NUMBER_PATTERN})\s*$", re.ASCII
+)
 
 
 def parse_environment_family(text: str) -> EnvironmentFamily:

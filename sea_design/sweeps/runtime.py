@@ -151,4 +151,4 @@ def connect(scheduler):
 
 
 #: Seconds to wait for a Dask scheduler before refusing it.
-SCHEDULER_TIMEOUT_S = 10
+SCHEDULER_TIMEOUT_S = 3
