@@ -74,6 +74,7 @@ __all__ = [
     "PREC",
     "polyvals",
     "prefill_polyvals",
+    "theta_cached",
 ]
 
 Poly = flint.fmpq_poly
@@ -115,6 +116,14 @@ class PoleGroup:
         if self.upper:
             return res * exp_i(self.poles * (phi * t)) * (1j * t)
         return res * exp_i(self.poles * ((1.0 - phi) * (-t))) * (-1j * t)
+
+
+def theta_cached(cache: dict, key: tuple, make):
+    """``cache[key]``, made by ``make()`` the first time (values at the cache's θ-balls)."""
+    v = cache.get(key)
+    if v is None:
+        v = cache[key] = make()
+    return v
 
 
 def polyvals(cache: dict, polys: list, x, tag: str) -> list:
@@ -274,9 +283,11 @@ class HarmonicSum:
             val = val * exp_i(theta * (-self.period) * float(e))
         return val
 
-    def _pref_over(self, theta, w, z):
-        """pref(θ)/θ^m (m = order0), smooth at θ = 0 where the two cancel."""
+    def _pref_over(self, theta, w, z, cache: dict | None = None):
+        """pref(θ)/θ^m (m = order0), smooth at θ = 0 where the two cancel (``cache``: the
+        sinc and the half-period phases, shared by the sums and the hold at these θ)."""
         t = self.period
+        cache = {} if cache is None else cache
         m, pref = self.order0, self.pref
         if m == 0:
             return {
@@ -285,11 +296,13 @@ class HarmonicSum:
                 "hold+": 1.0 - z,
                 "cos": (1.0 - w).abs2() * 0.5,
             }[pref]
-        s = sinc_half(theta, t)
+        s = theta_cached(cache, ("sinc", t), lambda: sinc_half(theta, t))
         if m == 1 and pref == "hold-":
-            return exp_i(theta * (-0.5 * t)) * s * (1j * t)
+            half = theta_cached(cache, ("half-", t), lambda: exp_i(theta * (-0.5 * t)))
+            return half * s * (1j * t)
         if m == 1 and pref == "hold+":
-            return exp_i(theta * (0.5 * t)) * s * (-1j * t)
+            half = theta_cached(cache, ("half+", t), lambda: exp_i(theta * (0.5 * t)))
+            return half * s * (-1j * t)
         if pref == "cos":
             sq = s * s * (0.5 * t * t)
             return sq * theta if m == 1 else sq
@@ -310,7 +323,7 @@ class HarmonicSum:
         val = n / d
         if tau is not None and not (tau.mid == 0 and tau.rad == 0):
             val = val * exp_i(theta * tau)
-        pre = self._pref_over(theta, cache["w"], cache["z"])
+        pre = self._pref_over(theta, cache["w"], cache["z"], cache)
         return val if pre is None else val * pre
 
     def rest(self, theta, cache: dict | None = None):

@@ -56,6 +56,7 @@ from .harmonic import (
     harmonic_sum,
     polyvals,
     prefill_polyvals,
+    theta_cached,
 )
 from .harmonic_float import harmonic_sum_float
 from .harmonic_kernels import SINC_MAX, prefill_e_kernels, sinc_half
@@ -176,11 +177,12 @@ class SampledOperator:
             return zp, pp, zp
         return zp, pp, vals[3] / vals[4]
 
-    def hold(self, omega):
+    def hold(self, omega, cache: dict | None = None):
         """H(jω)/T = (1 − e^{−jωT})/(jωT) (a ball or a Taylor model in ω ≥ 0).
 
         For 0 ≤ ω ≤ 4/T as e^{−jωT/2} sinc(ωT/2) (:func:`~.harmonic.sinc_half`);
-        beyond, by the quotient.
+        beyond, by the quotient. ``cache``: the sinc and the phase at these ω, shared
+        with the sums (:meth:`~.harmonic.HarmonicSum.term0`).
         """
         rng = omega.range() if isinstance(omega, CJet) else omega
         base = (rng.real_hi * (0.5 * self.t) <= SINC_MAX) & (rng.mid.imag == 0)
@@ -189,7 +191,10 @@ class SampledOperator:
             if np.any(base):
                 raise ValueError("hold: mixed near/far frequency balls")
             return (1.0 - exp_i(omega * (-self.t))) / (omega * (1j * self.t))
-        return exp_i(omega * (-0.5 * self.t)) * sinc_half(omega, self.t)
+        c = {} if cache is None else cache
+        t = self.t
+        half = theta_cached(c, ("half-", t), lambda: exp_i(omega * (-0.5 * t)))
+        return half * theta_cached(c, ("sinc", t), lambda: sinc_half(omega, t))
 
     def delay_phase(self, omega: Any, phi: CBall | None = None) -> Any:
         """e^{−jωT_d}."""
@@ -396,7 +401,7 @@ class SampledOperator:
         extra = [] if self.pd is None or self.pd.direct is None else list(self.pd.direct[:2])
         polyvals(cache, self._port_polys + extra, theta, "theta")  # P_d's k = 0 term's too
         zp, pp, mm = self.port_values(theta, cache)
-        a0 = pp * self.hold(theta) * self.t
+        a0 = pp * self.hold(theta, cache) * self.t
         b0 = mm * self.delay_phase(theta) * (1.0 / self.t)
         p0 = None if self.pd is None else self.pd.term0(theta, cache)
         return w, nk, dk, zp, a0, b0, p0
