@@ -38,6 +38,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.linalg import expm
@@ -166,7 +167,7 @@ def main() -> None:
     ref = None if a.no_reference else reference_modules()
     if not a.no_control:
         try:
-            import cvxopt  # noqa: F401  (python-control's ispassive needs it)
+            import cvxopt  # type: ignore[import-untyped]  # noqa: F401  (ispassive needs it)
         except ModuleNotFoundError:
             print("python-control ispassive skipped: cvxopt missing (pip install '.[bench]')")
             a.no_control = True
@@ -179,7 +180,8 @@ def main() -> None:
     # pass 1: the implemented-loop certificates, new and reference (alternating which
     # runs first); pass 2: the baselines (cvxopt's BLAS threads may keep spinning after
     # an LMI and bill CPU time to whatever is timed next)
-    designs, certs = [], []
+    designs: list[Any] = []
+    certs: list[Any] = []
     for n, (act, wd, zd) in enumerate(cases):
         free = act.without_delays()
         pd = sd.tune_pd(free, wd, zd)
@@ -206,7 +208,7 @@ def main() -> None:
         else:
             mine, old = new(), reference()
         certs.append((mine, old))
-    rows = []
+    rows: list[Any] = []
     for (act, wd, zd, pd, alpha, design), ((chk, br, t_v, t_b), old) in zip(designs, certs):
         gains = sd.model.gains.PDGains(pd.kp, pd.kd, design.d_filter_tau)
         act_d = act if act.has_delays else sd.Actuator(act.jm, act.bm, act.k, 0.0, 1e-9)
