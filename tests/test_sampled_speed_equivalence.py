@@ -26,7 +26,7 @@ import pytest
 
 import sea_design as sd
 from sea_design.passivity.sampled import check_sampled, env_damping_bracket
-from sea_design.passivity.sampled_port import actuator_port
+from sea_design.passivity.sampled_port import actuator_port, virtual_wall_port
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the commit the speed work started from (the reference implementation)
@@ -125,9 +125,13 @@ def _inside(new, old) -> None:
 
 
 def _compare(ref, wd, zd, delays, rate) -> None:
-    rs, rp = ref
+    _, rp = ref
     design, act = _design(wd, zd, delays, rate)
-    port, rport = actuator_port(design, act), rp.actuator_port(design, act)
+    _compare_ports(ref, actuator_port(design, act), rp.actuator_port(design, act))
+
+
+def _compare_ports(ref, port, rport) -> None:
+    rs, _ = ref
     _same_verdict(check_sampled(port, 0.0), rs.check_sampled(rport, 0.0))
     br, rbr = env_damping_bracket(port), rs.env_damping_bracket(rport)
     _inside(br, rbr)
@@ -160,3 +164,27 @@ def test_designs_match_reference(ref, case):
 def test_random_designs_match_reference(ref, case):
     """A seeded random set: Table I conditions, with and without delays, 1 and 2 kHz."""
     _compare(ref, *case)
+
+
+@pytest.mark.parametrize("ti, to, rate", [(0.7e-3, 1.1e-3, 1000.0), (0.25e-3, 0.4e-3, 2000.0)])
+def test_fractional_delays_match_reference(ref, ti, to, rate):
+    """Delays that are not whole samples: the harmonic sums' phases φ differ (the E_φ
+    kernels are batched per phase)."""
+    _, rp = ref
+    base = sd.Actuator.symbitron()
+    act = sd.Actuator(base.jm, base.bm, base.k, ti, to)
+    free = act.without_delays()
+    pd = sd.tune_pd(free, 30.0, 1.0)
+    design = sd.discretize(act, pd, sd.alpha_max(free, pd, 10.0).alpha, sd.DobFilter(10.0), rate)
+    _compare_ports(ref, actuator_port(design, act), rp.actuator_port(design, act))
+
+
+def test_virtual_wall_matches_reference(ref):
+    """Colgate's virtual wall: no self-measured product form, a position sampler."""
+    _, rp = ref
+    kw = {"mass": 0.5, "device_damping": 0.1}
+    _compare_ports(
+        ref,
+        virtual_wall_port(3000.0, 2.0, 1000.0, **kw),
+        rp.virtual_wall_port(3000.0, 2.0, 1000.0, **kw),
+    )
