@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from .discrete.design import DiscreteControllerDesign
 from .model.actuator import Actuator
 from .passivity.deployed import DeployedCertificate
 from .passivity.results import AlphaMaxResult, PassivityResult
@@ -361,6 +362,4 @@ class DesignResult:
 
     def to_control(self) -> Any:
         """The deployed discrete controller as python-control objects (``dt`` = 1/rate)."""
-        from .discrete.design import DiscreteControllerDesign
-
         return DiscreteControllerDesign.from_dict(self.deployed.controller).to_control()

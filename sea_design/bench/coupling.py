@@ -28,6 +28,8 @@ import numpy as np
 from .._limits import check_simulation
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
+from ..model.transfer import as_scipy
+from ..passivity.certify import check_passivity
 from .simulation import ControllerLike, Environment, SimulationResult, make_controller, simulate
 
 __all__ = [
@@ -134,8 +136,6 @@ def predicted_coupling(
     Uses Z_DOB of eq. (28) (``actuator.without_delays()``, ideal PD) and the
     environment impedance Z_e = m s + b + k_e/s.
     """
-    from ..model.transfer import as_scipy
-
     tf = as_scipy(actuator.without_delays(), gains, "Z_dob", alpha=alpha, q=q)
     num, den = np.asarray(tf.num, float), np.asarray(tf.den, float)
     poly = np.polyadd(
@@ -447,8 +447,6 @@ def coupling_study(
             progress(i + 1, len(jobs), e.label)
     passive: dict = {}
     if certify:
-        from ..passivity.certify import check_passivity
-
         model = actuator if (delays and actuator.has_delays) else actuator.without_delays()
         for a in alphas:
             try:

@@ -25,7 +25,8 @@ from .._types import RealSequence
 from .._validate import nonnegative, positive
 from ..errors import InvalidParameter, SimulationError
 from ..model.actuator import Actuator
-from ..model.gains import DobFilter, Gains
+from ..model.gains import DobFilter, Gains, PDGains
+from ..model.transfer import dob_impedance, dob_torque_transfer
 from .simulation import LOCKED, ControllerLike, PrescribedMotion, make_controller, simulate
 
 __all__ = [
@@ -457,9 +458,6 @@ def model_response(
         controller).
     """
     from dataclasses import replace
-
-    from ..model.gains import PDGains
-    from ..model.transfer import dob_impedance, dob_torque_transfer
 
     f = np.asarray(frequencies_hz, dtype=float)
     w = 2 * math.pi * f

@@ -27,9 +27,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..discrete.controller import DiscreteController
+from ..discrete.design import discretize
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains, PDGains
+from ..passivity.certify import check_passivity
+from ..tuning.pd import tune_pd
 from .coupling import envelope_growth_rate
+from .identify import identify_impedance
 from .simulation import LOCKED, Environment, LoadModel, PrescribedMotion, simulate
 
 __all__ = [
@@ -110,8 +115,6 @@ class _Recorder:
     uses_motor_velocity = True
 
     def __init__(self, design) -> None:
-        from ..discrete.controller import DiscreteController
-
         self.ctl = DiscreteController(design)
         self.active: list[bool] = []
 
@@ -138,8 +141,6 @@ def witness_frequency(
     d_filter_tau: float,
 ) -> tuple[float, float]:
     """ω_w (rad/s) and min Re Z_DOB (N·m·s/rad) of the delayed certificate (eq. 7, D filter)."""
-    from ..passivity.certify import check_passivity
-
     g = PDGains(gains.kp, gains.kd, d_filter_tau)
     v = check_passivity(actuator, g, alpha, q.cutoff_hz, q.damping, sample_rate_hz=rate_hz)
     return float(v.omega_worst), float(v.min_re)
@@ -173,8 +174,6 @@ def layer_trial(
     duration: float = 4.0,
 ) -> LayerTrial:
     """Run ``env`` with ``design_off`` (``step``), ``design_on`` (``step_pc``) and no torque."""
-    from ..discrete.controller import DiscreteController
-
     rate = design_off.rate_hz
     n = round(duration * rate)
     r0 = simulate(actuator, DiscreteController(design_off), np.zeros(n), rate, env)
@@ -216,8 +215,6 @@ def free_space_change(
 ) -> tuple[float, float]:
     """RMS change of τ_k with the layer, relative to the RMS of τ_k without it; and the
     fraction of samples in which the layer acted."""
-    from ..discrete.controller import DiscreteController
-
     rate = design_off.rate_hz
     r0 = simulate(actuator, DiscreteController(design_off), tau_desired, rate, load)
     on = _Recorder(design_on)
@@ -233,8 +230,6 @@ class _Damper:
     uses_motor_velocity = True
 
     def __init__(self, design, path: str, beta: float) -> None:
-        from ..discrete.controller import DiscreteController
-
         self.ctl, self.path, self.beta = DiscreteController(design), path, beta
         self.inv_kt = design.rate_hz / design.k
         self.reset()
@@ -288,9 +283,6 @@ def damper_paths(
     dict
         ``frequencies_hz``, ``re_z`` (N·m·s/rad) and ``d_re`` {path label: ΔRe Z per unit β}.
     """
-    from ..discrete.controller import DiscreteController
-    from .identify import identify_impedance
-
     f = np.asarray(frequencies_hz, dtype=float)
     gains = PDGains(design.kp, design.kd)
     q = DobFilter(design.q_cutoff_hz or 10.0, design.q_damping or 0.7071)
@@ -319,9 +311,6 @@ def damper_paths(
 
 def layer_study_tables(duration: float = 4.0) -> str:
     """The tables of docs/passivity_layer.md (Symbitron, 30 Hz, ζ_d = 1, Q 10 Hz, 1 kHz)."""
-    from ..discrete.design import discretize
-    from ..tuning.pd import tune_pd
-
     act = Actuator.symbitron()
     pd = tune_pd(act, 30.0, 1.0)
     q = DobFilter(10.0)

@@ -39,6 +39,7 @@ import numpy as np
 
 from .._limits import check_simulation
 from .._validate import physical, positive
+from ..discrete import DiscreteController, discretize
 from ..errors import InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
@@ -271,8 +272,6 @@ def make_controller(
     d_filter_hz: float | None = None,
 ) -> ControllerLike:
     """The exported controller: ``sea_design.discrete.DiscreteController(discretize(...))``."""
-    from ..discrete import DiscreteController, discretize
-
     return DiscreteController(
         discretize(actuator, gains, alpha, q, rate_hz, d_filter_hz=d_filter_hz)
     )

@@ -56,6 +56,7 @@ from ..model.gains import DobFilter, Gains
 from ..model.transfer import measured_bandwidth
 from .bilinear import check_rate_rule, default_d_filter_hz, tustin, tustin_constant, tustin_delta
 from .control_handoff import ControllerTransfers, controller_transfers
+from .passivity_layer import PassivityLayerDesign, layer_design
 from .sections import butterworth_sos, check_q_sos, pair_sections, qhinv_factors, section_pole_hz
 from .stage import FilterStage
 
@@ -313,8 +314,6 @@ class DiscreteControllerDesign:
                     v = int(v)
                 elif f.name == "passivity_layer":
                     if v is not None:
-                        from .passivity_layer import PassivityLayerDesign
-
                         v = PassivityLayerDesign.from_dict(v)
                 elif v is not None:
                     v = float(v)
@@ -554,8 +553,6 @@ def discretize(
         raise InvalidParameter("fault_hold_samples", hold, "must be an integer in [0, 2^30]")
     layer = None
     if passivity_layer is not None:
-        from .passivity_layer import layer_design
-
         layer = layer_design(passivity_layer, actuator, rate_hz)
     return DiscreteControllerDesign(
         rate_hz=rate_hz,

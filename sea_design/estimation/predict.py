@@ -30,8 +30,10 @@ from typing import Any
 import numpy as np
 from scipy.signal import lfilter
 
+from ..discrete.design import DiscreteControllerDesign, discretize
 from ..errors import InvalidData
 from ..model.actuator import Actuator
+from ..model.gains import DobFilter, PDGains
 from ..model.sampled import SampledLoop, StateSpace, controller_state_space, zoh_plant
 
 __all__ = [
@@ -140,9 +142,6 @@ class ClosedLoopModel:
 
 
 def _rediscretize(design: Any, d_filter_hz: float):
-    from ..discrete.design import discretize
-    from ..model.gains import DobFilter, PDGains
-
     act = Actuator(design.jm, design.bm, design.k, tau_max=design.tau_max)
     if design.q_cutoff_hz is not None and design.realization == "direct":
         q: Any = DobFilter(design.q_cutoff_hz, design.q_damping)
@@ -172,8 +171,6 @@ def load_controller_design(path: str | Path):
     InvalidData
         Unreadable file, no controller entry, or a missing/ill-typed field (named).
     """
-    from ..discrete.design import DiscreteControllerDesign
-
     p = Path(path)
     if p.is_dir():
         cands = [p / "design.json", p / "c" / "design.json"]

@@ -39,10 +39,14 @@ from .._validate import physical
 from .._version import __version__
 from ..discrete.bilinear import MIN_RATE_FACTOR
 from ..discrete.design import DiscreteControllerDesign, discretize
+from ..discrete.precision import float_precision_report
 from ..errors import InvalidParameter, SeaDesignError
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, PDGains
-from ..tuning.pd import Method, Solver
+from ..passivity.certify import alpha_max, check_passivity
+from ..synthesis.basis import certify_q
+from ..synthesis.synthesize import synthesize_q
+from ..tuning.pd import Method, Solver, tune_pd
 from .files import with_provenance
 from .render import Precision, render_all, validate_prefix
 
@@ -217,8 +221,6 @@ def design_export(
     ...
     sea_design.export.bundle.RateTooLow: --rate 200 Hz is too low for the demanded bandwidth ...
     """
-    from ..tuning.pd import tune_pd
-
     q_f = _q_filter(q, zq)
     check_rate(rate_hz, bandwidth_hz)
     if method == "implemented":
@@ -279,7 +281,6 @@ def design_export(
             runtime,
         )
     assert isinstance(q_f, DobFilter)
-    from ..passivity.certify import alpha_max, check_passivity
 
     # the delay-free model has an exact, all-frequency certificate
     certified_on = actuator.without_delays()
@@ -437,9 +438,6 @@ def _synthesized(
     runtime: dict[str, Any],
 ) -> ExportBundle:
     """:func:`design_export` with a synthesized Q (see there)."""
-    from ..synthesis.basis import certify_q
-    from ..synthesis.synthesize import synthesize_q
-
     gains = PDGains(pd.kp, pd.kd)
     # designed for the sampled loop at this rate (a checked margin, not a proof;
     # the proof is the exact delay-free certificate below)
@@ -542,8 +540,6 @@ def render_export(
     ['Makefile', 'design.json', 'example_main.c', 'knee.c', 'knee.h',
      'knee_design.c', 'knee_design.h']
     """
-    from ..discrete.precision import float_precision_report
-
     prefix = validate_prefix(prefix)
     # refuses an unfit float (and numbers the C type cannot hold) first
     files = render_all(bundle.design, prefix, precision, bundle.provenance.get("gains"))

@@ -25,7 +25,9 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, Literal
 
+from ..discrete.controller import STATE_LIMIT
 from ..discrete.design import DiscreteControllerDesign, FilterStage
+from ..discrete.passivity_layer import layer_numbers
 from ..discrete.precision import c_literal_problem, float_precision_report
 from ..errors import InvalidParameter
 
@@ -172,8 +174,6 @@ def check_runtime_literals(
     if alpha is not None:
         rows += [("alpha", alpha, "alpha", alpha, t)]
     if layer is not None:
-        from ..discrete.passivity_layer import layer_numbers
-
         for field, value, what, number in layer_numbers(layer):
             rows.append((field, value, what, number, t))
         v = layer.velocity_limit
@@ -375,8 +375,6 @@ def _summary_lines(d: DiscreteControllerDesign, rec: dict[str, Any] | None) -> d
 def _context(
     design: DiscreteControllerDesign, prefix: str, precision: str, gains: Any = None
 ) -> dict[str, Any]:
-    from ..discrete.controller import STATE_LIMIT
-
     p = validate_prefix(prefix)
     t = validate_precision(precision)
     d = design

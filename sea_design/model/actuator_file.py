@@ -39,6 +39,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .._inputs import loads_toml, read_input_text
+from .._outputs import write_text
 from ..errors import InvalidData, InvalidParameter, OutputRefused
 from .actuator import Actuator
 
@@ -171,8 +173,6 @@ def read_actuator_file(path: str | Path) -> ActuatorFile:
         TOML (also nested too deeply), a missing/unknown/ill-typed key, or a
         value outside its domain; the message names the file and the key.
     """
-    from .._inputs import loads_toml, read_input_text
-
     where = str(path)
     # a regular file of at most MAX_CONFIG_BYTES; a deeply nested document is InvalidData
     doc = loads_toml(read_input_text(path, field="actuator"), where)
@@ -351,8 +351,6 @@ def write_actuator_file(
     OutputRefused
         ``path`` exists and ``force`` is false, or it cannot be written.
     """
-    from .._outputs import write_text
-
     target = Path(path)
     text = actuator_file_text(actuator, **kwargs)
     if (target.exists() or target.is_symlink()) and not force:

@@ -41,6 +41,7 @@ import numpy as np
 from .._types import RealSequence
 from .._units import TWO_PI
 from .._validate import nonnegative, positive
+from ..discrete.controller import DiscreteController
 from ..errors import InvalidParameter
 from .actuator import Actuator
 
@@ -201,8 +202,6 @@ def controller_state_space(design) -> StateSpace:
     design : DiscreteControllerDesign
     """
     from dataclasses import replace
-
-    from ..discrete.controller import DiscreteController
 
     ctl = DiscreteController(replace(design, tau_max=None))  # linear: no clip
     n = ctl.state_vector().size

@@ -25,10 +25,17 @@ from typing import Any, Literal
 from .._aliases import renamed_keywords
 from .._limits import check_implemented
 from .._validate import finite, in_range, instance, nonnegative, physical, positive
+from ..discrete.design import discretize
 from ..errors import InvalidParameter, InvalidType
 from ..model.actuator import Actuator
-from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, Gains
+from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, Gains, PDGains
+from ..numerics.exact import halfline_sign, q
+from .delayed import alpha_max_delay, check_delay
+from .implemented import alpha_max_sampled, check_design
+from .margins import continuous_with_damping, delay_margin_continuous
+from .rational import RationalCheck, _r_exact, alpha_max_rational, check_rational, rational_model
 from .results import ALPHA_STATUSES, AlphaMaxResult, AlphaStatus, Certificate, PassivityResult
+from .robust import robust_alpha_max, robust_check
 from .robust_box import UncertaintySpec
 
 #: ``"auto"``: delay-free eq. (28) when the actuator has no delays and no D filter, else eq. (7).
@@ -166,8 +173,6 @@ def alpha_max(
     _check_inputs(actuator, gains, sample_rate_hz, omega_max)
     q = _filter(q_cutoff_hz, q_damping)
     if uncertainty is not None:
-        from .robust import robust_alpha_max
-
         _robust_options(model, env_damping)
         return robust_alpha_max(actuator, gains, q, uncertainty)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
@@ -179,8 +184,6 @@ def alpha_max(
     if model == "delay-free":
         actuator, gains = actuator.without_delays(), _no_filter(gains)
     if model != "delayed" and _delay_free(actuator, gains):
-        from .rational import alpha_max_rational, rational_model
-
         m = rational_model(actuator.jm, actuator.bm, actuator.k, kp, kd, q.omega_q, q.damping)
         r = alpha_max_rational(m)
         margin = None if r.alpha_upper is None or r.alpha is None else r.alpha_upper - r.alpha
@@ -195,7 +198,6 @@ def alpha_max(
         return AlphaMaxResult(
             r.alpha, r.alpha_upper, r.omega_critical, r.certified, cert, kp, kd, r.status
         )
-    from .delayed import alpha_max_delay
 
     w_max = default_band(actuator, q, sample_rate_hz, omega_max)
     rd = alpha_max_delay(actuator, gains, q, w_max)
@@ -253,8 +255,6 @@ def check_passivity(
     alpha = in_range("alpha", alpha, 0.0, 1.0)
     q = _filter(q_cutoff_hz, q_damping)
     if uncertainty is not None:
-        from .robust import robust_check
-
         _robust_options(model, env_damping)
         return robust_check(actuator, gains, alpha, q, uncertainty)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
@@ -267,8 +267,6 @@ def check_passivity(
     if model == "delay-free":
         actuator, gains = actuator.without_delays(), _no_filter(gains)
     if model != "delayed" and _delay_free(actuator, gains):
-        from .rational import check_rational, rational_model
-
         m = rational_model(actuator.jm, actuator.bm, actuator.k, kp, kd, q.omega_q, q.damping)
         try:
             c = check_rational(m, alpha)
@@ -296,7 +294,6 @@ def check_passivity(
         )
         band = default_band(actuator, q, sample_rate_hz, omega_max)
         return _continuous_extras(res, "delay-free", actuator, gains, q, None, band, b, margins)
-    from .delayed import check_delay
 
     w_max = default_band(actuator, q, sample_rate_hz, omega_max)
     cd = check_delay(actuator, gains, alpha, q, w_max)
@@ -328,9 +325,6 @@ def _check_rational_exact(m: Any, alpha: float) -> Any:
     more): stability and the sign of Re Z are decided exactly as always; the
     worst Re Z and the deficit are not estimated (deficit inf, not certified).
     """
-    from ..numerics.exact import halfline_sign, q
-    from .rational import RationalCheck, _r_exact
-
     stable = m.stable_exact()
     sign = halfline_sign(_r_exact(m, q(alpha)))
     passive = stable and sign.nonnegative
@@ -368,8 +362,6 @@ def _model(model: str) -> Model:
 
 
 def _no_filter(gains: Gains) -> Gains:
-    from ..model.gains import PDGains
-
     return PDGains(gains.kp, gains.kd, 0.0)
 
 
@@ -386,8 +378,6 @@ def _continuous_extras(
 ) -> PassivityResult:
     """Add B, b* and the delay margin to a continuous-model result."""
     from dataclasses import replace
-
-    from .margins import continuous_with_damping, delay_margin_continuous
 
     passive, certified, cert = res.passive, res.certified, res.certificate
     if b > 0:
@@ -420,8 +410,6 @@ def _continuous_extras(
 
 
 def _discrete(actuator, gains, alpha, q, rate, d_filter_hz):
-    from ..discrete.design import discretize
-
     if rate is None:
         raise InvalidParameter(
             "sample_rate_hz", rate, "the implemented model needs the controller's sample rate"
@@ -430,8 +418,6 @@ def _discrete(actuator, gains, alpha, q, rate, d_filter_hz):
 
 
 def _check_implemented(actuator, gains, alpha, q, rate, b, d_filter_hz, precision, margins):
-    from .implemented import check_design
-
     design = _discrete(actuator, gains, alpha, q, rate, d_filter_hz)
     check_implemented(
         "sample_rate_hz",
@@ -495,8 +481,6 @@ def implemented_result(v, alpha: float, kp: float = 0.0, kd: float = 0.0) -> Pas
 
 
 def _alpha_max_implemented(actuator, gains, q, rate, b, d_filter_hz, precision: Any, kp, kd):
-    from .implemented import alpha_max_sampled
-
     if rate is None:
         raise InvalidParameter(
             "sample_rate_hz", rate, "the implemented model needs the controller's sample rate"

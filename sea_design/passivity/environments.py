@@ -41,8 +41,10 @@ import numpy as np
 from .._numbers import NUMBER_PATTERN
 from .._validate import nonnegative
 from ..errors import InvalidParameter
+from ..model.plant import Environment, delay_samples, discretize_plant
+from ..model.sampled import controller_state_space
 from ..numerics.balls import CBall, CJet, from_interval
-from .harmonic import at_jw
+from .harmonic import at_jw, gmul
 from .sampled import DampingBracket, theta_grid
 from .sampled_operator import SampledOperator
 from .sampled_port import SampledPort
@@ -200,8 +202,6 @@ def _coef_bound(g) -> np.ndarray:
 
 def _tail_bound(op: SampledOperator, b_lo: float) -> float:
     """Σ_{|k|>K0} |a_k b_k|/(b_lo + Re Z_p(jω_k)) ≤ this, for every θ ∈ [0, π/T]."""
-    from .harmonic import gmul
-
     p = op.port
     num = _coef_bound(gmul(at_jw(p.n_p), at_jw(p.n_m)))
     den_g = gmul(at_jw(p.d), at_jw(p.d_y))
@@ -568,17 +568,12 @@ def coupled_stability(
 
 def _whole_samples(actuator, design) -> bool:
     """The loop delays are whole samples (the eigenvalue model rounds them)."""
-    from ..model.plant import delay_samples
-
     rate = design.rate_hz
     return all(abs(delay_samples(d, rate)[1]) * rate < 1e-9 for d in (actuator.ti, actuator.to))
 
 
 def _member_radius(actuator, design, member: dict) -> float:
     """Spectral radius of the controller coupled to the exact ZOH model with the environment."""
-    from ..model.plant import Environment, delay_samples, discretize_plant
-    from ..model.sampled import controller_state_space
-
     env = Environment(max(member["mass"], 1e-6), member["damping"], member["stiffness"])
     rate = design.rate_hz
     plant = discretize_plant(actuator, rate, env)

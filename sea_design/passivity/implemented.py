@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validate import nonnegative, positive
+from ..discrete.design import discretize
 from ..errors import CertificationError, InvalidParameter
 from ..model.actuator import Actuator
 from .sampled import (
@@ -370,8 +371,6 @@ def alpha_max_sampled(
     tol : float
         Width of the proven α bracket.
     """
-    from ..discrete.design import discretize
-
     b = nonnegative("env_damping", env_damping)
     if b == 0.0:
         return SampledAlphaMax(

@@ -17,10 +17,12 @@ import numpy as np
 from .._validate import nonnegative, positive
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
+from ..numerics.exact import halfline_sign
 from ..numerics.exact import q as qx
 from .delayed import _cert_shift
 from .delayed_model import delay_model, stability
 from .implemented import DelayMargin
+from .rational import _r_exact, rational_model
 
 __all__ = ["delay_margin_continuous", "continuous_with_damping"]
 
@@ -133,9 +135,6 @@ def continuous_with_damping(
     b = nonnegative("env_damping", env_damping)
     if omega_max is None:
         import flint
-
-        from ..numerics.exact import halfline_sign
-        from .rational import _r_exact, rational_model
 
         m = rational_model(
             actuator.jm, actuator.bm, actuator.k, gains.kp, gains.kd, q.omega_q, q.damping

@@ -36,6 +36,7 @@ from ..numerics.exact import (
     q_str,
     q_to_float,
 )
+from .estimate import estimate
 
 if TYPE_CHECKING:
     from .results import AlphaStatus
@@ -168,8 +169,6 @@ def _float_estimate(model: RationalModel) -> tuple[float, flint.fmpq | float | N
     polynomials by a power of two, so that no scale overflows. x̂ is exact
     (λ² times the float estimate) or None; α̂ may be nan when the estimate failed.
     """
-    from .estimate import estimate
-
     _, b, c0, c1, q0, q1 = model.exact
     if min(b, c0, c1, q0, q1) <= 0:
         return math.nan, None

@@ -48,6 +48,7 @@ import numpy as np
 from ..errors import CertificationError
 from ..numerics.balls import CBall, CJet, ball, exp_i, from_interval, quiet
 from ..numerics.exact import q as qx
+from ..numerics.interval import enclose_q
 from .harmonic import (
     HarmonicSum,
     at_jw,
@@ -542,6 +543,4 @@ def _exact_div(a: Poly, b: Poly) -> Poly:
 
 
 def _enclose(x: flint.fmpq) -> tuple[float, float]:
-    from ..numerics.interval import enclose_q
-
     return enclose_q(x)

@@ -41,8 +41,10 @@ from .._generated import formulas as gen
 from ..numerics.errbound import DDErrorBounded as DD
 from ..numerics.errbound import ErrorBounded as EB
 from ..numerics.errbound import U
+from ..numerics.exact import q
 from .estimate import cubic_min as _cubic_min
 from .estimate import estimate as _estimate
+from .rational import alpha_max_rational, normalized_model
 from .results import ALPHA_STATUSES
 
 __all__ = ["alpha_max_arrays", "EPS_BRACKET", "REL_BRACKET_WIDTH", "NOT_COMPUTED"]
@@ -288,9 +290,6 @@ def alpha_max_arrays(jm_bm, omega_c, zeta_d, omega_q, zeta_q, *, exact_fallback:
         out_wcrit[idx[br]] = np.ldexp(np.sqrt(xh[br]), k[br])
         todo = idx[~done]
         if exact_fallback and todo.size:
-            from ..numerics.exact import q
-            from .rational import alpha_max_rational, normalized_model
-
             sub = np.flatnonzero(~done)
             for i, j in zip(todo, sub):
                 pt = (float(v[i]) for v in (tau, wc, zd, wq, zq))

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ..bench.coupling import GROWTH_TOL
 from .figure import finish, pyplot
 
 __all__ = ["plot_identification", "plot_torque_grid", "plot_step", "plot_coupling"]
@@ -237,8 +238,6 @@ def plot_coupling(
         Plotted as τ_k(t) in a second panel.
     path : str or Path, optional
     """
-    from ..bench.coupling import GROWTH_TOL
-
     plt = pyplot()
     ncol = 2 if traces else 1
     fig, axes = plt.subplots(

@@ -15,10 +15,22 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ..bench.coupling import coupled_trial, coupling_study
+from ..bench.identify import (
+    identify_impedance,
+    identify_torque_transfer,
+    impedance_frequencies,
+    model_response,
+    paper_torque_frequencies,
+)
+from ..bench.simulation import step_response
+from ..discrete.bilinear import default_d_filter_hz
 from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter
-from ..tuning.pd import PDDesign
+from ..passivity.certify import alpha_max
+from ..tuning.pd import PDDesign, tune_pd
+from .bench import plot_coupling, plot_identification, plot_step, plot_torque_grid
 
 __all__ = [
     "AlphaChoice",
@@ -48,7 +60,6 @@ def resolve_alpha(value: AlphaChoice, actuator: Actuator, design: PDDesign, q: D
         return float(value)
     if value not in ("max", "auto"):
         raise InvalidParameter("alpha", value, "must be a number in [0, 1], 'max' or 'auto'")
-    from ..passivity.certify import alpha_max
 
     r = alpha_max(actuator.without_delays(), design, q.cutoff_hz, q.damping)
     if r.alpha is None:
@@ -59,8 +70,6 @@ def resolve_alpha(value: AlphaChoice, actuator: Actuator, design: PDDesign, q: D
 
 
 def _tune(actuator: Actuator, wd: float, zd: float) -> PDDesign:
-    from ..tuning.pd import tune_pd
-
     return tune_pd(actuator.without_delays(), wd, zd)
 
 
@@ -95,9 +104,6 @@ def step_figure(
     report: Report = _quiet,
 ) -> Any:
     """Fig. 10: simulated locked-output steps for every feasible (wd, zd)."""
-    from ..bench.simulation import step_response
-    from .bench import plot_step
-
     steps = []
     for d in _designs(actuator, bandwidths_hz, dampings, report):
         al = resolve_alpha(alpha, actuator, d, q)
@@ -134,10 +140,6 @@ def torque_identification_figure(
     report: Report = _quiet,
 ) -> Any:
     """Fig. 9: stepped-sine τ_k/τ_d on the bench with the sampled model, per (wd, zd)."""
-    from ..bench.identify import identify_torque_transfer, model_response, paper_torque_frequencies
-    from ..discrete.bilinear import default_d_filter_hz
-    from .bench import plot_torque_grid
-
     f = paper_torque_frequencies(n_frequencies)
     fine = np.linspace(f[0], f[-1], 400)
     sims, models = [], []
@@ -172,9 +174,6 @@ def impedance_identification_figure(
     report: Report = _quiet,
 ) -> Any:
     """Fig. 8: the apparent impedance identified for several DOB gains, with the model."""
-    from ..bench.identify import identify_impedance, impedance_frequencies, model_response
-    from .bench import plot_identification
-
     f = impedance_frequencies(n_frequencies)
     fine = np.geomspace(f[0], f[-1], 300)
     d = _tune(actuator, bandwidth_hz, damping)
@@ -204,9 +203,6 @@ def coupling_figure(
     report: Report = _quiet,
 ) -> Any:
     """The impact demonstration: envelope growth rates over an environment family."""
-    from ..bench.coupling import coupled_trial, coupling_study
-    from .bench import plot_coupling
-
     d = _tune(actuator, bandwidth_hz, damping)
     als = [resolve_alpha(x, actuator, d, q) for x in alphas]
     st = coupling_study(

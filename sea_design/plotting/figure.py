@@ -21,6 +21,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from .._outputs import atomic_write, check_file, make_parents
+from ..errors import OutputRefused
+
 __all__ = [
     "FIGURE_FORMATS",
     "pyplot",
@@ -50,8 +53,6 @@ def check_path(path: str | Path, *, field: str = "output") -> Path:
     Only the name: the target itself is checked by :func:`save_figure` (and
     by the CLI before computing, :func:`sea_design._outputs.check_file`).
     """
-    from ..errors import OutputRefused
-
     p = Path(path)
     if p.suffix.lower() not in FIGURE_FORMATS:
         raise OutputRefused(field, str(p), "extension must be .png or .svg")
@@ -64,8 +65,6 @@ def save_figure(fig: Any, path: str | Path, *, dpi: int = 130) -> Path:
     Missing parent folders are created; a target that exists and is not a
     regular file (a folder, a device) is refused (:mod:`sea_design._outputs`).
     """
-    from .._outputs import atomic_write, check_file, make_parents
-
     p = check_path(path)
     make_parents(p)
     check_file(p, suffixes=FIGURE_FORMATS)

@@ -12,6 +12,10 @@ from .._types import RealSequence
 from ..errors import InfeasibleDesign
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
+from ..model.transfer import controlled_plant, dob_impedance
+from ..passivity.certify import alpha_max
+from ..sweeps.engine import sweep
+from ..tuning.pd import tune_pd
 from .figure import finish, pyplot
 
 __all__ = ["plot_gains", "plot_bode", "plot_impedance", "plot_alpha_map", "alpha_map_data"]
@@ -20,8 +24,6 @@ _MINUS_3DB = -20.0 * math.log10(math.sqrt(2.0))
 
 
 def _tune(act: Actuator, wd: float, zd: float, method: str = "corrected"):
-    from ..tuning.pd import tune_pd
-
     try:
         return tune_pd(act, wd, zd, method=method)  # type: ignore[arg-type]
     except InfeasibleDesign:
@@ -90,8 +92,6 @@ def plot_bode(
     With ``delays=True`` the corrected curves are repeated (dotted) with the
     actuator's T_i, T_o.
     """
-    from ..model.transfer import controlled_plant
-
     act = actuator or Actuator.symbitron(delays=False)
     f = np.geomspace(1.0, 300.0, 600) if frequencies_hz is None else np.asarray(frequencies_hz)
     w = 2 * math.pi * f
@@ -151,9 +151,6 @@ def plot_impedance(
     instead of the paper's corrected tuning for (``bandwidth_hz``, ``damping``);
     the title says which. α_max (the tag on its curve) is that of the drawn gains.
     """
-    from ..model.transfer import dob_impedance
-    from ..passivity.certify import alpha_max
-
     act = actuator or Actuator.symbitron(delays=False)
     q = q or DobFilter(10.0)
     d = _tune(act.without_delays(), bandwidth_hz, damping) if gains is None else gains
@@ -213,8 +210,6 @@ def alpha_map_data(
     demand is infeasible for ``actuator``'s natural frequency (default
     Table I). Returns the array and the name of the engine used.
     """
-    from ..sweeps.engine import sweep
-
     q = q or DobFilter(10.0)
     act = (actuator or Actuator.symbitron()).without_delays()
     ds = sweep(jm_bm, bandwidths_hz, dampings, q.cutoff_hz, q.damping, actuator=act)

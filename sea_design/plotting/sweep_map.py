@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .figure import save_figure
+
 __all__ = ["plot_sweep_map"]
 
 
@@ -94,7 +96,6 @@ def plot_sweep_map(ds, path, *, n_panels: int = 3) -> None:
             f"gains {ds.attrs.get('gains_method', '?')}, ω_q = {wq:g} Hz; hatched: infeasible)"
         )
     fig.suptitle(title, fontsize=10)
-    from .figure import save_figure
 
     try:
         save_figure(fig, path, dpi=120)
@@ -155,7 +156,6 @@ def _plot_implemented(ds, path) -> None:
     fig.suptitle(
         "The paper's gains (and the implemented tuning) on the implemented loop", fontsize=10
     )
-    from .figure import save_figure
 
     try:
         save_figure(fig, path, dpi=120)

@@ -21,6 +21,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from .._version import __version__
 from ..design_result import DelayedAlphaMax, DesignResult, Finding
 from ..passivity.deployed import DeployedCertificate
 from ..passivity.results import AlphaMaxResult, PassivityResult
@@ -395,8 +396,6 @@ def reproduce_command(r: DesignResult, output: str = "sea-design-out") -> str:
 def versions() -> list[tuple[str, str]]:
     """(name, version) of sea-design, Python and the libraries the result depends on."""
     from importlib import metadata
-
-    from .._version import __version__
 
     out = [("sea-design", __version__), ("Python", sys.version.split()[0])]
     for dist in (

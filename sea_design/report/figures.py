@@ -14,6 +14,8 @@ import io
 from dataclasses import dataclass
 from typing import Any
 
+from ..plotting import plot_identification, plot_impedance, plot_step, pyplot
+
 __all__ = ["Figure", "svg_text", "data_uri", "design_figures", "torque_bode"]
 
 
@@ -30,8 +32,6 @@ class Figure:
 def svg_text(fig: Any) -> str:
     """The SVG text of a matplotlib figure (closed afterwards); reproducible (no date)."""
     import matplotlib
-
-    from ..plotting import pyplot
 
     buf = io.StringIO()
     with matplotlib.rc_context({"svg.hashsalt": "sea-design", "svg.fonttype": "path"}):
@@ -81,8 +81,6 @@ def _mark_bandwidth(fig: Any, demanded_hz: float, free: Any | None) -> None:
 def torque_bode(run: Any) -> Any:
     """The torque Bode of a :class:`~sea_design.pipeline.DesignRun`: log frequency axis,
     the demanded bandwidth marked, the delay-free model dotted."""
-    from ..plotting import plot_identification
-
     fig = plot_identification([run.torque], [run.models["torque"]], logx=True)
     _mark_bandwidth(fig, run.result.demands.wd_hz, run.models.get("torque_free"))
     return fig
@@ -93,8 +91,6 @@ def design_figures(run: Any) -> list[Figure]:
 
     Every curve is of the deployed gains (``run.gains``) at the deployed α.
     """
-    from ..plotting import plot_identification, plot_impedance, plot_step
-
     r = run.result
     d, dep = r.demands, r.deployed
     free_bw = r.bench.delay_free_bandwidth_hz

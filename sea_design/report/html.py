@@ -26,6 +26,7 @@ from .content import (
     versions,
 )
 from .discrepancies import applicable_discrepancies, is_table_one
+from .figures import design_figures
 
 __all__ = [
     "REPORT_NAME",
@@ -96,8 +97,6 @@ def report_context(
     joint: str | None = None,
 ) -> dict[str, Any]:
     """Everything the template shows, from a :class:`~sea_design.pipeline.DesignRun`."""
-    from .figures import design_figures
-
     r: DesignResult = run.result
     warnings = list(r.warnings)
     manifest_bad = [f["name"] for f in files if f.get("manifest") == "DIFFERS"]

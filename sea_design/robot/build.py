@@ -26,6 +26,7 @@ from .._inputs import read_input_text
 from .._json import dumps
 from .._outputs import check_file, check_folder, check_folder_inputs, protect_inputs, write_text
 from ..errors import InfeasibleDesign, InvalidParameter, SeaDesignError
+from ..export.bundle import NonPassiveAlpha, RateTooLow, design_export
 from ..export.files import OutputExists
 from ..export.render import export_file_names
 from ..model.gains import DobFilter
@@ -76,8 +77,6 @@ _FIELD_KEYS = {"bandwidth_hz": "wd_hz", "damping": "zd", "q": "wq_hz", "name": "
 
 
 def _key_of(exc: Exception) -> str:
-    from ..export.bundle import NonPassiveAlpha, RateTooLow
-
     if isinstance(exc, RateTooLow):
         return "rate_hz"
     if isinstance(exc, NonPassiveAlpha):
@@ -108,8 +107,6 @@ def _q(j: JointSpec) -> DobFilter:
 
 def build_robot(config: RobotConfig, progress: RobotProgress | None = None) -> RobotRun:
     """Design every joint; raise :class:`RobotConfigError` naming each joint that is refused."""
-    from ..export.bundle import design_export  # lazy: export.bundle imports casadi paths
-
     file = config.path.name
     problems = []
     for j in config.joints:  # fast: every refusal happens here, before any simulation

@@ -17,6 +17,7 @@ from typing import Any
 
 from .._outputs import write_text
 from ..design_result import DesignResult
+from ..plotting import plot_identification
 from ..report.content import format_value, headline, versions
 from ..report.figures import Figure, data_uri, svg_text
 from ..report.html import file_entries, html_environment
@@ -171,8 +172,6 @@ def comparison_rows(results: Sequence[DesignResult]) -> list[dict[str, Any]]:
 
 def index_figures(r: Any) -> list[Figure]:
     """Torque Bode and identified impedance of every joint, overlaid."""
-    from ..plotting import plot_identification
-
     label = lambda fr, name: dataclasses.replace(fr, label=name)
     torque = [label(j.run.torque, j.spec.name) for j in r.joints]
     models = [j.run.models["torque"] for j in r.joints]

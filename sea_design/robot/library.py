@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from .._json import dumps
+from ..export.render import _lit
 
 __all__ = ["LIBRARY_TEMPLATES", "joint_sources", "render_library"]
 
@@ -28,8 +29,6 @@ LIBRARY_TEMPLATES = Path(__file__).resolve().parent / "templates"
 @lru_cache(maxsize=1)
 def _environment() -> Any:
     import jinja2
-
-    from ..export.render import _lit
 
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(LIBRARY_TEMPLATES)),

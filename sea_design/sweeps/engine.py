@@ -20,14 +20,18 @@ from concurrent.futures import as_completed as as_completed_local
 import numpy as np
 
 from .._aliases import renamed_keywords
-from .._limits import check_sweep
-from .._validate import PHYSICAL_RANGES, instance, integer, physical
-from ..errors import InvalidParameter, InvalidType
+from .._limits import check_budget, check_sweep
+from .._validate import PHYSICAL_RANGES, in_range, instance, integer, physical
+from ..errors import InvalidParameter, InvalidType, SeaDesignError
 from ..model.actuator import Actuator
-from ..model.gains import BUTTERWORTH_DAMPING, DobFilter
+from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, PDGains
+from ..passivity.certify import alpha_max
 from ..passivity.results import ALPHA_STATUSES
+from ..passivity.robust import robust_alpha_max_normalized
 from ..passivity.vectorized import NOT_COMPUTED, alpha_max_arrays
+from ..tuning.pd import tune_pd
 from ..tuning.vectorized import corrected_omega_c
+from . import store as sweep_store
 from .runtime import (
     RESUME_CHECK_FRACTION,
     _die_with_parent,
@@ -97,8 +101,6 @@ def compute_chunk(spec: SweepSpec, i: int) -> dict[str, np.ndarray]:
 
 def _robust_chunk(spec: SweepSpec, tau, wc, zd, wq, kd_ok, nominal) -> dict[str, np.ndarray]:
     """The robust map's chunk: the exact per-point robust kernel (slower, ~20 ms a point)."""
-    from ..passivity.robust import robust_alpha_max_normalized
-
     assert spec.uncertainty is not None
     rj, rb = spec.uncertainty
     out = np.full((4, tau.size), np.nan)
@@ -139,11 +141,6 @@ def _implemented_chunk(spec: SweepSpec, tau, fd, zd) -> dict[str, np.ndarray]:
     those gains (eq. 28), as ``design_export`` certifies them. A refused demand (no
     gains, no passive fixed point) is ``feasible = False`` and NaN.
     """
-    from ..errors import SeaDesignError
-    from ..model.gains import PDGains
-    from ..passivity.certify import alpha_max
-    from ..tuning.pd import tune_pd
-
     g = spec.gains
     assert g is not None
     q = DobFilter(spec.q_cutoff_hz, spec.q_damping)
@@ -242,8 +239,6 @@ def run_map(
     sea_design.sweeps.store.CheckpointMismatch
         The checkpoint cannot be used, or a recomputed sample disagrees with it.
     """
-    from . import store as sweep_store
-
     if workers is not None:
         workers = integer("workers", workers, 1, MAX_WORKERS)
     if checkpoint is not None and not isinstance(checkpoint, (str, os.PathLike)):
@@ -343,7 +338,6 @@ _axis = axis
 def _relative(unc) -> tuple[float, float] | None:
     if unc is None:
         return None
-    from .._validate import in_range
 
     rj, rb = unc
     return (
@@ -388,8 +382,6 @@ def sweep_spec(
     check_sweep("grid", grid_text, n_points)
     gains = _implemented_gains(method, rate_hz, actuator, omega_n, uncertainty)
     if gains is not None:
-        from .._limits import check_budget
-
         procs = estimate_procs(workers)
         check_budget(
             "grid",
@@ -531,8 +523,6 @@ def sweep(
     sea_design.sweeps.store.CheckpointMismatch
         The checkpoint folder cannot be used for this sweep.
     """
-    from . import store as sweep_store
-
     spec = sweep_spec(
         jm_bm,
         wd_hz,

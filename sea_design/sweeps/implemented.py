@@ -27,12 +27,21 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .._limits import check_budget
 from .._units import TWO_PI
 from .._validate import in_range, instance
+from .._version import __version__
 from ..discrete.bilinear import MIN_RATE_FACTOR
+from ..discrete.design import discretize
 from ..errors import InfeasibleDesign, InvalidParameter, SeaDesignError
 from ..model.actuator import Actuator
-from ..model.gains import DobFilter
+from ..model.gains import DobFilter, PDGains
+from ..passivity.vectorized import alpha_max_arrays
+from ..tuning.implemented import tune_implemented
+from ..tuning.loop_model import LoopModel, delay_free_peak_db
+from ..tuning.stability import certify_loop_stability
+from ..tuning.vectorized import tune_pd_arrays
+from .engine import IMPLEMENTED_SECONDS_PER_POINT, axis, estimate_procs, run_map
 
 __all__ = [
     "ImplementedMapSpec",
@@ -126,10 +135,6 @@ class ImplementedMapSpec:
 
 def _paper(spec: ImplementedMapSpec) -> dict[str, np.ndarray]:
     """Paper's gains, α and target peak per (wd, zd) (shape (nW, nZ))."""
-    from ..passivity.vectorized import alpha_max_arrays
-    from ..tuning.loop_model import delay_free_peak_db
-    from ..tuning.vectorized import tune_pd_arrays
-
     act = spec.actuator
     wd, zd = np.meshgrid(spec.wd_hz, spec.zd, indexing="ij")
     g = tune_pd_arrays(act.jm, act.bm, act.k, wd, zd)
@@ -179,11 +184,6 @@ def _measure(model: Any, kp: np.ndarray, kd: np.ndarray, alpha: np.ndarray, rate
 
 def _chunk(spec: ImplementedMapSpec, ir: int, idl: int) -> dict[str, np.ndarray]:
     """All variables at one (rate, delay) pair, each of shape (nW, nZ)."""
-    from ..discrete.design import discretize
-    from ..model.gains import PDGains
-    from ..tuning.loop_model import LoopModel
-    from ..tuning.stability import certify_loop_stability
-
     rate, delay = spec.rate_hz[ir], spec.delay_s[idl]
     act = spec.actuator_at(delay)
     pp = _paper(spec)
@@ -218,8 +218,6 @@ def _chunk(spec: ImplementedMapSpec, ir: int, idl: int) -> dict[str, np.ndarray]
 def _tune_chunk(
     spec: ImplementedMapSpec, act: Actuator, rate: float, ok: np.ndarray, out: dict
 ) -> None:
-    from ..tuning.implemented import tune_implemented
-
     out["implemented_feasible"][ok] = 0.0
     for i, j in zip(*np.nonzero(ok)):
         try:
@@ -269,9 +267,6 @@ def implemented_spec(
     sea_design.errors.TooLarge
         Over the memory or time limit (``with sea_design.allow_large():``).
     """
-    from .._limits import check_budget
-    from .engine import IMPLEMENTED_SECONDS_PER_POINT, axis, estimate_procs
-
     if not (alpha == "max" or isinstance(alpha, (int, float))):
         raise InvalidParameter("alpha", alpha, "a number in [0, 1) or 'max'")
     sizes = [
@@ -371,8 +366,6 @@ def implemented_map(
         :data:`IMPLEMENTED_VARIABLES` (NaN where not computed: infeasible
         paper demand, rate below 10 wd, unstable loop, or ``tune=False``).
     """
-    from .engine import run_map
-
     spec = implemented_spec(
         rate_hz,
         delay_s,
@@ -399,8 +392,6 @@ def implemented_map(
 
 def _dataset(spec: ImplementedMapSpec, results: dict[int, dict[str, np.ndarray]]):
     import xarray as xr
-
-    from .._version import __version__
 
     names = spec.variables()
     data = {

@@ -28,9 +28,16 @@ from .._limits import check_budget
 from .._validate import in_range, instance, integer, physical
 from .._version import __version__
 from ..discrete.bilinear import MIN_RATE_FACTOR
+from ..discrete.design import discretize
 from ..errors import InvalidParameter, SeaDesignError
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter
+from ..passivity.certify import alpha_max as certified_alpha_max
+from ..passivity.implemented import alpha_max_sampled
+from ..passivity.sampled import env_damping_bracket
+from ..passivity.sampled_port import actuator_port
+from ..tuning.pd import tune_pd
+from .engine import MAX_CHUNK_SIZE, axis, estimate_procs, run_map
 
 __all__ = [
     "SAMPLED_VARIABLES",
@@ -71,13 +78,6 @@ SAMPLED_VARIABLES = {
 
 def sampled_point(args: tuple) -> dict[str, float]:
     """One grid point (a pure function of its arguments; picklable for worker processes)."""
-    from ..discrete.design import discretize
-    from ..passivity.certify import alpha_max as certified_alpha_max
-    from ..passivity.implemented import alpha_max_sampled
-    from ..passivity.sampled import env_damping_bracket
-    from ..passivity.sampled_port import actuator_port
-    from ..tuning.pd import tune_pd
-
     base, tau, wd, zd, q, rate, metric, b, alpha, method = args
     nan = math.nan
     out = dict.fromkeys(SAMPLED_VARIABLES, nan)
@@ -316,8 +316,6 @@ def sampled_spec(
     sea_design.errors.TooLarge
         Over the memory or time limit (``with sea_design.allow_large():``).
     """
-    from .engine import MAX_CHUNK_SIZE, axis, estimate_procs
-
     if metric not in ("env-damping", "alpha-max"):
         raise InvalidParameter("metric", metric, "must be 'env-damping' or 'alpha-max'")
     if method not in ("corrected", "implemented"):
@@ -423,8 +421,6 @@ def sampled_map(
     xarray.Dataset
         Dims ``jm_bm``, ``wd_hz``, ``zd``; variables :data:`SAMPLED_VARIABLES`.
     """
-    from .engine import run_map
-
     spec = sampled_spec(
         jm_bm,
         wd_hz,

@@ -28,9 +28,10 @@ from typing import Any
 
 import numpy as np
 
+from .. import _version
 from .._outputs import atomic_write, check_file, is_temp_name, write_text
 from ..errors import SeaDesignError
-from .spec import variables
+from .spec import SweepSpec, variables
 
 __all__ = [
     "ChunkStore",
@@ -66,8 +67,6 @@ class CheckpointWarning(UserWarning):
 
 def spec_hash(spec) -> str:
     """The hash that binds chunks to ``spec`` (and to this sea-design version)."""
-    from .. import _version
-
     exact = {
         k: [float(x).hex() for x in v] if isinstance(v, list) else v
         for k, v in spec.to_dict().items()
@@ -291,8 +290,6 @@ class ChunkStore:
 
 
 def _version_now() -> str:
-    from .. import _version
-
     return _version.__version__
 
 
@@ -342,8 +339,6 @@ def remove_checkpoint(folder: str | os.PathLike) -> list[Path]:
 def assemble(spec, results: dict[int, dict[str, np.ndarray]]):
     """The xarray.Dataset of a finished sweep (of any map: its own ``assemble``)."""
     import xarray as xr
-
-    from .spec import SweepSpec
 
     if not isinstance(spec, SweepSpec):
         return spec.assemble(results)

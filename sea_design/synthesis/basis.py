@@ -30,11 +30,12 @@ import numpy as np
 from .._types import RealSequence
 from .._units import TWO_PI
 from ..discrete.sections import sos_response
-from ..errors import InvalidParameter
+from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
 from ..model.transfer import controlled_impedance, dob_filter_response, model_error
 from ..numerics.exact import halfline_sign, hurwitz_stable, q
+from ..passivity.certify import alpha_max
 
 __all__ = [
     "SectionBasis",
@@ -568,9 +569,6 @@ def comparison_rows(
 
     Returns the three :class:`DesignMetrics` rows and the Butterworth α_max.
     """
-    from ..errors import InfeasibleDesign
-    from ..passivity.certify import alpha_max
-
     nd = actuator.without_delays()
     am = alpha_max(nd, gains, butterworth_hz)
     if am.alpha is None:

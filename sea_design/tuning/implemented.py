@@ -45,10 +45,17 @@ from typing import Any, Literal
 from .._limits import check_implemented
 from .._units import TWO_PI
 from .._validate import in_range
+from ..discrete.design import discretize
 from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, PDGains
+from ..model.sampled import sampled_loop
+from ..passivity.certify import alpha_max
 from .implemented_nlp import ALPHA_TOL, Demand, DFilter, Solution, make_demand, solve_demand
+from .loop_model import delay_free_peak_db
+from .paper import PDDesign
+from .paper import tune_paper as tune_pd
+from .stability import certify_loop_stability
 
 __all__ = [
     "tune_implemented",
@@ -58,8 +65,6 @@ __all__ = [
 
 
 def _alpha_max(dm: Demand, kp: float, kd: float) -> float:
-    from ..passivity.certify import alpha_max
-
     r = alpha_max(dm.actuator.without_delays(), PDGains(kp, kd), dm.q.cutoff_hz, dm.q.damping)
     if r.alpha is None:
         raise InfeasibleDesign(
@@ -161,8 +166,6 @@ def tune_implemented(
         ``constraint`` "peak" (with the lowest/highest reachable peak),
         "bandwidth", "stability", "alpha" (no fixed point) or "nlp".
     """
-    from .paper import tune_paper as tune_pd
-
     dm = make_demand(
         actuator, bandwidth_hz, damping, rate_hz, q, d_filter_hz, peak_db, kp_max, kd_max
     )
@@ -184,11 +187,6 @@ def tune_implemented(
 
 def _finish(dm: Demand, sol: Solution, alpha: float, source: str, a_max: float, it: int):
     """Discretize as exported, re-measure on SampledLoop, prove stability: the PDDesign."""
-    from ..discrete.design import discretize
-    from ..model.sampled import sampled_loop
-    from .paper import PDDesign
-    from .stability import certify_loop_stability
-
     act = dm.actuator
     tau_f = 1.0 / (TWO_PI * sol.d_filter_hz)
     if sol.checked is not None and sol.checked[0].alpha == alpha:
@@ -248,10 +246,6 @@ def paper_on_implemented_loop(
     and measured on :class:`~sea_design.model.sampled.SampledLoop` with the
     actuator's delays; stability by :func:`~sea_design.tuning.stability.certify_loop_stability`.
     """
-    from ..discrete.design import discretize
-    from ..model.sampled import sampled_loop
-    from .stability import certify_loop_stability
-
     design = discretize(actuator, gains, alpha, q, rate_hz, d_filter_hz)
     loop = sampled_loop(design, actuator)
     stab = certify_loop_stability(design, actuator, loop)
@@ -298,10 +292,6 @@ def compare_methods(
         α, the measured bandwidth/peak and the stability verdict, or
         ``feasible: False`` with the refusal.
     """
-    from ..passivity.certify import alpha_max
-    from .loop_model import delay_free_peak_db
-    from .paper import tune_paper as tune_pd
-
     known = known or {}
     out: dict[str, dict[str, Any]] = {}
     try:

@@ -20,11 +20,15 @@ import numpy as np
 
 from .._units import TWO_PI
 from .._validate import positive
+from ..discrete.design import discretize
 from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
-from ..model.gains import DobFilter
-from .loop_model import LoopModel, PlantPolynomial, delay_free_peak_db
+from ..model.gains import DobFilter, PDGains
+from ..model.sampled import sampled_loop
+from .loop_model import LoopModel, PlantPolynomial, delay_free_peak_db, hn_bandwidth
+from .paper import tune_paper as tune_pd
 from .problem import GainProblem
+from .stability import certify_loop_stability
 
 __all__ = [
     "Demand",
@@ -194,8 +198,6 @@ def target_peak_db(actuator: Actuator, bandwidth_hz: float, damping: float) -> f
     Raises :class:`InfeasibleDesign` when the corrected tuning itself is
     infeasible (it defines what the damping means).
     """
-    from .paper import tune_paper as tune_pd
-
     d = tune_pd(actuator.without_delays(), bandwidth_hz, damping)
     return delay_free_peak_db(actuator, d.kp, d.kd)
 
@@ -371,7 +373,6 @@ def _binding(dm: Demand, sol: Solution) -> str:
         return "kp <= kp_max"
     if math.isfinite(dm.kd_max) and sol.kd >= dm.kd_max * (1 - 1e-6):
         return "kd <= kd_max"
-    from .loop_model import hn_bandwidth
 
     f_bw = hn_bandwidth(a.jm, a.bm, a.k, sol.kp, sol.kd) / TWO_PI
     if f_bw >= 0.1 * dm.rate_hz * (1 - 1e-6):
@@ -381,11 +382,6 @@ def _binding(dm: Demand, sol: Solution) -> str:
 
 def _check(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> tuple:
     """(design as exported, its SampledLoop, exact LoopStability) for these gains."""
-    from ..discrete.design import discretize
-    from ..model.gains import PDGains
-    from ..model.sampled import sampled_loop
-    from .stability import certify_loop_stability
-
     gains = PDGains(kp, kd, 1.0 / (TWO_PI * fd))
     design = discretize(dm.actuator, gains, float(model.alpha), dm.q, dm.rate_hz)
     loop = sampled_loop(design, dm.actuator)
@@ -500,7 +496,6 @@ def implemented_gain_problem(
         actuator, omega_d / TWO_PI, zeta_d, rate_hz, q, d_filter_hz, peak_db, None, None
     )
     model = dm.model(alpha)
-    from .paper import tune_paper as tune_pd
 
     paper = tune_pd(actuator.without_delays(), dm.bandwidth_hz, zeta_d)
     sc = _scan(dm, model, paper.kp, paper.kd)

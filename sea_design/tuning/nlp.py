@@ -16,6 +16,7 @@ same structure (:meth:`GainProblem.solve_x`).
 from __future__ import annotations
 
 from ..model.actuator import Actuator
+from .implemented_nlp import implemented_gain_problem
 from .problem import GainProblem, paper_gain_problem, solve_gains_nlp
 
 __all__ = ["GainProblem", "gain_problem", "solve_gains_nlp"]
@@ -38,7 +39,5 @@ def gain_problem(
     parameter values and a start.
     """
     if method == "implemented":
-        from .implemented_nlp import implemented_gain_problem
-
         return implemented_gain_problem(act, omega_d, zeta_d, **implemented)  # type: ignore[arg-type]
     return paper_gain_problem(act, omega_d, zeta_d, method)

@@ -19,6 +19,7 @@ from .._validate import instance, physical
 from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.transfer import measured_bandwidth
+from .problem import solve_gains_nlp
 
 __all__ = [
     "PDDesign",
@@ -264,8 +265,6 @@ def tune_paper(
         omega_c = _omega_c_root(actuator, omega_d, damping, method)
         kp, kd = gains_from_omega_c(actuator, omega_c, damping)
     else:
-        from .problem import solve_gains_nlp
-
         kp, kd = solve_gains_nlp(actuator, omega_d, damping, method)
         omega_c = math.sqrt(actuator.k * (1.0 + kp) / actuator.jm)
     achieved = measured_bandwidth(actuator, kp, kd) / TWO_PI

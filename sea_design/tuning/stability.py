@@ -30,6 +30,7 @@ import numpy as np
 
 from ..model.actuator import Actuator
 from ..model.sampled import ZTransfer, sampled_loop, zoh_plant
+from ..numerics.exact import q, schur_stable
 
 __all__ = ["LoopStability", "closed_loop_polynomial", "certify_loop_stability", "METHOD"]
 
@@ -74,8 +75,6 @@ def _zpoly(b, n: int):
     """Σ b_i z^{-i} (i ≤ n) times z^n as an fmpq_poly (b padded to n + 1)."""
     import flint
 
-    from ..numerics.exact import q
-
     c = [q(float(v)) for v in b] + [flint.fmpq(0)] * (n + 1 - len(b))
     return flint.fmpq_poly(list(reversed(c)))  # fmpq_poly takes the constant term first
 
@@ -102,8 +101,6 @@ def closed_loop_polynomial(design, plant: ZTransfer) -> list:
     """
     import flint
 
-    from ..numerics.exact import q
-
     n_p = max(len(plant.num), len(plant.den)) - 1
     n_p_poly, d_p = _zpoly(plant.num, n_p), _zpoly(plant.den, n_p)
     n_c, d_c = _zpoly(design.pd_b, len(design.pd_a) - 1), _zpoly(design.pd_a, len(design.pd_a) - 1)
@@ -128,8 +125,6 @@ def certify_loop_stability(design, actuator: Actuator, loop=None) -> LoopStabili
     loop : SampledLoop, optional
         ``sampled_loop(design, actuator)`` if already built (for the spectral radius).
     """
-    from ..numerics.exact import schur_stable
-
     plant = zoh_plant(actuator, design.rate_hz, actuator.ti + actuator.to)
     chi = closed_loop_polynomial(design, plant)
     loop = loop if loop is not None else sampled_loop(design, actuator)

@@ -24,6 +24,7 @@ import numpy as np
 
 from .._generated import formulas as gen
 from ..numerics.errbound import ErrorBounded as EB
+from ..numerics.exact import q
 
 __all__ = ["PDDesignArrays", "corrected_omega_c", "tune_pd_arrays"]
 
@@ -60,8 +61,6 @@ def _floor_feasible(wd, zd, sg, floor, e2, e1, e0) -> np.ndarray:
     at most u relative to that monomial's magnitude), so |P| > 2⁻⁴⁰ M decides the
     sign. The rest: rigorous error bounds, then exact rationals.
     """
-    from ..numerics.exact import q
-
     f2 = floor * floor
     val = ((f2 + e2) * floor + e1) * floor + e0
     mag = f2 * f2 + np.abs(e2) * f2 + np.abs(e1) * floor + np.abs(e0) + wd**4 + 8 * (wd * sg) ** 2
@@ -86,8 +85,6 @@ def _floor_feasible(wd, zd, sg, floor, e2, e1, e0) -> np.ndarray:
 
 def _raise_to_floor(w, zd, sg) -> np.ndarray:
     """w, raised where ζ_d·w < σ_n exactly to the least float with ζ_d·w ≥ σ_n."""
-    from ..numerics.exact import q
-
     with np.errstate(all="ignore"):
         # elsewhere ζ_d·w ≥ σ_n holds exactly (a margin of 2^-50 covers the roundings)
         near = np.isfinite(w) & ((zd * w <= sg * (1 + 2.0**-50)) | (sg < 2.0**-1000))
