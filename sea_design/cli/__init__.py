@@ -16,6 +16,9 @@ import sys
 import typing
 from collections.abc import Iterator, Sequence
 
+from .._limits import allow_large
+from .._outputs import inputs_of_run, protect_inputs
+from .._version import __version__
 from ..errors import InfeasibleDesign, SeaDesignError
 from ._common import Parser, UsageError, emit_json, json_emitted, json_session
 
@@ -37,8 +40,6 @@ _COMMANDS = (
 
 
 def _parser() -> Parser:
-    from .._version import __version__
-
     p = Parser(
         prog="sea-design",
         description="Design SEA torque controllers: decoupled PD "
@@ -57,8 +58,6 @@ INPUT_OPTIONS = ("data", "actuator", "controller", "config")
 
 def _protect_inputs(args: object) -> None:
     """Register the run's input files with :mod:`sea_design._outputs`: no output may be one."""
-    from .._outputs import protect_inputs
-
     given = {name: getattr(args, name, None) for name in INPUT_OPTIONS}
     protect_inputs({k: v for k, v in given.items() if isinstance(v, (str, os.PathLike))})
 
@@ -84,8 +83,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     run also prints exactly one JSON object on stdout, errors included:
     ``{"error": message, "field": option or null, "exit_code": code, ...}``.
     """
-    from .._outputs import inputs_of_run
-
     args_list = list(sys.argv[1:] if argv is None else argv)
     want_json = _wants_json(args_list)
     with json_session(), inputs_of_run(), _json_stdout(want_json):
@@ -203,8 +200,6 @@ def _json_stdout(want_json: bool) -> Iterator[None]:
 
 def _run(args_list: list[str], want_json: bool) -> tuple[int, str, str | None, dict]:
     """(exit code, error line or "", field, extra JSON keys) of one CLI run."""
-    from .._limits import allow_large
-
     prog = "sea-design"
     try:
         parser = _parser()

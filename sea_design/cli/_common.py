@@ -11,6 +11,8 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any, NoReturn
 
+from .._limits import ANNOUNCE_AFTER_S, check_implemented, describe_seconds
+
 # The parsers import only light modules: ``--help``, ``--version`` and argument
 # errors answer without numpy or the design stack (tests/test_cli_startup.py).
 from .._numbers import parse_float, parse_int
@@ -182,8 +184,6 @@ def guard_implemented(
     past the limit (``--allow-large``); a run estimated over
     :data:`~sea_design._limits.ANNOUNCE_AFTER_S` says so on stderr first.
     """
-    from .._limits import ANNOUNCE_AFTER_S, check_implemented, describe_seconds
-
     rate = getattr(a, "rate", None)
     parts = (("tuning",) if getattr(a, "method", None) == "implemented" else ()) + (
         (certificate,) if certificate and getattr(a, "model", None) == "implemented" else ()

@@ -24,6 +24,7 @@ from ._common import (
     print_table,
     quantity,
 )
+from .design_robot import run_robot
 
 if TYPE_CHECKING:  # the CLI answers --help without importing the design stack
     from ..design_result import DesignResult, GainsOnLoop
@@ -200,8 +201,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(a: argparse.Namespace) -> int:
     if a.config is not None:
-        from .design_robot import run_robot
-
         return run_robot(a)
     # lazy: keeps --help free of the design stack
     from ..model.gains import DobFilter

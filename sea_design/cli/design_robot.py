@@ -12,6 +12,15 @@ import sys
 import time
 from pathlib import Path
 
+from .._limits import (
+    ANNOUNCE_AFTER_S,
+    DESIGN_BYTES_PER_JOINT,
+    DESIGN_SECONDS_PER_JOINT,
+    check_budget,
+    describe_seconds,
+    implemented_seconds,
+)
+from . import _parser
 from ._common import UsageError, print_table
 
 __all__ = ["run_robot", "ROBOT_IGNORED_FLAGS"]
@@ -25,8 +34,6 @@ ROBOT_IGNORED_FLAGS = (
 
 
 def _defaults() -> argparse.Namespace:
-    from . import _parser
-
     return _parser().parse_args(["design"])
 
 
@@ -50,15 +57,6 @@ def _guard_joints(a: argparse.Namespace, config) -> None:
     implemented loop's tuning and certificate at its rate (which grow with
     (T_i + T_o) x rate_hz, :func:`~sea_design._limits.implemented_seconds`).
     """
-    from .._limits import (
-        ANNOUNCE_AFTER_S,
-        DESIGN_BYTES_PER_JOINT,
-        DESIGN_SECONDS_PER_JOINT,
-        check_budget,
-        describe_seconds,
-        implemented_seconds,
-    )
-
     n = len(config.joints)
     seconds = 0.0
     for j in config.joints:

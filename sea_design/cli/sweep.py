@@ -10,6 +10,9 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .._limits import check_sweep
+from .._outputs import check_distinct, check_file, check_folder
+from .._validate import PHYSICAL_RANGES, in_range
 from ._common import UsageError, add_allow_large_flag, count, parse_float, parse_int, quantity
 from ._uncertainty import add_uncertainty_flag, parse_uncertainty
 
@@ -46,8 +49,6 @@ def _range_spec(
         raise bad("bounds must be >= 0" if allow_zero else "bounds must be > 0")
     kind = _KINDS.get(name)
     if kind is not None:
-        from .._validate import PHYSICAL_RANGES
-
         r = PHYSICAL_RANGES[kind]
         if not all(r.contains(v) for v in vals):
             raise bad(f"outside the physical range {r.text()} of a {r.what}")
@@ -311,8 +312,6 @@ def _check_flags(a: argparse.Namespace) -> None:
 
 def _alpha_arg(a: argparse.Namespace):
     """--alpha: None (max) or a DOB gain in [0, 1)."""
-    from .._validate import in_range
-
     if a.alpha is None or a.alpha == "max":
         return None
     try:
@@ -327,8 +326,6 @@ def _alpha_arg(a: argparse.Namespace):
 def _guard_ranges(ranges: dict[str, tuple[float, float, int]]) -> None:
     """The memory guard on the grid's size, before any axis is built."""
     import numpy as np
-
-    from .._limits import check_sweep
 
     shape = [r[2] for r in ranges.values()]
     check_sweep("grid", " x ".join(map(str, shape)), float(np.prod(shape, dtype=float)))
@@ -417,7 +414,6 @@ def _map_spec(a: argparse.Namespace) -> tuple[Any, dict[str, Any], str]:
 
 
 def run(a: argparse.Namespace) -> int:
-    from .._outputs import check_distinct, check_file, check_folder
     from ..plotting.figure import FIGURE_FORMATS
     from ..sweeps import engine
     from ..sweeps.store import DATA_FORMATS, ChunkStore, remove_checkpoint, write_dataset

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .._limits import check_synthesis
+from .._limits import ANNOUNCE_AFTER_S, check_synthesis, describe_seconds
 from .._outputs import check_file, write_text
 from ..errors import CertificationError, InfeasibleDesign, InvalidParameter
 from ._common import (
@@ -180,8 +180,6 @@ def _progress(n: int, seconds: float):
     """Progress on stderr, one line a condition, for runs estimated over ANNOUNCE_AFTER_S."""
     import sys
     import time
-
-    from .._limits import ANNOUNCE_AFTER_S, describe_seconds
 
     if seconds <= ANNOUNCE_AFTER_S:
         return lambda what: None
