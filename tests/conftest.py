@@ -119,6 +119,8 @@ def executed_notebooks(tmp_path_factory) -> ExecutedNotebooks:
     docs = _docs_ext()
     library = docs.library_hash()
     env = {**os.environ, **NOTEBOOK_ENV}
+    # sea_design from this tree: the sources the cache key hashes (as sea_docs.kernel_env)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO), env.get("PYTHONPATH")) if p)
     done = ExecutedNotebooks()
 
     async def one(path: Path, limit: asyncio.Semaphore) -> None:
