@@ -387,29 +387,29 @@ def tune_from_args(
     InfeasibleDesign
         The demand (main() reports it, exit 2).
     """
-    from ..model.gains import DobFilter  # lazy: keeps --help free of the design stack
-    from ..tuning.pd import tune_pd  # lazy: keeps --help free of the design stack
+    # lazy: keeps --help free of the design stack
+    from .. import model, tuning
 
     if a.method != "implemented":
         if getattr(a, "peak_db", None) is not None:
             raise UsageError(
                 f"sea-design {command}: --peak-db needs --method implemented", field="peak_db"
             )
-        return tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
+        return tuning.pd.tune_pd(act, a.wd, a.zd, method=a.method, solver=a.solver)
     if getattr(a, "rate", None) is None:
         raise UsageError(
             f"sea-design {command}: --method implemented needs --rate (the rate the gains "
             "are tuned at)",
             field="rate",
         )
-    return tune_pd(
+    return tuning.pd.tune_pd(
         act,
         a.wd,
         a.zd,
         method="implemented",
         rate_hz=a.rate,
         alpha=alpha,
-        q=DobFilter(a.wq, a.zq),
+        q=model.gains.DobFilter(a.wq, a.zq),
         d_filter_hz=d_filter_hz,
         peak_db=getattr(a, "peak_db", None),
         **limits,

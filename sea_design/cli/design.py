@@ -203,18 +203,17 @@ def run(a: argparse.Namespace) -> int:
     if a.config is not None:
         return run_robot(a)
     # lazy: keeps --help free of the design stack
-    from ..model.gains import DobFilter
-    from ..pipeline import build_design, check_design_budget, check_design_dir, write_design
+    from .. import model, pipeline
 
     out = Path(a.output)
-    check_design_dir(out, a.force)
-    check_design_budget(a.rate, a.periods, field="rate")
+    pipeline.check_design_dir(out, a.force)
+    pipeline.check_design_budget(a.rate, a.periods, field="rate")
     act = actuator_from_args(a)
-    r = build_design(
+    r = pipeline.build_design(
         act,
         a.wd,
         a.zd,
-        DobFilter(a.wq, a.zq),
+        model.gains.DobFilter(a.wq, a.zq),
         rate_hz=a.rate,
         alpha=a.alpha,
         d_filter_hz=a.d_filter_hz,
@@ -228,7 +227,7 @@ def run(a: argparse.Namespace) -> int:
         progress=None if a.quiet else _progress(),
         passivity_layer=True if a.passivity_layer else None,
     )
-    write_design(r, out)
+    pipeline.write_design(r, out)
     if a.quiet:
         return 0
     res = r.result

@@ -81,8 +81,8 @@ def _guard_joints(a: argparse.Namespace, config) -> None:
 
 
 def run_robot(a: argparse.Namespace) -> int:
-    from ..robot import RobotConfigError, build_robot, load_robot, write_robot
-    from ..robot.build import check_robot_dir, check_robot_targets
+    # lazy: keeps --help free of the design stack
+    from .. import report, robot
 
     base = _defaults()
     given = [f for f in ROBOT_IGNORED_FLAGS if getattr(a, f) != getattr(base, f)]
@@ -92,22 +92,22 @@ def run_robot(a: argparse.Namespace) -> int:
             f"sea-design design: {flag} cannot be combined with --config (set it in the robot file)"
         )
     out = Path(a.output)
-    check_robot_dir(out, a.force)
+    robot.build.check_robot_dir(out, a.force)
     try:
-        config = load_robot(a.config)
+        config = robot.load_robot(a.config)
         _guard_joints(a, config)  # the run's estimate, before any work
-        check_robot_targets(config, out, a.force)  # every output of the run, before any work
-        robot = build_robot(config, None if a.quiet else _progress())
-    except RobotConfigError as exc:
+        # every output of the run, before any work
+        robot.build.check_robot_targets(config, out, a.force)
+        robot_run = robot.build_robot(config, None if a.quiet else _progress())
+    except robot.RobotConfigError as exc:
         for line in exc.problems:
             print(f"sea-design: error: {line}", file=sys.stderr)
         return 2
-    write_robot(robot, out)
-    from ..report.content import headline  # lazy: keeps `--help` free of the design stack
+    robot.write_robot(robot_run, out)
 
     rows = []
-    for jr in robot.joints:
-        h = headline(jr.run.result)
+    for jr in robot_run.joints:
+        h = report.content.headline(jr.run.result)
         rows.append(
             (
                 jr.spec.name,

@@ -168,18 +168,18 @@ def check_option_literals(
     magnitude (:func:`sea_design.export.render.check_runtime_literals`; the
     whole design is checked again when it is rendered).
     """
-    # lazy (run's checks): keeps --help free of the design stack
-    from ..discrete.design import default_input_limit
-    from ..discrete.passivity_layer import layer_design
-    from ..export.render import check_runtime_literals, validate_precision
+    # lazy: keeps --help free of the design stack
+    from .. import discrete, export
 
     spec = runtime.get("passivity_layer")
-    layer = None if spec is None else layer_design(spec, actuator, rate_hz)
+    layer = None if spec is None else discrete.passivity_layer.layer_design(spec, actuator, rate_hz)
     limit = runtime.get("input_limit")
-    check_runtime_literals(
-        validate_precision(precision),
+    export.render.check_runtime_literals(
+        export.render.validate_precision(precision),
         tau_max=actuator.tau_max,
-        input_limit=default_input_limit(actuator.tau_max) if limit is None else limit,
+        input_limit=discrete.design.default_input_limit(actuator.tau_max)
+        if limit is None
+        else limit,
         alpha=alpha,
         layer=layer,
     )
@@ -198,15 +198,14 @@ def design_export(*args: Any, **kwargs: Any) -> ExportBundle:
 
 def run(a: argparse.Namespace) -> int:
     # lazy: keeps --help free of the design stack
-    from ..export import SYNTHESIZE, check_output_dir, render_export, validate_prefix, write_export
-    from ..model.gains import DobFilter
+    from .. import export, model
 
     if a.wq is None and not getattr(a, "q_synth", False):
         raise UsageError("sea-design export-c: the following arguments are required: --wq")
-    prefix = validate_prefix(a.name)  # InvalidParameter naming "name": exit 2
+    prefix = export.validate_prefix(a.name)  # InvalidParameter naming "name": exit 2
     _protect_inputs(a, prefix)
     # cheap checks before the (slower) design
-    check_output_dir(a.output, a.force)
+    export.check_output_dir(a.output, a.force)
     act = actuator_from_args(a)
     q_synth = getattr(a, "q_synth", False)
     if q_synth and a.method == "implemented":
@@ -217,7 +216,7 @@ def run(a: argparse.Namespace) -> int:
         act,
         a.wd,
         a.zd,
-        SYNTHESIZE if q_synth else DobFilter(a.wq, a.zq),
+        export.SYNTHESIZE if q_synth else model.gains.DobFilter(a.wq, a.zq),
         rate_hz=a.rate,
         alpha=a.alpha,
         d_filter_hz=a.d_filter_hz,
@@ -227,8 +226,8 @@ def run(a: argparse.Namespace) -> int:
         peak_db=a.peak_db,
         **runtime,
     )
-    files = render_export(bundle, prefix, a.precision)
-    written = write_export(a.output, files, force=a.force)
+    files = export.render_export(bundle, prefix, a.precision)
+    written = export.write_export(a.output, files, force=a.force)
     d, prov = bundle.design, bundle.provenance
     al = prov["alpha"]
     rows = [("K_P", f"{d.kp:.6g}", "-"), ("K_D", f"{d.kd:.6g}", "s")]

@@ -116,11 +116,8 @@ def _provenance(a: argparse.Namespace, r: Any, ignored: tuple[str, ...]) -> dict
 
 
 def run(a: argparse.Namespace) -> int:
-    # lazy: keeps --help free of the design stack (scipy)
-    from ..estimation.fit import identify_actuator
-    from ..estimation.predict import load_controller_design
-    from ..estimation.records import TimeSeriesRecord, read_record
-    from ..model.actuator_file import write_actuator_file
+    # lazy: keeps --help free of the design stack
+    from .. import estimation, model
 
     try:
         # no output is an input of the run (--force or not), checked before any work
@@ -129,12 +126,20 @@ def run(a: argparse.Namespace) -> int:
             outputs={"output": a.output},
         )
         prior = actuator_file_from_args(a)
-        record, ignored = read_record(a.data)
-        controller = None if a.controller is None else load_controller_design(a.controller)
+        record, ignored = estimation.records.read_record(a.data)
+        controller = (
+            None
+            if a.controller is None
+            else estimation.predict.load_controller_design(a.controller)
+        )
         rate = a.rate
-        if rate is None and controller is None and not isinstance(record, TimeSeriesRecord):
+        if (
+            rate is None
+            and controller is None
+            and not isinstance(record, estimation.records.TimeSeriesRecord)
+        ):
             rate = 1000.0
-        r = identify_actuator(
+        r = estimation.fit.identify_actuator(
             record,
             k=a.k,
             controller=controller,
@@ -150,7 +155,7 @@ def run(a: argparse.Namespace) -> int:
         act = r.actuator(name=name or f"identified from {a.data}", tau_max=tau_max)
         written = None
         if a.output is not None:
-            written = write_actuator_file(
+            written = model.actuator_file.write_actuator_file(
                 a.output,
                 act,
                 force=a.force,

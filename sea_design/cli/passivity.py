@@ -307,13 +307,13 @@ def run_check(a: argparse.Namespace) -> int:
 
 def _coupled(act, d, a: argparse.Namespace):
     # lazy (run_check's --env): keeps --help free of the design stack
-    from ..discrete.design import discretize
-    from ..model.gains import DobFilter
-    from ..passivity.environments import coupled_stability
-    from ..passivity.sampled import env_damping_bracket
-    from ..passivity.sampled_port import actuator_port
+    from .. import discrete, model, passivity
 
-    design = discretize(act, d, a.alpha, DobFilter(a.wq, a.zq), a.rate, a.d_filter_hz)
-    port = actuator_port(design, act, a.precision)
-    br = env_damping_bracket(port) if not a.no_margins else None
-    return coupled_stability(port, a.env, bracket=br, actuator=act, design=design)
+    design = discrete.design.discretize(
+        act, d, a.alpha, model.gains.DobFilter(a.wq, a.zq), a.rate, a.d_filter_hz
+    )
+    port = passivity.sampled_port.actuator_port(design, act, a.precision)
+    br = passivity.sampled.env_damping_bracket(port) if not a.no_margins else None
+    return passivity.environments.coupled_stability(
+        port, a.env, bracket=br, actuator=act, design=design
+    )

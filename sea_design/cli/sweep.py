@@ -334,10 +334,8 @@ def _guard_ranges(ranges: dict[str, tuple[float, float, int]]) -> None:
 def _map_spec(a: argparse.Namespace) -> tuple[Any, dict[str, Any], str]:
     """(spec, sweep keywords, default output) of the chosen map: validated and size-guarded
     (memory, and the estimated run time), before anything is computed or written."""
-    from ..model.gains import DobFilter
-    from ..sweeps.engine import sweep_spec
-    from ..sweeps.implemented import implemented_spec
-    from ..sweeps.sampled import DEFAULT_CHUNK_SIZE, sampled_spec
+    # lazy: keeps --help free of the design stack
+    from .. import model, sweeps
 
     distributed = a.scheduler is not None
     if a.map == "implemented":
@@ -351,13 +349,13 @@ def _map_spec(a: argparse.Namespace) -> tuple[Any, dict[str, Any], str]:
         }
         _guard_ranges(ranges)
         alpha = _alpha_arg(a)
-        spec = implemented_spec(
+        spec = sweeps.implemented.implemented_spec(
             _build(ranges["rate"], log=True),
             _build(ranges["delay-ms"], log=False) * 1e-3,
             _build(ranges["wd"], log=False),
             _build(ranges["zd"], log=False),
             ti_fraction=1.0 / 3.0 if a.ti_fraction is None else a.ti_fraction,
-            q=DobFilter(a.wq, a.zq),
+            q=model.gains.DobFilter(a.wq, a.zq),
             alpha="max" if alpha is None else alpha,
             tune=a.tune or a.method == "implemented",
             workers=a.workers,
@@ -389,14 +387,16 @@ def _map_spec(a: argparse.Namespace) -> tuple[Any, dict[str, Any], str]:
         }
         if a.method == "implemented":
             kw["actuator"] = act
-        alpha_spec = sweep_spec(*axes, a.wq, a.zq, workers=a.workers, distributed=distributed, **kw)
+        alpha_spec = sweeps.engine.sweep_spec(
+            *axes, a.wq, a.zq, workers=a.workers, distributed=distributed, **kw
+        )
         return alpha_spec, {"axes": axes, **kw}, "alpha_map.nc"
     rate = _range_spec("1000" if a.rate is None else a.rate, "rate", 1)
     if rate[2] != 1:
         raise UsageError(
             f"sea-design sweep: --rate {a.rate!r}: one rate for --map {a.map}", field="rate"
         )
-    sampled = sampled_spec(
+    sampled = sweeps.sampled.sampled_spec(
         *axes,
         a.wq,
         a.zq,
@@ -406,7 +406,7 @@ def _map_spec(a: argparse.Namespace) -> tuple[Any, dict[str, Any], str]:
         env_damping=0.0 if a.env_damping is None else a.env_damping,
         alpha=_alpha_arg(a),
         method=a.method,
-        chunk_size=DEFAULT_CHUNK_SIZE if a.chunk_size is None else a.chunk_size,
+        chunk_size=sweeps.sampled.DEFAULT_CHUNK_SIZE if a.chunk_size is None else a.chunk_size,
         workers=a.workers,
         distributed=distributed,
     )
@@ -414,9 +414,8 @@ def _map_spec(a: argparse.Namespace) -> tuple[Any, dict[str, Any], str]:
 
 
 def run(a: argparse.Namespace) -> int:
-    from ..plotting.figure import FIGURE_FORMATS
-    from ..sweeps import engine
-    from ..sweeps.store import DATA_FORMATS, ChunkStore, remove_checkpoint, write_dataset
+    # lazy: keeps --help free of the design stack
+    from .. import plotting, sweeps
 
     _check_method(a)
     _check_flags(a)
@@ -424,11 +423,11 @@ def run(a: argparse.Namespace) -> int:
     # anything is computed or created (a refusal writes nothing)
     spec, kw, default_out = _map_spec(a)
     target = default_out if a.output is None else a.output
-    out = check_file(target, field="output", suffixes=DATA_FORMATS)
+    out = check_file(target, field="output", suffixes=sweeps.store.DATA_FORMATS)
     plot = None
     if not a.no_plot:
         target = a.plot if a.plot is not None else out.with_suffix(".png")
-        plot = check_file(target, field="plot", suffixes=FIGURE_FORMATS)
+        plot = check_file(target, field="plot", suffixes=plotting.figure.FIGURE_FORMATS)
     ckpt = Path(a.checkpoint) if a.checkpoint is not None else Path(str(out) + ".chunks")
     check_folder(a.checkpoint if a.checkpoint is not None else ckpt, field="checkpoint")
     check_distinct({"output": out, "plot": plot, "checkpoint": ckpt})
@@ -436,8 +435,8 @@ def run(a: argparse.Namespace) -> int:
         raise UsageError(
             f"sea-design sweep: --resume: no checkpoint folder {str(ckpt)!r}", field="resume"
         )
-    ChunkStore.check(ckpt, spec, resume=a.resume)
-    client = engine.connect(a.scheduler) if a.scheduler is not None else None
+    sweeps.store.ChunkStore.check(ckpt, spec, resume=a.resume)
+    client = sweeps.engine.connect(a.scheduler) if a.scheduler is not None else None
     old = signal.signal(signal.SIGTERM, _sigterm)
     try:
         with warnings.catch_warnings(record=True) as log:
@@ -451,9 +450,9 @@ def run(a: argparse.Namespace) -> int:
             }
             if a.map == "alpha":
                 jm, wd, zd = kw.pop("axes")
-                ds = engine.sweep(jm, wd, zd, a.wq, a.zq, **kw, **run_kw)
+                ds = sweeps.engine.sweep(jm, wd, zd, a.wq, a.zq, **kw, **run_kw)
             else:
-                ds = spec.assemble(engine.run_map(spec, **run_kw))
+                ds = spec.assemble(sweeps.engine.run_map(spec, **run_kw))
     except KeyboardInterrupt:
         print(
             f"sea-design sweep: interrupted; finished chunks kept in {str(ckpt)!r}, "
@@ -466,12 +465,12 @@ def run(a: argparse.Namespace) -> int:
         if client is not None:
             client.close()
     _report(log)
-    write_dataset(ds, out)
+    sweeps.store.write_dataset(ds, out)
     if plot is not None:
-        from ..plotting import plot_sweep_map
-
-        plot_sweep_map(ds, plot)
-    remove_checkpoint(ckpt)  # the result is written: remove what the sweep wrote, nothing else
+        plotting.plot_sweep_map(ds, plot)
+    sweeps.store.remove_checkpoint(
+        ckpt
+    )  # the result is written: remove what the sweep wrote, nothing else
     if a.map == "implemented":
         return _summary_implemented(a, ds, out)
     if a.map != "alpha":

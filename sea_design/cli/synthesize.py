@@ -327,9 +327,8 @@ def _sampled_kwargs(a: argparse.Namespace) -> dict:
 def _write_markdown(a: argparse.Namespace, act, results: list, done: list) -> None:
     """The report; with --rate, ``results`` go to the sampled section next to re-solved
     designs without the option. Text after :data:`KEEP_MARKER` in FILE is kept."""
-    # lazy (run's --markdown): keeps --help free of the design stack
-    from ..synthesis import markdown_report
-    from ..tuning.pd import tune_pd
+    # lazy: keeps --help free of the design stack
+    from .. import synthesis, tuning
 
     sampled = None
     if a.rate is not None:
@@ -337,7 +336,7 @@ def _write_markdown(a: argparse.Namespace, act, results: list, done: list) -> No
         results = [
             synthesize_q(
                 act,
-                tune_pd(act, wd, zd, method=a.method),
+                tuning.pd.tune_pd(act, wd, zd, method=a.method),
                 a.band,
                 a.robustness,
                 objective=a.objective,
@@ -345,7 +344,7 @@ def _write_markdown(a: argparse.Namespace, act, results: list, done: list) -> No
             )
             for wd, zd in done
         ]
-    text = markdown_report(act, results, done, command=_command(a), sampled=sampled)
+    text = synthesis.markdown_report(act, results, done, command=_command(a), sampled=sampled)
     if a.markdown.is_file():
         old = a.markdown.read_text()
         if KEEP_MARKER in old:
