@@ -42,6 +42,10 @@ def no_compute(monkeypatch):
     import sea_design.bench.coupling as coupling
     import sea_design.bench.identify as identify
     import sea_design.bench.simulation as simulation
+
+    # imported before the patches: it binds the plotting functions when first imported (a
+    # lazy import of `sea-design plot`), and would keep the forbidden ones for later tests
+    import sea_design.cli._plot_figures as plot_figures
     import sea_design.cli.export as cli_export
     import sea_design.cli.synthesize as cli_synthesize
     import sea_design.export as export
@@ -59,6 +63,8 @@ def no_compute(monkeypatch):
     monkeypatch.setattr(coupling, "coupling_study", forbidden)
     for name in ("plot_gains", "plot_bode", "plot_impedance", "plot_alpha_map", "plot_sweep_map"):
         monkeypatch.setattr(plotting, name, forbidden)
+        if hasattr(plot_figures, name):
+            monkeypatch.setattr(plot_figures, name, forbidden)
 
 
 # -- item 1: the checkpoint folder -------------------------------------------

@@ -475,6 +475,8 @@ def test_a_killed_writer_leaves_a_temp_file_the_next_write_removes(tmp_path):
         os.kill(p.pid, signal.SIGKILL)
     finally:
         p.wait(timeout=30)
+        if p.stdout is not None:  # else an unclosed-file ResourceWarning when collected
+            p.stdout.close()
     stale = [q.name for q in tmp_path.iterdir()]
     assert len(stale) == 1 and stale[0].startswith(".design.json.") and stale[0].endswith(".tmp")
     from sea_design._outputs import write_text
