@@ -247,7 +247,7 @@ def _sigterm(signum, frame):  # finished chunks are already on disk
 
 def _report(log: list[warnings.WarningMessage]) -> None:
     """One stderr line per distinct warning of the run (checkpoint notes first)."""
-    from ..sweeps.store import CheckpointWarning
+    from ..sweeps.store import CheckpointWarning  # lazy: keeps --help free of the design stack
 
     seen = set()
     for w in sorted(log, key=lambda w: not issubclass(w.category, CheckpointWarning)):
@@ -585,7 +585,7 @@ def _alpha_map_rate(a: argparse.Namespace) -> float | None:
 
 def _map_actuator(a: argparse.Namespace):
     """Table I's b_m, k with the delays --ti/--to (the plant of the implemented tuning)."""
-    from ..model.actuator import Actuator
+    from ..model.actuator import Actuator  # lazy: keeps --help free of the design stack
 
     t = Actuator.symbitron()
     ti = 1e-3 if a.ti is None else a.ti

@@ -15,15 +15,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..bench.coupling import coupled_trial, coupling_study
-from ..bench.identify import (
-    identify_impedance,
-    identify_torque_transfer,
-    impedance_frequencies,
-    model_response,
-    paper_torque_frequencies,
-)
-from ..bench.simulation import step_response
+from ..bench import coupling, identify, simulation
 from ..discrete.bilinear import default_d_filter_hz
 from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
@@ -107,7 +99,7 @@ def step_figure(
     steps = []
     for d in _designs(actuator, bandwidths_hz, dampings, report):
         al = resolve_alpha(alpha, actuator, d, q)
-        s = step_response(
+        s = simulation.step_response(
             actuator,
             d,
             al,
@@ -140,18 +132,20 @@ def torque_identification_figure(
     report: Report = _quiet,
 ) -> Any:
     """Fig. 9: stepped-sine τ_k/τ_d on the bench with the sampled model, per (wd, zd)."""
-    f = paper_torque_frequencies(n_frequencies)
+    f = identify.paper_torque_frequencies(n_frequencies)
     fine = np.linspace(f[0], f[-1], 400)
     sims, models = [], []
     for d in _designs(actuator, bandwidths_hz, dampings, report):
         al = resolve_alpha(alpha, actuator, d, q)
-        r = identify_torque_transfer(
+        r = identify.identify_torque_transfer(
             actuator, d, al, q, rate_hz=rate_hz, frequencies_hz=f, periods=periods
         )
         sims.append(r)
         d_filter = default_d_filter_hz(d.bandwidth_hz_achieved, rate_hz)
         models.append(
-            model_response(actuator, d, al, q, fine, sample_rate_hz=rate_hz, d_filter_hz=d_filter)
+            identify.model_response(
+                actuator, d, al, q, fine, sample_rate_hz=rate_hz, d_filter_hz=d_filter
+            )
         )
         report(
             f"wd={d.bandwidth_hz:g} Hz zd={d.damping:g} alpha={al:.4g}: identified -3 dB "
@@ -174,18 +168,18 @@ def impedance_identification_figure(
     report: Report = _quiet,
 ) -> Any:
     """Fig. 8: the apparent impedance identified for several DOB gains, with the model."""
-    f = impedance_frequencies(n_frequencies)
+    f = identify.impedance_frequencies(n_frequencies)
     fine = np.geomspace(f[0], f[-1], 300)
     d = _tune(actuator, bandwidth_hz, damping)
     sims, models = [], []
     for x in alphas:
         al = resolve_alpha(x, actuator, d, q)
         sims.append(
-            identify_impedance(
+            identify.identify_impedance(
                 actuator, d, al, q, rate_hz=rate_hz, frequencies_hz=f, periods=periods
             )
         )
-        models.append(model_response(actuator, d, al, q, fine, "impedance"))
+        models.append(identify.model_response(actuator, d, al, q, fine, "impedance"))
         report(f"alpha={al:.4g}: max phase {sims[-1].max_phase_deg:.1f} deg")
     return plot_identification(sims, models, path=path)
 
@@ -205,11 +199,11 @@ def coupling_figure(
     """The impact demonstration: envelope growth rates over an environment family."""
     d = _tune(actuator, bandwidth_hz, damping)
     als = [resolve_alpha(x, actuator, d, q) for x in alphas]
-    st = coupling_study(
+    st = coupling.coupling_study(
         actuator, d, als, q, rate_hz=rate_hz, duration=duration, delays=actuator.has_delays
     )
     traces = {
-        al: coupled_trial(
+        al: coupling.coupled_trial(
             actuator,
             d,
             al,
