@@ -29,13 +29,20 @@ def _deployed(r: DesignResult) -> list[Finding]:
     ct = c.contact
     if ct is not None and ct.verdict == "unstable":
         rho = f" (spectral radius {ct.spectral_radius:.5g})" if ct.spectral_radius else ""
+        fix = (
+            "tune on the loop that runs (--method implemented), or try a lower α or "
+            "bandwidth, and certify again"
+            if r.deployed.method != "implemented"
+            else "these gains are already tuned on the loop that runs; try a lower α or "
+            "bandwidth and certify again, or add the runtime passivity layer "
+            "(--passivity-layer)"
+        )
         out.append(
             Finding(
                 "action",
                 f"the deployed loop is unstable against a {ct.family}",
                 f"{ct.statement}{rho}. The exported controller oscillates against such a "
-                "contact: lower α or the bandwidth, or tune on the loop that runs "
-                "(--method implemented).",
+                f"contact: {fix}.",
             )
         )
     elif ct is not None and ct.verdict == "undecided":
