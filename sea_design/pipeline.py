@@ -121,9 +121,9 @@ class DesignRun:
         the delay-free continuous model, no D filter).
     c_files : dict or None
         {file name: text} of the C export, None when skipped.
-    actuator, q : Actuator, DobFilter
-    gains : PDGains
-        The deployed K_P, K_D (the figures draw these).
+    actuator, q, gains : Actuator, DobFilter, PDGains
+        Read off ``result`` (the plant, the DOB filter and the deployed K_P, K_D
+        that the figures draw).
     """
 
     result: DesignResult
@@ -133,9 +133,20 @@ class DesignRun:
     impedance_ref: Any
     models: dict
     c_files: dict | None
-    actuator: Actuator
-    q: DobFilter
-    gains: PDGains
+
+    @property
+    def actuator(self) -> Actuator:
+        return self.result.actuator
+
+    @property
+    def q(self) -> DobFilter:
+        d = self.result.demands
+        return DobFilter(d.wq_hz, d.zq)
+
+    @property
+    def gains(self) -> PDGains:
+        dep = self.result.deployed
+        return PDGains(dep.kp, dep.kd)
 
     @property
     def notes(self) -> tuple[str, ...]:
@@ -264,9 +275,6 @@ def build_design(
         sims["impedance_ref"],
         sims["models"],
         c_files,
-        actuator,
-        q_f,
-        PDGains(bundle.pd.kp, bundle.pd.kd),
     )
 
 
