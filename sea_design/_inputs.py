@@ -35,6 +35,7 @@ __all__ = [
     "MAX_DATA_BYTES",
     "MAX_CONFIG_BYTES",
     "InputRefused",
+    "file_kind",
     "read_input_bytes",
     "read_input_text",
     "loads_toml",
@@ -63,8 +64,10 @@ class InputRefused(InvalidData):
         self.requirement = requirement
 
 
-def _kind(mode: int) -> str:
+def file_kind(mode: int) -> str:
+    """What a file of this ``st_mode`` is, in words (``"a FIFO"``, ...)."""
     for test, name in (
+        (stat.S_ISREG, "a regular file"),
         (stat.S_ISDIR, "a folder"),
         (stat.S_ISCHR, "a character device"),
         (stat.S_ISBLK, "a block device"),
@@ -102,7 +105,7 @@ def read_input_bytes(
     try:
         st = os.stat(path)
         if not stat.S_ISREG(st.st_mode):
-            raise InputRefused(field, name, f"is {_kind(st.st_mode)}, not a regular file")
+            raise InputRefused(field, name, f"is {file_kind(st.st_mode)}, not a regular file")
         if st.st_size > limit:
             raise too_large(_mib(st.st_size))
         # non-blocking: a FIFO put in its place after the check cannot block the open
@@ -114,7 +117,7 @@ def read_input_bytes(
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
-            raise InputRefused(field, name, f"is {_kind(st.st_mode)}, not a regular file")
+            raise InputRefused(field, name, f"is {file_kind(st.st_mode)}, not a regular file")
         parts: list[bytes] = []
         total = 0
         while True:

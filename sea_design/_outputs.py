@@ -46,6 +46,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from ._inputs import file_kind
 from .errors import OutputRefused
 
 __all__ = [
@@ -73,20 +74,6 @@ TEMP_SUFFIX = ".tmp"
 STALE_UNKNOWN_WRITER_S = 86400.0
 
 _TOKEN = re.compile(r"(?:[0-9a-f]{8}|p([1-9][0-9]{0,9})-[0-9a-f]{8})")
-
-
-def _kind(mode: int) -> str:
-    for test, name in (
-        (stat.S_ISREG, "a regular file"),
-        (stat.S_ISDIR, "a folder"),
-        (stat.S_ISCHR, "a character device"),
-        (stat.S_ISBLK, "a block device"),
-        (stat.S_ISFIFO, "a FIFO"),
-        (stat.S_ISSOCK, "a socket"),
-    ):
-        if test(mode):
-            return name
-    return "not a regular file"
 
 
 def _check_name(field: str, path: Path) -> None:
@@ -297,7 +284,7 @@ def check_file(
         if not stat.S_ISREG(st.st_mode):
             what = "a symbolic link to " if is_link else ""
             raise OutputRefused(
-                field, str(p), f"exists and is {what}{_kind(st.st_mode)}, not a regular file"
+                field, str(p), f"exists and is {what}{file_kind(st.st_mode)}, not a regular file"
             )
         if not is_link and not os.access(p, os.W_OK):
             raise OutputRefused(field, str(p), "exists and is read-only")
@@ -330,7 +317,9 @@ def check_folder(
         raise OutputRefused(field, str(p), f"cannot be used ({exc.strerror or exc})") from None
     if st is not None:
         if not stat.S_ISDIR(st.st_mode):
-            raise OutputRefused(field, str(p), f"exists and is {_kind(st.st_mode)}, not a folder")
+            raise OutputRefused(
+                field, str(p), f"exists and is {file_kind(st.st_mode)}, not a folder"
+            )
         if not os.access(p, os.W_OK | os.X_OK):
             raise OutputRefused(field, str(p), "folder is not writable")
         _probe(field, str(p), p)
