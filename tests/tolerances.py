@@ -81,6 +81,9 @@ class _Tolerances:
     # Colgate & Schenkel's boundary K T/2 + |B| vs the certified bracket of b*
     # (the issue's requirement: within 1 %)
     sampled_colgate_rel = 0.01
+    # The frontier's worst |G00| (product form from the exact coefficients) vs the
+    # direct form from the realization read off the controller's step: kappa's 1e-9
+    frontier_impedance_rel = 1e-8
     # Identification from bench data (sea_design.estimation), issue 14:
     # the fitter's ZOH + fractional-delay prediction vs solve_ivp of eq. (1) with the
     # held, shifted input (DOP853 at rtol 1e-11; relative to the record's peak)

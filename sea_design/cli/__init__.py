@@ -30,6 +30,7 @@ _COMMANDS = (
     "gains",
     "passivity",
     "sweep",
+    "frontier",
     "export",
     "plot",
     "design",

@@ -25,7 +25,7 @@ _KINDS = {"jm-bm": "time_constant", "wd": "frequency", "zd": "damping_ratio", "r
 
 
 def _range_spec(
-    text: str, name: str, default_n: int, allow_zero: bool = False
+    text: str, name: str, default_n: int, allow_zero: bool = False, command: str = "sweep"
 ) -> tuple[float, float, int]:
     """``START:STOP[:N]`` or a single number -> (start, stop, n), validated, nothing allocated.
 
@@ -34,7 +34,7 @@ def _range_spec(
     field = name.replace("-", "_")
 
     def bad(why: str) -> UsageError:
-        return UsageError(f"sea-design sweep: argument --{name}: {text!r}: {why}", field=field)
+        return UsageError(f"sea-design {command}: argument --{name}: {text!r}: {why}", field=field)
 
     parts = text.split(":")
     if len(parts) not in (1, 2, 3):
@@ -80,10 +80,17 @@ def _build(spec: tuple[float, float, int], *, log: bool) -> np.ndarray:
 
 
 def parse_range(
-    text: str, name: str, *, log: bool, default_n: int, allow_zero: bool = False
+    text: str,
+    name: str,
+    *,
+    log: bool,
+    default_n: int,
+    allow_zero: bool = False,
+    command: str = "sweep",
 ) -> np.ndarray:
-    """``START:STOP[:N]`` or a single number; log-spaced when ``log``; ``allow_zero``: >= 0."""
-    return _build(_range_spec(text, name, default_n, allow_zero), log=log)
+    """``START:STOP[:N]`` or a single number; log-spaced when ``log``; ``allow_zero``: >= 0;
+    errors name ``sea-design COMMAND``."""
+    return _build(_range_spec(text, name, default_n, allow_zero, command), log=log)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
