@@ -66,6 +66,8 @@ _EXPORTS: dict[str, str] = {
     "EnvironmentFamily": "passivity.environments",
     # sweeps
     "sweep": "sweeps.engine",
+    "frontier": "sweeps.frontier",
+    "FrontierResult": "sweeps.frontier_result",
     # discrete controller and C export
     "discretize": "discrete.design",
     "DiscreteController": "discrete.controller",

@@ -40,8 +40,20 @@ def plot_frontier(result: Any, path: str | Path | None = None) -> Any:
     ax[1].set_ylabel("worst |Z|, N m s/rad")
     lo, hi = spec.band_hz
     ax[1].set_title(f"lowest worst |Z| over {lo:g}-{hi:g} Hz (estimate)")
+    none = b[np.isnan(bw)]
     for a in ax[:2]:
         a.grid(True, alpha=0.3)
+        if none.size:  # a B that no design of the grid is certified for
+            a.plot(
+                none,
+                np.zeros(none.size),
+                "x",
+                color="C3",
+                transform=a.get_xaxis_transform(),
+                clip_on=False,
+                label="no design with b* <= B proven",
+            )
+            a.legend(loc="best", fontsize=8)
         if b.size > 1 and b.min() > 0 and b.max() / b.min() > 20:
             a.set_xscale("log")
     g = result.grid

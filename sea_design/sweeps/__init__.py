@@ -7,6 +7,9 @@ progress)."""
 from __future__ import annotations
 
 from .engine import compute_chunk, run_map, sweep, sweep_spec
+# the module sweeps.frontier is not shadowed by its function: sea_design.frontier is the function
+from .frontier import FrontierSpec, frontier_spec
+from .frontier_result import FrontDesign, FrontierResult, FrontPoint
 from .implemented import (
     IMPLEMENTED_VARIABLES,
     ImplementedMapSpec,
@@ -25,6 +28,11 @@ from .store import (
 )
 
 __all__ = [
+    "frontier_spec",
+    "FrontierSpec",
+    "FrontierResult",
+    "FrontPoint",
+    "FrontDesign",
     "SweepSpec",
     "sweep",
     "sweep_spec",
