@@ -19,6 +19,7 @@ __all__ = [
     "SimulationError",
     "InvalidData",
     "NotIdentifiable",
+    "BoxRefused",
 ]
 
 
@@ -100,4 +101,26 @@ class NotIdentifiable(SeaDesignError, ValueError):
 
     def __init__(self, message: str, parameters: tuple[str, ...] = ()) -> None:
         self.parameters = tuple(parameters)
+        super().__init__(message)
+
+
+class BoxRefused(SeaDesignError, ValueError):
+    """An identified uncertainty box is not handed to the robust certificate.
+
+    The fit that produced it failed a test of its own assumptions (its residual
+    is not white: the model leaves something out, and the box may miss the true
+    plant). ``test`` names the test, ``p_value`` and ``threshold`` its figures;
+    the message names the option that accepts the box explicitly.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        test: str = "",
+        p_value: float = float("nan"),
+        threshold: float = float("nan"),
+    ) -> None:
+        self.test = test
+        self.p_value = p_value
+        self.threshold = threshold
         super().__init__(message)

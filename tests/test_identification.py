@@ -184,12 +184,17 @@ def test_hundred_records_intervals_cover_the_truth(records, fits):
         for p in PLANT:
             lo, hi = fit.intervals[p]
             marginal[p] += lo <= rec["truth"][p] <= hi
-            blo, bhi = fit.uncertainty()[p]
+            blo, bhi = fit.box[p]
             inside &= blo <= rec["truth"][p] <= bhi
         joint += inside
     for p in PLANT:
         assert marginal[p] / N_RECORDS >= TOL.identify_coverage_min, (p, marginal[p])
     assert joint / N_RECORDS >= TOL.identify_coverage_min, joint
+    # the model is right and the noise white: the whiteness test (at 1 %) refuses the
+    # box for the robust certificate about once in 100 records, and not much more often
+    # (4 or more of 100 at 1 %: probability 1.8 %)
+    refused = sum(not f.white for f in fits)
+    assert refused <= 3, refused
     assert all(f.confidence == 0.95 for f in fits)
 
 

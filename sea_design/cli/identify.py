@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from typing import Any
 
 from .._outputs import protect_inputs
 from .._version import __version__
-from ..errors import SeaDesignError
+from ..errors import BoxRefused, SeaDesignError
 from ._common import actuator_file_from_args, emit_json, quantity
 
 __all__ = ["register"]
@@ -22,7 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "delay to a CSV: a time series t,u,tau_k[,theta_m] (output locked, any "
         "excitation) or a frequency response f_hz,mag_db,phase_deg (tau_k/u open loop, "
         "or tau_k/tau_d closed loop with --controller). Without a theta_m column only "
-        "jm/k and bm/k are identifiable: give the known stiffness with --k.",
+        "jm/k and bm/k are identifiable: give the known stiffness with --k. The box is "
+        "written (-o) only when the fit passes its whiteness test, or with --accept-coloured "
+        "or --widen.",
     )
     p.add_argument("data", metavar="DATA.csv", help="the measured record (header row required)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -77,11 +80,55 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="actuator TOML: its name and tau_max go into --output, its values are "
         "shown next to the estimates",
     )
+    p.add_argument(
+        "--friction",
+        choices=("none", "coulomb"),
+        default="none",
+        help="friction model of a time series: coulomb adds tau_c*sign(motor velocity), "
+        "simulated with stick-slip (default %(default)s: the linear eq. (1))",
+    )
+    p.add_argument(
+        "--offset",
+        action="store_true",
+        help="report the tau_k channel's constant as a torque offset on the motor, N*m "
+        "(right when the torque sensor is zeroed)",
+    )
+    p.add_argument(
+        "--covariance",
+        choices=("auto", "gauss-newton", "newey-west"),
+        default="auto",
+        help="covariance of the estimate: auto = gauss-newton if the residual is white, "
+        "newey-west (HAC) if not (default %(default)s)",
+    )
+    p.add_argument(
+        "--accept-coloured",
+        action="store_true",
+        help="hand the box over (-o, JSON uncertainty) although the residual fails its "
+        "whiteness test",
+    )
+    p.add_argument(
+        "--widen",
+        type=_widen,
+        default=None,
+        metavar="FACTOR",
+        help="widen the box's half-widths by FACTOR >= 1 (accepts a coloured fit too)",
+    )
     p.add_argument("--name", default=None, help="actuator name for --output")
     p.add_argument(
         "--tau-max", type=quantity("torque_limit"), default=None, help="torque limit, N*m"
     )
     p.set_defaults(run=run)
+
+
+def _widen(text: str) -> float:
+    """argparse type of --widen: a finite factor in [1, 1000]."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(x) and 1.0 <= x <= 1000.0):
+        raise argparse.ArgumentTypeError(f"{text!r} is outside [1, 1000] (a widening factor)")
+    return x
 
 
 def _fail(a: argparse.Namespace, exc: SeaDesignError) -> int:
@@ -92,6 +139,7 @@ def _fail(a: argparse.Namespace, exc: SeaDesignError) -> int:
                 "identified": False,
                 "error": msg,
                 "not_identifiable": list(getattr(exc, "parameters", ())),
+                **({"box_refused": msg} if isinstance(exc, BoxRefused) else {}),
             }
         )
     print(f"sea-design identify: error: {msg}", file=sys.stderr)
@@ -107,12 +155,25 @@ def _provenance(a: argparse.Namespace, r: Any, ignored: tuple[str, ...]) -> dict
         "n_data": r.n_data,
         "fixed": list(r.fixed),
         "box": "simultaneous (Bonferroni) Wald intervals at the stated confidence",
+        "covariance_method": r.covariance_method,
+        "friction": r.friction,
+        **{n: r.estimate[n] for n in ("tau_c", "offset") if n in r.parameters},
+        **({"box_accepted": _acceptance(a)} if not r.white else {}),
+        **({"widen": a.widen} if a.widen is not None else {}),
         "std_error": dict(r.std_error),
         "noise_std": dict(r.noise_std),
         **({"whiteness_p": r.whiteness_p} if r.whiteness_p is not None else {}),
         **({"ignored_columns": list(ignored)} if ignored else {}),
         **({"d_filter_hz": r.estimate["d_filter_hz"]} if "d_filter_hz" in r.parameters else {}),
     }
+
+
+def _acceptance(a: argparse.Namespace) -> str:
+    return (
+        f"explicitly: --widen {a.widen:g}"
+        if a.widen is not None
+        else "explicitly: --accept-coloured (the residual is not white)"
+    )
 
 
 def run(a: argparse.Namespace) -> int:
@@ -147,7 +208,16 @@ def run(a: argparse.Namespace) -> int:
             rate_hz=rate,
             confidence=a.confidence,
             max_delay_s=a.max_delay,
+            friction=a.friction,
+            offset=a.offset,
+            covariance_method=a.covariance,
         )
+        try:  # the box the robust certificate takes: refused while the residual is coloured
+            unc = r.uncertainty(accept_coloured=a.accept_coloured, widen=a.widen)
+        except BoxRefused:
+            if a.output is not None:
+                raise
+            unc = None
         name = a.name if a.name is not None else (prior.actuator.name if prior else "")
         tau_max = (
             a.tau_max if a.tau_max is not None else (prior.actuator.tau_max if prior else None)
@@ -159,7 +229,7 @@ def run(a: argparse.Namespace) -> int:
                 a.output,
                 act,
                 force=a.force,
-                uncertainty=r.uncertainty(),
+                uncertainty=unc,
                 confidence=r.confidence,
                 total_delay=True,
                 identification=_provenance(a, r, ignored),
@@ -174,6 +244,7 @@ def run(a: argparse.Namespace) -> int:
                 "identified": True,
                 "source": str(a.data),
                 **r.to_dict(),
+                "uncertainty": None if unc is None else {n: list(v) for n, v in unc.items()},
                 "actuator": act.to_dict(),
                 "prior": prior.actuator.to_dict() if prior else None,
                 "ignored_columns": list(ignored),
@@ -181,11 +252,13 @@ def run(a: argparse.Namespace) -> int:
             }
         )
         return 0
-    _print(a, r, prior, ignored, written)
+    _print(a, r, prior, ignored, written, unc)
     return 0
 
 
-def _print(a: argparse.Namespace, r: Any, prior: Any, ignored: tuple, written: Any) -> None:
+def _print(
+    a: argparse.Namespace, r: Any, prior: Any, ignored: tuple, written: Any, unc: Any
+) -> None:
     from ..estimation.result import UNITS  # lazy (run's output): needs numpy
 
     pct = f"{100 * r.confidence:g}%"
@@ -212,6 +285,15 @@ def _print(a: argparse.Namespace, r: Any, prior: Any, ignored: tuple, written: A
     print(f"  noise std: {noise}")
     if r.whiteness_p is not None:
         print(f"  residual whiteness (Ljung-Box, 20 lags): p = {r.whiteness_p:.3g}")
+    lag = r.details.get("newey_west_lag")
+    print(f"  covariance: {r.covariance_method}" + (f" (lag {lag})" if lag else ""))
+    if unc is None:
+        print(
+            "  box for the robust certificate: refused (residual not white); "
+            "--friction coulomb, --accept-coloured or --widen FACTOR"
+        )
+    elif not r.white:
+        print(f"  box for the robust certificate: accepted {_acceptance(a)}")
     if ignored:
         print(f"  ignored columns: {', '.join(ignored)}")
     for note in r.notes:

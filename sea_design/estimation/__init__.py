@@ -4,12 +4,20 @@ Distinct from :mod:`sea_design.bench.identify`, which *measures* frequency
 responses on the virtual bench by running simulations: this package *fits*
 the model of eq. (1) (with the hardware's hold and delay) to data measured
 anywhere and returns estimates, covariance and an uncertainty box for the
-design (records → predict → fit → result).
+design (records → predict [friction] → fit [covariance] → result).
 """
 
 from __future__ import annotations
 
-from .fit import DEFAULT_MAX_DELAY_S, DEFAULT_MAX_RELATIVE_SE, identify_actuator
+from .covariance import WHITENESS_THRESHOLD, ljung_box, newey_west
+from .fit import (
+    COVARIANCE_METHODS,
+    DEFAULT_MAX_DELAY_S,
+    DEFAULT_MAX_RELATIVE_SE,
+    FRICTION_MODELS,
+    identify_actuator,
+)
+from .friction import coulomb_torque_prediction
 from .predict import (
     ClosedLoopModel,
     free_response_basis,
@@ -39,6 +47,12 @@ __all__ = [
     "torque_prediction",
     "free_response_basis",
     "open_loop_response",
+    "coulomb_torque_prediction",
+    "ljung_box",
+    "newey_west",
+    "WHITENESS_THRESHOLD",
+    "FRICTION_MODELS",
+    "COVARIANCE_METHODS",
     "PARAMETERS",
     "PLANT_PARAMETERS",
     "UNITS",

@@ -43,27 +43,35 @@ sample).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
 from .._validate import in_range, positive
 from ..errors import InvalidData, InvalidParameter, NotIdentifiable
+from .covariance import WHITENESS_LAGS, WHITENESS_THRESHOLD, covariance, ljung_box
 from .predict import ClosedLoopModel
 from .problem import (
+    STATE_PARAMETERS,
     FrequencyResidual,
     ParameterSpace,
     TimeSeriesResidual,
     bounds,
-    central_jacobian,
     solve,
 )
 from .records import JITTER_MAX, FrequencyRecord, TimeSeriesRecord
 from .result import Identification
 from .start import best_start, delay_grid, levy, multistart, steiglitz_mcbride
 
-__all__ = ["identify_actuator", "DEFAULT_MAX_DELAY_S", "DEFAULT_MAX_RELATIVE_SE"]
+__all__ = [
+    "identify_actuator",
+    "DEFAULT_MAX_DELAY_S",
+    "DEFAULT_MAX_RELATIVE_SE",
+    "Friction",
+    "CovarianceMethod",
+    "FRICTION_MODELS",
+    "COVARIANCE_METHODS",
+]
 
 #: Largest total delay the fit admits by default, s.
 DEFAULT_MAX_DELAY_S = 0.02
@@ -71,6 +79,16 @@ DEFAULT_MAX_DELAY_S = 0.02
 DEFAULT_MAX_RELATIVE_SE = 0.25
 #: Condition number of the column-normalized Jacobian above which the fit is rank deficient.
 _COND_MAX = 1e8
+#: Parameters whose value may be 0 (no relative standard-error test).
+_NO_RELATIVE_TEST = ("tau_c", *STATE_PARAMETERS)
+
+#: Friction models of a time-series fit (``friction=``).
+Friction = Literal["none", "coulomb"]
+#: Covariance of the estimate (``covariance=``): ``"auto"`` is Gauss–Newton when the
+#: τ_k residual passes the Ljung–Box test, Newey–West (HAC) when it does not.
+CovarianceMethod = Literal["auto", "gauss-newton", "newey-west"]
+FRICTION_MODELS = ("none", "coulomb")
+COVARIANCE_METHODS = ("auto", "gauss-newton", "newey-west")
 
 
 def _hint(name: str, v: dict[str, float]) -> str:
@@ -83,6 +101,10 @@ def _hint(name: str, v: dict[str, float]) -> str:
         "delay": "excite at several frequencies up to well above the resonance (the delay "
         "shows as a phase lag 360 f T_d degrees growing with f)",
         "d_filter_hz": "measure the closed loop near and above the D-filter cutoff",
+        "tau_c": "excite with slow reversals of the motor velocity (steps, a slow chirp), "
+        "where the friction shows",
+        "tau_k0": "fit a record that starts at rest or excite more (initial state)",
+        "tau_k0_rate": "fit a record that starts at rest or excite more (initial state)",
     }[name]
 
 
@@ -108,10 +130,12 @@ def _check_identifiable(
             + "; ".join(_hint(n, v) for n in bad),
             bad,
         )
+    # τ_c and the initial state may be 0: no relative test for them
     bad_l = [
         n
         for n in space.free
-        if not se[n] <= (0.5 / space.rate if n == "delay" else max_rel * abs(v[n]))
+        if n not in _NO_RELATIVE_TEST
+        and not se[n] <= (0.5 / space.rate if n == "delay" else max_rel * abs(v[n]))
     ]
     if bad_l:
         what = ", ".join(
@@ -127,82 +151,12 @@ def _check_identifiable(
         )
 
 
-def _ljung_box(r: np.ndarray, lags: int = 20) -> float:
-    """p-value of the Ljung–Box test that ``r`` is white (``lags`` autocorrelations)."""
-    from scipy.stats import chi2
-
-    r = r - r.mean()
-    n = r.size
-    c0 = float(r @ r)
-    if c0 == 0 or n <= lags + 1:
-        return 1.0
-    rho = np.array([float(r[: n - j] @ r[j:]) / c0 for j in range(1, lags + 1)])
-    q = n * (n + 2) * float(np.sum(rho**2 / (n - np.arange(1, lags + 1))))
-    return float(chi2.sf(q, lags))
-
-
-@dataclass(frozen=True)
-class _Covariance:
-    values: dict[str, float]
-    std_error: dict[str, float]
-    covariance: np.ndarray
-    dof: int
-    q_marginal: float
-    q_box: float
-    condition: float
-    at_bound: tuple[str, ...]
-
-
-def _covariance(
-    fun: Any,
-    z: np.ndarray,
-    space: ParameterSpace,
-    confidence: float,
-    max_rel: float,
-    lo: np.ndarray,
-    hi: np.ndarray,
-) -> _Covariance:
-    """σ̂² (JᵀJ)⁻¹ in value units, the t quantiles, and the identifiability check."""
-    from scipy.stats import t as student
-
-    v = space.values(z)
-    r = fun(z)
-    m, p = r.size, len(space.free)
-    dof = m - p - fun.nuisance
-    if dof < 1:
-        raise NotIdentifiable(
-            f"{m} residuals for {p + fun.nuisance} unknowns: too few data", space.free
-        )
-    s2 = float(r @ r) / dof
-    jac = central_jacobian(fun, z, space, lo)
-    d = space.dvalue_dz(v)
-    cov_free = s2 * np.linalg.pinv(jac.T @ jac) * np.outer(d, d)
-    se = {n: 0.0 for n in space.names}
-    for i, n in enumerate(space.free):
-        se[n] = math.sqrt(max(float(cov_free[i, i]), 0.0))
-    _check_identifiable(jac, space, v, se, max_rel)
-    cov = np.zeros((len(space.names), len(space.names)))
-    idx = [space.names.index(n) for n in space.free]
-    cov[np.ix_(idx, idx)] = cov_free
-    tol = 1e-6 * (hi - lo)
-    at_bound = tuple(
-        n for i, n in enumerate(space.free) if not lo[i] + tol[i] < z[i] < hi[i] - tol[i]
-    )
-    return _Covariance(
-        v,
-        se,
-        cov,
-        dof,
-        float(student.ppf(0.5 + 0.5 * confidence, dof)),
-        float(student.ppf(1.0 - (1.0 - confidence) / (2.0 * p), dof)),
-        float(np.linalg.cond(jac / np.linalg.norm(jac, axis=0))),
-        at_bound,
-    )
-
-
 def _intervals(v: dict, se: dict, q: float) -> dict[str, tuple[float, float]]:
     return {
-        n: (max(x - q * se[n], 0.0) if n == "delay" else x - q * se[n], x + q * se[n])
+        n: (
+            max(x - q * se[n], 0.0) if n in ("delay", "tau_c") else x - q * se[n],
+            x + q * se[n],
+        )
         for n, x in v.items()
     }
 
@@ -226,7 +180,9 @@ def _record_rate(
     return given
 
 
-def _time_series_fit(record: TimeSeriesRecord, space: ParameterSpace, max_delay_s: float):
+def _time_series_fit(
+    record: TimeSeriesRecord, space: ParameterSpace, max_delay_s: float, friction: bool
+):
     u, y = record.u, record.tau_k
     if float(np.ptp(u)) <= 1e-12 * max(1.0, float(np.max(np.abs(u)))):
         raise NotIdentifiable(
@@ -270,6 +226,50 @@ def _time_series_fit(record: TimeSeriesRecord, space: ParameterSpace, max_delay_
     if len(chans) > 1:  # weight the channels by their estimated noise and refit
         fun.weights = [1.0 / max(float(np.sqrt(np.mean(p**2))), 1e-300) for p in fun.parts(res.x)]
         res = solve(fun, res.x, lo, hi)
+    if friction:
+        return _friction_fit(record, space, fun, res, max_delay_s)
+    return fun, res, lo, hi
+
+
+def _friction_fit(
+    record: TimeSeriesRecord,
+    linear_space: ParameterSpace,
+    linear: TimeSeriesResidual,
+    linear_res: Any,
+    max_delay_s: float,
+):
+    """The Coulomb-friction fit, started from the linear fit and a few trial τ_c."""
+    rate = record.rate_hz
+    n0 = linear.n0
+    u_rms = max(float(np.std(record.u)), 1e-12)
+    y_std = max(float(np.std(record.tau_k)), 1e-12)
+    names = linear_space.names + ("tau_c",) + STATE_PARAMETERS
+    space = ParameterSpace(
+        names,
+        tuple(n for n in names if n not in linear_space.fixed),
+        linear_space.fixed,
+        rate,
+        {"tau_c": u_rms, "tau_k0": y_std, "tau_k0_rate": y_std * rate / 10.0},
+    )
+    fun = TimeSeriesResidual(record, space, n0, list(linear.weights), friction=True)
+    v_lin = linear_space.values(linear_res.x)
+    # the linear fit's state at the first fitted sample (its free response, no offsets)
+    preds, cols, beta = linear.solve_linear(linear_res.x)
+    y_lin = preds[0] + beta[1, 0] * cols[1] + beta[2, 0] * cols[2]
+    x0 = {"tau_k0": float(y_lin[0]), "tau_k0_rate": float(y_lin[1] - y_lin[0]) * rate}
+    best, best_cost = None, math.inf
+    for tc in (0.0, 0.003, 0.01, 0.03, 0.1):
+        z = space.coords({**v_lin, **x0, "tau_c": tc * u_rms})
+        c = float(np.sum(fun(z) ** 2))
+        if c < best_cost:
+            best, best_cost = z, c
+    assert best is not None
+    lo, hi = bounds(space, best, max_delay_s)
+    res = solve(fun, best, lo, hi)
+    if len(fun.channels) > 1:
+        fun.weights = [1.0 / max(float(np.sqrt(np.mean(p**2))), 1e-300) for p in fun.parts(res.x)]
+        res = solve(fun, res.x, lo, hi)
+    fun.calls += linear.calls
     return fun, res, lo, hi
 
 
@@ -308,8 +308,11 @@ def identify_actuator(
     confidence: float = 0.95,
     max_delay_s: float = DEFAULT_MAX_DELAY_S,
     max_relative_se: float = DEFAULT_MAX_RELATIVE_SE,
+    friction: Friction = "none",
+    offset: bool = False,
+    covariance_method: CovarianceMethod = "auto",
 ) -> Identification:
-    """Estimate j_m, b_m, k and T_d (and the D-filter cutoff) with their covariance.
+    """Estimate j_m, b_m, k and T_d (and the D-filter cutoff, friction) with their covariance.
 
     Parameters
     ----------
@@ -334,6 +337,28 @@ def identify_actuator(
     max_relative_se : float
         Relative standard error above which a parameter is reported as not
         identifiable.
+    friction : {"none", "coulomb"}
+        ``"coulomb"`` adds a Coulomb friction torque τ_c sign(θ̇) on the motor
+        (parameter ``tau_c``, N·m, ≥ 0), the nonlinear model simulated in the
+        prediction, stick–slip included
+        (:func:`~sea_design.estimation.friction.coulomb_torque_prediction`);
+        time series only. The default ``"none"`` is the linear model of
+        eq. (1); with friction in the data its residual fails the whiteness
+        test and the box is refused (see :meth:`Identification.uncertainty`).
+    offset : bool
+        Report a constant torque offset on the motor (parameter ``offset``,
+        N·m: a drive bias, gravity; time series only). With a linear spring it
+        is exactly a shift of the spring's zero, indistinguishable from a
+        τ_k sensor offset — the fit always removes a constant per channel —
+        so ``offset=True`` reads the τ_k channel's constant as τ_0 = −constant,
+        which is right when the torque sensor is zeroed (reads 0 at zero
+        deflection). The other estimates do not depend on this choice.
+    covariance_method : {"auto", "gauss-newton", "newey-west"}
+        ``"gauss-newton"``: σ̂² (JᵀJ)⁻¹, for white residuals;
+        ``"newey-west"``: the HAC sandwich (time series only,
+        :mod:`sea_design.estimation.covariance`); ``"auto"`` (default): Gauss–Newton
+        when the τ_k residual passes the Ljung–Box test (p ≥ 0.01), Newey–West
+        when it does not (and Gauss–Newton for a frequency response).
 
     Returns
     -------
@@ -345,12 +370,32 @@ def identify_actuator(
         Naming the parameter(s): constant input, no scale (no θ_m and no k),
         too little excitation.
     InvalidParameter
-        Bad options (rate mismatch, ``fit_d_filter`` without a closed loop, ...).
+        Bad options (rate mismatch, ``fit_d_filter`` without a closed loop,
+        friction, offset or Newey–West for a frequency response, an unknown
+        option name, ...).
     """
     confidence = in_range("confidence", confidence, 0.0, 1.0, lo_open=True, hi_open=True)
     max_delay_s = positive("max_delay_s", max_delay_s)
     max_rel = positive("max_relative_se", max_relative_se)
+    if friction not in FRICTION_MODELS:
+        raise InvalidParameter("friction", friction, f"must be one of {FRICTION_MODELS}")
+    if covariance_method not in COVARIANCE_METHODS:
+        raise InvalidParameter(
+            "covariance_method", covariance_method, f"must be one of {COVARIANCE_METHODS}"
+        )
+    if not isinstance(offset, bool):
+        raise InvalidParameter("offset", offset, "must be True or False")
     series = isinstance(record, TimeSeriesRecord)
+    if not series:
+        for name, value, bad in (
+            ("friction", friction, friction != "none"),
+            ("offset", offset, offset),
+            ("covariance_method", covariance_method, covariance_method == "newey-west"),
+        ):
+            if bad:
+                raise InvalidParameter(
+                    name, value, "applies to a time series only (a frequency response is linear)"
+                )
     if controller is not None and series:
         raise InvalidParameter(
             "controller",
@@ -377,49 +422,71 @@ def identify_actuator(
     fun: TimeSeriesResidual | FrequencyResidual
     if isinstance(record, TimeSeriesRecord):
         kind = "time series"
-        fun, res, lo, hi = _time_series_fit(record, space, max_delay_s)
+        fun, res, lo, hi = _time_series_fit(record, space, max_delay_s, friction == "coulomb")
+        space = fun.space
     else:
         closed = None if controller is None else ClosedLoopModel(controller)
         extra = {"d_filter_hz": float(controller.d_filter_hz)} if fit_d_filter else {}
         kind = "frequency response" if closed is None else "closed-loop frequency response"
         fun, res, lo, hi = _frequency_fit(record, space, closed, extra, max_delay_s)
-    c = _covariance(fun, res.x, space, confidence, max_rel, lo, hi)
-    notes = []
-    if c.at_bound:
-        notes.append(
-            f"{', '.join(c.at_bound)} at the bound of its range (delay in [0, max_delay]): "
-            "the interval is one-sided and the covariance approximate"
-        )
     r_all = fun(res.x)
     white = None
     if isinstance(fun, TimeSeriesResidual):
         parts = fun.parts(res.x)
-        per = len(space.free) / len(parts) + 3
+        per = len(space.free) / len(parts) + fun.columns_per_channel
         rms = {ch: float(np.sqrt(np.mean(p**2))) for ch, p in zip(fun.channels, parts)}
         noise = {
             ch: float(np.sqrt(float(p @ p) / max(p.size - per, 1.0)))
             for ch, p in zip(fun.channels, parts)
         }
-        white = _ljung_box(parts[0])
-        if white < 0.01:
-            notes.append(
-                f"the tau_k residual is not white (Ljung-Box p = {white:.2g}): unmodelled "
-                "dynamics (friction, backlash, output not locked) or coloured noise; the "
-                "standard errors are then optimistic"
-            )
+        white = ljung_box(parts[0])
     else:
         rms = {"log_response": float(np.sqrt(np.mean(r_all**2)))}
+    coloured = white is not None and white < WHITENESS_THRESHOLD
+    method = covariance_method
+    if method == "auto":
+        method = "newey-west" if coloured else "gauss-newton"
+
+    def check(jac: np.ndarray, sp: ParameterSpace, v: dict, se: dict) -> None:
+        _check_identifiable(jac, sp, v, se, max_rel)
+
+    c = covariance(fun, res.x, space, confidence, lo, hi, method=method, offset=offset, check=check)
+    if not isinstance(fun, TimeSeriesResidual):
         noise = {"log_response": float(np.sqrt(float(r_all @ r_all) / c.dof))}
+    notes = []
+    if c.at_bound:
+        notes.append(
+            f"{', '.join(c.at_bound)} at the bound of its range (delay in [0, max_delay], "
+            "tau_c >= 0): the interval is one-sided and the covariance approximate"
+        )
+    if coloured:
+        hint = (
+            "try friction='coulomb' (sea-design identify --friction coulomb)"
+            if friction == "none"
+            else "the friction model does not explain it either"
+        )
+        notes.append(
+            f"the tau_k residual is not white (Ljung-Box, {WHITENESS_LAGS} lags, p = "
+            f"{white:.2g} < {WHITENESS_THRESHOLD:g}): unmodelled dynamics (friction, "
+            f"backlash, output not locked) or coloured noise; {hint}. The intervals use the "
+            f"{method} covariance, and the box is not handed to the robust certificate "
+            "(uncertainty()) unless accepted explicitly (accept_coloured=True or widen=...)"
+        )
+    if offset:
+        notes.append(
+            "offset: the tau_k channel's constant read as a torque offset on the motor "
+            "(offset = -constant); right if the torque sensor reads 0 at zero deflection"
+        )
     if "k" in fixed:
         notes.append(
             f"k = {fixed['k']:g} N*m/rad held fixed (given): jm and bm scale with it; "
             "the PD tuning and alpha_max depend on jm/k and bm/k only"
         )
     notes.append("only the total delay T_d = T_i + T_o is observable (actuator(): T_i = T_d)")
-    v = {n: float(c.values[n]) for n in names}
+    v = c.values
     return Identification(
         kind=kind,
-        parameters=names,
+        parameters=c.names,
         estimate=v,
         std_error=c.std_error,
         fixed=tuple(fixed),
@@ -444,5 +511,15 @@ def identify_actuator(
             "quantile_marginal": c.q_marginal,
             "quantile_box": c.q_box,
             "solver": "scipy.optimize.least_squares (trf)",
+            **({"newey_west_lag": c.lag} if c.lag is not None else {}),
+            **(
+                {"initial_state": {n: float(space.values(res.x)[n]) for n in STATE_PARAMETERS}}
+                if friction == "coulomb"
+                else {}
+            ),
         },
+        friction=friction,
+        offset=offset,
+        covariance_method=method,
+        whiteness_threshold=WHITENESS_THRESHOLD,
     )

@@ -1,12 +1,16 @@
 """The least-squares problem of a fit: coordinates, residuals, Jacobian, the solver call.
 
 Internal coordinates z: ln j_m, ln b_m, ln k, ln f_d (positive by
-construction, relative steps) and T_d in samples (bounded to
-[0, max delay]). The residual of a time series is output error with the
-nuisance (a constant per channel and the free response of an unknown initial
-state) projected out linearly — variable projection: the nonlinear solver
-sees only the physical parameters and the covariance of the projected
-residual is the marginal one. The solver is ``scipy.optimize.least_squares``
+construction, relative steps), T_d in samples (bounded to [0, max delay]) and,
+with Coulomb friction, τ_c and the initial state (spring torque and its rate)
+in units of the record's scale (τ_c bounded below by 0). The residual of a
+time series is output error with the nuisance (a constant per channel and,
+for the linear model, the free response of an unknown initial state)
+projected out linearly — variable projection: the nonlinear solver sees only
+the physical parameters and the covariance of the projected residual is the
+marginal one. With friction the free response is not linear in the initial
+state (the friction sign depends on it), so the initial state is fitted
+nonlinearly instead. The solver is ``scipy.optimize.least_squares``
 (trust-region reflective, bounds).
 """
 
@@ -18,11 +22,13 @@ from typing import Any
 
 import numpy as np
 
+from .friction import coulomb_torque_prediction
 from .predict import ClosedLoopModel, free_response_basis, open_loop_response, torque_prediction
 from .records import FrequencyRecord, TimeSeriesRecord
 
 __all__ = [
     "LOG_PARAMETERS",
+    "STATE_PARAMETERS",
     "ParameterSpace",
     "TimeSeriesResidual",
     "FrequencyResidual",
@@ -31,8 +37,12 @@ __all__ = [
     "bounds",
 ]
 
-#: Parameters fitted on a log scale (the others: the delay, in samples).
+#: Parameters fitted on a log scale (the others: the delay, in samples; τ_c and the
+#: initial state of a friction fit, in units of :attr:`ParameterSpace.scale`).
 LOG_PARAMETERS = ("jm", "bm", "k", "d_filter_hz")
+#: Internal parameters of a friction fit: the initial spring torque (N·m) and its rate
+#: (N·m/s), fitted with the physical parameters but not reported.
+STATE_PARAMETERS = ("tau_k0", "tau_k0_rate")
 
 
 @dataclass(frozen=True)
@@ -49,27 +59,34 @@ class ParameterSpace:
         name → value held fixed.
     rate : float
         Control rate, Hz (the delay's coordinate is T_d · rate).
+    scale : dict
+        name → unit of the coordinate of a linear parameter other than the
+        delay (value = z · scale), e.g. τ_c in units of the command's RMS.
     """
 
     names: tuple[str, ...]
     free: tuple[str, ...]
     fixed: dict[str, float]
     rate: float
+    scale: dict[str, float] = field(default_factory=dict)
+
+    def _unit(self, n: str) -> float:
+        return self.scale[n] if n in self.scale else 1.0 / self.rate
 
     def values(self, z: np.ndarray) -> dict[str, float]:
         v = dict(self.fixed)
         for n, zi in zip(self.free, z):
-            v[n] = math.exp(zi) if n in LOG_PARAMETERS else float(zi) / self.rate
+            v[n] = math.exp(zi) if n in LOG_PARAMETERS else float(zi) * self._unit(n)
         return v
 
     def coords(self, v: dict[str, float]) -> np.ndarray:
         return np.array(
-            [math.log(v[n]) if n in LOG_PARAMETERS else v[n] * self.rate for n in self.free]
+            [math.log(v[n]) if n in LOG_PARAMETERS else v[n] / self._unit(n) for n in self.free]
         )
 
     def dvalue_dz(self, v: dict[str, float]) -> np.ndarray:
         """d value / d z of each free parameter (for the covariance in value units)."""
-        return np.array([v[n] if n in LOG_PARAMETERS else 1.0 / self.rate for n in self.free])
+        return np.array([v[n] if n in LOG_PARAMETERS else self._unit(n) for n in self.free])
 
 
 @dataclass
@@ -77,13 +94,17 @@ class TimeSeriesResidual:
     """Weighted output error of a time series, the nuisance projected out.
 
     ``n0`` leading samples are not fitted (they may see the command before
-    the record started).
+    the record started). With ``friction`` the prediction is the simulated
+    Coulomb-friction model (:func:`~sea_design.estimation.friction.coulomb_torque_prediction`,
+    parameters ``tau_c`` and the initial state :data:`STATE_PARAMETERS`) and
+    only the constant per channel is projected out.
     """
 
     record: TimeSeriesRecord
     space: ParameterSpace
     n0: int
     weights: list[float]
+    friction: bool = False
     channels: list[str] = field(default_factory=list)
     calls: int = 0
 
@@ -91,37 +112,90 @@ class TimeSeriesResidual:
         self.channels = ["tau_k"] + (["theta_m"] if self.record.theta_m is not None else [])
 
     @property
-    def nuisance(self) -> int:
-        """Linear parameters projected out (offset + 2 initial-state modes per channel)."""
-        return 3 * len(self.channels)
+    def columns_per_channel(self) -> int:
+        """Linear nuisance columns per channel: the offset (+ 2 initial-state modes)."""
+        return 1 if self.friction else 3
 
-    def parts(self, z: np.ndarray) -> list[np.ndarray]:
-        """Unweighted residual per channel (τ_k in N·m, θ_m in rad)."""
+    @property
+    def nuisance(self) -> int:
+        """Linear parameters projected out (offset [+ 2 initial-state modes] per channel)."""
+        return self.columns_per_channel * len(self.channels)
+
+    def predictions(self, z: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Model output per channel (fitted samples) and the nuisance columns."""
         self.calls += 1
         v = self.space.values(z)
         r = self.record
+        m = r.n_samples - self.n0
+        if self.friction:
+            yhat = coulomb_torque_prediction(
+                v["jm"],
+                v["bm"],
+                v["k"],
+                v["tau_c"],
+                v["delay"],
+                r.u,
+                r.rate_hz,
+                v["tau_k0"],
+                v["tau_k0_rate"],
+                self.n0,
+            )
+            return [yhat if ch == "tau_k" else yhat / v["k"] for ch in self.channels], [np.ones(m)]
         yhat, den = torque_prediction(v["jm"], v["bm"], v["k"], v["delay"], r.u, r.rate_hz)
         modes = free_response_basis(den, r.n_samples)[self.n0 :]
-        cols = [np.ones(r.n_samples - self.n0), modes[:, 0].copy(), modes[:, 1].copy()]
-        # normal equations of the three nuisance columns by dot products: a LAPACK
-        # least squares per call would cost more than the whole model evaluation
+        cols = [np.ones(m), modes[:, 0].copy(), modes[:, 1].copy()]
+        return [(yhat if ch == "tau_k" else yhat / v["k"])[self.n0 :] for ch in self.channels], cols
+
+    def _data(self, ch: str) -> np.ndarray:
+        x = self.record.tau_k if ch == "tau_k" else self.record.theta_m
+        assert x is not None
+        return x[self.n0 :]
+
+    def solve_linear(self, z: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
+        """(model outputs, nuisance columns, coefficients: column × channel) at ``z``."""
+        preds, cols = self.predictions(z)
+        # normal equations of the nuisance columns by dot products: a LAPACK least
+        # squares per call would cost more than the whole model evaluation
         gram = np.array([[a @ b for b in cols] for a in cols])
-        errors = []
-        for ch in self.channels:
-            if ch == "tau_k":
-                e = r.tau_k - yhat
-            else:
-                e = r.theta_m - yhat / v["k"]
-            errors.append(e[self.n0 :])
+        errors = [self._data(ch) - p for ch, p in zip(self.channels, preds)]
         rhs = np.array([[c @ e0 for e0 in errors] for c in cols])
         try:
             beta = np.linalg.solve(gram, rhs)
         except np.linalg.LinAlgError:  # degenerate modes (e.g. a pole at 0): least squares
             beta = np.linalg.lstsq(gram, rhs, rcond=1e-13)[0]
-        return [
-            e0 - beta[0, j] * cols[0] - beta[1, j] * cols[1] - beta[2, j] * cols[2]
-            for j, e0 in enumerate(errors)
-        ]
+        return preds, cols, beta
+
+    def parts(self, z: np.ndarray) -> list[np.ndarray]:
+        """Unweighted residual per channel (τ_k in N·m, θ_m in rad)."""
+        preds, cols, beta = self.solve_linear(z)
+        out = []
+        for j, (ch, p) in enumerate(zip(self.channels, preds)):
+            e = self._data(ch) - p
+            for i, c in enumerate(cols):
+                e = e - beta[i, j] * c
+            out.append(e)
+        return out
+
+    def model(self, z: np.ndarray, beta: np.ndarray) -> np.ndarray:
+        """Weighted model output of every channel, the nuisance coefficients held at ``beta``."""
+        preds, cols = self.predictions(z)
+        return np.concatenate(
+            [
+                w * (p + sum(beta[i, j] * c for i, c in enumerate(cols)))
+                for j, (w, p) in enumerate(zip(self.weights, preds))
+            ]
+        )
+
+    def nuisance_jacobian(self, z: np.ndarray) -> np.ndarray:
+        """Weighted columns of the nuisance coefficients (block diagonal over the channels)."""
+        cols = self.predictions(z)[1]
+        m = cols[0].size
+        nch = len(self.channels)
+        out = np.zeros((m * nch, len(cols) * nch))
+        for j, w in enumerate(self.weights):
+            for i, c in enumerate(cols):
+                out[j * m : (j + 1) * m, j * len(cols) + i] = w * c
+        return out
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
         return np.concatenate([w * p for w, p in zip(self.weights, self.parts(z))])
@@ -178,11 +252,18 @@ def central_jacobian(fun: Any, z: np.ndarray, space: ParameterSpace, lo: np.ndar
 def bounds(
     space: ParameterSpace, z0: np.ndarray, max_delay_s: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Box of the solver: ±12 around the start in the log coordinates, the delay in [0, max]."""
+    """Box of the solver: ±12 around the start in the log coordinates, the delay in [0, max].
+
+    τ_c in [0, 100] and the initial state in ±10⁴ (units of :attr:`ParameterSpace.scale`).
+    """
     lo, hi = z0 - 12.0, z0 + 12.0
     for i, n in enumerate(space.free):
         if n == "delay":
             lo[i], hi[i] = 0.0, max_delay_s * space.rate
+        elif n == "tau_c":
+            lo[i], hi[i] = 0.0, 100.0
+        elif n in STATE_PARAMETERS:
+            lo[i], hi[i] = -1e4, 1e4
     return lo, hi
 
 

@@ -12,8 +12,13 @@ on the residual degrees of freedom:
   it as the absolute intervals that the robust α_max's ``uncertainty=`` takes.
 
 Both are asymptotic (first order in the noise) and assume the model structure
-is right and the residuals white; the fit reports a whiteness test
-(Ljung–Box) so that a violated assumption is visible.
+is right; the covariance is Gauss–Newton for white residuals and Newey–West
+(HAC) for coloured ones (``covariance_method``). A fit whose τ_k residual fails
+its whiteness test (Ljung–Box, p < ``whiteness_threshold``) leaves something out
+of the model — friction, backlash — and its box may miss the true plant by far
+more than its width, whatever the covariance: :meth:`Identification.uncertainty`,
+the box the robust certificate takes, refuses it (:class:`~sea_design.errors.BoxRefused`)
+unless it is accepted explicitly (``accept_coloured=True``, or ``widen=``).
 """
 
 from __future__ import annotations
@@ -23,16 +28,27 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._validate import positive
+from ..errors import BoxRefused, InvalidParameter
 from ..model.actuator import Actuator
 
 __all__ = ["PARAMETERS", "PLANT_PARAMETERS", "UNITS", "Identification"]
 
-#: Every parameter a fit may estimate, in this order.
-PARAMETERS = ("jm", "bm", "k", "delay", "d_filter_hz")
+#: Every parameter a fit may estimate, in this order (``tau_c``: Coulomb friction,
+#: ``offset``: a constant torque on the motor).
+PARAMETERS = ("jm", "bm", "k", "delay", "d_filter_hz", "tau_c", "offset")
 #: The plant parameters of eq. (1) plus the total delay: the uncertainty box.
 PLANT_PARAMETERS = ("jm", "bm", "k", "delay")
 #: Units of :data:`PARAMETERS`.
-UNITS = {"jm": "kg*m^2", "bm": "N*m*s/rad", "k": "N*m/rad", "delay": "s", "d_filter_hz": "Hz"}
+UNITS = {
+    "jm": "kg*m^2",
+    "bm": "N*m*s/rad",
+    "k": "N*m/rad",
+    "delay": "s",
+    "d_filter_hz": "Hz",
+    "tau_c": "N*m",
+    "offset": "N*m",
+}
 
 
 @dataclass(frozen=True)
@@ -75,6 +91,15 @@ class Identification:
         Warnings and what was assumed.
     details : dict
         Optimizer figures (cost, evaluations, status), condition number.
+    friction : str
+        Friction model of the fit: ``"none"`` or ``"coulomb"`` (parameter ``tau_c``).
+    offset : bool
+        Whether the τ_k channel's constant is reported as a torque offset (``offset``).
+    covariance_method : str
+        ``"gauss-newton"`` or ``"newey-west"``: what the standard errors,
+        intervals and box rest on.
+    whiteness_threshold : float
+        p-value below which the residual counts as not white (the box is refused).
     """
 
     kind: str
@@ -94,6 +119,34 @@ class Identification:
     whiteness_p: float | None
     notes: tuple[str, ...] = ()
     details: dict = field(default_factory=dict)
+    friction: str = "none"
+    offset: bool = False
+    covariance_method: str = "gauss-newton"
+    whiteness_threshold: float = 0.01
+
+    @property
+    def white(self) -> bool:
+        """Whether the fit passed its whiteness test (True when there is none: a response)."""
+        return self.whiteness_p is None or self.whiteness_p >= self.whiteness_threshold
+
+    @property
+    def box_refusal(self) -> str | None:
+        """Why :meth:`uncertainty` refuses the box unless accepted explicitly (or None)."""
+        if self.white:
+            return None
+        hint = (
+            "model the friction (friction='coulomb', --friction coulomb), "
+            if self.friction == "none"
+            else ""
+        )
+        return (
+            f"the {100 * self.confidence:g} % box is not handed to the robust certificate: "
+            f"the tau_k residual fails the Ljung-Box whiteness test (20 lags, p = "
+            f"{self.whiteness_p:.3g} < {self.whiteness_threshold:g}), so the model leaves "
+            f"something out and the box may miss the true plant; {hint}or accept the "
+            f"{self.covariance_method} box explicitly (accept_coloured=True, "
+            "--accept-coloured) or widen it (widen=FACTOR, --widen FACTOR)"
+        )
 
     @property
     def relative_std_error(self) -> dict[str, float]:
@@ -111,13 +164,55 @@ class Identification:
             c = self.covariance / np.outer(s, s)
         return np.where(np.isfinite(c), c, 0.0)
 
-    def uncertainty(self) -> dict[str, tuple[float, float]]:
+    def uncertainty(
+        self, *, accept_coloured: bool = False, widen: float | None = None
+    ) -> dict[str, tuple[float, float]]:
         """The simultaneous box of the plant: {"jm", "bm", "k", "delay"} → absolute (lo, hi).
 
         The form the robust α_max's ``uncertainty=`` accepts; a fixed
         parameter is a point interval.
+
+        Parameters
+        ----------
+        accept_coloured : bool
+            Hand over the box although the residual failed its whiteness test.
+        widen : float, optional
+            Multiply every half-width about the estimate by this factor (≥ 1);
+            an explicit acceptance too. The lower ends stay > 0 (the delay ≥ 0).
+
+        Raises
+        ------
+        BoxRefused
+            The fit failed its whiteness test and neither option was given
+            (the message names the test, the p-value and the options).
+        InvalidParameter
+            ``widen`` below 1, or so large that j_m, b_m or k would reach 0.
         """
-        return {n: self.box[n] for n in PLANT_PARAMETERS}
+        if widen is not None:
+            widen = positive("widen", widen)
+            if widen < 1.0:
+                raise InvalidParameter("widen", widen, "must be >= 1 (it widens the box)")
+        elif not accept_coloured and not self.white:
+            raise BoxRefused(
+                str(self.box_refusal),
+                "Ljung-Box",
+                float(self.whiteness_p),  # type: ignore[arg-type]
+                self.whiteness_threshold,
+            )
+        out = {}
+        for n in PLANT_PARAMETERS:
+            lo, hi = self.box[n]
+            if widen is not None and widen != 1.0:
+                x = self.estimate[n]
+                lo, hi = x - widen * (x - lo), x + widen * (hi - x)
+                if n == "delay":
+                    lo = max(lo, 0.0)
+                elif lo <= 0.0:
+                    raise InvalidParameter(
+                        "widen", widen, f"the widened {n} interval reaches {lo:.3g} <= 0"
+                    )
+            out[n] = (lo, hi)
+        return out
 
     def actuator(self, *, name: str = "", tau_max: float | None = None) -> Actuator:
         """The estimated actuator; the total delay is put at the input (T_i = T_d, T_o = 0).
@@ -148,7 +243,15 @@ class Identification:
             "confidence": self.confidence,
             "intervals": {n: list(v) for n, v in self.intervals.items()},
             "box": {n: list(v) for n, v in self.box.items()},
-            "uncertainty": {n: list(v) for n, v in self.uncertainty().items()},
+            # the box the robust certificate may take: None while it is refused
+            "uncertainty": (
+                {n: list(v) for n, v in self.uncertainty().items()} if self.white else None
+            ),
+            "box_refused": self.box_refusal,
+            "whiteness_threshold": self.whiteness_threshold,
+            "friction": self.friction,
+            "offset_model": self.offset,
+            "covariance_method": self.covariance_method,
             "covariance": self.covariance.tolist(),
             "correlation": self.correlation.tolist(),
             "rate_hz": self.rate_hz,
