@@ -117,3 +117,34 @@ def test_the_graph_sees_function_level_imports():
     g = import_graph()
     # pipeline imports the bench inside build_design only
     assert "sea_design.bench.identify" in g["sea_design.pipeline"]
+
+
+#: Most function-level internal imports (issue 22): the CLI's, which keep ``--help``
+#: free of the design stack; anything else belongs at module top.
+MAX_FUNCTION_LEVEL_IMPORTS = 25
+_REASONS = ("lazy", "first use", "cycle", "optional", "--help")
+
+
+def _function_level_imports() -> list[tuple[Path, int, str]]:
+    """(file, line, the reason text) of every ``from .x import y`` inside a function."""
+    out = []
+    for path in PKG.rglob("*.py"):
+        lines = path.read_text().splitlines()
+        for node in ast.walk(ast.parse("\n".join(lines))):
+            if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            doc = ast.get_docstring(node) or ""
+            for sub in ast.walk(node):
+                if isinstance(sub, ast.ImportFrom) and sub.level > 0:
+                    near = "\n".join(lines[max(0, sub.lineno - 3) : sub.lineno])
+                    out.append((path, sub.lineno, near + "\n" + doc))
+    return out
+
+
+def test_function_level_internal_imports_are_few_and_say_why():
+    found = _function_level_imports()
+    assert len(found) <= MAX_FUNCTION_LEVEL_IMPORTS, [f"{p.name}:{n}" for p, n, _ in found]
+    silent = [
+        f"{p.relative_to(PKG)}:{n}" for p, n, why in found if not any(r in why for r in _REASONS)
+    ]
+    assert not silent, f"function-level imports without a reason (comment or docstring): {silent}"

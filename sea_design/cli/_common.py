@@ -279,9 +279,14 @@ def actuator_file_from_args(a: argparse.Namespace):
     """The :class:`~sea_design.model.actuator_file.ActuatorFile` of ``--actuator`` (or None)."""
     if getattr(a, "actuator", None) is None:
         return None
-    from ..model.actuator_file import read_actuator_file  # lazy: the model needs scipy
+    return _model().actuator_file.read_actuator_file(a.actuator)
 
-    return read_actuator_file(a.actuator)
+
+def _model():
+    """:mod:`sea_design.model`, imported on first use (the model needs scipy; --help not)."""
+    from .. import model
+
+    return model
 
 
 def actuator_from_args(a: argparse.Namespace) -> Actuator:
@@ -291,15 +296,14 @@ def actuator_from_args(a: argparse.Namespace) -> Actuator:
     that are not given explicitly (also a file's). InvalidParameter /
     InvalidData propagate as exit 2.
     """
-    from ..model.actuator import Actuator  # lazy: the model needs scipy
-
+    model = _model()
     f = actuator_file_from_args(a)
-    base = f.actuator if f else Actuator.symbitron()
+    base = f.actuator if f else model.Actuator.symbitron()
     kw = {n: getattr(a, n) for n in ("jm", "bm", "k", "ti", "to", "tau_max")}
     if getattr(a, "no_delays", False):
         kw = {n: (0.0 if n in ("ti", "to") and v is None else v) for n, v in kw.items()}
     kw = {n: (getattr(base, n) if v is None else v) for n, v in kw.items()}
-    return Actuator(**kw, name=base.name if f else "")
+    return model.Actuator(**kw, name=base.name if f else "")
 
 
 def actuator_line(act: Actuator) -> str:

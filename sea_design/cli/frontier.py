@@ -151,12 +151,10 @@ def _sigterm(signum, frame):  # finished chunks are already on disk
 
 def run(a: argparse.Namespace) -> int:
     # lazy: keeps --help free of the design stack
-    from .. import sweeps
-    from ..plotting.figure import FIGURE_FORMATS
-    from ..sweeps import frontier as fr
+    from .. import plotting, sweeps
 
     act = _actuator(a)
-    spec = fr.frontier_spec(
+    spec = sweeps.frontier_spec(
         _damping_list(a.env_damping),
         rate_hz=a.rate,
         wd_hz=parse_range(a.wd, "wd", log=False, default_n=9, command="frontier"),
@@ -169,7 +167,7 @@ def run(a: argparse.Namespace) -> int:
         actuator=act,
         band_hz=_band(a.band),
         peak_db=a.peak_db,
-        chunk_size=a.chunk_size or fr.DEFAULT_CHUNK_SIZE,
+        chunk_size=a.chunk_size or sweeps.frontier.DEFAULT_CHUNK_SIZE,
         workers=a.workers,
         distributed=a.scheduler is not None,
     )
@@ -179,7 +177,11 @@ def run(a: argparse.Namespace) -> int:
         if a.output is None
         else check_file(a.output, field="output", suffixes=sweeps.store.DATA_FORMATS)
     )
-    plot = None if a.plot is None else check_file(a.plot, field="plot", suffixes=FIGURE_FORMATS)
+    plot = (
+        None
+        if a.plot is None
+        else check_file(a.plot, field="plot", suffixes=plotting.FIGURE_FORMATS)
+    )
     ckpt = None
     if a.checkpoint is not None:
         ckpt = Path(a.checkpoint)
@@ -219,9 +221,7 @@ def run(a: argparse.Namespace) -> int:
     if out is not None:
         sweeps.store.write_dataset(result.to_dataset(), out)
     if plot is not None:
-        from ..plotting.frontier import plot_frontier
-
-        plot_frontier(result, plot)
+        plotting.plot_frontier(result, plot)
     if ckpt is not None and a.checkpoint is None:
         sweeps.store.remove_checkpoint(ckpt)  # the result is written: remove what we wrote
     g = result.grid

@@ -186,9 +186,15 @@ def nonnegative_number(text: str) -> float:
     return x
 
 
-def run_alpha_max(a: argparse.Namespace) -> int:
-    from ..passivity.certify import alpha_max  # lazy: keeps --help free of the design stack
+def _certify():
+    """:mod:`sea_design.passivity.certify` on first use (keeps --help free of the design stack)."""
+    from ..passivity import certify
 
+    return certify
+
+
+def run_alpha_max(a: argparse.Namespace) -> int:
+    alpha_max = _certify().alpha_max
     unc = _uncertainty(a, "alpha-max")
     act, d = _design(a, "alpha-max")
     r = alpha_max(act, d, a.wq, a.zq, **_model_options(a, unc))
@@ -239,8 +245,7 @@ def _model_name(a: argparse.Namespace, act, d) -> str:
 
 
 def run_check(a: argparse.Namespace) -> int:
-    from ..passivity.certify import check_passivity  # lazy: keeps --help free of the design stack
-
+    check_passivity = _certify().check_passivity
     unc = _uncertainty(a, "check")
     act, d = _design(a, "check")
     if a.env is not None and a.model != "implemented":

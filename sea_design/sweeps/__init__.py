@@ -7,7 +7,6 @@ progress)."""
 from __future__ import annotations
 
 from .engine import compute_chunk, run_map, sweep, sweep_spec
-# the module sweeps.frontier is not shadowed by its function: sea_design.frontier is the function
 from .frontier import FrontierSpec, frontier_spec
 from .frontier_result import FrontDesign, FrontierResult, FrontPoint
 from .implemented import (
@@ -27,6 +26,7 @@ from .store import (
     write_dataset,
 )
 
+# not the function frontier: it would shadow its module (sea_design.frontier is the function)
 __all__ = [
     "frontier_spec",
     "FrontierSpec",

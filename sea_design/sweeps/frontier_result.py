@@ -5,14 +5,12 @@ from __future__ import annotations
 import math
 import shlex
 from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from .._version import __version__
-
-if TYPE_CHECKING:  # the spec lives with the computation (it imports this module)
-    from .frontier import FrontierSpec
+from ..model.actuator import Actuator
 
 __all__ = [
     "FRONTIER_VARIABLES",
@@ -20,7 +18,37 @@ __all__ = [
     "FrontDesign",
     "FrontPoint",
     "FrontierResult",
+    "FrontierSpecLike",
 ]
+
+
+class FrontierSpecLike(Protocol):
+    """What a result reads of its :class:`sea_design.sweeps.frontier.FrontierSpec` (which
+    lives with the computation, and imports this module)."""
+
+    @property
+    def wd_hz(self) -> tuple[float, ...]: ...
+    @property
+    def alpha(self) -> tuple[float, ...]: ...
+    @property
+    def zd(self) -> float: ...
+    @property
+    def env_damping(self) -> tuple[float, ...]: ...
+    @property
+    def q_cutoff_hz(self) -> float: ...
+    @property
+    def q_damping(self) -> float: ...
+    @property
+    def rate_hz(self) -> float: ...
+    @property
+    def actuator(self) -> Actuator: ...
+    @property
+    def band_hz(self) -> tuple[float, float]: ...
+    @property
+    def peak_db(self) -> float | None: ...
+    @property
+    def size(self) -> int: ...
+
 
 #: Frequencies of the worst-|Z| estimate over the band (log-spaced).
 IMPEDANCE_GRID_POINTS = 400
@@ -86,7 +114,7 @@ class FrontDesign:
     omega_witness: float
     delay_free_passive: bool
 
-    def export_command(self, spec: FrontierSpec, output: str = "front_c") -> str:
+    def export_command(self, spec: FrontierSpecLike, output: str = "front_c") -> str:
         """The ``sea-design export-c`` command that writes this design's C."""
         act = spec.actuator
         argv = [
@@ -104,7 +132,7 @@ class FrontDesign:
             argv.append("--allow-nonpassive")
         return shlex.join([*argv, "-o", output])
 
-    def to_dict(self, spec: FrontierSpec | None = None) -> dict[str, Any]:
+    def to_dict(self, spec: FrontierSpecLike | None = None) -> dict[str, Any]:
         d: dict[str, Any] = asdict(self)
         if spec is not None:
             d["export_command"] = self.export_command(spec)
@@ -136,7 +164,7 @@ class FrontPoint:
     lowest_impedance: FrontDesign | None
     candidates: int
 
-    def to_dict(self, spec: FrontierSpec | None = None) -> dict[str, Any]:
+    def to_dict(self, spec: FrontierSpecLike | None = None) -> dict[str, Any]:
         return {
             "env_damping": self.env_damping,
             "candidates": self.candidates,
@@ -155,12 +183,12 @@ class FrontierResult:
 
     Attributes
     ----------
-    spec : FrontierSpec
+    spec : FrontierSpec (or any FrontierSpecLike)
     grid : dict of ndarray
         :data:`FRONTIER_VARIABLES` over ``wd_hz`` × ``alpha``.
     """
 
-    spec: FrontierSpec
+    spec: FrontierSpecLike
     grid: dict[str, np.ndarray] = field(repr=False)
 
     def _design(self, i: int, j: int) -> FrontDesign:
