@@ -16,6 +16,7 @@ EXPECTED = [
     "02_dob_passivity.ipynb",
     "03_virtual_experiments.ipynb",
     "04_c_export.ipynb",
+    "05_contact_frontier.ipynb",
 ]
 
 
