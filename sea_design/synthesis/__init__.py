@@ -17,6 +17,16 @@ from .basis import (
     sos_response,
     zc_polynomials,
 )
+from .implemented import (
+    DEFAULT_IMPLEMENTED_MARGIN,
+    IMPLEMENTED_METHOD,
+    IMPLEMENTED_MODEL,
+    ImplementedCheck,
+    ImplementedMetrics,
+    SynthesisModel,
+    implemented_metrics,
+)
+from .loop import LoopTerms, loop_terms
 from .report import limit_study, markdown_report, markdown_table, sampled_section
 from .sampled import (
     DEFAULT_SAMPLED_MARGIN,
@@ -71,4 +81,13 @@ __all__ = [
     "markdown_report",
     "limit_study",
     "sampled_section",
+    "SynthesisModel",
+    "ImplementedCheck",
+    "ImplementedMetrics",
+    "implemented_metrics",
+    "IMPLEMENTED_METHOD",
+    "IMPLEMENTED_MODEL",
+    "DEFAULT_IMPLEMENTED_MARGIN",
+    "LoopTerms",
+    "loop_terms",
 ]

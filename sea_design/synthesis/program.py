@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
+from .._units import TWO_PI
 from ..errors import CertificationError, InvalidParameter
-from .basis import SectionBasis
+from .basis import QCertificate, RobustnessCheck, SectionBasis
 
-__all__ = ["pick_solver", "log_weights", "solve_program"]
+__all__ = [
+    "pick_solver",
+    "log_weights",
+    "solve_program",
+    "passivity_margin",
+    "coefficients",
+    "refine_frequencies",
+]
+
+_MARGIN = 1e-5  # relative passivity margin of the optimisation (not of the certificate)
 
 
 def pick_solver(solver: str | None) -> str:
@@ -90,3 +102,37 @@ def solve_program(
     if prob.status not in ("optimal", "optimal_inaccurate") or th.value is None:
         raise CertificationError(f"cvxpy/{solver} returned status {prob.status!r}")
     return np.asarray(th.value, dtype=float), float(prob.value)
+
+
+def passivity_margin(w: np.ndarray, band: tuple[float, float]) -> np.ndarray:
+    """Safety margin of Re Z / ``|Z_c|`` on the grid: 1e-5 · ω²/(ω² + ω_lo²).
+
+    Keeps the solution off Re Z = 0 between grid points (solver tolerances),
+    while allowing Re Z → 0 as ω → 0 when Q(0) = 1.
+    """
+    w_lo = TWO_PI * band[0]
+    return _MARGIN * w * w / (w * w + w_lo * w_lo)
+
+
+def coefficients(
+    basis: SectionBasis, theta: np.ndarray, dc_gain: float | None, c: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
+    den = basis.denominator()
+    num = c * basis.numerator(theta)
+    if dc_gain is not None:
+        num[-1] = den[-1] * dc_gain if c == 1.0 else c * dc_gain * den[-1]
+    else:  # keep 0 <= Q(0) <= c exactly despite solver tolerances
+        num[-1] = min(max(num[-1], 0.0), c * den[-1])
+    return num, den
+
+
+def refine_frequencies(cert: QCertificate, rob: RobustnessCheck) -> list[float]:
+    """Frequencies (rad/s) to add to the grid after a failed certificate."""
+    new: list[float] = []
+    roots = list(cert.sign_change_omegas)
+    for w in roots:
+        new += [w * (1.0 + k * 2e-3) for k in range(-4, 5)]
+    for a, b in itertools.pairwise(roots):
+        new += list(np.geomspace(a, b, 7)[1:-1])
+    new += list(rob.violations)
+    return [w for w in new if w > 0]

@@ -41,11 +41,8 @@ float-checked* (:class:`~sea_design.synthesis.sampled.SampledCheck`).
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 
@@ -67,9 +64,22 @@ from .basis import (
     design_metrics,
     polyval_jw,
     robustness_check,
-    sos_factor,
 )
-from .program import log_weights, pick_solver, solve_program
+from .implemented import (
+    DEFAULT_IMPLEMENTED_MARGIN,
+    ImplementedCheck,
+    SynthesisModel,
+    synthesize_implemented,
+)
+from .program import (
+    coefficients,
+    log_weights,
+    passivity_margin,
+    pick_solver,
+    refine_frequencies,
+    solve_program,
+)
+from .result import Objective, QSynthesis
 from .sampled import (
     DEFAULT_SAMPLED_MARGIN,
     SampledCheck,
@@ -101,9 +111,11 @@ __all__ = [
     "sampled_model",
     "sampled_check",
     "DEFAULT_SAMPLED_MARGIN",
+    # re-exported from synthesis.implemented
+    "SynthesisModel",
+    "ImplementedCheck",
+    "DEFAULT_IMPLEMENTED_MARGIN",
 ]
-
-Objective = Literal["worst", "integral"]
 
 #: (bandwidth Hz, damping) pairs of the comparison table: (30, 1) and the paper's grid.
 PAPER_CONDITIONS: tuple[tuple[float, float], ...] = ((30.0, 1.0),) + tuple(
@@ -113,7 +125,6 @@ PAPER_CONDITIONS: tuple[tuple[float, float], ...] = ((30.0, 1.0),) + tuple(
 #: Default basis: 10 double real poles log-spaced over 0.05–200 Hz.
 DEFAULT_BASIS = SectionBasis.log_spaced(10, 0.05, 200.0, damping=1.0)
 
-_MARGIN = 1e-5  # relative passivity margin of the optimisation (not of the certificate)
 #: the sampled-data margin is imposed 5 % larger than checked: room for the frozen
 #: DOB denominator (linearisation) and for the grid
 _SAMPLED_OVERSHOOT = 1.05
@@ -138,198 +149,6 @@ def _check_band(band: RealSequence) -> tuple[float, float]:
     return lo, hi
 
 
-@dataclass(frozen=True)
-class QSynthesis:
-    """A synthesised, exactly certified DOB filter Q(s) = N(s)/D(s).
-
-    Attributes
-    ----------
-    actuator : Actuator
-        As given (its delays define Δ_H).
-    kp, kd : float
-        The PD gains, K_P (–) and K_D (s).
-    band_hz : (float, float)
-        Band of the objective, Hz.
-    robustness : float
-        The bound r on ``|Q Δ_H|``.
-    objective : str
-        ``"worst"`` or ``"integral"``.
-    num, den : tuple of float
-        Q's numerator / denominator, continuous time, highest power first,
-        s in rad/s (also as arrays: :attr:`numerator`, :attr:`denominator`).
-        The certificate is about exactly these floats.
-    basis : SectionBasis
-    theta : tuple of float
-        Basis weights of the optimiser's solution (before any scaling).
-    scale : float
-        1.0, or the factor c < 1 of the fallback Q → cQ.
-    q_dc : float
-        Q(0) of the certified filter (plays the role of the DOB gain α).
-    dc_gain : float or None
-        The requested Q(0) (None: free in [0, 1]).
-    certificate : QCertificate
-        Exact passivity certificate of Z = Z_c (1 − Q), delay-free.
-    robust : RobustnessCheck
-        Dense-grid check of ``|Q Δ_H|`` ≤ robustness.
-    certified : bool
-        ``certificate.passive and robust.ok``.
-    rounds : int
-        Optimisation rounds (grid refinements + 1).
-    objective_value : float
-        The optimiser's objective (N·m·s/rad); not used for the comparison.
-    solver : str
-        The cvxpy solver used.
-    solve_time_s : float
-        Wall time of optimisation and certification, s.
-    representation_error : float
-        max ``|Q_coefficients(jω) − Q_basis(jω)|`` / max ``|Q|`` on a log grid: how
-        well the exported coefficients represent the optimiser's θ.
-    comparison : tuple of DesignMetrics
-        PD only, Butterworth at α_max, synthesised (independent evaluation),
-        empty when ``compare=False``.
-    butterworth_alpha : float or None
-        Certified α_max of the Butterworth Q (ω_q = 10 Hz), delay-free.
-    notes : tuple of str
-        What happened (refinements, scaling, limits).
-    sampled : SampledCheck or None
-        With ``sample_rate_hz``: the dense-grid float check of the sampled-data
-        design margin (:func:`~sea_design.synthesis.sampled.sampled_check`, not a
-        proof); None otherwise. Not part of :attr:`certified`.
-    """
-
-    actuator: Actuator
-    kp: float
-    kd: float
-    band_hz: tuple[float, float]
-    robustness: float
-    objective: Objective
-    num: tuple[float, ...]
-    den: tuple[float, ...]
-    basis: SectionBasis
-    theta: tuple[float, ...]
-    scale: float
-    q_dc: float
-    dc_gain: float | None
-    certificate: QCertificate
-    robust: RobustnessCheck
-    certified: bool
-    rounds: int
-    objective_value: float
-    solver: str
-    solve_time_s: float
-    representation_error: float
-    comparison: tuple[DesignMetrics, ...] = ()
-    butterworth_alpha: float | None = None
-    notes: tuple[str, ...] = field(default=())
-    sampled: SampledCheck | None = None
-
-    @property
-    def numerator(self) -> np.ndarray:
-        """N(s) coefficients, highest power first (a copy)."""
-        return np.array(self.num)
-
-    @property
-    def denominator(self) -> np.ndarray:
-        """D(s) coefficients, highest power first (a copy)."""
-        return np.array(self.den)
-
-    def response(self, omega: np.ndarray | float) -> np.ndarray:
-        """Q(jω) from the coefficient arrays, ω in rad/s."""
-        w = np.atleast_1d(np.asarray(omega, dtype=float))
-        return polyval_jw(self.num, w) / polyval_jw(self.den, w)
-
-    def as_control(self):
-        """Q as a ``control.TransferFunction`` (continuous time, s in rad/s)."""
-        import control
-
-        return control.tf(list(self.num), list(self.den))
-
-    def q_sos(self) -> np.ndarray:
-        """Q as cascaded second-order sections, rows ``[b0, b1, b2, a0, a1, a2]``.
-
-        See :func:`~sea_design.synthesis.basis.sos_factor`; the product of the
-        sections equals Q up to the root-finding error of the numerator.
-        """
-        return sos_factor(self.basis, self.num)
-
-    @property
-    def improvement(self) -> float | None:
-        """Butterworth worst ``|Z|`` / synthesised worst ``|Z|`` (independent evaluation)."""
-        if len(self.comparison) < 3:
-            return None
-        return self.comparison[1].worst_abs_z / self.comparison[2].worst_abs_z
-
-    def to_dict(self) -> dict:
-        out = self._base_dict()
-        if self.sampled is not None:
-            out["sampled"] = self.sampled.to_dict()
-        return out
-
-    def _base_dict(self) -> dict:
-        return {
-            "kp": self.kp,
-            "kd": self.kd,
-            "band_hz": list(self.band_hz),
-            "robustness": self.robustness,
-            "objective": self.objective,
-            "num": list(self.num),
-            "den": list(self.den),
-            "basis_poles_rad_s": list(self.basis.poles),
-            "basis_damping": self.basis.damping,
-            "theta": list(self.theta),
-            "scale": self.scale,
-            "q_dc": self.q_dc,
-            "dc_gain": self.dc_gain,
-            "certified": self.certified,
-            "certificate": self.certificate.to_dict(),
-            "robust": self.robust.to_dict(),
-            "rounds": self.rounds,
-            "objective_value": self.objective_value,
-            "solver": self.solver,
-            "solve_time_s": self.solve_time_s,
-            "representation_error": self.representation_error,
-            "butterworth_alpha": self.butterworth_alpha,
-            "improvement": self.improvement,
-            "comparison": [m.to_dict() for m in self.comparison],
-            "notes": list(self.notes),
-            "sos": self.q_sos().tolist(),
-        }
-
-
-def _margin(w: np.ndarray, band: tuple[float, float]) -> np.ndarray:
-    """Safety margin of Re Z / ``|Z_c|`` on the grid: 1e-5 · ω²/(ω² + ω_lo²).
-
-    Keeps the solution off Re Z = 0 between grid points (solver tolerances),
-    while allowing Re Z → 0 as ω → 0 when Q(0) = 1.
-    """
-    w_lo = TWO_PI * band[0]
-    return _MARGIN * w * w / (w * w + w_lo * w_lo)
-
-
-def _coefficients(
-    basis: SectionBasis, theta: np.ndarray, dc_gain: float | None, c: float = 1.0
-) -> tuple[np.ndarray, np.ndarray]:
-    den = basis.denominator()
-    num = c * basis.numerator(theta)
-    if dc_gain is not None:
-        num[-1] = den[-1] * dc_gain if c == 1.0 else c * dc_gain * den[-1]
-    else:  # keep 0 <= Q(0) <= c exactly despite solver tolerances
-        num[-1] = min(max(num[-1], 0.0), c * den[-1])
-    return num, den
-
-
-def _refine(cert: QCertificate, rob: RobustnessCheck) -> list[float]:
-    """Frequencies (rad/s) to add to the grid after a failed certificate."""
-    new: list[float] = []
-    roots = list(cert.sign_change_omegas)
-    for w in roots:
-        new += [w * (1.0 + k * 2e-3) for k in range(-4, 5)]
-    for a, b in itertools.pairwise(roots):
-        new += list(np.geomspace(a, b, 7)[1:-1])
-    new += list(rob.violations)
-    return [w for w in new if w > 0]
-
-
 def synthesize_q(
     actuator: Actuator,
     gains: Gains,
@@ -349,6 +168,10 @@ def synthesize_q(
     d_filter_hz: float | None = None,
     sampled_margin: float = DEFAULT_SAMPLED_MARGIN,
     sampled_max_hz: float | None = None,
+    model: SynthesisModel = "continuous",
+    rate_hz: float | None = None,
+    env_damping: float | None = None,
+    implemented_margin: float = DEFAULT_IMPLEMENTED_MARGIN,
 ) -> QSynthesis:
     """Synthesise a passivity-certified DOB filter Q minimising the apparent impedance.
 
@@ -407,6 +230,26 @@ def synthesize_q(
         Upper end of the sampled-data constraint, Hz (default: 0.5 × the frequency
         where the sampled PD loop alone loses the margin, ≈ 100 Hz at 1 kHz for
         the Symbitron at 30 Hz; at most that frequency). Only with ``sample_rate_hz``.
+    model : {"continuous", "implemented"}
+        ``"continuous"`` (default): everything above, bit for bit.
+        ``"implemented"``: the passivity constraint is the sampled-data criterion
+        of the exported controller on the loop that runs (its Tustin sections,
+        ZOH plant, the actuator's delays, all aliases) with environment damping
+        B, posed exactly per frequency in q = Q(s_w) and convexified round by
+        round; the objective is the worst first-harmonic |Z| of that loop over
+        ``band_hz``; the result is certified afterwards by
+        :func:`~sea_design.passivity.sampled.check_sampled` with the same B
+        (:mod:`sea_design.synthesis.implemented`). ``robustness`` and the
+        ``sampled_*`` options are not used; ``gains`` may carry a D filter.
+    rate_hz : float, optional
+        ``"implemented"``: the controller rate, Hz (``sample_rate_hz`` is accepted
+        as the same).
+    env_damping : float, optional
+        ``"implemented"``: B, N·m·s/rad; default b* (certified upper end) of the
+        Butterworth design (``butterworth_hz``, the gains' α, else the delay-free
+        α_max) at the same gains and rate.
+    implemented_margin : float
+        ``"implemented"``: the grid margin φ ≥ margin · B, a fraction of B in [0, 1).
 
     Returns
     -------
@@ -422,6 +265,32 @@ def synthesize_q(
         The solver failed.
     """
     band = _check_band(band_hz)
+    if model not in ("continuous", "implemented"):
+        raise InvalidParameter("model", model, "must be 'continuous' or 'implemented'")
+    if model == "implemented":
+        return _implemented(
+            actuator,
+            gains,
+            band,
+            robustness,
+            objective,
+            dc_gain,
+            basis or DEFAULT_BASIS,
+            rate_hz if rate_hz is not None else sample_rate_hz,
+            env_damping,
+            d_filter_hz,
+            implemented_margin,
+            max_rounds,
+            grid_points,
+            solver,
+            compare,
+            butterworth_hz,
+            sampled_max_hz,
+        )
+    if rate_hz is not None or env_damping is not None:
+        raise InvalidParameter(
+            "model", model, "rate_hz / env_damping need model='implemented' (use sample_rate_hz)"
+        )
     r = positive("robustness", robustness)
     if objective not in ("worst", "integral"):
         raise InvalidParameter("objective", objective, "must be 'worst' or 'integral'")
@@ -486,18 +355,18 @@ def synthesize_q(
             tie_break,
             basis.response(wg),
             bb,
-            _margin(wg, band),
+            passivity_margin(wg, band),
             solver,
             samp,
         )
-        num, den = _coefficients(basis, theta, dc_gain)
+        num, den = coefficients(basis, theta, dc_gain)
         cert = certify_q(nd, gains, num, den)
         rob = robustness_check(actuator, gains, num, den, r)
         chk = sampled_check(sm, num, den) if sm is not None else None
         s_ok = chk is None or chk.margin_ok
         if cert.passive and rob.ok and s_ok:
             break
-        add = _refine(cert, rob)
+        add = refine_frequencies(cert, rob)
         why = (
             [
                 "Re Z < 0 between grid points near w = "
@@ -533,7 +402,7 @@ def synthesize_q(
     scale = 1.0
     if not (cert.passive and rob.ok):
         for scale in (0.999, 0.998, 0.995, 0.99, 0.98, 0.95, 0.9, 0.8, 0.7, 0.5, 0.3, 0.1, 0.0):
-            num, den = _coefficients(basis, theta, dc_gain, scale)
+            num, den = coefficients(basis, theta, dc_gain, scale)
             cert = certify_q(nd, gains, num, den)
             rob = robustness_check(actuator, gains, num, den, r)
             if cert.passive and rob.ok:
@@ -588,5 +457,90 @@ def synthesize_q(
         comparison,
         alpha_b,
         tuple(notes),
+        chk,
+    )
+
+
+def _implemented(
+    actuator: Actuator,
+    gains: Gains,
+    band: tuple[float, float],
+    robustness: float,
+    objective: Objective,
+    dc_gain: float | None,
+    basis: SectionBasis,
+    rate_hz: float | None,
+    env_damping: float | None,
+    d_filter_hz: float | None,
+    margin: float,
+    max_rounds: int,
+    grid_points: int,
+    solver: str | None,
+    compare: bool,
+    butterworth_hz: float,
+    sampled_max_hz: float | None,
+) -> QSynthesis:
+    """:func:`synthesize_q` with ``model="implemented"`` (see there)."""
+    if rate_hz is None:
+        raise InvalidParameter("rate_hz", rate_hz, "model='implemented' needs the controller rate")
+    if objective != "worst":
+        raise InvalidParameter("objective", objective, "model='implemented' minimises 'worst'")
+    if sampled_max_hz is not None:
+        raise InvalidParameter("sampled_max_hz", sampled_max_hz, "not used by 'implemented'")
+    if dc_gain is not None and not 0.0 <= finite("dc_gain", dc_gain) <= 1.0:
+        raise InvalidParameter("dc_gain", dc_gain, "must lie in [0, 1] or be None")
+    if int(max_rounds) != max_rounds or max_rounds < 1:
+        raise InvalidParameter("max_rounds", max_rounds, "must be an integer >= 1")
+    r = positive("robustness", robustness)
+    sol = synthesize_implemented(
+        actuator,
+        gains,
+        band,
+        basis,
+        rate_hz=rate_hz,
+        env_damping=env_damping,
+        d_filter_hz=d_filter_hz,
+        dc_gain=dc_gain,
+        margin=margin,
+        max_rounds=8 * int(max_rounds),
+        grid_points=grid_points,
+        solver=pick_solver(solver),
+        butterworth_hz=butterworth_hz,
+        compare=compare,
+    )
+    nd = actuator.without_delays()
+    num, den = sol.num, sol.den
+    wchk = np.geomspace(*GRID, 4001)
+    q_par = basis.response(wchk) @ sol.theta
+    q_poly = polyval_jw(num, wchk) / polyval_jw(den, wchk)
+    rep_err = float(np.max(np.abs(q_poly - q_par)) / max(np.max(np.abs(q_par)), 1e-300))
+    chk = sol.check
+    return QSynthesis(
+        actuator,
+        float(gains.kp),
+        float(gains.kd),
+        band,
+        r,
+        objective,
+        tuple(map(float, num)),
+        tuple(map(float, den)),
+        basis,
+        tuple(map(float, sol.theta)),
+        1.0,
+        float(num[-1] / den[-1]),
+        dc_gain,
+        certify_q(nd, gains, num, den),
+        robustness_check(actuator, gains, num, den, r),
+        chk.certified,
+        chk.rounds,
+        sol.value,
+        pick_solver(solver),
+        sol.seconds,
+        rep_err,
+        (),
+        None if math.isnan(chk.butterworth_alpha) else chk.butterworth_alpha,
+        chk.notes,
+        None,
+        "implemented",
         chk,
     )

@@ -1,0 +1,435 @@
+"""Q synthesis on the loop that runs (``synthesize_q(..., model="implemented")``).
+
+The synthesized Q is exported as Tustin sections (one constant c) inside the
+discrete controller of :mod:`sea_design.discrete.design`; the loop that runs is
+that controller on the ZOH plant with the delays T_i, T_o, seen from a
+continuous environment port (:mod:`sea_design.passivity.sampled_port`). With
+the DOB gain in Q (α = 1) the exported controller is, exactly,
+
+    K_y = N/D,  N = C + Q E,  D = 1 − Q,  E = (1 + C) H_n⁻¹ − C
+
+(C the Tustin PD with its D filter, H_n⁻¹ and Q at the Tustin image
+s_w = j c tan(θT/2)), and Q(s_w) = Σ θ_i B_i(s_w) is linear in the basis weights.
+At each baseband frequency θ ∈ [0, π/T] the criterion of
+:mod:`sea_design.passivity.sampled_operator` (first harmonic minus what the
+aliases cost) is
+
+    φ(θ) = Re Z_p + B − Re(κ w) − β |κ|²,   κ = N / (D + N P_d)
+
+with w = a_0 b_0 + d_0 ḡ_ab,r, β = (the bracket)/2 ≥ 0 and Re Z_p fixed by the
+plant and B; κ (the Youla parameter of the loop) is a Möbius function of the
+single complex number q = Q(s_w). Multiplying by |D + N P_d|²,
+
+    φ ≥ μ  ⇔  F(q) = a |q|² + 2 Re(g q) + e ≥ 0
+
+with real a, e and complex g per θ (:meth:`LoopTerms.criterion_form`): exactly,
+with no approximation. Where a ≤ 0 this is a convex quadratic constraint on θ;
+where a > 0, |q|² is replaced by its tangent at the previous round's Q (a lower
+bound: the constraint is then a convex *restriction*, exact at the previous
+round; a convex–concave procedure). The objective, the worst first-harmonic
+|Ĝ_00| = |g_0 + q g_1| / |d_0 + q d_1| over the band, is lowered by Dinkelbach
+rounds: minimise max (|g_0 + q g_1| − t ℓ(q)) / |d_ref| with t the previous
+round's worst |Ĝ_00| and ℓ ≤ |d_0 + q d_1| the tangent of |·| at the previous
+round. A trust region |q − q_ref| ≤ ρ |d_ref| / |d_1| keeps the closed loop's
+characteristic function within ρ < 1 of the previous round's (Rouché, on the
+grid; stability is proven afterwards). Every round's θ stays feasible on the
+grid, and the worst |Ĝ_00| does not increase.
+
+The result is then **certified** by :func:`~sea_design.passivity.sampled.check_sampled`
+with the same B on the actual exported controller (its float coefficients, the
+sections of :func:`~sea_design.synthesis.basis.sos_factor` paired by
+:func:`~sea_design.discrete.design.discretize`). Where the proof fails, its
+witness frequency is added to the grid with a larger margin nearby and the
+program re-solved; an outcome that is still not proven is returned with
+``certified=False`` and the witness, never as certified.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from .._units import TWO_PI
+from .._validate import finite, positive
+from ..discrete.design import DiscreteControllerDesign, discretize
+from ..errors import CertificationError, InvalidParameter
+from ..model.actuator import Actuator
+from ..model.gains import DobFilter, Gains
+from ..passivity.certify import alpha_max
+from ..passivity.sampled import METHOD, check_sampled, env_damping_bracket, theta_grid
+from ..passivity.sampled_operator import SampledOperator
+from ..passivity.sampled_port import actuator_port
+from .basis import SectionBasis, sos_factor
+from .loop import LoopProgram, convex_rounds, loop_terms
+
+__all__ = [
+    "SynthesisModel",
+    "IMPLEMENTED_METHOD",
+    "IMPLEMENTED_MODEL",
+    "DEFAULT_IMPLEMENTED_MARGIN",
+    "ImplementedMetrics",
+    "ImplementedCheck",
+    "ImplementedSolution",
+    "implemented_metrics",
+    "synthesize_implemented",
+]
+
+SynthesisModel = Literal["continuous", "implemented"]
+
+#: What the certificate of ``model="implemented"`` is about.
+IMPLEMENTED_MODEL = (
+    "the loop that runs: the exported controller (its float coefficients, Q as Tustin "
+    "sections), ZOH plant with the delays T_i, T_o, continuous environment port with a "
+    "damper B, all aliases"
+)
+#: How the synthesis and its certificate are computed.
+IMPLEMENTED_METHOD = (
+    "convex-concave rounds (cvxpy SOCP) on the exact per-frequency quadratic form of the "
+    "sampled-data criterion f(theta) (first harmonic and alias terms) in q = Q(s_w), on a "
+    "theta-grid of [0, pi/T]; certified afterwards by check_sampled with the same B: " + METHOD
+)
+#: Default margin μ of φ ≥ μ on the grid, as a fraction of B (N·m·s/rad after scaling).
+DEFAULT_IMPLEMENTED_MARGIN = 0.01
+
+
+@dataclass(frozen=True)
+class ImplementedMetrics:
+    """One design measured on the loop that runs (first-harmonic Ĝ_00 of its exported controller).
+
+    Attributes
+    ----------
+    label : str
+    worst_abs_z, worst_freq_hz : float
+        max |Ĝ_00| over the band (N·m·s/rad, 2001 log points) and where (Hz).
+    abs_z_1hz : float
+        |Ĝ_00| at 1 Hz, N·m·s/rad.
+    b_star_lower, b_star_upper : float
+        Certified bracket of b*, the least environment damping for a passive
+        coupling, N·m·s/rad (:func:`~sea_design.passivity.sampled.env_damping_bracket`).
+    b_star_certified : bool
+    """
+
+    label: str
+    worst_abs_z: float
+    worst_freq_hz: float
+    abs_z_1hz: float
+    b_star_lower: float
+    b_star_upper: float
+    b_star_certified: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "label": self.label,
+            "worst_abs_z": self.worst_abs_z,
+            "worst_freq_hz": self.worst_freq_hz,
+            "abs_z_1hz": self.abs_z_1hz,
+            "b_star_lower": self.b_star_lower,
+            "b_star_upper": self.b_star_upper,
+            "b_star_certified": self.b_star_certified,
+        }
+
+
+def implemented_metrics(
+    label: str,
+    design: DiscreteControllerDesign,
+    actuator: Actuator,
+    band_hz: tuple[float, float],
+    *,
+    b_star: bool = True,
+) -> ImplementedMetrics:
+    """:class:`ImplementedMetrics` of an exported ``design`` on ``actuator`` (its delays)."""
+    op = SampledOperator(actuator_port(design, actuator))
+    w = TWO_PI * np.geomspace(band_hz[0], band_hz[1], 2001)
+    z = np.abs(op.first_harmonic_float(w))
+    z1 = float(np.abs(op.first_harmonic_float(np.array([TWO_PI])))[0])
+    i = int(np.argmax(z))
+    lo = hi = math.nan
+    ok = False
+    if b_star:
+        br = env_damping_bracket(op.port, operator=op)
+        lo, hi, ok = br.lower, br.upper, br.certified
+    return ImplementedMetrics(label, float(z[i]), float(w[i] / TWO_PI), z1, lo, hi, ok)
+
+
+@dataclass(frozen=True)
+class ImplementedCheck:
+    """The certificate of a Q synthesized on the loop that runs, and what it achieves.
+
+    Attributes
+    ----------
+    certified : bool
+        Passivity of the exported controller's loop with environment damping B
+        *proven* (:func:`~sea_design.passivity.sampled.check_sampled`); False for
+        "not passive" and for "undecided".
+    passive, verdict_certified : bool
+        The check's verdict and whether that verdict (either way) is a proof.
+    env_damping : float
+        B, N·m·s/rad; ``env_damping_source`` says where it came from.
+    statement : str
+        The certificate's statement.
+    witness : dict or None
+        The proof of "not passive" (kind, omega in rad/s, harmonic, bound).
+    method, model : str
+    rate_hz, d_filter_hz, total_delay_s : float
+        The exported controller's rate and D filter (Hz) and T_i + T_o (s).
+    margin : float
+        μ of φ ≥ μ on the grid, N·m·s/rad.
+    grid_points : int
+        θ-grid size of the last solve.
+    min_criterion_grid : float
+        min φ on that grid (float, N·m·s/rad).
+    rounds, certificate_rounds : int
+        Convex rounds in total, and certify/refine passes.
+    design : ImplementedMetrics
+        The synthesized Q's exported controller measured on the loop that runs.
+    comparison : tuple of ImplementedMetrics
+        PD alone (α = 0) and the Butterworth DOB at the same gains and rate.
+    butterworth_alpha : float
+        α of the Butterworth comparison.
+    notes : tuple of str
+    """
+
+    certified: bool
+    passive: bool
+    verdict_certified: bool
+    env_damping: float
+    env_damping_source: str
+    statement: str
+    witness: dict[str, Any] | None
+    method: str
+    model: str
+    rate_hz: float
+    d_filter_hz: float
+    total_delay_s: float
+    margin: float
+    grid_points: int
+    min_criterion_grid: float
+    rounds: int
+    certificate_rounds: int
+    design: ImplementedMetrics
+    comparison: tuple[ImplementedMetrics, ...] = ()
+    butterworth_alpha: float = math.nan
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def improvement(self) -> float | None:
+        """Butterworth worst |Ĝ_00| / synthesized worst |Ĝ_00| on the loop that runs."""
+        bw = [m for m in self.comparison if m.label.startswith("Butterworth")]
+        return bw[0].worst_abs_z / self.design.worst_abs_z if bw else None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "certified": self.certified,
+            "passive": self.passive,
+            "verdict_certified": self.verdict_certified,
+            "env_damping": self.env_damping,
+            "env_damping_source": self.env_damping_source,
+            "statement": self.statement,
+            "witness": self.witness,
+            "method": self.method,
+            "model": self.model,
+            "rate_hz": self.rate_hz,
+            "d_filter_hz": self.d_filter_hz,
+            "total_delay_s": self.total_delay_s,
+            "margin": self.margin,
+            "grid_points": self.grid_points,
+            "min_criterion_grid": self.min_criterion_grid,
+            "rounds": self.rounds,
+            "certificate_rounds": self.certificate_rounds,
+            "design": self.design.to_dict(),
+            "comparison": [m.to_dict() for m in self.comparison],
+            "butterworth_alpha": self.butterworth_alpha,
+            "improvement": self.improvement,
+            "notes": list(self.notes),
+        }
+
+
+@dataclass(frozen=True)
+class ImplementedSolution:
+    """What :func:`synthesize_implemented` returns (wrapped into a ``QSynthesis``).
+
+    ``theta``: basis weights; ``num``, ``den``: Q's continuous coefficients (highest
+    first, s in rad/s; Q(0) set exactly); ``design``: the exported controller
+    (α = 1); ``check``: its certificate; ``value``: the last worst |Ĝ_00| on the
+    band grid; ``seconds``: wall time.
+    """
+
+    theta: np.ndarray
+    num: np.ndarray
+    den: np.ndarray
+    design: DiscreteControllerDesign
+    check: ImplementedCheck
+    value: float
+    seconds: float
+
+
+def _butterworth_alpha(actuator: Actuator, gains: Gains, cutoff_hz: float) -> float:
+    a = getattr(gains, "alpha", None)
+    if isinstance(a, float) and math.isfinite(a):
+        return a  # the α the (implemented) gains were tuned for
+    r = alpha_max(actuator.without_delays(), gains, cutoff_hz)
+    if r.alpha is None:
+        raise InvalidParameter("gains", (gains.kp, gains.kd), "no passive Butterworth alpha")
+    return float(r.alpha)
+
+
+def synthesize_implemented(
+    actuator: Actuator,
+    gains: Gains,
+    band: tuple[float, float],
+    basis: SectionBasis,
+    *,
+    rate_hz: float,
+    env_damping: float | None,
+    d_filter_hz: float | None,
+    dc_gain: float | None,
+    margin: float,
+    max_rounds: int,
+    grid_points: int,
+    solver: str,
+    butterworth_hz: float,
+    compare: bool,
+) -> ImplementedSolution:
+    """Synthesize Q on the loop that runs and certify it (see the module docstring).
+
+    Parameters
+    ----------
+    actuator : Actuator
+        The plant with its delays T_i, T_o (s).
+    gains : Gains
+        K_P, K_D (and the D filter ``d_filter_tau``, s, if ``d_filter_hz`` is None);
+        a :class:`~sea_design.tuning.PDDesign` tuned on the implemented loop
+        carries the α of its Butterworth DOB, used for the comparison.
+    band : (float, float)
+        Band of the objective, Hz.
+    basis : SectionBasis
+        Fixed-pole basis of Q (every pole below Nyquist).
+    rate_hz : float
+        Controller rate, Hz.
+    env_damping : float or None
+        B, N·m·s/rad (> 0); None: b* (certified upper end) of the Butterworth
+        design at the same gains.
+    d_filter_hz : float or None
+        D-filter cutoff, Hz (default: the controller's).
+    dc_gain : float or None
+        Q(0) (None: free in [0, 1]).
+    margin : float
+        μ/B: the grid constraint is φ ≥ margin · B (4 margin · B + 10⁻³ B within
+        ±5 % of a witness frequency after a failed certificate).
+    max_rounds : int
+        Convex rounds per certify/refine pass (4 passes at most).
+    grid_points : int
+        Size of the θ-grid (:func:`~sea_design.passivity.sampled.theta_grid`).
+    solver : str
+        cvxpy solver.
+    butterworth_hz : float
+        Cutoff of the Butterworth comparison, Hz.
+    compare : bool
+        Measure PD alone and the Butterworth design (needed when ``env_damping`` is None).
+    """
+    rate = positive("rate_hz", rate_hz)
+    mu_rel = finite("margin", margin)
+    if not 0.0 <= mu_rel < 1.0:
+        raise InvalidParameter("margin", margin, "must lie in [0, 1) (a fraction of B)")
+    if max(basis.poles) >= math.pi * rate:
+        raise InvalidParameter(
+            "basis", max(basis.poles) / TWO_PI, f"a pole (Hz) is not below Nyquist {rate / 2:g} Hz"
+        )
+    t0 = time.perf_counter()
+    pd_alone = discretize(actuator, gains, 0.0, DobFilter(butterworth_hz), rate, d_filter_hz)
+    comparison: tuple[ImplementedMetrics, ...] = ()
+    alpha_b = math.nan
+    source = "given"
+    if compare or env_damping is None:
+        alpha_b = _butterworth_alpha(actuator, gains, butterworth_hz)
+        bw = discretize(actuator, gains, alpha_b, DobFilter(butterworth_hz), rate, d_filter_hz)
+        comparison = (
+            implemented_metrics("PD only (alpha = 0)", pd_alone, actuator, band),
+            implemented_metrics(
+                f"Butterworth {butterworth_hz:g} Hz, alpha = {alpha_b:.6g}", bw, actuator, band
+            ),
+        )
+    if env_damping is None:
+        env = comparison[1].b_star_upper
+        if not (comparison[1].b_star_certified and math.isfinite(env)):
+            raise CertificationError("b* of the Butterworth design could not be certified")
+        source = "b* (certified upper end) of the Butterworth design at the same gains"
+    else:
+        env = positive("env_damping", env_damping)
+    op = SampledOperator(actuator_port(pd_alone, actuator))
+    wb = TWO_PI * np.geomspace(band[0], band[1], 201)
+    bterms = loop_terms(op, actuator, gains, pd_alone, basis, wb, env)
+    grid = theta_grid(op, grid_points)
+    grid = grid[grid > 0]
+    extra = np.zeros(0)
+    boost = np.zeros(0)
+    theta = np.zeros(basis.size)
+    notes: list[str] = []
+    rounds = passes = 0
+    chk = None
+    design = None
+    num = den = np.zeros(1)
+    for passes in range(1, 5):
+        w = np.unique(np.concatenate([grid, extra, wb]))
+        mu = mu_rel * env * np.ones(w.size)
+        for wc in boost:  # a larger margin near every witness so far
+            mu = np.where(np.abs(w / wc - 1.0) < 0.05, 4.0 * mu_rel * env + 1e-3 * env, mu)
+        terms = loop_terms(op, actuator, gains, pd_alone, basis, w, env)
+        prog = LoopProgram(terms, bterms, mu, solver)
+        theta, n, why = convex_rounds(prog, theta, mu, dc_gain, max_rounds)
+        rounds += n
+        notes += [f"pass {passes}: {x}" for x in why]
+        den = basis.denominator()
+        num = basis.numerator(theta)
+        if dc_gain is not None:
+            num[-1] = den[-1] * dc_gain
+        design = discretize(actuator, gains, 1.0, sos_factor(basis, num), rate, d_filter_hz)
+        chk = check_sampled(actuator_port(design, actuator), env)
+        if chk.passive and chk.certified:
+            break
+        wit = chk.witness
+        if wit is None or not math.isfinite(wit.omega) or wit.omega <= 0:
+            notes.append(f"pass {passes}: not certified ({chk.statement}); no witness to refine")
+            break
+        wo = min(wit.omega, math.pi * rate)
+        notes.append(
+            f"pass {passes}: not certified ({wit.kind} witness at {wo:.6g} rad/s): "
+            "grid refined and margin raised there"
+        )
+        extra = np.concatenate([extra, wo * (1.0 + np.linspace(-0.05, 0.05, 41))])
+        extra = extra[(extra > 0) & (extra <= math.pi * rate)]
+        boost = np.append(boost, wo)
+    assert chk is not None and design is not None
+    final_terms = loop_terms(op, actuator, gains, pd_alone, basis, w, env)
+    phi = final_terms.criterion(final_terms.q(theta))
+    metrics = implemented_metrics("synthesized Q", design, actuator, band)
+    wit = chk.witness
+    check = ImplementedCheck(
+        certified=bool(chk.passive and chk.certified),
+        passive=bool(chk.passive),
+        verdict_certified=bool(chk.certified),
+        env_damping=float(env),
+        env_damping_source=source,
+        statement=chk.statement,
+        witness=None if wit is None else wit.to_dict(),
+        method=IMPLEMENTED_METHOD,
+        model=IMPLEMENTED_MODEL,
+        rate_hz=rate,
+        d_filter_hz=float(design.d_filter_hz),
+        total_delay_s=float(actuator.total_delay),
+        margin=float(mu_rel * env),
+        grid_points=int(w.size),
+        min_criterion_grid=float(np.min(phi)),
+        rounds=rounds,
+        certificate_rounds=passes,
+        design=metrics,
+        comparison=comparison,
+        butterworth_alpha=float(alpha_b),
+        notes=tuple(notes),
+    )
+    value = float(np.max(np.abs(bterms.impedance(bterms.q(theta)))))
+    return ImplementedSolution(theta, num, den, design, check, value, time.perf_counter() - t0)

@@ -1,0 +1,262 @@
+"""The convex rounds of the Q synthesis on the loop that runs (:mod:`.implemented`).
+
+:class:`LoopTerms` holds, per baseband frequency, the loop that runs as Möbius
+functions of q = Q(s_w); :class:`LoopProgram` poses one convex round
+(cvxpy), :func:`convex_rounds` runs them (feasibility, DC gain, Dinkelbach).
+The formulas are derived in :mod:`.implemented`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..discrete.design import DiscreteControllerDesign
+from ..discrete.sections import qhinv_factors
+from ..errors import CertificationError
+from ..model.actuator import Actuator
+from ..model.gains import Gains
+from ..passivity.sampled_operator import SampledOperator
+from .basis import SectionBasis
+
+__all__ = ["LoopTerms", "loop_terms", "LoopProgram", "convex_rounds", "TRUST_REGION"]
+
+#: ρ of the trust region |q − q_ref| ≤ ρ |d_ref|/|d_1| (Rouché: < 1).
+TRUST_REGION = 0.9
+_STOP = 1e-4  # relative decrease of the worst |G00| below which the rounds stop
+
+
+@dataclass(frozen=True)
+class LoopTerms:
+    """The loop that runs at real frequencies θ, as functions of q = Q(s_w) (float64).
+
+    ``den0 + q den1`` is the closed loop's characteristic function D + N P_d,
+    ``num0 + q num1`` the numerator of Ĝ_00 (so Ĝ_00 = (num0 + q num1)/(den0 + q den1)),
+    ``n0 + q n1`` the controller numerator N (κ = N/(D + N P_d)); ``basis`` holds
+    B_i(s_w). ``re_zp``, ``w``, ``beta``: the criterion's fixed parts
+    (module docstring), N·m·s/rad. All arrays are per θ (rad/s).
+    """
+
+    omega: np.ndarray
+    basis: np.ndarray
+    den0: np.ndarray
+    den1: np.ndarray
+    num0: np.ndarray
+    num1: np.ndarray
+    n0: np.ndarray
+    n1: np.ndarray
+    re_zp: np.ndarray
+    w: np.ndarray
+    beta: np.ndarray
+    damping: float
+
+    def q(self, theta: np.ndarray) -> np.ndarray:
+        """Q(s_w) of basis weights θ."""
+        return self.basis @ np.asarray(theta, dtype=float)
+
+    def impedance(self, q: np.ndarray) -> np.ndarray:
+        """Ĝ_00(θ), the first-harmonic apparent impedance, N·m·s/rad."""
+        return (self.num0 + q * self.num1) / (self.den0 + q * self.den1)
+
+    def criterion(self, q: np.ndarray) -> np.ndarray:
+        """φ(θ) = (d_0/2) f(θ), N·m·s/rad (float estimate; ≥ 0 ⇔ M(θ) ⪰ 0)."""
+        kap = (self.n0 + q * self.n1) / (self.den0 + q * self.den1)
+        return self.re_zp + self.damping - (kap * self.w).real - self.beta * np.abs(kap) ** 2
+
+    def criterion_form(self, margin: np.ndarray | float) -> tuple[np.ndarray, ...]:
+        """(a, g, e), normalised per θ: φ − μ ≥ 0 ⇔ a|q|² + 2 Re(g q) + e ≥ 0."""
+        c = self.re_zp + self.damping - margin
+        d0, d1, n0, n1, w, b = self.den0, self.den1, self.n0, self.n1, self.w, self.beta
+        a = c * np.abs(d1) ** 2 - (n1 * w * np.conj(d1)).real - b * np.abs(n1) ** 2
+        g = 0.5 * (
+            2 * c * d1 * np.conj(d0) - n1 * w * np.conj(d0) - np.conj(n0 * w) * d1
+        ) - b * n1 * np.conj(n0)
+        e = c * np.abs(d0) ** 2 - (n0 * w * np.conj(d0)).real - b * np.abs(n0) ** 2
+        s = np.abs(a) + np.abs(g) + np.abs(e)
+        return a / s, g / s, e / s
+
+
+def loop_terms(
+    op: SampledOperator,
+    actuator: Actuator,
+    gains: Gains,
+    template: DiscreteControllerDesign,
+    basis: SectionBasis,
+    omega: np.ndarray,
+    damping: float,
+) -> LoopTerms:
+    """:class:`LoopTerms` at ``omega`` (rad/s, in [0, π/T]) with environment damping B.
+
+    ``op`` is the operator of ``template`` on ``actuator`` (only its plant sums are
+    used: they do not depend on the controller); ``template`` supplies the
+    rate, the Tustin constant and the D filter of the exported controller.
+    """
+    th = np.asarray(omega, dtype=float)
+    t = template.period_s
+    s = 1j * th
+    sw = 1j * template.tustin_c * np.tan(0.5 * th * t)
+    jm, bm, k = actuator.jm, actuator.bm, actuator.k
+    dp = jm * s * s + bm * s + k
+    zp = k * (jm * s + bm) / dp
+    pdv, p0 = op.plant_float(th)
+    pr = pdv - p0
+    tf = template.d_filter_tau
+    c = template.kp + template.kd * sw / (tf * sw + 1.0)
+    hn, hd = qhinv_factors(actuator, gains)
+    e = (1.0 + c) * np.polyval(hn, sw) / np.polyval(hd, sw) - c
+    gs = op.gram_float(damping)
+    gaa, gbb, gab = gs.aa.values(th).real, gs.bb.values(th).real, gs.ab.values(th)
+    hold = np.exp(-0.5j * th * t) * np.sinc(th * t / (2.0 * np.pi))
+    a0 = (k / dp) * hold * t
+    b0 = zp * np.exp(-1j * th * actuator.total_delay) / t
+    d0 = 2.0 * (zp.real + damping)
+    gaa_r = gaa - np.abs(a0) ** 2 / d0
+    gbb_r = gbb - np.abs(b0) ** 2 / d0
+    gab_r = gab - np.conj(a0 * b0) / d0
+    det_r = gaa_r * gbb_r - np.abs(gab_r) ** 2
+    bracket = (
+        np.abs(a0) ** 2 * gbb_r
+        + np.abs(b0) ** 2 * gaa_r
+        - 2.0 * (gab_r * a0 * b0).real
+        + d0 * det_r
+    )
+    return LoopTerms(
+        omega=th,
+        basis=basis.response_at(sw),
+        den0=1.0 + c * pdv,
+        den1=e * pdv - 1.0,
+        num0=zp * (1.0 + c * pr),
+        num1=zp * (e * pr - 1.0),
+        n0=c,
+        n1=e,
+        re_zp=zp.real,
+        w=a0 * b0 + d0 * np.conj(gab_r),
+        beta=np.maximum(0.5 * bracket, 0.0),
+        damping=float(damping),
+    )
+
+
+class LoopProgram:
+    """The convex rounds on one grid (see the module docstring)."""
+
+    def __init__(self, grid: LoopTerms, band: LoopTerms, margin: np.ndarray, solver: str):
+        self.grid, self.band, self.solver = grid, band, solver
+        self.form = grid.criterion_form(margin)
+
+    def solve(self, ref: np.ndarray, phase: str, t_ref: float, dc_gain: float | None):
+        import cvxpy as cp
+
+        g, b = self.grid, self.band
+        th = cp.Variable(ref.size)
+        qre, qim = g.basis.real @ th, g.basis.imag @ th
+        qr = g.q(ref)
+        a, gg, e = self.form
+        cons = []
+        slack = cp.Variable() if phase == "feasibility" else None
+        lhs_cvx = np.flatnonzero(a <= 0)
+        lhs_lin = np.flatnonzero(a > 0)
+        s = 0.0 if slack is None else slack
+
+        def re_gq(idx):
+            return cp.multiply(gg.real[idx], qre[idx]) - cp.multiply(gg.imag[idx], qim[idx])
+
+        if lhs_cvx.size:
+            i = lhs_cvx
+            quad = cp.multiply(-a[i], cp.square(qre[i]) + cp.square(qim[i]))
+            cons.append(quad - 2 * re_gq(i) - e[i] <= s)
+        if lhs_lin.size:
+            j = lhs_lin
+            tang = 2 * (cp.multiply(qr.real[j], qre[j]) + cp.multiply(qr.imag[j], qim[j]))
+            cons.append(cp.multiply(a[j], tang - np.abs(qr[j]) ** 2) + 2 * re_gq(j) + e[j] >= -s)
+        rad = TRUST_REGION * np.abs(g.den0 + qr * g.den1) / np.maximum(np.abs(g.den1), 1e-300)
+        cons.append(cp.norm(cp.vstack([qre - qr.real, qim - qr.imag]), 2, axis=0) <= rad)
+        if phase == "dc":
+            assert dc_gain is not None
+            cons.append(cp.sum(th) <= dc_gain)
+            goal = -cp.sum(th)
+        else:
+            if dc_gain is None:
+                cons += [cp.sum(th) >= 0.0, cp.sum(th) <= 1.0]
+            elif phase == "objective":
+                cons.append(cp.sum(th) == dc_gain)
+            else:  # feasibility: keep the DC gain reached
+                cons.append(cp.sum(th) == float(np.sum(ref)))
+            if phase == "feasibility":
+                assert slack is not None
+                goal = slack
+            else:
+                bq = b.basis @ ref
+                dref = b.den0 + bq * b.den1
+                sc = 1.0 / np.abs(dref)
+                bre, bim = b.basis.real @ th, b.basis.imag @ th
+
+                def caff(c0, c1):
+                    c0, c1 = c0 * sc, c1 * sc
+                    return (
+                        cp.multiply(c1.real, bre) - cp.multiply(c1.imag, bim) + c0.real,
+                        cp.multiply(c1.real, bim) + cp.multiply(c1.imag, bre) + c0.imag,
+                    )
+
+                nr, ni = caff(b.num0, b.num1)
+                dr, di = caff(b.den0, b.den1)
+                u = dref * sc
+                ell = cp.multiply(u.real, dr) + cp.multiply(u.imag, di)
+                z = cp.Variable()
+                cons.append(cp.norm(cp.vstack([nr, ni]), 2, axis=0) - t_ref * ell <= z)
+                goal = z
+        prob = cp.Problem(cp.Minimize(goal), cons)
+        try:
+            prob.solve(solver=self.solver)
+        except cp.error.SolverError as exc:
+            raise CertificationError(
+                f"cvxpy/{self.solver} could not solve the program ({str(exc).splitlines()[0]})"
+            ) from None
+        if prob.status not in ("optimal", "optimal_inaccurate") or th.value is None:
+            return None, math.nan
+        return np.asarray(th.value, dtype=float), float(prob.value)
+
+
+def convex_rounds(
+    prog: LoopProgram, theta: np.ndarray, margin: np.ndarray, dc_gain: float | None, max_rounds: int
+) -> tuple[np.ndarray, int, list[str]]:
+    """Feasibility (if needed), then the DC gain, then Dinkelbach rounds, from ``theta``."""
+    g, b = prog.grid, prog.band
+    notes: list[str] = []
+    n = 0
+
+    def feasible(th: np.ndarray) -> bool:
+        return bool(np.all(g.criterion(g.q(th)) >= margin * (1.0 - 1e-6)))
+
+    while not feasible(theta) and n < max_rounds:
+        n += 1
+        new, val = prog.solve(theta, "feasibility", 0.0, dc_gain)
+        if new is None:
+            break
+        theta = new
+        if val > -1e-12 and not feasible(theta):
+            notes.append(f"round {n}: no feasible Q found on the grid (slack {val:.3g})")
+            break
+    while dc_gain is not None and abs(np.sum(theta) - dc_gain) > 1e-9 and n < max_rounds:
+        n += 1
+        new, _ = prog.solve(theta, "dc", 0.0, dc_gain)
+        if new is None or np.sum(new) <= np.sum(theta) + 1e-9 * max(dc_gain, 1e-300):
+            notes.append(f"round {n}: Q(0) stalls at {np.sum(theta):.6g} < {dc_gain:g}")
+            break
+        theta = new
+    worst = float(np.max(np.abs(b.impedance(b.q(theta)))))
+    while n < max_rounds:
+        n += 1
+        new, _ = prog.solve(theta, "objective", worst, dc_gain)
+        if new is None:
+            notes.append(f"round {n}: the solver returned no point; kept the previous Q")
+            break
+        nw = float(np.max(np.abs(b.impedance(b.q(new)))))
+        if not nw < worst:
+            break
+        theta, stop = new, nw > worst * (1.0 - _STOP)
+        worst = nw
+        if stop:
+            break
+    return theta, n, notes
