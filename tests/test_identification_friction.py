@@ -30,6 +30,8 @@ from sea_design.errors import BoxRefused, InvalidParameter
 from sea_design.estimation import TimeSeriesRecord, identify_actuator
 from sea_design.estimation.covariance import andrews_lag, newey_west
 from sea_design.estimation.friction import coulomb_torque_prediction
+from sea_design.passivity.certify import alpha_max
+from sea_design.tuning.pd import tune_pd
 
 RATE = 1000.0
 N_RECORDS = 30
@@ -171,6 +173,34 @@ def test_linear_model_is_biased_where_the_friction_model_is_not(
     assert worst(friction_fits, "jm") <= TOL.identify_jm_k_rel
     assert worst(friction_fits, "k") <= TOL.identify_jm_k_rel
     assert worst(friction_fits, "delay") <= TOL.identify_delay_abs
+
+
+N_ROBUST = 10
+
+
+def _robust_and_true_alpha(fit, truth: dict, accept: bool) -> tuple[float, float]:
+    """Robust α_max on the fit's box vs α_max of the true plant (DOB on the fitted model)."""
+    act = fit.actuator().without_delays()
+    fn = math.sqrt(truth["k"] / truth["jm"]) / (2 * math.pi)
+    gains = tune_pd(act, 4.0 * fn, 1.0)
+    box = {p: v for p, v in fit.uncertainty(accept_coloured=accept).items() if p != "delay"}
+    robust = alpha_max(act, gains, 1.5 * fn, uncertainty=box).alpha
+    point = {p: (truth[p], truth[p]) for p in ("jm", "bm", "k")}
+    return robust, alpha_max(act, gains, 1.5 * fn, uncertainty=point).alpha
+
+
+def test_robust_alpha_on_the_friction_box_stays_below_the_true_limit(
+    records, friction_fits, linear_fits
+):
+    over_linear = 0
+    for rec, fit, lin in list(zip(records, friction_fits, linear_fits))[:N_ROBUST]:
+        if fit.white:
+            robust, true = _robust_and_true_alpha(fit, rec["truth"], accept=False)
+            assert robust <= true * (1.0 + 1e-9), (rec["kind"], robust, true)
+        # the linear model's box, accepted by force: the audit's finding, α above the limit
+        robust, true = _robust_and_true_alpha(lin, rec["truth"], accept=True)
+        over_linear += robust > true
+    assert over_linear >= N_ROBUST - 2, over_linear
 
 
 # ---------------------------------------------------------------------------
