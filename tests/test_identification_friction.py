@@ -27,7 +27,7 @@ from tolerances import TOL
 
 from sea_design.cli import main
 from sea_design.errors import BoxRefused, InvalidParameter
-from sea_design.estimation import TimeSeriesRecord, identify_actuator
+from sea_design.estimation import FrequencyRecord, TimeSeriesRecord, identify_actuator
 from sea_design.estimation.covariance import andrews_lag, newey_west
 from sea_design.estimation.friction import coulomb_torque_prediction
 from sea_design.passivity.certify import alpha_max
@@ -224,6 +224,10 @@ def test_options_are_checked(records):
         identify_actuator(rec, covariance_method="bootstrap")  # type: ignore[arg-type]
     with pytest.raises(InvalidParameter, match="offset"):
         identify_actuator(rec, offset="yes")  # type: ignore[arg-type]
+    response = FrequencyRecord([1.0, 2.0, 5.0], [1.0, 1.1, 1.5])
+    for option in ({"friction": "coulomb"}, {"offset": True}, {"covariance_method": "newey-west"}):
+        with pytest.raises(InvalidParameter, match="time series only"):
+            identify_actuator(response, k=1.0, rate_hz=RATE, **option)  # type: ignore[arg-type]
 
 
 def test_newey_west_matches_the_long_run_variance_of_an_ar1_mean():

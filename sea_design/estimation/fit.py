@@ -32,7 +32,18 @@ log(H_model/H_measured) (relative magnitude and phase error). Start values:
 Steiglitz–McBride iterations of a linear ARX fit (time series) or Levy's
 linear fit (frequency response) on a grid of delays; if those fail, several
 starts over the natural frequency. The covariance is σ̂² (JᵀJ)⁻¹ with J by
-central differences at the optimum (see :mod:`sea_design.estimation.result`).
+central differences at the optimum, or the Newey–West sandwich when the τ_k
+residual is not white (:mod:`sea_design.estimation.covariance`,
+:mod:`sea_design.estimation.result`).
+
+Friction and offset
+-------------------
+``friction="coulomb"`` adds τ_c sign(θ̇) on the motor: the nonlinear model is
+simulated in the prediction (:mod:`sea_design.estimation.friction`, why not
+the velocity of the record: see there), started from the linear fit, with the
+initial state fitted too. ``offset=True`` reports the τ_k channel's constant as
+a torque offset on the motor (exactly equivalent to a shift of the spring's
+zero, so it is a reading of the same constant, not an extra degree of freedom).
 
 Too little excitation is reported as :class:`~sea_design.errors.NotIdentifiable`
 naming the parameter: a (near) rank-deficient Jacobian, or a relative
