@@ -268,8 +268,11 @@ def test_cli_refuses_to_write_the_box_and_names_the_flag(records, tmp_path, caps
     assert len(err) == 1 and "--friction coulomb" in err[0] and "--accept-coloured" in err[0]
     assert not out.exists()
     assert main(["identify", str(data), "-o", str(out), "--accept-coloured"]) == 0
-    assert "[uncertainty]" in out.read_text()
-    capsys.readouterr()
+    assert "[uncertainty]" in out.read_text() and "box_accepted" in out.read_text()
+    wide = tmp_path / "wide.toml"
+    assert main(["identify", str(data), "-o", str(wide), "--widen", "2"]) == 0
+    assert "accepted explicitly: --widen 2" in capsys.readouterr().out
+    assert "widen = 2.0" in wide.read_text()
 
 
 def test_cli_friction_json(records, tmp_path, capsys):

@@ -294,6 +294,8 @@ def _print(
         )
     elif not r.white:
         print(f"  box for the robust certificate: accepted {_acceptance(a)}")
+    elif a.widen is not None:
+        print(f"  box for the robust certificate: the {pct} box widened x {a.widen:g}")
     if ignored:
         print(f"  ignored columns: {', '.join(ignored)}")
     for note in r.notes:
