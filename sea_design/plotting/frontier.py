@@ -16,7 +16,7 @@ def plot_frontier(result: Any, path: str | Path | None = None) -> Any:
     """Three panels from a :class:`~sea_design.sweeps.frontier.FrontierResult`.
 
     Left: the highest bandwidth of the loop that runs with b* ≤ B proven, against B;
-    middle: the lowest worst |Z| over the band, against B (a B with no certified
+    middle: the lowest worst impedance over the band, against B (a B with no certified
     design has no marker); right: the proven b* (upper end) over the grid
     ω_d × α, infeasible cells blank.
     """

@@ -11,7 +11,7 @@ its exact coefficients, the ZOH plant, the delays, every alias):
 * ``highest_bandwidth``: the largest −3 dB bandwidth of the loop that runs,
   reached with the demanded peak (the implemented tuning of
   :func:`~sea_design.tuning.tune_pd`, ``method="implemented"``);
-* ``lowest_impedance``: the lowest worst apparent impedance max |Ĝ_00(jω)| over
+* ``lowest_impedance``: the lowest worst apparent impedance max abs(Ĝ_00(jω)) over
   the stated band (default 0.1–10 Hz): what a load motion at ω feels. This is an
   estimate on a dense grid (float64; 400 log-spaced frequencies), a performance
   number; the safety claim is b* ≤ B, which is proven.
@@ -100,7 +100,7 @@ class FrontierSpec:
     actuator : Actuator
         The plant with the delays it has.
     band_hz : tuple of float
-        (lo, hi) of the worst-|Z| band, Hz.
+        (lo, hi) of the worst-impedance band, Hz.
     peak_db : float or None
         Resonant peak to reach, dB (None: the paper's design's at (ω_d, ζ_d)).
     chunk_size : int
@@ -312,7 +312,7 @@ def frontier(
     actuator : Actuator, optional
         With the delays it has (default Table I with its delays).
     band_hz : (float, float)
-        Band of the worst |Z|, Hz.
+        Band of the worst impedance, Hz.
     peak_db : float, optional
         Resonant peak to reach, dB.
     chunk_size, workers, scheduler, checkpoint, resume, progress

@@ -50,7 +50,7 @@ class FrontierSpecLike(Protocol):
     def size(self) -> int: ...
 
 
-#: Frequencies of the worst-|Z| estimate over the band (log-spaced).
+#: Frequencies of the worst-impedance estimate over the band (log-spaced).
 IMPEDANCE_GRID_POINTS = 400
 #: Per grid point (dims ``wd_hz`` × ``alpha``): name -> (long name, units).
 FRONTIER_VARIABLES = {
@@ -89,7 +89,7 @@ class FrontDesign:
     bandwidth_hz, peak_db : float
         Measured on the loop that runs, Hz and dB.
     worst_impedance : float
-        max |Ĝ_00| over the band (estimate), N·m·s/rad.
+        max abs(Ĝ_00) over the band (estimate), N·m·s/rad.
     env_damping_needed, env_damping_needed_lower : float
         The proven b* bracket, N·m·s/rad: passive with any environment of damping
         ≥ ``env_damping_needed``; a witness proves it is not below the lower end.
@@ -207,7 +207,7 @@ class FrontierResult:
         """For each B: the certified designs with b* ≤ B, the best of each kind.
 
         Bandwidths are compared as demanded (a feasible design meets its demand, to the
-        tuning's tolerance); ties go to the lower worst |Z|, then to the smaller b*.
+        tuning's tolerance); ties go to the lower worst impedance, then to the smaller b*.
         """
         g = self.grid
         ok = (g["feasible"] > 0) & (g["certified"] > 0)
