@@ -5,6 +5,12 @@ from __future__ import annotations
 import os
 import sys
 
+# One BLAS thread per process, before numpy loads: the suite runs processes side by side
+# (notebook kernels, CLI subprocesses, worker pools) on 2 cores, and a threaded OpenBLAS
+# then spins against itself (a 2000 x 25 Gram product measured 63 ms instead of 0.1 ms).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 sys.path.insert(0, os.path.dirname(__file__))
 
 from hypothesis import settings
