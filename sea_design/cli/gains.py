@@ -21,8 +21,9 @@ from ._common import (
     print_table,
     tune_from_args,
 )
+from ._uncertainty import add_uncertainty_flag, format_params, parse_uncertainty
 
-__all__ = ["register", "d_filter_arg", "alpha_arg"]
+__all__ = ["register", "d_filter_arg", "alpha_arg", "parse_delay_ms", "parse_band"]
 
 
 def d_filter_arg(text: str) -> float | str:
@@ -39,6 +40,40 @@ def alpha_arg(text: str) -> float | str:
     x = number(text)
     if not 0.0 <= x < 1.0:
         raise argparse.ArgumentTypeError(f"{text!r}: alpha must lie in [0, 1)")
+    return x
+
+
+def parse_delay_ms(text: str) -> tuple[float, float]:
+    """``--delay-ms LO:HI`` (ms) as (lo, hi) in s; UsageError naming the flag otherwise."""
+    from .._numbers import parse_float
+
+    where = f"sea-design gains: --delay-ms {text!r}"
+    lo_s, sep, hi_s = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        lo, hi = parse_float(lo_s.strip()), parse_float(hi_s.strip())
+    except ValueError:
+        raise UsageError(f"{where}: expected LO:HI in ms, e.g. 2.8:3.2", field="delay_ms") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0.0 or lo > hi:
+        raise UsageError(f"{where}: need finite 0 <= LO <= HI (ms)", field="delay_ms")
+    return lo * 1e-3, hi * 1e-3
+
+
+def parse_band(text: str) -> float:
+    """``--bandwidth-band 5%`` or ``0.05``: a relative half-width in (0, 1)."""
+    from .._numbers import parse_float
+
+    try:
+        x = parse_float(text[:-1]) / 100.0 if text.endswith("%") else parse_float(text)
+    except ValueError:
+        x = math.nan
+    if not 0.0 < x < 1.0:
+        raise UsageError(
+            f"sea-design gains: --bandwidth-band {text!r}: a fraction in (0, 1) or a percentage "
+            "such as 5%",
+            field="bandwidth_band",
+        )
     return x
 
 
@@ -76,6 +111,30 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     g.add_argument("--kp-max", type=positive_number, default=None, help="upper limit of K_P")
     g.add_argument("--kd-max", type=positive_number, default=None, help="upper limit of K_D, s")
+    r = p.add_argument_group(
+        "robust (implemented method)",
+        "gains for every plant of a box and every total delay: bandwidth within the band "
+        "and peak <= target + tolerance, verified on sampled plants (not proven)",
+    )
+    add_uncertainty_flag(r)
+    r.add_argument(
+        "--delay-ms",
+        default=None,
+        metavar="LO:HI",
+        help="interval of the total delay T_i + T_o, ms (split in the actuator's ratio)",
+    )
+    r.add_argument(
+        "--bandwidth-band",
+        default=None,
+        metavar="BAND",
+        help="allowed bandwidth error over the box, e.g. 5%% or 0.05 (default 5%%)",
+    )
+    r.add_argument(
+        "--peak-tol-db",
+        type=positive_number,
+        default=None,
+        help="allowance of the peak over its target on every plant, dB (default 0.1)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_allow_large_flag(p)
     p.set_defaults(run=run)
@@ -87,6 +146,27 @@ def _tune(a: argparse.Namespace, act):
             raise UsageError(
                 "sea-design gains: --rate/--d-filter-hz/--peak-db need --method implemented"
             )
+    robust: dict = {}
+    if a.uncertainty is not None:
+        robust["uncertainty"] = parse_uncertainty(a.uncertainty, "sea-design gains")
+    if a.delay_ms is not None:
+        robust["delay_s"] = parse_delay_ms(a.delay_ms)
+    extra = {"bandwidth_band": a.bandwidth_band, "peak_tol_db": a.peak_tol_db}
+    if robust:
+        if a.method != "implemented":
+            raise UsageError(
+                "sea-design gains: --uncertainty/--delay-ms need --method implemented",
+                field="uncertainty" if a.uncertainty is not None else "delay_ms",
+            )
+        if a.bandwidth_band is not None:
+            robust["bandwidth_band"] = parse_band(a.bandwidth_band)
+        if a.peak_tol_db is not None:
+            robust["peak_tol_db"] = a.peak_tol_db
+    elif any(v is not None for v in extra.values()):
+        raise UsageError(
+            "sea-design gains: --bandwidth-band/--peak-tol-db need --uncertainty or --delay-ms",
+            field="bandwidth_band" if a.bandwidth_band is not None else "peak_tol_db",
+        )
     return tune_from_args(
         a,
         act,
@@ -95,6 +175,7 @@ def _tune(a: argparse.Namespace, act):
         d_filter_hz=a.d_filter_hz,
         kp_max=a.kp_max,
         kd_max=a.kd_max,
+        **robust,
     )
 
 
@@ -140,6 +221,17 @@ def run(a: argparse.Namespace) -> int:
             ),
         ]
     rows.append(("damping", f"{d.damping:.6g}", "-"))
+    rb = getattr(d, "robust", None)
+    if rb is not None:
+        rows += [
+            ("robust: band", f"+-{100 * rb.bandwidth_band:.4g}", "% of the demand"),
+            ("robust: worst bandwidth error", f"{100 * rb.worst_bandwidth_error:.4g}", "%"),
+            ("robust: worst peak", f"{rb.worst_peak_db:+.4f}", f"dB (<= {rb.peak_target_db:+.4f} "
+             f"+ {rb.peak_tol_db:g})"),
+            ("robust: scenarios", str(rb.scenario_count), f"minimax, {rb.rounds} round(s)"),
+            ("robust: verified plants", str(rb.verified_plants), "sampled, not proven"),
+            ("robust: binding plant", format_params(rb.binding_plant), rb.binding),
+        ]  # fmt: skip
     print_table(rows, title=f"PD gains ({d.method}, solver {d.solver})")
     print(f"  {gains_line(d)}")
     print(f"  {actuator_line(act)}")

@@ -51,10 +51,12 @@ from ..model.actuator import Actuator
 from ..model.gains import DobFilter, PDGains
 from ..model.sampled import sampled_loop
 from ..passivity.certify import alpha_max
+from ..passivity.robust_box import UncertaintySpec
 from .implemented_nlp import ALPHA_TOL, Demand, DFilter, Solution, make_demand, solve_demand
 from .loop_model import delay_free_peak_db
 from .paper import PDDesign
 from .paper import tune_paper as tune_pd
+from .robust import box_with_delay, robust_design
 from .stability import certify_loop_stability
 
 __all__ = [
@@ -127,6 +129,9 @@ def tune_implemented(
     peak_db: float | None = None,
     kp_max: float | None = None,
     kd_max: float | None = None,
+    uncertainty: UncertaintySpec | None = None,
+    delay_s: Any = None,
+    **robust: Any,
 ):
     """Tune K_P, K_D on the implemented loop (see the module docstring).
 
@@ -152,6 +157,17 @@ def tune_implemented(
         Resonant peak to reach, dB re DC (≥ 0).
     kp_max, kd_max : float, optional
         Gain limits (–, s).
+    uncertainty : UncertaintyBox or mapping, optional
+        A box of true plants (``jm``, ``bm``, ``k``: relative half-widths or
+        (lo, hi) in SI, as :class:`~sea_design.passivity.robust_box.UncertaintyBox`);
+        with it or ``delay_s`` the gains are tuned for the whole box
+        (:mod:`sea_design.tuning.robust`; the D filter by the default rule).
+    delay_s : (float, float) or float, optional
+        Interval of the total delay T_i + T_o, s (or a relative half-width),
+        split in the actuator's T_i : T_o ratio.
+    **robust
+        ``bandwidth_band`` (0.05), ``peak_tol_db`` (0.1 dB), ``n_random``,
+        ``seed``, ``max_rounds``: see :func:`~sea_design.tuning.robust.robust_gains`.
 
     Returns
     -------
@@ -166,6 +182,25 @@ def tune_implemented(
         ``constraint`` "peak" (with the lowest/highest reachable peak),
         "bandwidth", "stability", "alpha" (no fixed point) or "nlp".
     """
+    if uncertainty is not None or delay_s is not None:
+        if d_filter_hz is not None:
+            raise InvalidParameter(
+                "d_filter_hz", d_filter_hz, "a robust tuning uses the default rule (None)"
+            )
+        box = box_with_delay(actuator, uncertainty, delay_s)
+        qq = q if q is not None else DobFilter(10.0)
+
+        def retune(a: float | Literal["max"]) -> PDDesign:
+            return tune_implemented(
+                actuator, bandwidth_hz, damping, rate_hz=rate_hz, alpha=a, q=qq,
+                peak_db=peak_db, kp_max=kp_max, kd_max=kd_max,
+            )  # fmt: skip
+
+        return robust_design(
+            retune, actuator, box, alpha, qq, kp_max=kp_max, kd_max=kd_max, **robust
+        )
+    if robust:
+        raise InvalidParameter("keywords", sorted(robust), "only a robust tuning takes them")
     dm = make_demand(
         actuator, bandwidth_hz, damping, rate_hz, q, d_filter_hz, peak_db, kp_max, kd_max
     )

@@ -74,6 +74,11 @@ class PDDesign:
     bandwidth, dB), ``peak_hz``, ``stability``
     (:class:`~sea_design.tuning.stability.LoopStability`), ``iterations``
     (IPOPT) and ``alpha_iterations`` (fixed point).
+
+    robust : RobustTuning, optional
+        Set by a robust implemented tuning (``uncertainty``/``delay_s``): how the
+        gains were verified over the box (:class:`~sea_design.tuning.robust.RobustTuning`);
+        the ``*_achieved`` fields stay those of the nominal plant.
     """
 
     kp: float
@@ -102,6 +107,7 @@ class PDDesign:
     stability: Any = None
     iterations: int = 0
     alpha_iterations: int = 0
+    robust: Any = None
 
     @property
     def omega_d(self) -> float:
@@ -140,6 +146,8 @@ class PDDesign:
                 iterations=self.iterations,
                 alpha_iterations=self.alpha_iterations,
             )
+        if self.robust is not None:
+            d["robust"] = self.robust.to_dict()
         return d
 
 

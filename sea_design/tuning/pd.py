@@ -60,7 +60,10 @@ def tune_pd(
         at ``rate_hz`` with the actuator's delays, the exported controller),
         solved by IPOPT: see :func:`sea_design.tuning.implemented.tune_implemented`,
         which takes the keywords ``implemented`` (``rate_hz`` required,
-        ``alpha``, ``q``, ``d_filter_hz``, ``peak_db``, ``kp_max``, ``kd_max``).
+        ``alpha``, ``q``, ``d_filter_hz``, ``peak_db``, ``kp_max``, ``kd_max``;
+        with ``uncertainty`` and/or ``delay_s`` the gains are tuned for a box
+        of true plants and delays, ``bandwidth_band`` (default 0.05) and
+        ``peak_tol_db`` (0.1 dB): see :mod:`sea_design.tuning.robust`).
     solver : {"root", "casadi"}
         ``"root"``: bracketed 1-D root in ω_c; ``"casadi"``: the gain problem
         as a constrained NLP solved by IPOPT (see :mod:`sea_design.tuning.nlp`).
