@@ -29,6 +29,7 @@ from sea_design.discrete import DiscreteController, discretize
 from sea_design.errors import InfeasibleDesign, InvalidParameter
 from sea_design.model.gains import DobFilter, PDGains
 from sea_design.model.sampled import sampled_loop
+from sea_design.passivity.certify import alpha_max as certified_alpha_max
 from sea_design.passivity.robust_box import UncertaintyBox
 from sea_design.tuning.robust import PEAK_TOL_DB, box_with_delay
 
@@ -204,3 +205,37 @@ def test_cli_robust_json_and_bad_delay(capsys):
     rc = main(["gains", "--wd", "30", "--zd", "1", "--delay-ms", "2.8:3.2"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "--method implemented" in err[0]
+
+
+def test_a_failed_verification_enlarges_the_scenarios_and_re_solves(monkeypatch):
+    """With the centre as the only scenario the first minimax misses the corners: the
+    verification must add its worst plants and re-solve until the band holds."""
+    import sea_design.tuning.robust as rb
+
+    def centre_only(box):
+        return np.array([[0.5 * sum(getattr(box, k)) for k in ("jm", "bm", "k", "delay")]])
+
+    monkeypatch.setattr(rb, "_scenarios", centre_only)
+    d = sd.tune_pd(
+        ACT, WD, ZD, method="implemented", rate_hz=RATE, alpha=ALPHA, uncertainty=UNC,
+        delay_s=DELAY, bandwidth_band=BAND,
+    )  # fmt: skip
+    rec = d.robust
+    assert rec.rounds >= 2 and rec.scenario_count == rec.rounds  # one plant added per re-solve
+    assert rec.worst_violation <= 1.0
+    m = _measure(d, _test_plants(50))
+    assert m[:, 0].max() <= BAND and m[:, 1].max() <= rec.peak_target_db + PEAK_TOL_DB
+
+
+@pytest.mark.slow
+def test_alpha_max_keeps_alpha_within_the_robust_gains_certificate():
+    d = sd.tune_pd(
+        ACT, WD, ZD, method="implemented", rate_hz=RATE, uncertainty=UNC, delay_s=DELAY,
+        bandwidth_band=BAND,
+    )  # fmt: skip
+    assert d.alpha_max is not None and 0.0 < d.alpha <= d.alpha_max
+    # the certificate recomputed from the returned gains
+    r = certified_alpha_max(ACT.without_delays(), PDGains(d.kp, d.kd), 10.0,
+                            Q.damping)  # fmt: skip
+    assert r.alpha is not None and d.alpha <= r.alpha
+    assert d.robust.worst_violation <= 1.0
