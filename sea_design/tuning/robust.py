@@ -307,9 +307,10 @@ def _minimax(ev: _Evaluator, plants: np.ndarray, x0: tuple[float, float],
         starts.append(grid[int(np.argmin(vals))])
     best: tuple[float, np.ndarray] | None = None
     for u0 in starts:
+        h = np.where(u0 > 0.9, -0.03, 0.03)  # the initial simplex inside the unit box
         r = minimize(f, u0, method="Nelder-Mead", bounds=[(0.0, 1.0), (0.0, 1.0)],
                      options={"xatol": 1e-5, "fatol": 1e-5, "maxfev": 400,
-                              "initial_simplex": [u0, u0 + [0.03, 0], u0 + [0, 0.03]]})  # fmt: skip
+                              "initial_simplex": [u0, u0 + [h[0], 0], u0 + [0, h[1]]]})  # fmt: skip
         if best is None or r.fun < best[0]:
             best = (float(r.fun), np.asarray(r.x))
     assert best is not None
