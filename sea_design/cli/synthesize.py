@@ -71,7 +71,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "alpha_max. Several --wd/--zd values run their grid. --rate adds a "
         "sampled-data design margin (Re Z_s >= mu |Z_s| for the first-harmonic "
         "model of the discrete controller; designed and float-checked, the exact "
-        "certificate stays delay-free and continuous).",
+        "certificate stays delay-free and continuous). --model implemented poses "
+        "the passivity constraint on the loop that runs (exported controller, ZOH "
+        "plant, the actuator's delays, all aliases) with environment damping "
+        "--env-damping and certifies the result with the sampled-data certificate "
+        "(docs/q_synthesis_implemented.md).",
     )
     add_actuator_flags(p)
     p.add_argument(
@@ -90,9 +94,33 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--method",
-        choices=("corrected", "naive"),
-        default="corrected",
-        help="bandwidth equation of the PD tuning",
+        choices=("corrected", "naive", "implemented"),
+        default=None,
+        help="PD tuning: bandwidth equation of the paper (corrected, the default of "
+        "--model continuous) or on the loop that runs at --rate with the Butterworth "
+        "DOB (implemented: the gains of the deployed design, the default of --model "
+        "implemented)",
+    )
+    p.add_argument(
+        "--model",
+        choices=("continuous", "implemented"),
+        default="continuous",
+        help="what the passivity constraint and the certificate are about: the "
+        "delay-free continuous model (default) or the loop that runs (needs --rate)",
+    )
+    p.add_argument(
+        "--env-damping",
+        type=quantity("environment_damping"),
+        default=None,
+        metavar="B",
+        help="--model implemented: environment damping in parallel with the port, "
+        "N*m*s/rad (default: b* of the Butterworth design at the same gains)",
+    )
+    p.add_argument(
+        "--free-bandwidth",
+        action="store_true",
+        help="--model implemented: do not hold the torque response of the loop that runs "
+        "at the Butterworth design's -3 dB bandwidth and peak (held by default)",
     )
     p.add_argument(
         "--band",
@@ -199,7 +227,52 @@ def _progress(n: int, seconds: float):
     return say
 
 
+def _method(a: argparse.Namespace) -> str:
+    """The PD tuning of the run (--method, defaulting by --model)."""
+    if a.model == "implemented":
+        if a.rate is None:
+            raise InvalidParameter("--rate", a.rate, "--model implemented needs it (Hz)")
+        if a.markdown is not None:
+            raise InvalidParameter("--markdown", str(a.markdown), "not with --model implemented")
+        if a.sampled_margin != DEFAULT_SAMPLED_MARGIN:
+            raise InvalidParameter(
+                "--sampled-margin", a.sampled_margin, "not used by --model implemented"
+            )
+        return a.method or "implemented"
+    if a.method == "implemented":
+        raise InvalidParameter("--method", a.method, "needs --model implemented")
+    if a.env_damping is not None:
+        raise InvalidParameter("--env-damping", a.env_damping, "needs --model implemented")
+    if a.free_bandwidth:
+        raise InvalidParameter("--free-bandwidth", True, "needs --model implemented")
+    return a.method or "corrected"
+
+
+def _tune(act, wd: float, zd: float, method: str, a: argparse.Namespace):
+    from ..model.gains import DobFilter  # lazy: keeps --help free of the design stack
+    from ..tuning.pd import tune_pd
+
+    if method != "implemented":
+        return tune_pd(act, wd, zd, method=method)
+    # the gains of the deployed design: tuned on the loop that runs with the
+    # Butterworth DOB at its certified alpha fixed point
+    return tune_pd(
+        act,
+        wd,
+        zd,
+        method="implemented",
+        rate_hz=a.rate,
+        alpha="max",
+        q=DobFilter(10.0),
+        d_filter_hz=a.d_filter,
+    )
+
+
 def run(a: argparse.Namespace) -> int:
+    method = _method(a)
+    if a.model == "implemented":
+        return _run_implemented(a, method)
+    a.method = method
     from ..tuning.pd import tune_pd  # lazy: keeps --help free of the design stack
 
     if a.markdown is not None:
@@ -350,3 +423,106 @@ def _write_markdown(a: argparse.Namespace, act, results: list, done: list) -> No
         if KEEP_MARKER in old:
             text = text.rstrip("\n") + "\n\n" + old[old.index(KEEP_MARKER) :]
     write_text(a.markdown, text, field="markdown")
+
+
+def _run_implemented(a: argparse.Namespace, method: str) -> int:
+    """``--model implemented``: Q synthesized and certified on the loop that runs."""
+    act = actuator_from_args(a)
+    conditions = [(wd, zd) for wd in a.wd for zd in a.zd]
+    seconds = check_synthesis(
+        "wd", f"{len(a.wd)} --wd x {len(a.zd)} --zd", conditions=len(conditions), sampled=True
+    )
+    say = _progress(len(conditions), seconds)
+    tuned = [_tune(act, wd, zd, method, a) for wd, zd in conditions]
+    results = []
+    for (wd, zd), gains in zip(conditions, tuned):
+        try:
+            res = synthesize_q(
+                act,
+                gains,
+                a.band,
+                a.robustness,
+                objective=a.objective,
+                dc_gain=a.q0,
+                model="implemented",
+                rate_hz=a.rate,
+                env_damping=a.env_damping,
+                d_filter_hz=a.d_filter,
+                match_bandwidth=not a.free_bandwidth,
+            )
+        except CertificationError as exc:
+            raise InfeasibleDesign(
+                f"no Q for the demand --wd {wd:g} Hz, --zd {zd:g} on the loop that runs: {exc}",
+                constraint="solver",
+            ) from None
+        chk = res.implemented
+        assert chk is not None
+        if not chk.grid_feasible and not chk.certified:
+            raise InfeasibleDesign(
+                f"--env-damping {chk.env_damping:g} N*m*s/rad is too small for --wd {wd:g} Hz, "
+                f"--zd {zd:g}: no Q meets the sampled-data criterion at {a.rate:g} Hz even on "
+                f"the grid (min {chk.min_criterion_grid:.3g} N*m*s/rad; PD alone needs b* = "
+                f"{_pd_b_star(chk)}); {chk.statement}",
+                constraint="env_damping",
+            )
+        results.append(res)
+        say(f"wd = {wd:g} Hz, zd = {zd:g}")
+    ok = all(r.certified for r in results)
+    if a.json:
+        emit_json(
+            {
+                "feasible": True,
+                "model": "implemented",
+                "actuator": act.to_dict(),
+                "band_hz": list(a.band),
+                "rate_hz": a.rate,
+                "method": method,
+                "designs": [
+                    {"wd": wd, "zd": zd, **r.to_dict()} for (wd, zd), r in zip(conditions, results)
+                ],
+            }
+        )
+        return 0 if ok else 1
+    print(
+        f"DOB filter synthesis on the loop that runs ({a.rate:g} Hz, exported controller, ZOH "
+        f"plant, T_i + T_o = {act.total_delay * 1e3:g} ms, all aliases), band "
+        f"{a.band[0]:g}-{a.band[1]:g} Hz, gains tuned {method} (|Z|: first harmonic, N*m*s/rad)"
+    )
+    for (wd, zd), r in zip(conditions, results):
+        chk = r.implemented
+        assert chk is not None
+        imp = r.improvement
+        print(
+            f"\nwd = {wd:g} Hz, zd = {zd:g}: K_P = {r.kp:.6g}, K_D = {r.kd:.6g} s; B = "
+            f"{chk.env_damping:.6g} N*m*s/rad ({chk.env_damping_source})"
+            + ("" if imp is None else f"; improvement over Butterworth {imp:.2f}x")
+        )
+        print(
+            f"  {'design':<38} {'worst|Z|':>9} {'at Hz':>7} {'|Z|1Hz':>8} {'b* in':>20} "
+            f"{'bw Hz':>7} {'peak dB':>8}"
+        )
+        for m in (*chk.comparison, chk.design):
+            print(
+                f"  {m.label:<38} {m.worst_abs_z:>9.4g} {m.worst_freq_hz:>7.3g} "
+                f"{m.abs_z_1hz:>8.4g} {f'({m.b_star_lower:.5g}, {m.b_star_upper:.5g}]':>20} "
+                f"{m.bandwidth_hz:>7.4g} {m.peak_db:>+8.3f}"
+            )
+        word = "CERTIFIED" if chk.certified else "NOT CERTIFIED"
+        print(f"  {word} with B = {chk.env_damping:.6g}: {chk.statement}")
+        if chk.witness is not None:
+            w = chk.witness
+            print(f"  witness: {w['kind']} at {w['omega']:.6g} rad/s (bound {w['bound']:.3g})")
+        print(
+            f"  Q: degree {len(r.num) - 1}/{len(r.den) - 1}, Q(0) = {r.q_dc:.6g}, "
+            f"{chk.rounds} round(s), {chk.certificate_rounds} certificate pass(es), "
+            f"{r.solve_time_s:.2f} s ({r.solver})"
+        )
+        for n in r.notes:
+            print(f"  note: {n}")
+    print(f"\n{actuator_line(act)}")
+    return 0 if ok else 1
+
+
+def _pd_b_star(chk: Any) -> str:
+    pd = [m for m in chk.comparison if m.label.startswith("PD")]
+    return f"{pd[0].b_star_upper:.4g}" if pd else "not computed"

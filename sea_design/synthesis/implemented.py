@@ -59,12 +59,13 @@ from ..discrete.design import DiscreteControllerDesign, discretize
 from ..errors import CertificationError, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
+from ..model.sampled import sampled_loop
 from ..passivity.certify import alpha_max
 from ..passivity.sampled import METHOD, check_sampled, env_damping_bracket, theta_grid
 from ..passivity.sampled_operator import SampledOperator
 from ..passivity.sampled_port import actuator_port
 from .basis import SectionBasis, sos_factor
-from .loop import LoopProgram, convex_rounds, loop_terms
+from .loop import LoopProgram, Tracking, convex_rounds, loop_terms
 
 __all__ = [
     "SynthesisModel",
@@ -75,6 +76,7 @@ __all__ = [
     "ImplementedCheck",
     "ImplementedSolution",
     "implemented_metrics",
+    "implemented_basis",
     "synthesize_implemented",
 ]
 
@@ -92,6 +94,10 @@ IMPLEMENTED_METHOD = (
     "sampled-data criterion f(theta) (first harmonic and alias terms) in q = Q(s_w), on a "
     "theta-grid of [0, pi/T]; certified afterwards by check_sampled with the same B: " + METHOD
 )
+#: Solve/check passes at most (dense-grid refinements and certificate refinements).
+_MAX_PASSES = 6
+#: ``match_bandwidth``: |H| ≥ 1/√2 is imposed up to this fraction of the matched bandwidth.
+_BW_FLOOR = 0.97
 #: Default margin μ of φ ≥ μ on the grid, as a fraction of B (N·m·s/rad after scaling).
 DEFAULT_IMPLEMENTED_MARGIN = 0.01
 
@@ -111,6 +117,10 @@ class ImplementedMetrics:
         Certified bracket of b*, the least environment damping for a passive
         coupling, N·m·s/rad (:func:`~sea_design.passivity.sampled.env_damping_bracket`).
     b_star_certified : bool
+    bandwidth_hz, peak_db : float
+        −3 dB bandwidth (Hz) and peak (dB) of the torque response τ_k/τ_d of the
+        loop that runs (:func:`~sea_design.model.sampled.sampled_loop`, a state-space
+        code path), on 4000 log points from 0.1 Hz to 0.8 Nyquist.
     """
 
     label: str
@@ -120,6 +130,8 @@ class ImplementedMetrics:
     b_star_lower: float
     b_star_upper: float
     b_star_certified: bool
+    bandwidth_hz: float = math.nan
+    peak_db: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -130,6 +142,8 @@ class ImplementedMetrics:
             "b_star_lower": self.b_star_lower,
             "b_star_upper": self.b_star_upper,
             "b_star_certified": self.b_star_certified,
+            "bandwidth_hz": self.bandwidth_hz,
+            "peak_db": self.peak_db,
         }
 
 
@@ -152,7 +166,26 @@ def implemented_metrics(
     if b_star:
         br = env_damping_bracket(op.port, operator=op)
         lo, hi, ok = br.lower, br.upper, br.certified
-    return ImplementedMetrics(label, float(z[i]), float(w[i] / TWO_PI), z1, lo, hi, ok)
+    f = np.geomspace(0.1, 0.4 * design.rate_hz, 4000)
+    h = np.abs(sampled_loop(design, actuator).torque_response(TWO_PI * f))
+    return ImplementedMetrics(
+        label, float(z[i]), float(w[i] / TWO_PI), z1, lo, hi, ok, _bandwidth(f, h), _peak_db(h)
+    )
+
+
+def _bandwidth(f: np.ndarray, h: np.ndarray) -> float:
+    """First crossing of |H| below |H(f_0)|/√2 (linear in f and dB between points), Hz."""
+    db = 20.0 * np.log10(h)
+    lvl = db[0] - 10.0 * math.log10(2.0)
+    below = np.flatnonzero(db < lvl)
+    if below.size == 0 or below[0] == 0:
+        return math.nan
+    i = int(below[0])
+    return float(f[i - 1] + (lvl - db[i - 1]) / (db[i] - db[i - 1]) * (f[i] - f[i - 1]))
+
+
+def _peak_db(h: np.ndarray) -> float:
+    return float(20.0 * np.log10(np.max(h) / h[0]))
 
 
 @dataclass(frozen=True)
@@ -182,6 +215,10 @@ class ImplementedCheck:
         θ-grid size of the last solve.
     min_criterion_grid : float
         min φ on that grid (float, N·m·s/rad).
+    grid_feasible : bool
+        φ ≥ 0 on the grid (float): False means the convex rounds found no Q that
+        meets the criterion with this B even on the grid (B too small for these
+        gains, or a solver breakdown; see ``notes``).
     rounds, certificate_rounds : int
         Convex rounds in total, and certify/refine passes.
     design : ImplementedMetrics
@@ -208,6 +245,7 @@ class ImplementedCheck:
     margin: float
     grid_points: int
     min_criterion_grid: float
+    grid_feasible: bool
     rounds: int
     certificate_rounds: int
     design: ImplementedMetrics
@@ -238,6 +276,7 @@ class ImplementedCheck:
             "margin": self.margin,
             "grid_points": self.grid_points,
             "min_criterion_grid": self.min_criterion_grid,
+            "grid_feasible": self.grid_feasible,
             "rounds": self.rounds,
             "certificate_rounds": self.certificate_rounds,
             "design": self.design.to_dict(),
@@ -267,6 +306,19 @@ class ImplementedSolution:
     seconds: float
 
 
+def implemented_basis(rate_hz: float) -> SectionBasis:
+    """Default basis of ``model="implemented"``: 16 double real poles log-spaced over
+    0.02 Hz – min(300 Hz, 0.3 rate_hz).
+
+    Wider and denser than the continuous default (10 over 0.05–200 Hz): with the
+    torque bandwidth held at the Butterworth design's, the worst |Z| of the loop
+    that runs is set below 1 Hz, where the default basis's lowest pole (0.05 Hz)
+    cannot shape Q (``docs/q_synthesis_implemented.md``).
+    """
+    top = min(300.0, 0.3 * positive("rate_hz", rate_hz))
+    return SectionBasis.log_spaced(16, 0.02, top, damping=1.0)
+
+
 def _butterworth_alpha(actuator: Actuator, gains: Gains, cutoff_hz: float) -> float:
     a = getattr(gains, "alpha", None)
     if isinstance(a, float) and math.isfinite(a):
@@ -293,6 +345,7 @@ def synthesize_implemented(
     solver: str,
     butterworth_hz: float,
     compare: bool,
+    match_bandwidth: bool | tuple[float, float] = False,
 ) -> ImplementedSolution:
     """Synthesize Q on the loop that runs and certify it (see the module docstring).
 
@@ -321,7 +374,8 @@ def synthesize_implemented(
         μ/B: the grid constraint is φ ≥ margin · B (4 margin · B + 10⁻³ B within
         ±5 % of a witness frequency after a failed certificate).
     max_rounds : int
-        Convex rounds per certify/refine pass (4 passes at most).
+        Convex rounds per pass (6 passes at most: refinements after the dense
+        float check, 12 000 points, and after a failed certificate).
     grid_points : int
         Size of the θ-grid (:func:`~sea_design.passivity.sampled.theta_grid`).
     solver : str
@@ -329,7 +383,14 @@ def synthesize_implemented(
     butterworth_hz : float
         Cutoff of the Butterworth comparison, Hz.
     compare : bool
-        Measure PD alone and the Butterworth design (needed when ``env_damping`` is None).
+        Measure PD alone and the Butterworth design (needed when ``env_damping`` is
+        None or ``match_bandwidth``).
+    match_bandwidth : bool or (float, float)
+        Constrain the torque response of the loop that runs to the Butterworth
+        design's (True), or to a given (bandwidth Hz, peak dB): |H| ≥ 1/√2 up to
+        0.97 × the −3 dB bandwidth, |H| ≤ 1/√2 there, and |H| ≤ the peak
+        everywhere below 0.8 Nyquist (on grids; the achieved values are measured
+        afterwards and reported).
     """
     rate = positive("rate_hz", rate_hz)
     mu_rel = finite("margin", margin)
@@ -340,11 +401,12 @@ def synthesize_implemented(
             "basis", max(basis.poles) / TWO_PI, f"a pole (Hz) is not below Nyquist {rate / 2:g} Hz"
         )
     t0 = time.perf_counter()
+    notes: list[str] = []
     pd_alone = discretize(actuator, gains, 0.0, DobFilter(butterworth_hz), rate, d_filter_hz)
     comparison: tuple[ImplementedMetrics, ...] = ()
     alpha_b = math.nan
     source = "given"
-    if compare or env_damping is None:
+    if compare or env_damping is None or match_bandwidth is True:
         alpha_b = _butterworth_alpha(actuator, gains, butterworth_hz)
         bw = discretize(actuator, gains, alpha_b, DobFilter(butterworth_hz), rate, d_filter_hz)
         comparison = (
@@ -363,26 +425,75 @@ def synthesize_implemented(
     op = SampledOperator(actuator_port(pd_alone, actuator))
     wb = TWO_PI * np.geomspace(band[0], band[1], 201)
     bterms = loop_terms(op, actuator, gains, pd_alone, basis, wb, env)
+    track = None
+    if match_bandwidth is not False:
+        if match_bandwidth is True:
+            f_bw, peak_db = comparison[1].bandwidth_hz, comparison[1].peak_db
+        else:
+            f_bw, peak_db = (finite("match_bandwidth", v) for v in match_bandwidth)
+            if f_bw <= band[0] or f_bw >= 0.4 * rate:
+                raise InvalidParameter("match_bandwidth", f_bw, "must lie in (band lo, 0.4 rate)")
+        peak = 10.0 ** (peak_db / 20.0)
+        if not math.isfinite(f_bw):
+            raise CertificationError("the Butterworth design has no -3 dB bandwidth to match")
+        fp = np.geomspace(band[0], f_bw * _BW_FLOOR, 60)  # bandwidth in [0.97, 1] f_bw
+        fk = np.geomspace(band[0], 0.8 * 0.5 * rate, 400)
+        ft = np.concatenate([fp, [f_bw], fk])
+        low = np.concatenate([np.full(fp.size, 1 / math.sqrt(2)), [0.0], np.zeros(fk.size)])
+        inf = np.full(fp.size, math.inf)
+        high = np.concatenate([inf, [1 / math.sqrt(2)], np.full(fk.size, peak)])
+        tterms = loop_terms(op, actuator, gains, pd_alone, basis, TWO_PI * ft, env)
+        track = Tracking(tterms, low, high)
+        notes.append(
+            f"torque response matched: -3 dB in [{_BW_FLOOR:g}, 1] x {f_bw:.4g} Hz, "
+            f"peak <= {peak_db:+.3g} dB"
+        )
     grid = theta_grid(op, grid_points)
     grid = grid[grid > 0]
+    # below the estimation grid's start (1e-4 pi/T): down to 1 % of the lowest basis pole
+    low = np.geomspace(1e-2 * min(basis.poles), grid[0], 60)
+    grid = np.unique(np.concatenate([low, grid]))
     extra = np.zeros(0)
     boost = np.zeros(0)
     theta = np.zeros(basis.size)
-    notes: list[str] = []
     rounds = passes = 0
     chk = None
     design = None
     num = den = np.zeros(1)
-    for passes in range(1, 5):
+    # the dense float check between the solves (the split-form criterion, as the
+    # certificate evaluates it): cheaper than a failed proof
+    top = math.pi * rate
+    dense = np.unique(
+        np.concatenate([np.geomspace(low[0], top, 8000), np.linspace(1.0, top, 4000)])
+    )
+    dterms = loop_terms(op, actuator, gains, pd_alone, basis, dense, env)
+    refined = 0
+    for passes in range(1, _MAX_PASSES + 1):
         w = np.unique(np.concatenate([grid, extra, wb]))
         mu = mu_rel * env * np.ones(w.size)
         for wc in boost:  # a larger margin near every witness so far
             mu = np.where(np.abs(w / wc - 1.0) < 0.05, 4.0 * mu_rel * env + 1e-3 * env, mu)
         terms = loop_terms(op, actuator, gains, pd_alone, basis, w, env)
-        prog = LoopProgram(terms, bterms, mu, solver)
+        prog = LoopProgram(terms, bterms, mu, solver, track)
         theta, n, why = convex_rounds(prog, theta, mu, dc_gain, max_rounds)
         rounds += n
         notes += [f"pass {passes}: {x}" for x in why]
+        if dc_gain is not None:  # Q(0) exactly: the lowest section takes the solver's residue
+            theta = theta.copy()
+            theta[int(np.argmin(basis.poles))] += dc_gain - float(np.sum(theta))
+        dphi = dterms.criterion(dterms.q(theta))
+        bad = dense[dphi < 0.5 * mu_rel * env]
+        if bad.size and refined < _MAX_PASSES - 2 and passes < _MAX_PASSES:
+            refined += 1
+            worst = float(dense[int(np.argmin(dphi))])
+            notes.append(
+                f"pass {passes}: dense float check: criterion < margin/2 at {bad.size} of "
+                f"{dense.size} points (min {float(np.min(dphi)):.3g} N*m*s/rad at {worst:.6g} "
+                "rad/s): grid refined there"
+            )
+            extra = np.concatenate([extra, bad, bad * (1 - 2e-3), bad * (1 + 2e-3)])
+            extra = extra[(extra > 0) & (extra <= top)]
+            continue
         den = basis.denominator()
         num = basis.numerator(theta)
         if dc_gain is not None:
@@ -395,17 +506,16 @@ def synthesize_implemented(
         if wit is None or not math.isfinite(wit.omega) or wit.omega <= 0:
             notes.append(f"pass {passes}: not certified ({chk.statement}); no witness to refine")
             break
-        wo = min(wit.omega, math.pi * rate)
+        wo = min(wit.omega, top)
         notes.append(
             f"pass {passes}: not certified ({wit.kind} witness at {wo:.6g} rad/s): "
             "grid refined and margin raised there"
         )
         extra = np.concatenate([extra, wo * (1.0 + np.linspace(-0.05, 0.05, 41))])
-        extra = extra[(extra > 0) & (extra <= math.pi * rate)]
+        extra = extra[(extra > 0) & (extra <= top)]
         boost = np.append(boost, wo)
     assert chk is not None and design is not None
-    final_terms = loop_terms(op, actuator, gains, pd_alone, basis, w, env)
-    phi = final_terms.criterion(final_terms.q(theta))
+    phi = terms.criterion(terms.q(theta))
     metrics = implemented_metrics("synthesized Q", design, actuator, band)
     wit = chk.witness
     check = ImplementedCheck(
@@ -424,6 +534,7 @@ def synthesize_implemented(
         margin=float(mu_rel * env),
         grid_points=int(w.size),
         min_criterion_grid=float(np.min(phi)),
+        grid_feasible=bool(np.all(phi >= 0.0)),
         rounds=rounds,
         certificate_rounds=passes,
         design=metrics,

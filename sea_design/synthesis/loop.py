@@ -9,7 +9,9 @@ The formulas are derived in :mod:`.implemented`.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -18,11 +20,25 @@ from ..discrete.sections import qhinv_factors
 from ..errors import CertificationError
 from ..model.actuator import Actuator
 from ..model.gains import Gains
+from ..model.sampled import zoh_plant
+from ..numerics.balls import ball, quiet
+from ..passivity.harmonic import prefill_polyvals
+from ..passivity.harmonic_kernels import prefill_e_kernels
 from ..passivity.sampled_operator import SampledOperator
 from .basis import SectionBasis
 
-__all__ = ["LoopTerms", "loop_terms", "LoopProgram", "convex_rounds", "TRUST_REGION"]
+__all__ = [
+    "LoopTerms",
+    "loop_terms",
+    "Tracking",
+    "LoopProgram",
+    "convex_rounds",
+    "TRUST_REGION",
+    "FALLBACK_SOLVERS",
+]
 
+#: Solvers tried, in this order, when the chosen one breaks down on a round.
+FALLBACK_SOLVERS = ("CLARABEL", "SCS")
 #: ρ of the trust region |q − q_ref| ≤ ρ |d_ref|/|d_1| (Rouché: < 1).
 TRUST_REGION = 0.9
 _STOP = 1e-4  # relative decrease of the worst |G00| below which the rounds stop
@@ -51,6 +67,11 @@ class LoopTerms:
     w: np.ndarray
     beta: np.ndarray
     damping: float
+    tracking: np.ndarray
+
+    def torque_response(self, q: np.ndarray) -> np.ndarray:
+        """τ_k/τ_d of the loop that runs, P_i (1 + C)/(D + N P_d) (complex)."""
+        return self.tracking / (self.den0 + q * self.den1)
 
     def q(self, theta: np.ndarray) -> np.ndarray:
         """Q(s_w) of basis weights θ."""
@@ -100,21 +121,12 @@ def loop_terms(
     jm, bm, k = actuator.jm, actuator.bm, actuator.k
     dp = jm * s * s + bm * s + k
     zp = k * (jm * s + bm) / dp
-    pdv, p0 = op.plant_float(th)
-    pr = pdv - p0
+    pdv, pr, a0, b0, gaa_r, gbb_r, gab_r = _alias_parts(op, th, damping)
     tf = template.d_filter_tau
     c = template.kp + template.kd * sw / (tf * sw + 1.0)
     hn, hd = qhinv_factors(actuator, gains)
     e = (1.0 + c) * np.polyval(hn, sw) / np.polyval(hd, sw) - c
-    gs = op.gram_float(damping)
-    gaa, gbb, gab = gs.aa.values(th).real, gs.bb.values(th).real, gs.ab.values(th)
-    hold = np.exp(-0.5j * th * t) * np.sinc(th * t / (2.0 * np.pi))
-    a0 = (k / dp) * hold * t
-    b0 = zp * np.exp(-1j * th * actuator.total_delay) / t
     d0 = 2.0 * (zp.real + damping)
-    gaa_r = gaa - np.abs(a0) ** 2 / d0
-    gbb_r = gbb - np.abs(b0) ** 2 / d0
-    gab_r = gab - np.conj(a0 * b0) / d0
     det_r = gaa_r * gbb_r - np.abs(gab_r) ** 2
     bracket = (
         np.abs(a0) ** 2 * gbb_r
@@ -122,6 +134,7 @@ def loop_terms(
         - 2.0 * (gab_r * a0 * b0).real
         + d0 * det_r
     )
+    p_in = zoh_plant(actuator, template.rate_hz, actuator.ti).response(th, template.rate_hz)
     return LoopTerms(
         omega=th,
         basis=basis.response_at(sw),
@@ -135,14 +148,71 @@ def loop_terms(
         w=a0 * b0 + d0 * np.conj(gab_r),
         beta=np.maximum(0.5 * bracket, 0.0),
         damping=float(damping),
+        tracking=p_in * (1.0 + c),
     )
+
+
+def _alias_parts(op: SampledOperator, th: np.ndarray, damping: float) -> tuple[np.ndarray, ...]:
+    """(P_d, P_d − its k = 0 term, a_0, b_0, g_aa,r, g_bb,r, g_ab,r) at real θ.
+
+    The sums over k ≠ 0 are evaluated as the certificate evaluates them (their
+    own kernels, :meth:`~sea_design.passivity.harmonic.HarmonicSum.rest`, in ball
+    arithmetic on point balls; midpoints returned): total − (k = 0 term) in
+    floats cancels at low θ, where the k = 0 term dominates.
+    """
+    gs = op.gram(damping)
+    sw = op.switch_frequency(damping)
+    out = [np.zeros(th.shape, dtype=complex) for _ in range(7)]
+    with quiet():
+        for sel, high in ((th < sw, False), (th >= sw, True)):
+            if not np.any(sel):
+                continue
+            t = ball(th[sel], 0.0)
+            parts = op.theta_parts(t)
+            w = parts[0]
+            cache: dict = {"w": w, "z": w.conj()}
+            if high:
+                sums = (gs.aa, gs.bb, gs.ab)
+                prefill_polyvals(cache, t, sums, (*sums, op.pd))
+            else:
+                prefill_e_kernels((gs.aa, gs.bb, gs.ab, op.pd), t, op.t, cache)
+
+            def rest(hs, t=t, cache=cache, high=high):
+                if high:
+                    return hs.rational_at(t, cache) - hs.term0(t, cache)
+                return hs.rest(t, cache)
+
+            _, _, _, pdr, _ = op.kappa_split(t, high, parts, cache)
+            p0 = parts[6]
+            vals = (p0 + pdr, pdr, parts[4], parts[5], rest(gs.aa), rest(gs.bb), rest(gs.ab))
+            for o, v in zip(out, vals):
+                o[sel] = v.mid
+    pdv, pr, a0, b0, gaa, gbb, gab = out
+    return pdv, pr, a0, b0, gaa.real, gbb.real, gab
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """Torque-tracking constraints: |H| ≥ ``low`` on ``terms`` where ``low`` > 0, and
+    |H| ≤ ``high`` where ``high`` is finite (H = :meth:`LoopTerms.torque_response`)."""
+
+    terms: LoopTerms
+    low: np.ndarray
+    high: np.ndarray
 
 
 class LoopProgram:
     """The convex rounds on one grid (see the module docstring)."""
 
-    def __init__(self, grid: LoopTerms, band: LoopTerms, margin: np.ndarray, solver: str):
-        self.grid, self.band, self.solver = grid, band, solver
+    def __init__(
+        self,
+        grid: LoopTerms,
+        band: LoopTerms,
+        margin: np.ndarray,
+        solver: str,
+        track: Tracking | None = None,
+    ):
+        self.grid, self.band, self.solver, self.track = grid, band, solver, track
         self.form = grid.criterion_form(margin)
 
     def solve(self, ref: np.ndarray, phase: str, t_ref: float, dc_gain: float | None):
@@ -158,6 +228,8 @@ class LoopProgram:
         lhs_cvx = np.flatnonzero(a <= 0)
         lhs_lin = np.flatnonzero(a > 0)
         s = 0.0 if slack is None else slack
+        if slack is not None:  # feasibility needs s <= 0 only; a floor keeps it well posed
+            cons.append(slack >= -1e-2)
 
         def re_gq(idx):
             return cp.multiply(gg.real[idx], qre[idx]) - cp.multiply(gg.imag[idx], qim[idx])
@@ -170,6 +242,8 @@ class LoopProgram:
             j = lhs_lin
             tang = 2 * (cp.multiply(qr.real[j], qre[j]) + cp.multiply(qr.imag[j], qim[j]))
             cons.append(cp.multiply(a[j], tang - np.abs(qr[j]) ** 2) + 2 * re_gq(j) + e[j] >= -s)
+        if self.track is not None:
+            cons += _tracking_rows(self, th, ref, s)
         rad = TRUST_REGION * np.abs(g.den0 + qr * g.den1) / np.maximum(np.abs(g.den1), 1e-300)
         cons.append(cp.norm(cp.vstack([qre - qr.real, qim - qr.imag]), 2, axis=0) <= rad)
         if phase == "dc":
@@ -207,40 +281,87 @@ class LoopProgram:
                 cons.append(cp.norm(cp.vstack([nr, ni]), 2, axis=0) - t_ref * ell <= z)
                 goal = z
         prob = cp.Problem(cp.Minimize(goal), cons)
-        try:
-            prob.solve(solver=self.solver)
-        except cp.error.SolverError as exc:
-            raise CertificationError(
-                f"cvxpy/{self.solver} could not solve the program ({str(exc).splitlines()[0]})"
-            ) from None
+        tried = []
+        for name in dict.fromkeys([self.solver, *FALLBACK_SOLVERS]):
+            if name not in cp.installed_solvers():
+                continue
+            try:
+                with warnings.catch_warnings():  # "inaccurate": the caller checks every point
+                    warnings.simplefilter("ignore", UserWarning)
+                    prob.solve(solver=name)
+                break
+            except cp.error.SolverError as exc:
+                tried.append(f"{name}: {str(exc).splitlines()[0]}")
+        else:
+            raise CertificationError("cvxpy could not solve the program (" + "; ".join(tried) + ")")
         if prob.status not in ("optimal", "optimal_inaccurate") or th.value is None:
             return None, math.nan
         return np.asarray(th.value, dtype=float), float(prob.value)
 
 
+def _tracking_rows(prog: LoopProgram, th: Any, ref: np.ndarray, s: Any) -> list:
+    import cvxpy as cp
+
+    assert prog.track is not None
+    tr = prog.track
+    t = tr.terms
+    dref = t.den0 + t.q(ref) * t.den1
+    sc = 1.0 / np.abs(dref)
+    d0, d1 = t.den0 * sc, t.den1[:, None] * t.basis * sc[:, None]
+    dr = d0.real + d1.real @ th
+    di = d0.imag + d1.imag @ th
+    h = np.abs(t.tracking) * sc
+    out = []
+    lo = np.flatnonzero(tr.low > 0)
+    if lo.size:  # |H| >= low  <=>  |den| <= |tracking|/low (convex)
+        out.append(cp.norm(cp.vstack([dr[lo], di[lo]]), 2, axis=0) - h[lo] / tr.low[lo] <= s)
+    hi = np.flatnonzero(np.isfinite(tr.high))
+    if hi.size:  # |H| <= high  <=>  |den| >= |tracking|/high: the tangent of |den| (restriction)
+        u = (dref * sc)[hi]
+        ell = cp.multiply(u.real, dr[hi]) + cp.multiply(u.imag, di[hi])
+        out.append(ell - h[hi] / tr.high[hi] >= -s)
+    return out
+
+
 def convex_rounds(
     prog: LoopProgram, theta: np.ndarray, margin: np.ndarray, dc_gain: float | None, max_rounds: int
 ) -> tuple[np.ndarray, int, list[str]]:
-    """Feasibility (if needed), then the DC gain, then Dinkelbach rounds, from ``theta``."""
+    """Feasibility (if needed), then the DC gain, then Dinkelbach rounds, from ``theta``.
+
+    A round the solver cannot solve ends its phase (the previous point is kept,
+    with a note): every kept point is checked on the grid, and certified later.
+    """
     g, b = prog.grid, prog.band
     notes: list[str] = []
     n = 0
 
+    def solve(ref: np.ndarray, phase: str, t_ref: float) -> tuple[np.ndarray | None, float]:
+        try:
+            return prog.solve(ref, phase, t_ref, dc_gain)
+        except CertificationError as exc:
+            notes.append(f"round {n} ({phase}): {exc}")
+            return None, math.nan
+
     def feasible(th: np.ndarray) -> bool:
-        return bool(np.all(g.criterion(g.q(th)) >= margin * (1.0 - 1e-6)))
+        ok = bool(np.all(g.criterion(g.q(th)) >= margin * (1.0 - 1e-6)))
+        tr = prog.track
+        if tr is not None and ok:
+            h = np.abs(tr.terms.torque_response(tr.terms.q(th)))
+            ok = bool(np.all(h >= tr.low * (1 - 1e-6)) and np.all(h <= tr.high * (1 + 1e-6)))
+        return ok
 
     while not feasible(theta) and n < max_rounds:
         n += 1
-        new, val = prog.solve(theta, "feasibility", 0.0, dc_gain)
+        new, val = solve(theta, "feasibility", 0.0)
         if new is None:
             break
         theta = new
         if val > -1e-12 and not feasible(theta):
             notes.append(f"round {n}: no feasible Q found on the grid (slack {val:.3g})")
             break
-    while dc_gain is not None and abs(np.sum(theta) - dc_gain) > 1e-9 and n < max_rounds:
+    while dc_gain is not None and abs(np.sum(theta) - dc_gain) > 1e-7 and n < max_rounds:
         n += 1
-        new, _ = prog.solve(theta, "dc", 0.0, dc_gain)
+        new, _ = solve(theta, "dc", 0.0)
         if new is None or np.sum(new) <= np.sum(theta) + 1e-9 * max(dc_gain, 1e-300):
             notes.append(f"round {n}: Q(0) stalls at {np.sum(theta):.6g} < {dc_gain:g}")
             break
@@ -248,7 +369,7 @@ def convex_rounds(
     worst = float(np.max(np.abs(b.impedance(b.q(theta)))))
     while n < max_rounds:
         n += 1
-        new, _ = prog.solve(theta, "objective", worst, dc_gain)
+        new, _ = solve(theta, "objective", worst)
         if new is None:
             notes.append(f"round {n}: the solver returned no point; kept the previous Q")
             break

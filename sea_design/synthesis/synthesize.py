@@ -69,6 +69,7 @@ from .implemented import (
     DEFAULT_IMPLEMENTED_MARGIN,
     ImplementedCheck,
     SynthesisModel,
+    implemented_basis,
     synthesize_implemented,
 )
 from .program import (
@@ -172,6 +173,7 @@ def synthesize_q(
     rate_hz: float | None = None,
     env_damping: float | None = None,
     implemented_margin: float = DEFAULT_IMPLEMENTED_MARGIN,
+    match_bandwidth: bool | tuple[float, float] | None = None,
 ) -> QSynthesis:
     """Synthesise a passivity-certified DOB filter Q minimising the apparent impedance.
 
@@ -194,7 +196,8 @@ def synthesize_q(
         Q(0) (1: full DOB, Z(0) = 0); None: free in [0, 1].
     basis : SectionBasis, optional
         Fixed-pole basis (default :data:`DEFAULT_BASIS`, 10 double real poles,
-        0.05–200 Hz; Q then has degree 18/20).
+        0.05–200 Hz; Q then has degree 18/20; with ``model="implemented"``
+        :func:`~sea_design.synthesis.implemented.implemented_basis`, 16 poles).
     max_rounds : int
         Grid refinements before falling back to scaling Q → cQ.
     grid_points : int
@@ -250,6 +253,11 @@ def synthesize_q(
         α_max) at the same gains and rate.
     implemented_margin : float
         ``"implemented"``: the grid margin φ ≥ margin · B, a fraction of B in [0, 1).
+    match_bandwidth : bool or (float, float), optional
+        ``"implemented"``: constrain the torque response of the loop that runs to
+        the Butterworth design's −3 dB bandwidth and peak (True, the default: the
+        comparison is at the same bandwidth), to a given (bandwidth Hz, peak dB),
+        or not at all (False).
 
     Returns
     -------
@@ -275,7 +283,7 @@ def synthesize_q(
             robustness,
             objective,
             dc_gain,
-            basis or DEFAULT_BASIS,
+            basis,
             rate_hz if rate_hz is not None else sample_rate_hz,
             env_damping,
             d_filter_hz,
@@ -286,8 +294,9 @@ def synthesize_q(
             compare,
             butterworth_hz,
             sampled_max_hz,
+            True if match_bandwidth is None else match_bandwidth,
         )
-    if rate_hz is not None or env_damping is not None:
+    if rate_hz is not None or env_damping is not None or match_bandwidth is not None:
         raise InvalidParameter(
             "model", model, "rate_hz / env_damping need model='implemented' (use sample_rate_hz)"
         )
@@ -468,7 +477,7 @@ def _implemented(
     robustness: float,
     objective: Objective,
     dc_gain: float | None,
-    basis: SectionBasis,
+    basis: SectionBasis | None,
     rate_hz: float | None,
     env_damping: float | None,
     d_filter_hz: float | None,
@@ -479,6 +488,7 @@ def _implemented(
     compare: bool,
     butterworth_hz: float,
     sampled_max_hz: float | None,
+    match_bandwidth: bool | tuple[float, float],
 ) -> QSynthesis:
     """:func:`synthesize_q` with ``model="implemented"`` (see there)."""
     if rate_hz is None:
@@ -492,6 +502,7 @@ def _implemented(
     if int(max_rounds) != max_rounds or max_rounds < 1:
         raise InvalidParameter("max_rounds", max_rounds, "must be an integer >= 1")
     r = positive("robustness", robustness)
+    basis = basis or implemented_basis(rate_hz)
     sol = synthesize_implemented(
         actuator,
         gains,
@@ -507,6 +518,7 @@ def _implemented(
         solver=pick_solver(solver),
         butterworth_hz=butterworth_hz,
         compare=compare,
+        match_bandwidth=match_bandwidth,
     )
     nd = actuator.without_delays()
     num, den = sol.num, sol.den
