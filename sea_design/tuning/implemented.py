@@ -56,7 +56,7 @@ from .implemented_nlp import ALPHA_TOL, Demand, DFilter, Solution, make_demand, 
 from .loop_model import delay_free_peak_db
 from .paper import PDDesign
 from .paper import tune_paper as tune_pd
-from .robust import box_with_delay, robust_design
+from .robust import ROBUST_OPTIONS, box_with_delay, robust_design
 from .stability import certify_loop_stability
 
 __all__ = [
@@ -183,6 +183,9 @@ def tune_implemented(
         "bandwidth", "stability", "alpha" (no fixed point) or "nlp".
     """
     if uncertainty is not None or delay_s is not None:
+        unknown = sorted(set(robust) - set(ROBUST_OPTIONS))
+        if unknown:
+            raise InvalidParameter("keywords", unknown, f"robust options are {ROBUST_OPTIONS}")
         if d_filter_hz is not None:
             raise InvalidParameter(
                 "d_filter_hz", d_filter_hz, "a robust tuning uses the default rule (None)"

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from scipy.optimize import brentq
@@ -20,6 +20,9 @@ from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.transfer import measured_bandwidth
 from .problem import solve_gains_nlp
+
+if TYPE_CHECKING:  # robust.py imports this module
+    from .robust import RobustTuning
 
 __all__ = [
     "PDDesign",
@@ -107,7 +110,7 @@ class PDDesign:
     stability: Any = None
     iterations: int = 0
     alpha_iterations: int = 0
-    robust: Any = None
+    robust: RobustTuning | None = None
 
     @property
     def omega_d(self) -> float:

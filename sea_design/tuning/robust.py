@@ -55,8 +55,11 @@ __all__ = [
     "box_with_delay",
     "verification_plants",
     "PEAK_TOL_DB",
+    "ROBUST_OPTIONS",
 ]
 
+#: The keywords of a robust tuning beyond the box (see :func:`robust_gains`).
+ROBUST_OPTIONS = ("bandwidth_band", "peak_tol_db", "n_random", "seed", "max_rounds")
 #: Default allowance of the peak over its target on every plant, dB.
 PEAK_TOL_DB = 0.1
 #: Deterministic + random verification plants (81 + this many by default).
@@ -226,20 +229,15 @@ class _Evaluator:
         v = np.where((rho < 1.0) & np.isfinite(v), v, _BAD + rho)
         return np.column_stack([v, bw, pk, rho])
 
-    def _coeffs(self, plants: np.ndarray) -> list[np.ndarray]:
-        """(num, den) of P_i and P_y per plant, zero-padded to one length: 4 arrays (n, L)."""
-        zs = [self._zoh(p) for p in plants]
-        n = max(len(t.num) for z in zs for t in z)
-        m = max(len(t.den) for z in zs for t in z)
-        out = []
-        for j in (0, 1):
-            out.append(np.array([np.pad(z[j].num, (0, n - len(z[j].num))) for z in zs]))
-            out.append(np.array([np.pad(z[j].den, (0, m - len(z[j].den))) for z in zs]))
-        return out
-
     def _search(self, ss: Any, plants: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First −3 dB crossing (Hz) and peak (dB) of every plant's loop, vectorized."""
-        co = self._coeffs(plants)
+        zs = [t for p in plants for t in self._zoh(p)]
+        n = max(max(len(t.num), len(t.den)) for t in zs)
+        co = [
+            np.array([np.pad(getattr(t, a), (0, n - len(getattr(t, a)))) for t in zs[j::2]])
+            for j in (0, 1)
+            for a in ("num", "den")
+        ]  # fmt: skip  (P_i num, den, P_y num, den)
 
         def pv(c: np.ndarray, zi: np.ndarray) -> np.ndarray:  # Horner in z^-1, per plant
             acc = np.zeros(zi.shape, dtype=complex)
@@ -354,16 +352,10 @@ def _refuse(ev: _Evaluator, kp: float, kd: float, w: dict[str, Any], why: str) -
         f"{100 * w['worst_bandwidth_error']:.3g} % and worst peak {w['worst_peak_db']:+.3f} dB; "
         "widen bandwidth_band or narrow the box",
         constraint="robust",
-        kp=kp,
-        kd=kd,
-        violation=w["violation"],
-        jm=p["jm"],
-        bm=p["bm"],
-        k=p["k"],
-        delay_s=p["delay"],
-        worst_bandwidth_error=w["worst_bandwidth_error"],
-        worst_peak_db=w["worst_peak_db"],
-    )
+        **{"kp": kp, "kd": kd, "violation": w["violation"], "jm": p["jm"], "bm": p["bm"],
+           "k": p["k"], "delay_s": p["delay"], "worst_bandwidth_error": w["worst_bandwidth_error"],
+           "worst_peak_db": w["worst_peak_db"]},
+    )  # fmt: skip
 
 
 def robust_gains(
@@ -395,7 +387,7 @@ def robust_gains(
     bandwidth_band : float
         Allowed relative bandwidth error, in (0, 1).
     peak_tol_db : float
-        Allowance of the peak over the nominal target, dB (≥ 0).
+        Allowance of the peak over the nominal target, dB (> 0).
     kp_max, kd_max : float, optional
         Upper gain limits (–, s); default 3·max(K_P⁰, 1) and 2·max(K_D⁰, j_m ω_d/k).
     n_random, seed : int
@@ -419,6 +411,13 @@ def robust_gains(
     tol = float(peak_tol_db)
     if not (math.isfinite(tol) and tol > 0.0):
         raise InvalidParameter("peak_tol_db", peak_tol_db, "must be finite and > 0 (dB)")
+    for name, val, low in (
+        ("n_random", n_random, 0),
+        ("seed", seed, 0),
+        ("max_rounds", max_rounds, 1),
+    ):
+        if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < low:
+            raise InvalidParameter(name, val, f"must be an integer >= {low}")
     total = actuator.total_delay
     if box.delay[1] > 0.0 and total <= 0.0:
         raise InvalidParameter(
