@@ -180,7 +180,9 @@ def tune_implemented(
     ------
     InfeasibleDesign
         ``constraint`` "peak" (with the lowest/highest reachable peak),
-        "bandwidth", "stability", "alpha" (no fixed point) or "nlp".
+        "bandwidth", "stability", "alpha" (no fixed point) or "nlp"; with a box
+        also "robust" (no gains meet the band and the peak on every plant: names
+        the binding plant, see :func:`~sea_design.tuning.robust.robust_gains`).
     """
     if uncertainty is not None or delay_s is not None:
         unknown = sorted(set(robust) - set(ROBUST_OPTIONS))
