@@ -460,9 +460,10 @@ def _run_implemented(a: argparse.Namespace, method: str) -> int:
         if not chk.grid_feasible and not chk.certified:
             raise InfeasibleDesign(
                 f"--env-damping {chk.env_damping:g} N*m*s/rad is too small for --wd {wd:g} Hz, "
-                f"--zd {zd:g}: no Q meets the sampled-data criterion at {a.rate:g} Hz even on "
-                f"the grid (min {chk.min_criterion_grid:.3g} N*m*s/rad; PD alone needs b* = "
-                f"{_pd_b_star(chk)}); {chk.statement}",
+                f"--zd {zd:g}: the synthesis found no Q that meets the sampled-data criterion "
+                f"at {a.rate:g} Hz even on its grid (min {chk.min_criterion_grid:.3g} "
+                f"N*m*s/rad; PD alone needs b* = {_pd_b_star(chk)}); the Q it reached: "
+                f"{chk.statement}",
                 constraint="env_damping",
             )
         results.append(res)

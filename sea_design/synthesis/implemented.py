@@ -475,7 +475,7 @@ def synthesize_implemented(
             mu = np.where(np.abs(w / wc - 1.0) < 0.05, 4.0 * mu_rel * env + 1e-3 * env, mu)
         terms = loop_terms(op, actuator, gains, pd_alone, basis, w, env)
         prog = LoopProgram(terms, bterms, mu, solver, track)
-        theta, n, why = convex_rounds(prog, theta, mu, dc_gain, max_rounds)
+        theta, n, why, feasible = convex_rounds(prog, theta, mu, dc_gain, max_rounds)
         rounds += n
         notes += [f"pass {passes}: {x}" for x in why]
         if dc_gain is not None:  # Q(0) exactly: the lowest section takes the solver's residue
@@ -483,7 +483,7 @@ def synthesize_implemented(
             theta[int(np.argmin(basis.poles))] += dc_gain - float(np.sum(theta))
         dphi = dterms.criterion(dterms.q(theta))
         bad = dense[dphi < 0.5 * mu_rel * env]
-        if bad.size and refined < _MAX_PASSES - 2 and passes < _MAX_PASSES:
+        if feasible and bad.size and refined < _MAX_PASSES - 2 and passes < _MAX_PASSES:
             refined += 1
             worst = float(dense[int(np.argmin(dphi))])
             notes.append(
@@ -500,7 +500,7 @@ def synthesize_implemented(
             num[-1] = den[-1] * dc_gain
         design = discretize(actuator, gains, 1.0, sos_factor(basis, num), rate, d_filter_hz)
         chk = check_sampled(actuator_port(design, actuator), env)
-        if chk.passive and chk.certified:
+        if (chk.passive and chk.certified) or not feasible:
             break
         wit = chk.witness
         if wit is None or not math.isfinite(wit.omega) or wit.omega <= 0:

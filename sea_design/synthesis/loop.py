@@ -41,6 +41,7 @@ __all__ = [
 FALLBACK_SOLVERS = ("CLARABEL", "SCS")
 #: ρ of the trust region |q − q_ref| ≤ ρ |d_ref|/|d_1| (Rouché: < 1).
 TRUST_REGION = 0.9
+_STALL = 0.99  # feasibility rounds stop when the slack is not lowered by 1 %
 _STOP = 1e-4  # relative decrease of the worst |G00| below which the rounds stop
 
 
@@ -325,8 +326,12 @@ def _tracking_rows(prog: LoopProgram, th: Any, ref: np.ndarray, s: Any) -> list:
 
 def convex_rounds(
     prog: LoopProgram, theta: np.ndarray, margin: np.ndarray, dc_gain: float | None, max_rounds: int
-) -> tuple[np.ndarray, int, list[str]]:
+) -> tuple[np.ndarray, int, list[str], bool]:
     """Feasibility (if needed), then the DC gain, then Dinkelbach rounds, from ``theta``.
+
+    Returns (θ, rounds, notes, feasible): ``feasible`` False when the feasibility
+    rounds stall (slack not lowered by 1 % in a round) before the grid
+    constraints hold; θ is then the last point, not feasible on the grid.
 
     A round the solver cannot solve ends its phase (the previous point is kept,
     with a note): every kept point is checked on the grid, and certified later.
@@ -350,15 +355,18 @@ def convex_rounds(
             ok = bool(np.all(h >= tr.low * (1 - 1e-6)) and np.all(h <= tr.high * (1 + 1e-6)))
         return ok
 
-    while not feasible(theta) and n < max_rounds:
+    last = math.inf
+    while not feasible(theta):
         n += 1
         new, val = solve(theta, "feasibility", 0.0)
-        if new is None:
+        if new is not None:
+            theta = new
+        if feasible(theta):
             break
-        theta = new
-        if val > -1e-12 and not feasible(theta):
+        if new is None or n >= max_rounds or val > _STALL * last:
             notes.append(f"round {n}: no feasible Q found on the grid (slack {val:.3g})")
-            break
+            return theta, n, notes, False
+        last = val
     while dc_gain is not None and abs(np.sum(theta) - dc_gain) > 1e-7 and n < max_rounds:
         n += 1
         new, _ = solve(theta, "dc", 0.0)
@@ -380,4 +388,4 @@ def convex_rounds(
         worst = nw
         if stop:
             break
-    return theta, n, notes
+    return theta, n, notes, True
