@@ -292,6 +292,50 @@ def test_cli_json_one_object(capsys, synthesized):
     assert "check_sampled" in d["method"]
 
 
+# -- export and bench ------------------------------------------------------------------
+def test_export_c_recertified_from_design_json(tmp_path, capsys, synthesized):
+    """``export-c --q-synth --model implemented``: design.json's controller, read back,
+    is certified again with the same B, and runs on the bench as the model says."""
+    from sea_design.discrete import DiscreteControllerDesign
+    from sea_design.passivity.sampled import check_sampled
+    from sea_design.passivity.sampled_port import actuator_port
+
+    res, _ = synthesized
+    out = tmp_path / "knee"
+    argv = ["export-c", "--q-synth", "--model", "implemented", "--wd", "30", "--zd", "1"]
+    assert main([*argv, "--rate", "1000", "--name", "knee", "-o", str(out)]) == 0
+    assert "certified: True" in capsys.readouterr().out
+    doc = json.loads((out / "design.json").read_text())
+    imp = doc["q_synthesis"]["implemented"]
+    assert imp["certified"] is True and doc["passivity"]["certified"] is True
+    b_env = imp["env_damping"]
+    assert b_env == pytest.approx(res.implemented.env_damping, rel=TOL.double_rel)
+    design = DiscreteControllerDesign.from_dict(doc["discretization"])
+    chk = check_sampled(actuator_port(design, ACT), b_env)
+    assert chk.passive and chk.certified
+    assert (out / "knee.c").read_text().count("knee_q_stages") >= 1
+    zq = identify_impedance(
+        ACT, _gains(), 1.0, sd.DobFilter(10.0), rate_hz=RATE, frequencies_hz=[10.0],
+        controller=DiscreteController(design),
+    )  # fmt: skip
+    model = abs(_first_harmonic(design, np.array([TWO_PI * 10.0]))[0])
+    assert 20 * math.log10(abs(zq.response[0]) / model) == pytest.approx(
+        0.0, abs=TOL.impedance_db_abs
+    )
+
+
+def test_export_c_refusals(tmp_path, capsys):
+    base = ["export-c", "--wd", "30", "--zd", "1", "--rate", "1000", "-o", str(tmp_path / "x")]
+    for extra in (
+        ["--q-synth", "--method", "implemented"],  # continuous synthesis: still refused
+        ["--model", "implemented", "--wq", "10"],  # without --q-synth
+        ["--q-synth", "--env-damping", "0.5"],  # continuous model
+        ["--q-synth", "--model", "implemented", "--alpha", "0.5"],
+    ):
+        assert main([*base, *extra]) == 2, extra
+        assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
 def _report() -> None:  # pragma: no cover - the numbers of the docs
     g = _gains()
     bundle = design_export(ACT, 30.0, 1.0, sd.DobFilter(10.0), rate_hz=RATE, method="implemented")
