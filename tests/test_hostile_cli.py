@@ -44,6 +44,7 @@ BASE = {
     "alpha-max": ["--wd", "30", "--zd", "1", "--wq", "10"],
     "check": ["--wd", "30", "--zd", "1", "--wq", "10", "--alpha", "0.5"],
     "sweep": ["-o", "{tmp}/m.nc", "--quiet", "--no-plot"],
+    "frontier": ["--wd", "40", "--alpha", "0", "--env-damping", "1", "-q"],
     "export-c": ["--wd", "30", "--zd", "1", "--wq", "10", "--rate", "1000", "-o", "{tmp}/x"],
     "plot": ["-o", "{tmp}/f.png"],
     "design": ["-o", "{tmp}/d"],
@@ -87,6 +88,8 @@ def _options():
             elif a.type is not None and a.type not in (str, Path):
                 kind = "number"
             elif words == ["sweep"] and a.dest in ("jm_bm", "wd", "zd"):
+                kind = "range"
+            elif words == ["frontier"] and a.dest in ("wd", "alpha", "env_damping", "band"):
                 kind = "range"
             else:
                 continue  # free text: paths and names have their own tables below
@@ -136,6 +139,7 @@ def no_compute(monkeypatch):
     import sea_design.sweeps.engine as engine
 
     monkeypatch.setattr(engine, "sweep", forbidden)
+    monkeypatch.setattr(engine, "run_map", forbidden)
     monkeypatch.setattr(pipeline, "build_design", forbidden)
     monkeypatch.setattr(cli_export, "design_export", forbidden)
     monkeypatch.setattr(cli_synthesize, "synthesize_q", forbidden)
@@ -272,6 +276,9 @@ WRITERS = {
     "sweep": ["sweep", "--quiet", "-o", "{target}"],
     "sweep --plot": ["sweep", "--quiet", "-o", "{tmp}/m.nc", "--plot", "{target}"],
     "sweep --checkpoint": ["sweep", "--quiet", "-o", "{tmp}/m.nc", "--checkpoint", "{target}"],
+    "frontier": ["frontier", *BASE["frontier"], "-o", "{target}"],
+    "frontier --plot": ["frontier", *BASE["frontier"], "--plot", "{target}"],
+    "frontier --checkpoint": ["frontier", *BASE["frontier"], "--checkpoint", "{target}"],
     "plot": ["plot", "bode", "-o", "{target}"],
     "design": ["design", "-o", "{target}"],
     "export-c": [*BASE["export-c"][:-2], "-o", "{target}"],
@@ -286,7 +293,14 @@ TARGETS = {
     "newline in name": "{tmp}/x\n{ext}",
     "empty": "",
 }
-FILE_EXT = {"sweep": ".nc", "sweep --plot": ".png", "plot": ".png", "synthesize-q": ".md"}
+FILE_EXT = {
+    "sweep": ".nc",
+    "sweep --plot": ".png",
+    "frontier": ".nc",
+    "frontier --plot": ".png",
+    "plot": ".png",
+    "synthesize-q": ".md",
+}
 
 
 @pytest.mark.parametrize("target", list(TARGETS), ids=list(TARGETS))

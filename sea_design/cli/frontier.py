@@ -20,7 +20,6 @@ from ._common import (
     count,
     emit_json,
     number,
-    parse_float,
     quantity,
 )
 from .sweep import parse_range
@@ -30,23 +29,38 @@ __all__ = ["register"]
 
 def _damping_list(text: str) -> list[float]:
     """``--env-damping``: ``START:STOP[:N]`` (log-spaced) or ``B1,B2,...``."""
-    if "," in text:
-        out = []
-        for part in text.split(","):
-            try:
-                out.append(parse_float(part.strip()))
-            except ValueError:
-                raise UsageError(
-                    f"sea-design frontier: argument --env-damping: {part!r}: not a number",
-                    field="env_damping",
-                ) from None
-        for b in out:
-            quantity("environment_damping")(repr(b))
-        return out
-    return [
+    parts = text.split(",") if "," in text else [text]
+    if len(parts) == 1:
+        return [
+            float(v)
+            for v in parse_range(text, "env-damping", log=True, default_n=8, command="frontier")
+        ]
+    out: list[float] = []
+    for part in parts:  # each a single value, in the same range as a bound of a range
+        out += [
+            float(v)
+            for v in parse_range(
+                part.strip(), "env-damping", log=True, default_n=1, command="frontier"
+            )
+        ]
+    return out
+
+
+def _alphas(text: str) -> list[float]:
+    """``--alpha``: ``START:STOP[:N]`` in [0, 1), linear."""
+    vals = [
         float(v)
-        for v in parse_range(text, "env-damping", log=True, default_n=8, command="frontier")
+        for v in parse_range(
+            text, "alpha", log=False, default_n=10, allow_zero=True, command="frontier"
+        )
     ]
+    if max(vals) >= 1.0:
+        raise UsageError(
+            f"sea-design frontier: argument --alpha: {text!r}: must be < 1 (the loop has no "
+            "DC gain at alpha = 1)",
+            field="alpha",
+        )
+    return vals
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -125,7 +139,12 @@ def _actuator(a: argparse.Namespace):
             "sea-design frontier: --delay-ms sets T_i + T_o: give it or --ti/--to, not both",
             field="delay_ms",
         )
-    total = quantity("delay")(repr(a.delay_ms * 1e-3))
+    try:
+        total = quantity("delay")(repr(a.delay_ms * 1e-3))
+    except argparse.ArgumentTypeError as exc:
+        raise UsageError(
+            f"sea-design frontier: argument --delay-ms: {exc}", field="delay_ms"
+        ) from None
     frac = act.ti / (act.ti + act.to) if act.ti + act.to > 0 else 1.0 / 3.0
     return dataclasses.replace(act, ti=total * frac, to=total * (1.0 - frac))
 
@@ -158,9 +177,7 @@ def run(a: argparse.Namespace) -> int:
         _damping_list(a.env_damping),
         rate_hz=a.rate,
         wd_hz=parse_range(a.wd, "wd", log=False, default_n=9, command="frontier"),
-        alpha=parse_range(
-            a.alpha, "alpha", log=False, default_n=10, allow_zero=True, command="frontier"
-        ),
+        alpha=_alphas(a.alpha),
         zd=a.zd,
         q_cutoff_hz=a.wq,
         q_damping=a.zq,

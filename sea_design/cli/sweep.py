@@ -21,7 +21,14 @@ if TYPE_CHECKING:  # the parser answers --help without numpy
 
 __all__ = ["register", "parse_range"]
 
-_KINDS = {"jm-bm": "time_constant", "wd": "frequency", "zd": "damping_ratio", "rate": "rate"}
+_KINDS = {
+    "jm-bm": "time_constant",
+    "wd": "frequency",
+    "zd": "damping_ratio",
+    "rate": "rate",
+    "alpha": "fraction",
+    "env-damping": "environment_damping",
+}
 
 
 def _range_spec(
