@@ -334,9 +334,7 @@ def _implemented_q_bundle(a: argparse.Namespace, act: Actuator, runtime: dict) -
     the exported controller (α = 1: Q(0) = 1 is designed) with ``check_sampled``.
     """
     # lazy: keeps --help free of the design stack
-    from .. import discrete, export, synthesis, tuning
-    from .._version import __version__
-    from ..model.gains import DobFilter
+    from .. import _version, discrete, export, model, synthesis, tuning
 
     if a.alpha is not None:
         raise UsageError(
@@ -344,7 +342,8 @@ def _implemented_q_bundle(a: argparse.Namespace, act: Actuator, runtime: dict) -
         )
     export.bundle.check_rate(a.rate, a.wd)
     pd = tuning.pd.tune_pd(
-        act, a.wd, a.zd, method="implemented", rate_hz=a.rate, alpha="max", q=DobFilter(10.0),
+        act, a.wd, a.zd, method="implemented", rate_hz=a.rate, alpha="max",
+        q=model.gains.DobFilter(10.0),
         d_filter_hz=a.d_filter_hz, peak_db=a.peak_db,
     )  # fmt: skip
     syn = synthesis.synthesize_q(
@@ -361,7 +360,9 @@ def _implemented_q_bundle(a: argparse.Namespace, act: Actuator, runtime: dict) -
     design = discrete.discretize(act, pd, 1.0, syn.q_sos(), a.rate, a.d_filter_hz, **runtime)
     prov = {
         "tool": {
-            "name": "sea-design", "version": __version__, "renderer": "sea_design.export.render"
+            "name": "sea-design",
+            "version": _version.__version__,
+            "renderer": "sea_design.export.render",
         },
         "actuator": act.to_dict(),
         "demands": {

@@ -249,11 +249,13 @@ def _method(a: argparse.Namespace) -> str:
 
 
 def _tune(act, wd: float, zd: float, method: str, a: argparse.Namespace):
-    from ..model.gains import DobFilter  # lazy: keeps --help free of the design stack
-    from ..tuning.pd import tune_pd
+    from .. import model, tuning  # lazy: keeps --help free of the design stack
 
+    tune_pd = tuning.pd.tune_pd
+    if method == "naive":
+        return tune_pd(act, wd, zd, method="naive")
     if method != "implemented":
-        return tune_pd(act, wd, zd, method=method)
+        return tune_pd(act, wd, zd, method="corrected")
     # the gains of the deployed design: tuned on the loop that runs with the
     # Butterworth DOB at its certified alpha fixed point
     return tune_pd(
@@ -263,7 +265,7 @@ def _tune(act, wd: float, zd: float, method: str, a: argparse.Namespace):
         method="implemented",
         rate_hz=a.rate,
         alpha="max",
-        q=DobFilter(10.0),
+        q=model.gains.DobFilter(10.0),
         d_filter_hz=a.d_filter,
     )
 
@@ -273,8 +275,6 @@ def run(a: argparse.Namespace) -> int:
     if a.model == "implemented":
         return _run_implemented(a, method)
     a.method = method
-    from ..tuning.pd import tune_pd  # lazy: keeps --help free of the design stack
-
     if a.markdown is not None:
         check_file(a.markdown, field="markdown")
     act = actuator_from_args(a)
@@ -290,7 +290,7 @@ def run(a: argparse.Namespace) -> int:
     say = _progress(len(conditions), seconds)
     # every demand is tuned before any synthesis: an infeasible one raises
     # InfeasibleDesign at once (main() reports it, exit 2)
-    tuned = [tune_pd(act, wd, zd, method=a.method) for wd, zd in conditions]
+    tuned = [_tune(act, wd, zd, a.method, a) for wd, zd in conditions]
     results, done = [], []
     for (wd, zd), gains in zip(conditions, tuned):
         try:

@@ -499,13 +499,22 @@ def synthesize_implemented(
         if dc_gain is not None:
             num[-1] = den[-1] * dc_gain
         design = discretize(actuator, gains, 1.0, sos_factor(basis, num), rate, d_filter_hz)
-        chk = check_sampled(actuator_port(design, actuator), env)
+        last = passes == _MAX_PASSES
+        chk = check_sampled(
+            actuator_port(design, actuator), env, budget=200_000 if last else 40_000
+        )
         if (chk.passive and chk.certified) or not feasible:
             break
         wit = chk.witness
         if wit is None or not math.isfinite(wit.omega) or wit.omega <= 0:
-            notes.append(f"pass {passes}: not certified ({chk.statement}); no witness to refine")
-            break
+            if chk.certified or last:  # proven unstable, or the last pass: report as is
+                notes.append(f"pass {passes}: not certified ({chk.statement})")
+                break
+            mu_rel = min(2.0 * mu_rel + 0.005, 0.5)  # undecided: the proof needs room
+            notes.append(
+                f"pass {passes}: not certified ({chk.statement}); margin raised to {mu_rel:g} B"
+            )
+            continue
         wo = min(wit.omega, top)
         notes.append(
             f"pass {passes}: not certified ({wit.kind} witness at {wo:.6g} rad/s): "
