@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 from scipy.optimize import brentq
@@ -20,9 +20,7 @@ from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.transfer import measured_bandwidth
 from .problem import solve_gains_nlp
-
-if TYPE_CHECKING:  # robust.py imports this module
-    from .robust import RobustTuning
+from .robust_result import RobustTuning
 
 __all__ = [
     "PDDesign",
