@@ -17,6 +17,7 @@ from ._common import (
     gains_record,
     guard_implemented,
     number,
+    parse_float,
     positive_number,
     print_table,
     tune_from_args,
@@ -45,8 +46,6 @@ def alpha_arg(text: str) -> float | str:
 
 def parse_delay_ms(text: str) -> tuple[float, float]:
     """``--delay-ms LO:HI`` (ms) as (lo, hi) in s; UsageError naming the flag otherwise."""
-    from .._numbers import parse_float
-
     where = f"sea-design gains: --delay-ms {text!r}"
     lo_s, sep, hi_s = text.partition(":")
     try:
@@ -62,8 +61,6 @@ def parse_delay_ms(text: str) -> tuple[float, float]:
 
 def parse_band(text: str) -> float:
     """``--bandwidth-band 5%`` or ``0.05``: a relative half-width in (0, 1)."""
-    from .._numbers import parse_float
-
     try:
         x = parse_float(text[:-1]) / 100.0 if text.endswith("%") else parse_float(text)
     except ValueError:
