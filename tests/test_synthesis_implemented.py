@@ -223,6 +223,28 @@ def test_bench_impedance(synthesized, deployed):
     assert abs(zb.response[0]) > 2.0 * np.max(np.abs(zq.response))
 
 
+def test_bench_coupling_decays_with_b_and_grows_without(synthesized):
+    """Mass-springs tuned to 561.5 rad/s (where the truncated matrix is tightest), hit at
+    0.1 rad/s on the bench (delays in): they decay with damping B and grow without it."""
+    from sea_design.bench.coupling import coupled_trial
+    from sea_design.bench.simulation import Environment
+
+    res, design = synthesized
+    b_env = res.implemented.env_damping
+    w = 561.5
+    for m in (0.003, 0.01, 0.1):
+        rates = []
+        for b in (b_env, 0.0):
+            env = Environment(m, b, m * w * w, 0.1)
+            trial = coupled_trial(
+                ACT, _gains(), 1.0, sd.DobFilter(10.0), env, rate_hz=RATE, duration=2.0,
+                predict=False, controller=DiscreteController(design),
+            )  # fmt: skip
+            assert not trial.diverged
+            rates.append(trial.growth_rate)
+        assert rates[0] < 0.0 < rates[1], (m, rates)
+
+
 # -- not certified is reported so -------------------------------------------------------
 @pytest.fixture(scope="module")
 def too_small():
