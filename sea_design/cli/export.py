@@ -238,23 +238,26 @@ def run(a: argparse.Namespace) -> int:
         )
     runtime = runtime_options(a)
     check_option_literals(a.precision, act, a.rate, a.alpha, runtime)
-    if implemented_q:
-        bundle = _implemented_q_bundle(a, act, runtime)
-    else:
-        bundle = design_export(
-            act,
-            a.wd,
-            a.zd,
-            export.SYNTHESIZE if q_synth else model.gains.DobFilter(a.wq, a.zq),
-            rate_hz=a.rate,
-            alpha=a.alpha,
-            d_filter_hz=a.d_filter_hz,
-            method=a.method,
-            solver=a.solver,
-            allow_nonpassive=a.allow_nonpassive,
-            peak_db=a.peak_db,
-            **runtime,
+    if implemented_q and a.alpha is not None:
+        raise UsageError(
+            "sea-design export-c: --alpha is not used with --q-synth --model implemented"
         )
+    extra = {"q_model": "implemented", "env_damping": a.env_damping} if implemented_q else {}
+    bundle = design_export(
+        act,
+        a.wd,
+        a.zd,
+        export.SYNTHESIZE if q_synth else model.gains.DobFilter(a.wq, a.zq),
+        rate_hz=a.rate,
+        alpha=a.alpha,
+        d_filter_hz=a.d_filter_hz,
+        method="implemented" if implemented_q else a.method,
+        solver=a.solver,
+        allow_nonpassive=a.allow_nonpassive,
+        peak_db=a.peak_db,
+        **runtime,
+        **extra,
+    )
     files = export.render_export(bundle, prefix, a.precision)
     written = export.write_export(a.output, files, force=a.force)
     d, prov = bundle.design, bundle.provenance
@@ -324,72 +327,3 @@ def _layer_row(d) -> tuple[str, str, str]:
         f"PREFIX_step_pc; tolerance {par.energy_tolerance:g} J, capacity "
         f"{par.energy_capacity:g} J, max attenuation {par.max_attenuation:g}",
     )
-
-
-def _implemented_q_bundle(a: argparse.Namespace, act: Actuator, runtime: dict) -> ExportBundle:
-    """``--q-synth --model implemented``: Q synthesized and certified on the loop that runs.
-
-    The gains are the deployed Butterworth design's (tuned on the loop that runs,
-    α at its certified fixed point); ``synthesize_q(model="implemented")`` certifies
-    the exported controller (α = 1: Q(0) = 1 is designed) with ``check_sampled``.
-    """
-    # lazy: keeps --help free of the design stack
-    from .. import _version, discrete, export, model, synthesis, tuning
-
-    if a.alpha is not None:
-        raise UsageError(
-            "sea-design export-c: --alpha is not used with --q-synth --model implemented"
-        )
-    export.bundle.check_rate(a.rate, a.wd)
-    pd = tuning.pd.tune_pd(
-        act, a.wd, a.zd, method="implemented", rate_hz=a.rate, alpha="max",
-        q=model.gains.DobFilter(10.0),
-        d_filter_hz=a.d_filter_hz, peak_db=a.peak_db,
-    )  # fmt: skip
-    syn = synthesis.synthesize_q(
-        act, pd, model="implemented", rate_hz=a.rate, env_damping=a.env_damping,
-        d_filter_hz=a.d_filter_hz,
-    )  # fmt: skip
-    chk = syn.implemented
-    assert chk is not None
-    if not syn.certified and not a.allow_nonpassive:
-        raise export.NonPassiveAlpha(
-            f"the Q synthesized on the loop that runs is not certified with B = "
-            f"{chk.env_damping:.6g} N*m*s/rad ({chk.statement}); pass --allow-nonpassive"
-        )
-    design = discrete.discretize(act, pd, 1.0, syn.q_sos(), a.rate, a.d_filter_hz, **runtime)
-    prov = {
-        "tool": {
-            "name": "sea-design",
-            "version": _version.__version__,
-            "renderer": "sea_design.export.render",
-        },
-        "actuator": act.to_dict(),
-        "demands": {
-            "wd_hz": a.wd, "zd": a.zd, "rate_hz": a.rate, "d_filter_hz": a.d_filter_hz,
-            "method": "implemented", "q_synth": True, "model": "implemented",
-            "env_damping": a.env_damping, "allow_nonpassive": a.allow_nonpassive,
-        },
-        "gains": pd.to_dict(),
-        "alpha": {
-            "value": 1.0, "source": "1 (Q(0) = 1 is designed)", "q_dc": syn.q_dc,
-            "effective_dc_gain": syn.q_dc, "passive": syn.certified,
-        },
-        "q_synthesis": syn.to_dict(),
-        "passivity": {
-            "certified_model": chk.model,
-            "method": chk.method,
-            "env_damping": chk.env_damping,
-            "certified": syn.certified,
-            "statement": chk.statement,
-            "witness": chk.witness,
-            "not_covered": "saturation, the runtime passivity layer's step_pc, float "
-            "coefficients (the certificate is about the double coefficients of PREFIX_step)",
-            "notes": list(syn.notes),
-        },
-        "discretization": {"method": "Tustin per second-order section, one constant c",
-                           **design.to_dict()},
-        "input_guard": export.bundle.input_guard_record(design),
-        "passivity_layer": export.bundle.passivity_layer_record(design),
-    }  # fmt: skip
-    return export.ExportBundle(design, prov, pd, None, chk, syn)

@@ -36,7 +36,6 @@ from .._aliases import renamed_keywords
 from .._json import to_jsonable
 from .._types import RealSequence
 from .._validate import physical
-from .._version import __version__
 from ..discrete.bilinear import MIN_RATE_FACTOR
 from ..discrete.design import DiscreteControllerDesign, discretize
 from ..discrete.precision import float_precision_report
@@ -48,6 +47,13 @@ from ..synthesis.basis import certify_q
 from ..synthesis.synthesize import synthesize_q
 from ..tuning.pd import Method, Solver, tune_pd
 from .files import with_provenance
+from .records import (
+    discretization_record,
+    input_guard_record,
+    passivity_layer_record,
+    runtime_records,
+    tool_record,
+)
 from .render import Precision, render_all, validate_prefix
 
 __all__ = [
@@ -75,6 +81,8 @@ SYNTH_CERTIFIED_MODEL = (
     "Z = Z_c (1 - alpha Q), Z_c of eq. (5) delay-free: "
     "actuator.without_delays(), ideal PD (no D filter), continuous time"
 )
+#: The model a synthesized Q is certified on (``design_export(q_model=...)``).
+QModel = Literal["continuous", "implemented"]
 #: ``q=SYNTHESIZE``: synthesize Q (:func:`sea_design.synthesis.synthesize_q`) instead of eq. (15).
 SYNTHESIZE: Literal["synthesize"] = "synthesize"
 
@@ -160,6 +168,8 @@ def design_export(
     passivity_layer: Any = None,
     input_limit: float | None = None,
     fault_hold_samples: int | None = None,
+    q_model: QModel = "continuous",
+    env_damping: float | None = None,
 ) -> ExportBundle:
     """Tune, certify and discretize; raise on any refusal.
 
@@ -201,6 +211,16 @@ def design_export(
         Add the runtime passivity layer (``PREFIX_step_pc``) with these parameters.
     input_limit, fault_hold_samples : optional
         The input guard of the step (:func:`sea_design.discrete.discretize`).
+    q_model : {"continuous", "implemented"}
+        With ``q="synthesize"``: the model Q is synthesized and certified on.
+        ``"implemented"`` (needs ``method="implemented"``, no ``alpha``): the loop that
+        runs, for the gains of the deployed Butterworth design (tuned on that loop,
+        α at its fixed point, 10 Hz Butterworth), certified by the sampled-data
+        certificate with the environment damping ``env_damping`` (default: that
+        design's b*), :func:`sea_design.synthesis.synthesize_q` with
+        ``model="implemented"``.
+    env_damping : float, optional
+        B, N·m·s/rad, for ``q_model="implemented"``.
 
     Returns
     -------
@@ -223,6 +243,24 @@ def design_export(
     """
     q_f = _q_filter(q, zq)
     check_rate(rate_hz, bandwidth_hz)
+    if q_model not in ("continuous", "implemented"):
+        raise InvalidParameter("q_model", q_model, "must be 'continuous' or 'implemented'")
+    if q_model == "implemented":
+        if q_f != SYNTHESIZE:
+            raise InvalidParameter("q_model", q_model, "needs q='synthesize'")
+        if method != "implemented":
+            raise InvalidParameter(
+                "method", method, "q_model='implemented' synthesizes Q for the gains tuned on "
+                "the loop that runs: pass method='implemented'"
+            )  # fmt: skip
+        return _synthesized_on_loop(
+            actuator, bandwidth_hz, damping, rate_hz, alpha, d_filter_hz, peak_db,
+            env_damping, allow_nonpassive, passivity_layer, input_limit, fault_hold_samples,
+        )  # fmt: skip
+    if env_damping is not None:
+        raise InvalidParameter(
+            "env_damping", env_damping, "only with q='synthesize', q_model='implemented'"
+        )
     if method == "implemented":
         if q_f == SYNTHESIZE:
             raise InvalidParameter(
@@ -316,7 +354,7 @@ def design_export(
         **runtime,
     )
     prov: dict[str, Any] = {
-        "tool": _tool(),
+        "tool": tool_record(),
         "actuator": actuator.to_dict(),
         "demands": {**demands, "wq_hz": q_f.cutoff_hz, "zq": q_f.damping},
         "gains": pd.to_dict(),
@@ -334,95 +372,10 @@ def design_export(
             "verdict": verdict.to_dict(),
             "certificate": verdict.certificate.to_dict(),
         },
-        "discretization": _discretization(design, "Tustin, one constant c for all blocks"),
-        **_runtime(design),
+        "discretization": discretization_record(design, "Tustin, one constant c for all blocks"),
+        **runtime_records(design),
     }
     return ExportBundle(design, to_jsonable(prov), pd, amax, verdict, None)
-
-
-def input_guard_record(design: DiscreteControllerDesign) -> dict[str, Any]:
-    """What the step does with invalid inputs (for design.json)."""
-    return {
-        "input_limit_Nm": design.input_limit,
-        "fault_hold_samples": design.fault_hold_samples,
-        "invalid": "NaN, +-inf or |x| > input_limit (tau_desired, tau_measured; omega_motor "
-        "beyond the layer's velocity_limit)",
-        "on_invalid": "the last valid value of that input is used and the fault bit is set",
-        "latch": "more than fault_hold_samples invalid samples in a row: FAULT_LATCHED, "
-        "command 0, state frozen until reset",
-        "numeric": "a state whose sum of magnitudes exceeds 1e30 (or is NaN): zeroed, "
-        "FAULT_NUMERIC latched, command 0",
-        "fault_bits": {"desired": 1, "measured": 2, "velocity": 4, "latched": 8, "numeric": 16},
-        "doc": "docs/c_export.md",
-    }
-
-
-def passivity_layer_record(design: DiscreteControllerDesign) -> dict[str, Any] | None:
-    """The passivity layer's parameters, coefficients, guarantees and assumptions (design.json)."""
-    lay = design.passivity_layer
-    if lay is None:
-        return None
-    return {
-        "step": "PREFIX_step_pc(c, tau_desired, tau_measured, omega_motor)",
-        **lay.to_dict(),
-        "observer": "E = sum (tau_bar - tau_d_bar)(dtau/k - T omega_m_bar) = integral of "
-        "(tau_k - tau_d)(-omega_l) dt with omega_l = omega_m - dtau_k/dt / k (midpoint rule, "
-        "delayed measurements)",
-        "controller": "account W = E - (tau - tau_d)^2/2k (increments -T (tau_bar - "
-        "tau_d_bar) omega_m_bar), capped at energy_capacity, never forgiven (repaid by "
-        "dissipation, cleared by reset); W < 0: u -> tau_d + (1 - gamma)(u - tau_d), "
-        "gamma = min(max_attenuation, -W/energy_tolerance), then the torque limit",
-        "guarantees": [
-            "while the tank is not negative the command equals PREFIX_step's exactly",
-            "while the tank is below -energy_tolerance (and max_attenuation = 1) the motor "
-            "torque is the demanded torque tau_d (clipped): the controller does no feedback "
-            "work, and the SEA's port is passive about that torque (eq. 3)",
-            "the command stays within +-tau_max; the states see the reference consistent "
-            "with it (no DOB windup)",
-        ],
-        "not_guaranteed": [
-            "passivity of the true port: the observer integrates the port energy as seen "
-            "through the sensors, T_o late and at their resolution",
-            "the energy generated during the reaction time (about T_o + T_i + one sample) "
-            "before the faded command reaches the motor",
-            "decay of an oscillation the environment does not damp: the layer stops the "
-            "actuator from feeding it (it cannot dissipate at the loop's witness frequency "
-            "through the motor, docs/passivity_layer.md)",
-            "torque tracking while the layer is active (the command is faded toward tau_d)",
-            "passivity when tau_d varies fast (its work is not counted)",
-        ],
-        "assumptions": [
-            "omega_motor and tau_measured are sampled at the same instant (same delay)",
-            "the spring stiffness k of the design is the true one (velocity estimate)",
-            "the random walk of the sensors' energy noise stays below energy_tolerance "
-            "(else the layer acts spuriously, benignly: the command fades to tau_d)",
-        ],
-        "doc": "docs/passivity_layer.md",
-    }
-
-
-def _runtime(design: DiscreteControllerDesign) -> dict[str, Any]:
-    return {
-        "input_guard": input_guard_record(design),
-        "passivity_layer": passivity_layer_record(design),
-    }
-
-
-def _tool() -> dict[str, str]:
-    return {"name": "sea-design", "version": __version__, "renderer": "sea_design.export.render"}
-
-
-def _discretization(design: DiscreteControllerDesign, method: str) -> dict[str, Any]:
-    return {
-        "method": method,
-        "prewarp_hz": design.prewarp_hz,
-        "rule_rate": f"rate_hz >= {MIN_RATE_FACTOR:g} x wd_hz",
-        "algebraic_loop": "closed form through the product of the Q stages' "
-        "feedthroughs, no added delay",
-        "anti_windup": "DOB input cascade Q and PD state see the torque reference "
-        "consistent with the saturated command",
-        **design.to_dict(),
-    }
 
 
 def _synthesized(
@@ -458,7 +411,7 @@ def _synthesized(
         )
     design = discretize(actuator, pd, chosen, syn.q_sos(), rate_hz, d_filter_hz, **runtime)
     prov: dict[str, Any] = {
-        "tool": _tool(),
+        "tool": tool_record(),
         "actuator": actuator.to_dict(),
         "demands": {**demands, "q_synth": True, "band_hz": list(band_hz), "robustness": robustness},
         "gains": pd.to_dict(),
@@ -481,12 +434,87 @@ def _synthesized(
             "certificate": cert.to_dict(),
             "notes": list(syn.notes),
         },
-        "discretization": _discretization(
+        "discretization": discretization_record(
             design, "Tustin per second-order section, one constant c"
         ),
-        **_runtime(design),
+        **runtime_records(design),
     }
     return ExportBundle(design, to_jsonable(prov), pd, None, cert, syn)
+
+
+def _synthesized_on_loop(
+    actuator: Actuator,
+    bandwidth_hz: float,
+    damping: float,
+    rate_hz: float,
+    alpha: float | None,
+    d_filter_hz: float | None,
+    peak_db: float | None,
+    env_damping: float | None,
+    allow_nonpassive: bool,
+    passivity_layer: Any,
+    input_limit: float | None,
+    fault_hold_samples: int | None,
+) -> ExportBundle:
+    """:func:`design_export` with ``q="synthesize", q_model="implemented"`` (see there)."""
+    if alpha is not None:
+        raise InvalidParameter(
+            "alpha", alpha, "not used with a Q synthesized on the loop that runs (Q(0) = 1 "
+            "is designed, alpha = 1)"
+        )  # fmt: skip
+    # the deployed Butterworth design's gains: tuned on the loop that runs at the fixed point
+    pd = tune_pd(
+        actuator, bandwidth_hz, damping, method="implemented", rate_hz=rate_hz, alpha="max",
+        q=DobFilter(10.0), d_filter_hz=d_filter_hz, peak_db=peak_db,
+    )  # fmt: skip
+    syn = synthesize_q(
+        actuator, pd, model="implemented", rate_hz=rate_hz, env_damping=env_damping,
+        d_filter_hz=d_filter_hz,
+    )  # fmt: skip
+    chk = syn.implemented
+    assert chk is not None  # model="implemented" always checks on the loop that runs
+    if not syn.certified and not allow_nonpassive:
+        raise NonPassiveAlpha(
+            f"the Q synthesized on the loop that runs is not certified with B = "
+            f"{chk.env_damping:.6g} N*m*s/rad ({chk.statement}); pass --allow-nonpassive"
+        )
+    runtime: dict[str, Any] = {
+        "passivity_layer": None if passivity_layer is False else passivity_layer,
+        "input_limit": input_limit,
+        "fault_hold_samples": fault_hold_samples,
+    }
+    design = discretize(actuator, pd, 1.0, syn.q_sos(), rate_hz, d_filter_hz, **runtime)
+    prov: dict[str, Any] = {
+        "tool": tool_record(),
+        "actuator": actuator.to_dict(),
+        "demands": {
+            "wd_hz": bandwidth_hz, "zd": damping, "rate_hz": rate_hz, "d_filter_hz": d_filter_hz,
+            "method": "implemented", "q_synth": True, "model": "implemented",
+            "env_damping": env_damping, "allow_nonpassive": allow_nonpassive,
+        },
+        "gains": pd.to_dict(),
+        "alpha": {
+            "value": 1.0, "source": "1 (Q(0) = 1 is designed)", "q_dc": syn.q_dc,
+            "effective_dc_gain": syn.q_dc, "passive": syn.certified,
+        },
+        "q_synthesis": syn.to_dict(),
+        "passivity": {
+            "certified_model": chk.model,
+            "method": chk.method,
+            "env_damping": chk.env_damping,
+            "certified": syn.certified,
+            "statement": chk.statement,
+            "witness": chk.witness,
+            "not_covered": "saturation, the runtime passivity layer's step_pc, float "
+            "coefficients (the certificate is about the double coefficients of PREFIX_step)",
+            "notes": list(syn.notes),
+        },
+        "discretization": discretization_record(
+            design, "Tustin per second-order section, one constant c"
+        ),
+        **runtime_records(design),
+    }  # fmt: skip
+    return ExportBundle(design, to_jsonable(prov), pd, None, chk, syn)
 
 
 def design_export_sos(
