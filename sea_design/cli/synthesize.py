@@ -249,25 +249,12 @@ def _method(a: argparse.Namespace) -> str:
 
 
 def _tune(act, wd: float, zd: float, method: str, a: argparse.Namespace):
-    from .. import model, tuning  # lazy: keeps --help free of the design stack
+    from .. import synthesis, tuning  # lazy: keeps --help free of the design stack
 
-    tune_pd = tuning.pd.tune_pd
-    if method == "naive":
-        return tune_pd(act, wd, zd, method="naive")
     if method != "implemented":
-        return tune_pd(act, wd, zd, method="corrected")
-    # the gains of the deployed design: tuned on the loop that runs with the
-    # Butterworth DOB at its certified alpha fixed point
-    return tune_pd(
-        act,
-        wd,
-        zd,
-        method="implemented",
-        rate_hz=a.rate,
-        alpha="max",
-        q=model.gains.DobFilter(10.0),
-        d_filter_hz=a.d_filter,
-    )
+        return tuning.pd.tune_pd(act, wd, zd, method="naive" if method == "naive" else "corrected")
+    # the gains of the deployed design (the reference of a Q on the loop that runs)
+    return synthesis.implemented.deployed_gains(act, wd, zd, rate_hz=a.rate, d_filter_hz=a.d_filter)
 
 
 def run(a: argparse.Namespace) -> int:

@@ -44,6 +44,7 @@ from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, PDGains
 from ..passivity.certify import alpha_max, check_passivity
 from ..synthesis.basis import certify_q
+from ..synthesis.implemented import deployed_gains
 from ..synthesis.synthesize import synthesize_q
 from ..tuning.pd import Method, Solver, tune_pd
 from .files import with_provenance
@@ -463,10 +464,9 @@ def _synthesized_on_loop(
             "is designed, alpha = 1)"
         )  # fmt: skip
     # the deployed Butterworth design's gains: tuned on the loop that runs at the fixed point
-    pd = tune_pd(
-        actuator, bandwidth_hz, damping, method="implemented", rate_hz=rate_hz, alpha="max",
-        q=DobFilter(10.0), d_filter_hz=d_filter_hz, peak_db=peak_db,
-    )  # fmt: skip
+    pd = deployed_gains(
+        actuator, bandwidth_hz, damping, rate_hz=rate_hz, d_filter_hz=d_filter_hz, peak_db=peak_db
+    )
     syn = synthesize_q(
         actuator, pd, model="implemented", rate_hz=rate_hz, env_damping=env_damping,
         d_filter_hz=d_filter_hz,

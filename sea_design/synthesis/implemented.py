@@ -64,6 +64,7 @@ from ..passivity.certify import alpha_max
 from ..passivity.sampled import METHOD, check_sampled, env_damping_bracket, theta_grid
 from ..passivity.sampled_operator import SampledOperator
 from ..passivity.sampled_port import actuator_port
+from ..tuning.pd import tune_pd
 from .basis import SectionBasis, sos_factor
 from .loop import LoopProgram, Tracking, convex_rounds, loop_terms
 
@@ -78,6 +79,7 @@ __all__ = [
     "implemented_metrics",
     "implemented_basis",
     "synthesize_implemented",
+    "deployed_gains",
 ]
 
 SynthesisModel = Literal["continuous", "implemented"]
@@ -553,3 +555,44 @@ def synthesize_implemented(
     )
     value = float(np.max(np.abs(bterms.impedance(bterms.q(theta)))))
     return ImplementedSolution(theta, num, den, design, check, value, time.perf_counter() - t0)
+
+
+def deployed_gains(
+    actuator: Actuator,
+    bandwidth_hz: float,
+    damping: float,
+    *,
+    rate_hz: float,
+    d_filter_hz: float | None = None,
+    peak_db: float | None = None,
+) -> Any:
+    """The gains ``sea-design design`` deploys for a demand, which a Q synthesized on the
+    loop that runs is built for and compared with: tuned on that loop
+    (``tune_pd(method="implemented")``) with the 10 Hz Butterworth DOB at its certified
+    α fixed point.
+
+    Parameters
+    ----------
+    actuator : Actuator
+    bandwidth_hz, damping : float
+        The demand, Hz and –.
+    rate_hz : float
+        Controller rate, Hz.
+    d_filter_hz, peak_db : float, optional
+        As :func:`~sea_design.tuning.tune_pd` (``method="implemented"``).
+
+    Returns
+    -------
+    PDDesign
+    """
+    return tune_pd(
+        actuator,
+        bandwidth_hz,
+        damping,
+        method="implemented",
+        rate_hz=rate_hz,
+        alpha="max",
+        q=DobFilter(10.0),
+        d_filter_hz=d_filter_hz,
+        peak_db=peak_db,
+    )
