@@ -21,7 +21,7 @@ from .._limits import (
     implemented_seconds,
 )
 from . import _parser
-from ._common import UsageError, print_table
+from ._common import UsageError
 
 __all__ = ["run_robot", "ROBOT_IGNORED_FLAGS"]
 
@@ -119,6 +119,10 @@ def run_robot(a: argparse.Namespace) -> int:
         )
     if a.quiet:
         return 0
-    print_table(rows, title=f"sea-design design --config {a.config} -> {out}/")
+    # one line a joint, left-aligned (the summary is prose, not a column of numbers)
+    print(f"sea-design design --config {a.config} -> {out}/")
+    width = max(len(name) for name, _, _ in rows)
+    for name, summary, page in rows:
+        print(f"  {name:<{width}}  {summary}  -> {page}")
     print(f"  C library: {out}/c (make: lib{config.name}.a); comparison: {out}/index.html")
     return 0

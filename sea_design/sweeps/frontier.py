@@ -29,7 +29,7 @@ invalidate a certified one.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, astuple, dataclass
+from dataclasses import astuple, dataclass
 
 import numpy as np
 
@@ -52,6 +52,7 @@ from .frontier_result import (
     FrontierResult,
     FrontPoint,
 )
+from .spec import ChunkedGrid
 
 __all__ = [
     "FRONTIER_VARIABLES",
@@ -80,7 +81,7 @@ DEFAULT_ALPHA = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 
 
 @dataclass(frozen=True)
-class FrontierSpec:
+class FrontierSpec(ChunkedGrid):
     """The frontier's grid and fixed parameters (what a checkpoint must match).
 
     Attributes
@@ -124,25 +125,8 @@ class FrontierSpec:
     def shape(self) -> tuple[int, int]:
         return (len(self.wd_hz), len(self.alpha))
 
-    @property
-    def size(self) -> int:
-        return int(np.prod(self.shape))
-
-    @property
-    def n_chunks(self) -> int:
-        return max(1, math.ceil(self.size / self.chunk_size))
-
-    def chunk_len(self, i: int) -> int:
-        return max(0, min((i + 1) * self.chunk_size, self.size) - i * self.chunk_size)
-
     def variables(self) -> dict[str, tuple[str, str]]:
         return FRONTIER_VARIABLES
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["actuator"] = {k: v for k, v in d["actuator"].items() if k != "name"}
-        d["map"] = self.map_name
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
     @property
     def q(self) -> DobFilter:
@@ -150,9 +134,8 @@ class FrontierSpec:
 
     def compute_chunk(self, i: int) -> dict[str, np.ndarray]:
         """Chunk ``i`` (C order over ``wd_hz`` × ``alpha``): a pure function of the spec."""
-        flat = np.arange(i * self.chunk_size, min((i + 1) * self.chunk_size, self.size))
         rows = []
-        for x, y in zip(*np.unravel_index(flat, self.shape)):
+        for x, y in zip(*self.chunk_indices(i)):
             rows.append(frontier_point(self, self.wd_hz[int(x)], self.alpha[int(y)]))
         return {k: np.array([r[k] for r in rows], dtype=float) for k in FRONTIER_VARIABLES}
 

@@ -22,7 +22,7 @@ The (rate, delay) pairs are the chunks of work of the sweep engine
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -42,6 +42,7 @@ from ..tuning.loop_model import LoopModel, delay_free_peak_db
 from ..tuning.stability import certify_loop_stability
 from ..tuning.vectorized import tune_pd_arrays
 from .engine import IMPLEMENTED_SECONDS_PER_POINT, axis, estimate_procs, run_map
+from .spec import ChunkedGrid
 
 __all__ = [
     "ImplementedMapSpec",
@@ -74,7 +75,7 @@ IMPLEMENTED_VARIABLES = {
 
 
 @dataclass(frozen=True)
-class ImplementedMapSpec:
+class ImplementedMapSpec(ChunkedGrid):
     """Axes and fixed parameters of an implemented-loop map."""
 
     rate_hz: tuple[float, ...]
@@ -94,10 +95,6 @@ class ImplementedMapSpec:
         return (len(self.rate_hz), len(self.delay_s), len(self.wd_hz), len(self.zd))
 
     @property
-    def size(self) -> int:
-        return int(np.prod(self.shape))
-
-    @property
     def n_chunks(self) -> int:
         """A chunk is one (rate, delay) pair: all its demands (wd × zd)."""
         return len(self.rate_hz) * len(self.delay_s)
@@ -111,12 +108,6 @@ class ImplementedMapSpec:
             for n, v in IMPLEMENTED_VARIABLES.items()
             if self.tune or not n.startswith(("implemented_", "lowest_"))
         }
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["actuator"] = {k: v for k, v in d["actuator"].items() if k != "name"}
-        d["map"] = self.map_name
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
     def compute_chunk(self, i: int) -> dict[str, np.ndarray]:
         """Chunk ``i`` = the (rate, delay) pair ``divmod(i, len(delay_s))``, flattened."""

@@ -19,7 +19,7 @@ or Dask, the size guard, progress).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -38,6 +38,7 @@ from ..passivity.sampled import env_damping_bracket
 from ..passivity.sampled_port import actuator_port
 from ..tuning.pd import tune_pd
 from .engine import MAX_CHUNK_SIZE, axis, estimate_procs, run_map
+from .spec import ChunkedGrid
 
 __all__ = [
     "SAMPLED_VARIABLES",
@@ -133,7 +134,7 @@ def sampled_point(args: tuple) -> dict[str, float]:
 
 
 @dataclass(frozen=True)
-class SampledMapSpec:
+class SampledMapSpec(ChunkedGrid):
     """A map of the implemented loop (b* or α_max(B)): its axes and fixed parameters.
 
     What a checkpoint must match; a chunk is ``chunk_size`` consecutive grid points
@@ -159,30 +160,12 @@ class SampledMapSpec:
     def shape(self) -> tuple[int, int, int]:
         return (len(self.jm_bm), len(self.wd_hz), len(self.zd))
 
-    @property
-    def size(self) -> int:
-        return int(np.prod(self.shape))
-
-    @property
-    def n_chunks(self) -> int:
-        return max(1, math.ceil(self.size / self.chunk_size))
-
-    def chunk_len(self, i: int) -> int:
-        return max(0, min((i + 1) * self.chunk_size, self.size) - i * self.chunk_size)
-
     def variables(self) -> dict[str, tuple[str, str]]:
         return SAMPLED_VARIABLES
 
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["actuator"] = {k: v for k, v in d["actuator"].items() if k != "name"}
-        d["map"] = self.map_name
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
-
     def point_args(self, i: int) -> list[tuple]:
         """The :func:`sampled_point` arguments of chunk ``i``'s points."""
-        flat = np.arange(i * self.chunk_size, min((i + 1) * self.chunk_size, self.size))
-        a, b, c = np.unravel_index(flat, self.shape)
+        a, b, c = self.chunk_indices(i)
         q = DobFilter(self.q_cutoff_hz, self.q_damping)
         return [
             (

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
 __all__ = [
+    "ChunkedGrid",
     "SweepSpec",
     "ImplementedGains",
     "VARIABLES",
@@ -103,8 +105,46 @@ class ImplementedGains:
     k: float
 
 
+class ChunkedGrid:
+    """What the engine (:func:`~sea_design.sweeps.engine.run_map`) asks of a map's spec,
+    for the (dataclass) specs whose chunk ``i`` is ``chunk_size`` consecutive grid points
+    in C order over ``shape``."""
+
+    chunk_size: int
+    map_name: ClassVar[str] = ""
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        raise NotImplementedError
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    @property
+    def n_chunks(self) -> int:
+        return max(1, math.ceil(self.size / self.chunk_size))
+
+    def chunk_len(self, i: int) -> int:
+        """Points of chunk ``i``."""
+        return max(0, min((i + 1) * self.chunk_size, self.size) - i * self.chunk_size)
+
+    def chunk_indices(self, i: int) -> tuple[np.ndarray, ...]:
+        """The grid indices of chunk ``i``'s points, one array per axis."""
+        flat = np.arange(i * self.chunk_size, min((i + 1) * self.chunk_size, self.size))
+        return np.unravel_index(flat, self.shape)
+
+    def to_dict(self) -> dict:
+        """The checkpoint binding: every field (the actuator without its name) and the map."""
+        d: dict[str, Any] = asdict(self)  # type: ignore[call-overload]  # a dataclass subclass
+        if isinstance(d.get("actuator"), dict):
+            d["actuator"] = {k: v for k, v in d["actuator"].items() if k != "name"}
+        d["map"] = self.map_name
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+
 @dataclass(frozen=True)
-class SweepSpec:
+class SweepSpec(ChunkedGrid):
     """A sweep's axes and fixed parameters (what a checkpoint must match)."""
 
     jm_bm: tuple[float, ...]
@@ -129,21 +169,8 @@ class SweepSpec:
     def shape(self) -> tuple[int, int, int]:
         return (len(self.jm_bm), len(self.wd_hz), len(self.zd))
 
-    @property
-    def size(self) -> int:
-        return int(np.prod(self.shape))
-
-    @property
-    def n_chunks(self) -> int:
-        return max(1, math.ceil(self.size / self.chunk_size))
-
-    def chunk_len(self, i: int) -> int:
-        """Points of chunk ``i``."""
-        return max(0, min((i + 1) * self.chunk_size, self.size) - i * self.chunk_size)
-
     def chunk_points(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        flat = np.arange(i * self.chunk_size, min((i + 1) * self.chunk_size, self.size))
-        a, b, c = np.unravel_index(flat, self.shape)
+        a, b, c = self.chunk_indices(i)
         return (np.asarray(self.jm_bm)[a], np.asarray(self.wd_hz)[b], np.asarray(self.zd)[c])
 
     def to_dict(self) -> dict:
