@@ -4,9 +4,9 @@ Every front design is re-derived the way a user gets it (``design_export`` with 
 printed parameters), re-certified at its B by the band check (``check_sampled``, a
 decision at B rather than the bisection that found b*), its worst |Z| recomputed
 from an independent realization (the controller's state space and the ZOH plant),
-and the highest-bandwidth design is confirmed in time on the bench with its
-exported C: an environment of damping 0.97 × b* tuned to the witness oscillates,
-every environment of a family with damping ≥ B decays.
+and every front design is confirmed in time on the bench with its exported C: every
+environment of a family with damping B decays, and where one tone extracts energy an
+environment of damping 0.97 × (lower end of b*) tuned to the witness oscillates.
 """
 
 from __future__ import annotations
@@ -39,7 +39,10 @@ B_VALUES = (0.3, 0.5, 1.0)
 
 @pytest.fixture(scope="module")
 def front():
-    return frontier(B_VALUES, wd_hz=(20.0, 30.0, 40.0, 50.0), alpha=(0.0, 0.6, 0.9))
+    # the 0.1-2 Hz band: there the DOB lowers |Z|, so the front holds designs with alpha > 0
+    return frontier(
+        B_VALUES, wd_hz=(20.0, 30.0, 40.0, 50.0), alpha=(0.0, 0.6, 0.9), band_hz=(0.1, 2.0)
+    )
 
 
 def _designs(front):
@@ -153,51 +156,71 @@ def _growth(ctl, env, seconds):
     return envelope_growth_rate(res.t, res.tau_spring, 0.2, None).rate, res
 
 
+def _distinct_designs(front):
+    """(B, design) for every distinct design on the front (the smallest B it serves)."""
+    seen, out = set(), []
+    for b, d in _designs(front):
+        key = (d.wd_hz, d.alpha)
+        if key not in seen:
+            seen.add(key)
+            out.append((b, d))
+    return out
+
+
 @pytest.mark.slow
-def test_the_bench_confirms_the_highest_bandwidth_design(front, cc, tmp_path):
+def test_the_bench_confirms_every_front_design(front, cc, tmp_path):
+    """Each design on the front, compiled from its exported C: every environment of the
+    family with damping B decays; where the witness of b*'s lower end is a sinusoid, the
+    environment tuned to it with 0.97 x (lower end) oscillates with growing amplitude
+    (energy extracted); an aliased witness (the extracting motion needs the aliases) is
+    re-proven and shown beyond any single-tone contact."""
     from c_build import compile_shared
 
-    p = front.points[-1]
-    d = p.highest_bandwidth
-    bundle = _export(front, d)
-    out = tmp_path / "c"
-    write_export(out, render_export(bundle, "front", "double"), force=True)
-    lib = compile_shared(
-        [out / "front.c", out / "front_design.c", probe_source(out, ["front"])],
-        tmp_path / "lib",
-        ("-ffp-contract=off",),
-        include_dirs=[out],
-        cc=cc,
-    )
-    ctl = CController(ctypes.CDLL(str(lib)), "front", bundle.design)
-    # every environment of the family with damping B decays
-    for mass in (0.005, 0.02, 0.1):
-        for stiff in (0.0, 1e3, 1e4):
-            sigma, res = _growth(ctl, Environment(mass, p.env_damping, stiff, velocity0=0.05), 2.0)
-            assert not res.diverged and sigma < 0, (mass, stiff, sigma)
-    # tuned to the witness: Z_e(jθ) = b + j(m θ − k/θ) cancels Im Ĝ_00(θ)
-    theta = d.omega_witness
-    th = np.array([theta])
-    zp, pl = _plant(TABLE_I, th)
-    kap = _kappa_ref(bundle.design, TABLE_I, th)[0]
-    g00 = (
-        zp[0]
-        - kap
-        * pl[0]
-        * _hold(th, 1 / RATE)[0]
-        * zp[0]
-        * np.exp(-1j * theta * TABLE_I.total_delay)
-        * RATE
-    )
-    mass = 0.02
-    stiff = (mass * theta + g00.imag) * theta
-    assert stiff > 0
-    grow, _ = _growth(
-        ctl, Environment(mass, 0.97 * d.env_damping_needed_lower, stiff, velocity0=0.01), 4.0
-    )
-    keep, _ = _growth(ctl, Environment(mass, p.env_damping, stiff, velocity0=0.01), 4.0)
-    assert grow > 0.05, grow  # oscillates: energy extracted from the environment
-    assert keep < 0, keep
+    designs = _distinct_designs(front)
+    benched = aliased = 0
+    for n, (b, d) in enumerate(designs):
+        bundle = _export(front, d)
+        out = tmp_path / f"c{n}"
+        prefix = f"front{n}"
+        write_export(out, render_export(bundle, prefix, "double"), force=True)
+        lib = compile_shared(
+            [out / f"{prefix}.c", out / f"{prefix}_design.c", probe_source(out, [prefix])],
+            tmp_path / f"lib{n}",
+            ("-ffp-contract=off",),
+            include_dirs=[out],
+            cc=cc,
+        )
+        ctl = CController(ctypes.CDLL(str(lib)), prefix, bundle.design)
+        for mass in (0.005, 0.02, 0.1):
+            for stiff in (0.0, 1e3, 1e4):
+                env = Environment(mass, b, stiff, velocity0=0.05)
+                sigma, res = _growth(ctl, env, 2.0)
+                assert not res.diverged and sigma < 0, (d, mass, stiff, sigma)
+        # the witness of the lower end, re-proven; for a single-tone witness the bench shows it
+        below_b = d.env_damping_needed_lower
+        chk = check_sampled(actuator_port(bundle.design, TABLE_I), env_damping=below_b)
+        assert not chk.passive and chk.certified, d
+        theta = d.omega_witness  # where the bracket proved the lower end
+        th = np.array([theta])
+        zp, pl = _plant(TABLE_I, th)
+        kap = _kappa_ref(bundle.design, TABLE_I, th)[0]
+        hold = _hold(th, 1 / RATE)[0]
+        g00 = zp[0] - kap * pl[0] * hold * zp[0] * np.exp(-1j * theta * TABLE_I.total_delay) * RATE
+        if g00.real + 0.97 * below_b >= 0:
+            # one tone is damped there: the extracting motion needs the aliases (f < 0 is
+            # proven); no mass-spring contact shows it at one tone, the proof stands alone
+            aliased += 1
+            continue
+        # tuned to the witness: Z_e(jθ) = b + j(m θ − k/θ) cancels Im Ĝ_00(θ)
+        mass = 0.02
+        stiff = (mass * theta + g00.imag) * theta
+        assert stiff > 0
+        grow, _ = _growth(ctl, Environment(mass, 0.97 * below_b, stiff, velocity0=0.01), 4.0)
+        keep, _ = _growth(ctl, Environment(mass, b, stiff, velocity0=0.01), 4.0)
+        assert grow > 0.05, (d, grow)  # oscillates: energy extracted from the environment
+        assert keep < 0, (d, keep)
+        benched += 1
+    assert benched >= 3 and benched + aliased == len(designs), (benched, aliased)
 
 
 def test_cli_frontier_writes_json_netcdf_and_figure(tmp_path, capsys):
