@@ -141,7 +141,7 @@ def test_sigkill_corrupt_and_foreign_chunks_resume_to_the_clean_map(tmp_path, cl
         assert p.name in res.stderr, res.stderr  # each discarded chunk is named
     assert "another sweep" in res.stderr
     assert (tmp_path / "map.nc").read_bytes() == clean_map
-    assert not ckpt.exists()
+    assert not ckpt.exists(), sorted(p.name for p in ckpt.iterdir())
 
 
 def _checkpointed(folder, **kw):

@@ -239,7 +239,7 @@ def synthesize_q(
         of the exported controller on the loop that runs (its Tustin sections,
         ZOH plant, the actuator's delays, all aliases) with environment damping
         B, posed exactly per frequency in q = Q(s_w) and convexified round by
-        round; the objective is the worst first-harmonic |Z| of that loop over
+        round; the objective is the worst first-harmonic ``|Z|`` of that loop over
         ``band_hz``; the result is certified afterwards by
         :func:`~sea_design.passivity.sampled.check_sampled` with the same B
         (:mod:`sea_design.synthesis.implemented`). ``robustness`` and the
