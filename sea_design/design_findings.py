@@ -60,7 +60,9 @@ def _deployed(r: DesignResult) -> list[Finding]:
                 "the deployed loop needs more damping than the contact brings",
                 f"b* = {c.b_star:.4g} N·m·s/rad of environment damping is needed for a passive "
                 f"coupling, more than the least damping of the stated contact "
-                f"({c.contact_damping:g} N·m·s/rad).",
+                f"({c.contact_damping:g} N·m·s/rad). sea-design frontier --env-damping "
+                f"{c.contact_damping:g} (with this actuator and rate) lists the designs "
+                "certified for that contact.",
             )
         )
     elif c.passive is False and c.b_star is not None:
