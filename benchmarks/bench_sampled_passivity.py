@@ -29,11 +29,8 @@ times vary). Run: ``python benchmarks/bench_sampled_passivity.py [--designs N]``
 from __future__ import annotations
 
 import argparse
-import importlib
 import math
-import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -50,40 +47,13 @@ from sea_design.passivity.sampled import check_sampled, env_damping_bracket
 from sea_design.passivity.sampled_port import actuator_port
 
 ROOT = Path(__file__).resolve().parents[1]
-#: the commit the speed work (issue 22) started from: the reference implementation
-REF = "d4183e16eee4a15e472bca5a71e8808cd9489a84"
-REF_FILES = [
-    "passivity/sampled.py",
-    "passivity/sampled_operator.py",
-    "passivity/sampled_port.py",
-    "passivity/harmonic.py",
-    "passivity/harmonic_kernels.py",
-    "passivity/harmonic_poly.py",
-    "numerics/balls.py",
-    "numerics/interval.py",
-]
+sys.path.insert(0, str(ROOT / "tests"))  # the reference copy is shared with the test
+from reference_certificate import reference_package  # noqa: E402
 
 
 def reference_modules(name: str = "sea_design_ref"):
     """(sampled, sampled_port) of a copy of the package with the certificate at REF."""
-    dest = Path(tempfile.mkdtemp(prefix="sd_ref_"))
-    shutil.copytree(ROOT / "sea_design", dest / name, ignore=shutil.ignore_patterns("__pycache__"))
-    for f in REF_FILES:
-        txt = subprocess.run(
-            ["git", "-C", str(ROOT), "show", f"{REF}:sea_design/{f}"],
-            check=True,
-            capture_output=True,
-            text=True,
-        ).stdout
-        (dest / name / f).write_text(txt)
-    sys.path.insert(0, str(dest))
-    try:
-        return (
-            importlib.import_module(f"{name}.passivity.sampled"),
-            importlib.import_module(f"{name}.passivity.sampled_port"),
-        )
-    finally:
-        sys.path.remove(str(dest))
+    return reference_package(Path(tempfile.mkdtemp(prefix="sd_ref_")), name)
 
 
 CONDITIONS = [
