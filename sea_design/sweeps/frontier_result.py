@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import shlex
 from dataclasses import asdict, dataclass, field
+from functools import cached_property
 from typing import Any, Protocol
 
 import numpy as np
@@ -202,7 +203,7 @@ class FrontierResult:
             delay_free_passive=bool(g["delay_free_passive"][i, j] > 0),
         )
 
-    @property
+    @cached_property  # read by to_dict, to_dataset and the terminal: selected once
     def points(self) -> tuple[FrontPoint, ...]:
         """For each B: the certified designs with b* ≤ B, the best of each kind.
 
