@@ -255,6 +255,7 @@ def test_cli_frontier_terminal_names_the_front(capsys):
     "extra, field",
     [
         (["--env-damping", "0.5,abc"], "env_damping"),
+        (["--env-damping", "0.1:1,2"], "env_damping"),  # a range inside a list: refused
         (["--band", "10:1"], "band"),
         (["--delay-ms", "3", "--ti", "0.001"], "delay_ms"),
         (["--delay-ms=-1"], "delay_ms"),

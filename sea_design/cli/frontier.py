@@ -28,21 +28,18 @@ __all__ = ["register"]
 
 
 def _damping_list(text: str) -> list[float]:
-    """``--env-damping``: ``START:STOP[:N]`` (log-spaced) or ``B1,B2,...``."""
-    parts = text.split(",") if "," in text else [text]
-    if len(parts) == 1:
-        return [
-            float(v)
-            for v in parse_range(text, "env-damping", log=True, default_n=8, command="frontier")
-        ]
+    """``--env-damping``: ``START:STOP[:N]`` (log-spaced) or ``B1,B2,...`` (single values)."""
+    parts = text.split(",")
+    if len(parts) > 1 and any(":" in p for p in parts):
+        raise UsageError(
+            f"sea-design frontier: argument --env-damping: {text!r}: a range START:STOP[:N] "
+            "or a comma list of values, not both",
+            field="env_damping",
+        )
     out: list[float] = []
-    for part in parts:  # each a single value, in the same range as a bound of a range
-        out += [
-            float(v)
-            for v in parse_range(
-                part.strip(), "env-damping", log=True, default_n=1, command="frontier"
-            )
-        ]
+    for part in parts:
+        vals = parse_range(part.strip(), "env-damping", log=True, default_n=8, command="frontier")
+        out += [float(v) for v in vals]
     return out
 
 
