@@ -25,6 +25,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "UsageError",
+    "interrupt_on_sigterm",
     "Parser",
     "add_actuator_flags",
     "actuator_from_args",
@@ -509,3 +510,8 @@ def print_table(rows: list[tuple[str, str, str]], title: str = "") -> None:
     w1 = max(len(r[1]) for r in rows)
     for name, value, unit in rows:
         print(f"  {name:<{w0}}  {value:>{w1}}  {unit}".rstrip())
+
+
+def interrupt_on_sigterm(signum: int, frame: object) -> None:
+    """A SIGTERM handler: stop a long run as Ctrl-C does (its finished chunks are on disk)."""
+    raise KeyboardInterrupt

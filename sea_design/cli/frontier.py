@@ -19,6 +19,7 @@ from ._common import (
     add_allow_large_flag,
     count,
     emit_json,
+    interrupt_on_sigterm,
     number,
     quantity,
 )
@@ -161,10 +162,6 @@ def _band(text: str) -> tuple[float, float]:
     return lo, hi
 
 
-def _sigterm(signum, frame):  # finished chunks are already on disk
-    raise KeyboardInterrupt
-
-
 def run(a: argparse.Namespace) -> int:
     # lazy: keeps --help free of the design stack
     from .. import plotting, sweeps
@@ -212,7 +209,7 @@ def run(a: argparse.Namespace) -> int:
         raise UsageError("sea-design frontier: --resume needs -o or --checkpoint", field="resume")
     check_distinct({"output": out, "plot": plot, "checkpoint": ckpt})
     client = sweeps.engine.connect(a.scheduler) if a.scheduler is not None else None
-    old = signal.signal(signal.SIGTERM, _sigterm)
+    old = signal.signal(signal.SIGTERM, interrupt_on_sigterm)
     try:
         result = spec.assemble(
             sweeps.engine.run_map(

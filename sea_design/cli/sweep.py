@@ -13,7 +13,15 @@ from typing import TYPE_CHECKING, Any
 from .._limits import check_sweep
 from .._outputs import check_distinct, check_file, check_folder
 from .._validate import PHYSICAL_RANGES, in_range
-from ._common import UsageError, add_allow_large_flag, count, parse_float, parse_int, quantity
+from ._common import (
+    UsageError,
+    add_allow_large_flag,
+    count,
+    interrupt_on_sigterm,
+    parse_float,
+    parse_int,
+    quantity,
+)
 from ._uncertainty import add_uncertainty_flag, parse_uncertainty
 
 if TYPE_CHECKING:  # the parser answers --help without numpy
@@ -255,10 +263,6 @@ def _relative_box(text: str | None) -> tuple[float, float] | None:
     return (rel.get("jm", 0.0), rel.get("bm", 0.0))
 
 
-def _sigterm(signum, frame):  # finished chunks are already on disk
-    raise KeyboardInterrupt
-
-
 def _report(log: list[warnings.WarningMessage]) -> None:
     """One stderr line per distinct warning of the run (checkpoint notes first)."""
     from ..sweeps.store import CheckpointWarning  # lazy: keeps --help free of the design stack
@@ -451,7 +455,7 @@ def run(a: argparse.Namespace) -> int:
         )
     sweeps.store.ChunkStore.check(ckpt, spec, resume=a.resume)
     client = sweeps.engine.connect(a.scheduler) if a.scheduler is not None else None
-    old = signal.signal(signal.SIGTERM, _sigterm)
+    old = signal.signal(signal.SIGTERM, interrupt_on_sigterm)
     try:
         with warnings.catch_warnings(record=True) as log:
             warnings.simplefilter("always")
