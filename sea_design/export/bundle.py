@@ -246,6 +246,11 @@ def design_export(
     check_rate(rate_hz, bandwidth_hz)
     if q_model not in ("continuous", "implemented"):
         raise InvalidParameter("q_model", q_model, "must be 'continuous' or 'implemented'")
+    runtime: dict[str, Any] = {
+        "passivity_layer": None if passivity_layer is False else passivity_layer,
+        "input_limit": input_limit,
+        "fault_hold_samples": fault_hold_samples,
+    }
     if q_model == "implemented":
         if q_f != SYNTHESIZE:
             raise InvalidParameter("q_model", q_model, "needs q='synthesize'")
@@ -256,7 +261,7 @@ def design_export(
             )  # fmt: skip
         return _synthesized_on_loop(
             actuator, bandwidth_hz, damping, rate_hz, alpha, d_filter_hz, peak_db,
-            env_damping, allow_nonpassive, passivity_layer, input_limit, fault_hold_samples,
+            env_damping, allow_nonpassive, runtime,
         )  # fmt: skip
     if env_damping is not None:
         raise InvalidParameter(
@@ -289,11 +294,6 @@ def design_export(
             method=method,
             solver=solver,
         )
-    runtime: dict[str, Any] = {
-        "passivity_layer": None if passivity_layer is False else passivity_layer,
-        "input_limit": input_limit,
-        "fault_hold_samples": fault_hold_samples,
-    }
     demands: dict[str, Any] = {
         "wd_hz": bandwidth_hz,
         "zd": damping,
@@ -453,9 +453,7 @@ def _synthesized_on_loop(
     peak_db: float | None,
     env_damping: float | None,
     allow_nonpassive: bool,
-    passivity_layer: Any,
-    input_limit: float | None,
-    fault_hold_samples: int | None,
+    runtime: dict[str, Any],
 ) -> ExportBundle:
     """:func:`design_export` with ``q="synthesize", q_model="implemented"`` (see there)."""
     if alpha is not None:
@@ -478,11 +476,6 @@ def _synthesized_on_loop(
             f"the Q synthesized on the loop that runs is not certified with B = "
             f"{chk.env_damping:.6g} N*m*s/rad ({chk.statement}); pass --allow-nonpassive"
         )
-    runtime: dict[str, Any] = {
-        "passivity_layer": None if passivity_layer is False else passivity_layer,
-        "input_limit": input_limit,
-        "fault_hold_samples": fault_hold_samples,
-    }
     design = discretize(actuator, pd, 1.0, syn.q_sos(), rate_hz, d_filter_hz, **runtime)
     prov: dict[str, Any] = {
         "tool": tool_record(),
