@@ -7,7 +7,13 @@ import math
 
 from ._common import UsageError, parse_float
 
-__all__ = ["add_uncertainty_flag", "parse_uncertainty", "format_params"]
+__all__ = [
+    "add_uncertainty_flag",
+    "add_delay_interval_flag",
+    "parse_uncertainty",
+    "parse_delay_ms",
+    "format_params",
+]
 
 _KEYS = ("jm", "bm", "k", "delay")
 
@@ -78,3 +84,28 @@ def format_params(p: dict | None) -> str:
     if not p:
         return "-"
     return " ".join(f"{k}={v:.6g}" for k, v in p.items())
+
+
+def parse_delay_ms(text: str, prog: str = "sea-design") -> tuple[float, float]:
+    """``--delay-ms LO:HI`` (ms) as (lo, hi) in s; UsageError naming the flag otherwise."""
+    where = f"{prog}: --delay-ms {text!r}"
+    lo_s, sep, hi_s = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        lo, hi = parse_float(lo_s.strip()), parse_float(hi_s.strip())
+    except ValueError:
+        raise UsageError(f"{where}: expected LO:HI in ms, e.g. 2.8:3.2", field="delay_ms") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0.0 or lo > hi:
+        raise UsageError(f"{where}: need finite 0 <= LO <= HI (ms)", field="delay_ms")
+    return lo * 1e-3, hi * 1e-3
+
+
+def add_delay_interval_flag(p, how: str = "the whole delay on the output side") -> None:
+    """--delay-ms LO:HI: an interval of the total loop delay."""
+    p.add_argument(
+        "--delay-ms",
+        default=None,
+        metavar="LO:HI",
+        help=f"interval of the total delay T_i + T_o, ms ({how})",
+    )

@@ -22,9 +22,15 @@ from ._common import (
     print_table,
     tune_from_args,
 )
-from ._uncertainty import add_uncertainty_flag, format_params, parse_uncertainty
+from ._uncertainty import (
+    add_delay_interval_flag,
+    add_uncertainty_flag,
+    format_params,
+    parse_delay_ms,
+    parse_uncertainty,
+)
 
-__all__ = ["register", "d_filter_arg", "alpha_arg", "parse_delay_ms", "parse_band"]
+__all__ = ["register", "d_filter_arg", "alpha_arg", "parse_band"]
 
 
 def d_filter_arg(text: str) -> float | str:
@@ -42,21 +48,6 @@ def alpha_arg(text: str) -> float | str:
     if not 0.0 <= x < 1.0:
         raise argparse.ArgumentTypeError(f"{text!r}: alpha must lie in [0, 1)")
     return x
-
-
-def parse_delay_ms(text: str) -> tuple[float, float]:
-    """``--delay-ms LO:HI`` (ms) as (lo, hi) in s; UsageError naming the flag otherwise."""
-    where = f"sea-design gains: --delay-ms {text!r}"
-    lo_s, sep, hi_s = text.partition(":")
-    try:
-        if not sep:
-            raise ValueError
-        lo, hi = parse_float(lo_s.strip()), parse_float(hi_s.strip())
-    except ValueError:
-        raise UsageError(f"{where}: expected LO:HI in ms, e.g. 2.8:3.2", field="delay_ms") from None
-    if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0.0 or lo > hi:
-        raise UsageError(f"{where}: need finite 0 <= LO <= HI (ms)", field="delay_ms")
-    return lo * 1e-3, hi * 1e-3
 
 
 def parse_band(text: str) -> float:
@@ -114,12 +105,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "and peak <= target + tolerance, verified on sampled plants (not proven)",
     )
     add_uncertainty_flag(r)
-    r.add_argument(
-        "--delay-ms",
-        default=None,
-        metavar="LO:HI",
-        help="interval of the total delay T_i + T_o, ms (split in the actuator's ratio)",
-    )
+    add_delay_interval_flag(r, "split in the actuator's ratio")
     r.add_argument(
         "--bandwidth-band",
         default=None,
@@ -147,7 +133,7 @@ def _tune(a: argparse.Namespace, act):
     if a.uncertainty is not None:
         robust["uncertainty"] = parse_uncertainty(a.uncertainty, "sea-design gains")
     if a.delay_ms is not None:
-        robust["delay_s"] = parse_delay_ms(a.delay_ms)
+        robust["delay_s"] = parse_delay_ms(a.delay_ms, "sea-design gains")
     extra = {"bandwidth_band": a.bandwidth_band, "peak_tol_db": a.peak_tol_db}
     if robust:
         if a.method != "implemented":
