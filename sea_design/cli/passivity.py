@@ -25,7 +25,13 @@ from ._common import (
     tune_from_args,
     verdict_exit_code,
 )
-from ._uncertainty import add_uncertainty_flag, format_params, parse_uncertainty
+from ._uncertainty import (
+    add_delay_interval_flag,
+    add_uncertainty_flag,
+    format_params,
+    parse_delay_ms,
+    parse_uncertainty,
+)
 
 __all__ = ["register"]
 
@@ -67,6 +73,7 @@ def _common(p: argparse.ArgumentParser) -> None:
         help="coefficients of the implemented controller as C double or float",
     )
     add_uncertainty_flag(p)
+    add_delay_interval_flag(p, "--model implemented: every delay of the interval is certified")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_allow_large_flag(p)
 
@@ -77,11 +84,23 @@ def _uncertainty(a: argparse.Namespace, command: str):
     return parse_uncertainty(a.uncertainty, f"sea-design {command}")
 
 
-def _model_options(a: argparse.Namespace, unc) -> dict[str, Any]:
+def _delay_interval(a: argparse.Namespace, command: str) -> tuple[float, float] | None:
+    if a.delay_ms is None:
+        return None
+    if a.model != "implemented":
+        raise UsageError(
+            f"sea-design {command}: --delay-ms needs --model implemented (the loop that runs)",
+            field="delay_ms",
+        )
+    return parse_delay_ms(a.delay_ms, f"sea-design {command}")
+
+
+def _model_options(a: argparse.Namespace, unc, command: str) -> dict[str, Any]:
     """The keywords alpha_max and check_passivity share: model, rate, B, box, discretization."""
     return {
         "sample_rate_hz": a.rate,
         "uncertainty": unc,
+        "delay_s": _delay_interval(a, command),
         "model": a.model,
         "env_damping": a.env_damping,
         "d_filter_hz": a.d_filter_hz,
@@ -95,8 +114,12 @@ def _robust_rows(r) -> list[tuple[str, str, str]]:
         return []
     box = r.uncertainty.to_dict()
     rows = [(f"true {k}", f"[{box[k][0]:.6g}, {box[k][1]:.6g}]", "box") for k in ("jm", "bm", "k")]
+    implemented = r.certificate.model.startswith("implemented")
+    if implemented:
+        lo, hi = box["delay"]
+        rows.append(("total delay", f"[{lo * 1e3:.6g}, {hi * 1e3:.6g}]", "ms (interval)"))
     rows.append(("worst plant", format_params(r.worst_params), ""))
-    if hasattr(r, "nominal_alpha"):
+    if hasattr(r, "nominal_alpha") and not implemented:
         rows.insert(0, ("nominal alpha_max", _fmt(r.nominal_alpha), "certified (eq. 28)"))
         rows.append(
             (
@@ -197,7 +220,7 @@ def run_alpha_max(a: argparse.Namespace) -> int:
     alpha_max = _certify().alpha_max
     unc = _uncertainty(a, "alpha-max")
     act, d = _design(a, "alpha-max")
-    r = alpha_max(act, d, a.wq, a.zq, **_model_options(a, unc))
+    r = alpha_max(act, d, a.wq, a.zq, **_model_options(a, unc, "alpha-max"))
     # exit 0 only for a proven passive alpha (bracketed or capped); "no passive alpha"
     # (none-passive, unstable) is a certified failure, exit 1 like "not certified"
     rc = 0 if r.passive_alpha_exists else 1
@@ -251,7 +274,7 @@ def run_check(a: argparse.Namespace) -> int:
     if a.env is not None and a.model != "implemented":
         raise UsageError("sea-design check: --env needs --model implemented")
     r = check_passivity(
-        act, d, a.alpha, a.wq, a.zq, **_model_options(a, unc), margins=not a.no_margins
+        act, d, a.alpha, a.wq, a.zq, **_model_options(a, unc, "check"), margins=not a.no_margins
     )
     coupled = None
     if a.env is not None:

@@ -32,11 +32,13 @@ from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, Gains, PDGains
 from ..numerics.exact import halfline_sign, q
 from .delayed import alpha_max_delay, check_delay
 from .implemented import alpha_max_sampled, check_design
+from .implemented_robust import alpha_max_implemented_robust, check_implemented_robust
 from .margins import continuous_with_damping, delay_margin_continuous
 from .rational import RationalCheck, _r_exact, alpha_max_rational, check_rational, rational_model
 from .results import ALPHA_STATUSES, AlphaMaxResult, AlphaStatus, Certificate, PassivityResult
 from .robust import robust_alpha_max, robust_check
 from .robust_box import UncertaintySpec
+from .sampled_port import Precision
 
 #: ``"auto"``: delay-free eq. (28) when the actuator has no delays and no D filter, else eq. (7).
 Model = Literal["auto", "delay-free", "delayed", "implemented"]
@@ -96,15 +98,36 @@ def _check_inputs(
         physical("omega_max", omega_max, "angular_frequency")
 
 
-def _robust_options(model: str, env_damping: float) -> None:
-    """The robust certificate (``uncertainty``) is delay-free without environment damping."""
-    if model == "implemented" or env_damping:
+def _robust_options(model: str, env_damping: float, delay_s: object) -> None:
+    """The continuous robust certificate (``uncertainty``) is delay-free without damping."""
+    if delay_s is not None:
+        raise InvalidParameter(
+            "delay_s", delay_s, "a delay interval needs model='implemented' (the loop that runs)"
+        )
+    if env_damping:
         raise InvalidParameter(
             "uncertainty",
             "given",
-            "the robust certificate is delay-free without environment damping; "
-            "not with model='implemented' or env_damping",
+            "the continuous robust certificate is delay-free without environment damping; "
+            "use model='implemented' for a box with damping and delays",
         )
+
+
+def _robust_implemented_inputs(
+    actuator: Actuator, gains: Gains, rate: float | None, env_damping: float, precision: str
+) -> tuple[float, float, Precision]:
+    """(B, rate, precision) of a robust implemented-model question, validated."""
+    if precision not in ("double", "float"):
+        raise InvalidParameter("precision", precision, "must be 'double' or 'float'")
+    finite("kp", gains.kp)
+    finite("kd", gains.kd)
+    if rate is None:
+        raise InvalidParameter(
+            "sample_rate_hz", rate, "the implemented model needs the controller's sample rate"
+        )
+    rate = positive("sample_rate_hz", rate)
+    check_implemented("sample_rate_hz", rate, rate_hz=rate, delay_s=actuator.total_delay)
+    return nonnegative("env_damping", env_damping), rate, precision  # type: ignore[return-value]
 
 
 @renamed_keywords(q="q_cutoff_hz")
@@ -121,6 +144,7 @@ def alpha_max(
     env_damping: float = 0.0,
     d_filter_hz: float | None = None,
     precision: str = "double",
+    delay_s: tuple[float, float] | None = None,
 ) -> AlphaMaxResult:
     """Certified largest DOB gain α ∈ [0, 1] with a passive apparent impedance.
 
@@ -149,6 +173,13 @@ def alpha_max(
         A box of true plants around ``actuator`` (which stays the DOB's model):
         ``{"jm": 0.1, "bm": 0.3, "k": 0.05}`` (relative half-widths) or absolute
         intervals ``{"jm": (lo, hi)}``; see :mod:`sea_design.passivity.robust`.
+        With ``model="implemented"`` the controller is exported for the nominal
+        actuator and certified for every plant of the box and every total delay of
+        ``delay_s`` (:mod:`sea_design.passivity.implemented_robust`, a
+        branch-and-bound cover of the box); the continuous models are delay-free.
+    delay_s : (float, float), optional
+        Interval of the total loop delay T_i + T_o, s (implemented model only;
+        default the actuator's own, or the box's ``delay``).
 
     Returns
     -------
@@ -172,8 +203,16 @@ def alpha_max(
     """
     _check_inputs(actuator, gains, sample_rate_hz, omega_max)
     q = _filter(q_cutoff_hz, q_damping)
-    if uncertainty is not None:
-        _robust_options(model, env_damping)
+    if uncertainty is not None or delay_s is not None:
+        if _model(model) == "implemented":
+            b, rate, prec = _robust_implemented_inputs(
+                actuator, gains, sample_rate_hz, env_damping, precision
+            )
+            return alpha_max_implemented_robust(
+                actuator, gains, q, rate, b, d_filter_hz, prec, uncertainty, delay_s
+            )
+        _robust_options(model, env_damping, delay_s)
+        assert uncertainty is not None
         return robust_alpha_max(actuator, gains, q, uncertainty)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
     model = _model(model)
@@ -230,6 +269,7 @@ def check_passivity(
     d_filter_hz: float | None = None,
     precision: str = "double",
     margins: bool = False,
+    delay_s: tuple[float, float] | None = None,
 ) -> PassivityResult:
     """Certified verdict on the passivity of Z_DOB at DOB gain ``alpha``.
 
@@ -254,8 +294,17 @@ def check_passivity(
     _check_inputs(actuator, gains, sample_rate_hz, omega_max)
     alpha = in_range("alpha", alpha, 0.0, 1.0)
     q = _filter(q_cutoff_hz, q_damping)
-    if uncertainty is not None:
-        _robust_options(model, env_damping)
+    if uncertainty is not None or delay_s is not None:
+        if _model(model) == "implemented":
+            b, rate, prec = _robust_implemented_inputs(
+                actuator, gains, sample_rate_hz, env_damping, precision
+            )
+            return check_implemented_robust(
+                actuator, gains, alpha, q, rate, b, d_filter_hz, prec, margins,
+                uncertainty, delay_s,
+            )  # fmt: skip
+        _robust_options(model, env_damping, delay_s)
+        assert uncertainty is not None
         return robust_check(actuator, gains, alpha, q, uncertainty)
     kp, kd = finite("kp", gains.kp), finite("kd", gains.kd)
     b = nonnegative("env_damping", env_damping)
