@@ -275,8 +275,10 @@ class BoxKernel:
             x = nk * kk * hold0 * (t * 1.0) * dinv0  # κ a_0
             y = nk * num_z * ph0 * (1.0 / t) * dinv0  # κ b_0
             q = (kk * kk * bm + u.abs2() * b) * 2.0  # d_0 |u|²
-            # conj(κ) b_0 = conj(y) · (b_0 / conj(b_0)) and d_0 κ = q nk/(conj(u) den)
-            ratio = (num_z * ph0) * (num_z * ph0).conj().inv()
+            # conj(κ) b_0 = conj(y) · (b_0 / conj(b_0)), b_0 ∝ num_z ph0 conj(u) (a unit
+            # phase: no 1/u), and d_0 κ = q nk/(conj(u) den)
+            wb = num_z * ph0 * u.conj()
+            ratio = wb * wb.conj().inv()
             kb = y.conj() * ratio
             d0k = q * nk * (u.conj() * den).inv()
             k2d0 = (nk.abs2() * q) * (den.abs2()).inv()  # |κ|² d_0
