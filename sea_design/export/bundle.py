@@ -27,6 +27,7 @@ what it does and does not guarantee (:func:`passivity_layer_record`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -171,6 +172,7 @@ def design_export(
     fault_hold_samples: int | None = None,
     q_model: QModel = "continuous",
     env_damping: float | None = None,
+    robust: Mapping[str, Any] | None = None,
 ) -> ExportBundle:
     """Tune, certify and discretize; raise on any refusal.
 
@@ -222,6 +224,11 @@ def design_export(
         ``model="implemented"``.
     env_damping : float, optional
         B, N·m·s/rad, for ``q_model="implemented"``.
+    robust : mapping, optional
+        ``method="implemented"`` only: the keywords of the robust implemented
+        tuning (``uncertainty``, ``delay_s``, ``bandwidth_band``, ...; see
+        :mod:`sea_design.tuning.robust`), passed to :func:`~sea_design.tuning.tune_pd`:
+        the gains hold the demand for every plant of the box.
 
     Returns
     -------
@@ -267,6 +274,10 @@ def design_export(
         raise InvalidParameter(
             "env_damping", env_damping, "only with q='synthesize', q_model='implemented'"
         )
+    if robust and method != "implemented":
+        raise InvalidParameter(
+            "robust", sorted(robust), "a robust tuning needs method='implemented'"
+        )
     if method == "implemented":
         if q_f == SYNTHESIZE:
             raise InvalidParameter(
@@ -285,6 +296,7 @@ def design_export(
             q=q_f,
             d_filter_hz=d_filter_hz,
             peak_db=peak_db,
+            **dict(robust or {}),
         )
     else:
         pd = tune_pd(
@@ -306,6 +318,10 @@ def design_export(
     }
     if method == "implemented":
         demands["peak_db"] = peak_db
+    if robust:
+        demands["robust"] = {
+            k: (v.to_dict() if hasattr(v, "to_dict") else v) for k, v in robust.items()
+        }
     if q_f == SYNTHESIZE:
         return _synthesized(
             actuator,
