@@ -10,8 +10,9 @@ shows those.
 from __future__ import annotations
 
 from .design_result import DesignResult, Finding
+from .passivity.deployed_robust import PlantPoint
 
-__all__ = ["design_findings"]
+__all__ = ["design_findings", "plant_text"]
 
 
 def _deployed(r: DesignResult) -> list[Finding]:
@@ -98,6 +99,82 @@ def _deployed(r: DesignResult) -> list[Finding]:
             out.append(Finding("caution", "the delay margin is not proven", dm.note))
     if c.certified is False:
         out.append(Finding("caution", "the deployed-loop verdict is not proven", c.statement))
+    return out
+
+
+def plant_text(p: PlantPoint) -> str:
+    """``j_m=…, b_m=…, k=…, T_d=… ms``: one plant of a box, as every surface writes it."""
+    return f"j_m={p.jm:.6g}, b_m={p.bm:.6g}, k={p.k:.6g}, T_d={p.delay_s * 1e3:.6g} ms"
+
+
+def _robust(r: DesignResult) -> list[Finding]:
+    """The certificate over the design's box (when one was asked for)."""
+    c = r.certificates.deployed_loop_robust
+    if c is None:
+        return []
+    if not c.ok or c.b_star is None:
+        return [
+            Finding(
+                "action",
+                "the deployed loop could not be certified over the box",
+                f"The robust certificate of the exported controller failed ({c.error}); "
+                "nothing is proven for the plants of the box.",
+            )
+        ]
+    out: list[Finding] = []
+    br = c.b_star
+    ct = c.contact
+    if ct is not None and ct.verdict == "unstable":
+        rho = f" (spectral radius {ct.spectral_radius:.5g})" if ct.spectral_radius else ""
+        out.append(
+            Finding(
+                "action",
+                f"a plant of the box is unstable against a {ct.family}",
+                f"{ct.statement}{rho}. The exported controller oscillates against such a "
+                f"contact on the plant {plant_text(br.witness)} of the box.",
+            )
+        )
+    if not br.certified:
+        out.append(
+            Finding(
+                "action",
+                "no robust b* is proven for the box",
+                f"{br.note}; the worst plant found, {plant_text(br.witness)}, needs more than "
+                f"{br.lower:.4g} N·m·s/rad of environment damping.",
+            )
+        )
+    elif c.needs_more_than_contact:
+        verdict = "" if ct is None else f" The coupling over the box is {ct.verdict}."
+        out.append(
+            Finding(
+                "action",
+                "a plant of the box needs more damping than the contact brings",
+                f"Robust b* ∈ ({br.lower:.6g}, {br.upper:.6g}] N·m·s/rad: the plant "
+                f"{plant_text(br.witness)} is not passive with less than {br.lower:.4g} "
+                f"N·m·s/rad of environment damping, more than the least damping of the "
+                f"stated contact ({c.contact_damping:g} N·m·s/rad).{verdict}",
+            )
+        )
+    elif ct is not None and ct.verdict == "undecided":
+        out.append(
+            Finding("caution", f"stability against a {ct.family} over the box is undecided",
+                    ct.statement)
+        )  # fmt: skip
+    dm = c.delay_margin
+    if dm is not None and c.box is not None:
+        t_hi = c.box.delay[1]
+        if dm.lower is not None and dm.lower < t_hi:
+            out.append(
+                Finding(
+                    "action",
+                    "the robust delay margin is below the box's largest delay",
+                    f"With {dm.env_damping:g} N·m·s/rad of contact damping every plant of the "
+                    f"box stays passive up to {dm.lower * 1e3:.3g} ms of total delay, less "
+                    f"than the box's {t_hi * 1e3:.3g} ms.",
+                )
+            )
+        elif not dm.certified:
+            out.append(Finding("caution", "the robust delay margin is not proven", dm.note))
     return out
 
 
@@ -226,7 +303,7 @@ def _context(r: DesignResult) -> list[Finding]:
 
 def design_findings(r: DesignResult) -> tuple[Finding, ...]:
     """The findings of ``r`` (its ``warnings`` are ignored), actions first."""
-    found = _deployed(r) + _bench(r) + _context(r)
+    found = _deployed(r) + _robust(r) + _bench(r) + _context(r)
     found += [Finding("caution", "note", n) for n in r.notes]
     order = {"action": 0, "caution": 1}
     return tuple(sorted(found, key=lambda f: order[f.severity]))

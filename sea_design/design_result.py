@@ -22,13 +22,16 @@ from typing import Any, Literal
 from .discrete.design import DiscreteControllerDesign
 from .model.actuator import Actuator
 from .passivity.deployed import DeployedCertificate
+from .passivity.deployed_robust import RobustDeployedCertificate
 from .passivity.results import AlphaMaxResult, PassivityResult
+from .passivity.robust_box import UncertaintyBox
 
 __all__ = [
     "SCHEMA_VERSION",
     "Severity",
     "Finding",
     "Demands",
+    "RobustDemand",
     "GainsOnLoop",
     "Deployed",
     "DelayedAlphaMax",
@@ -56,6 +59,38 @@ class Finding:
         return {"severity": self.severity, "title": self.title, "text": self.text}
 
 
+#: Default half-width of the bandwidth band of a robust implemented tuning (±5 %).
+ROBUST_BANDWIDTH_BAND = 0.05
+
+
+@dataclass(frozen=True)
+class RobustDemand:
+    """A design for every plant of a box and every total delay of an interval.
+
+    Attributes
+    ----------
+    box : UncertaintyBox
+        The true plants (j_m, b_m, k) and total loop delays T_d (s).
+    bandwidth_band : float
+        Half-width of the band the robust implemented tuning holds the
+        bandwidth in, relative to the demand (0.05: ±5 %).
+    source : str
+        Where the box comes from (given on the command line, or an actuator
+        file's identified box and its delay interval).
+    """
+
+    box: UncertaintyBox
+    bandwidth_band: float = ROBUST_BANDWIDTH_BAND
+    source: str = "given"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "box": self.box.to_dict(),
+            "bandwidth_band": self.bandwidth_band,
+            "source": self.source,
+        }
+
+
 @dataclass(frozen=True)
 class Demands:
     """What the user asked for (the names of the robot file's joint keys).
@@ -65,7 +100,9 @@ class Demands:
     ``alpha`` the DOB gain (None: the certified one); ``d_filter_hz`` the
     D-filter cutoff (None: the default); ``method`` the tuning; ``peak_db``
     the demanded peak (None: the delay-free design's); the step (N·m, Hz) and
-    the identification's periods per sine.
+    the identification's periods per sine; ``robust`` the box the design is
+    made and certified for (None: the nominal plant only; then absent from
+    ``to_dict()``).
     """
 
     wd_hz: float
@@ -83,9 +120,13 @@ class Demands:
     step_filter_hz: float
     periods: float
     passivity_layer: bool
+    robust: RobustDemand | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return dict(self.__dict__)
+        out = {k: v for k, v in self.__dict__.items() if k != "robust"}
+        if self.robust is not None:
+            out["robust"] = self.robust.to_dict()
+        return out
 
 
 @dataclass(frozen=True)
@@ -212,6 +253,10 @@ class Certificates:
     paper_delay_free : AlphaMaxResult or None
         α_max of the paper's corrected gains on the delay-free model (the
         quantity the paper quotes); None when the corrected tuning refused.
+    deployed_loop_robust : RobustDeployedCertificate or None
+        The same controller certified for every plant and delay of the
+        design's box (``demands.robust``): robust b*, delay margin, contact.
+        None when no box was asked for (and then absent from ``to_dict()``).
     """
 
     deployed_loop: DeployedCertificate
@@ -219,6 +264,7 @@ class Certificates:
     delayed: DelayedAlphaMax
     chosen_alpha: PassivityResult
     paper_delay_free: AlphaMaxResult | None = None
+    deployed_loop_robust: RobustDeployedCertificate | None = None
 
     @property
     def alpha_passive_delay_free(self) -> bool:
@@ -226,7 +272,7 @@ class Certificates:
         return bool(self.chosen_alpha.passive)
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        out = {
             "deployed_loop": self.deployed_loop.to_dict(),
             "delay_free": self.delay_free.to_dict(),
             "delayed": self.delayed.to_dict(),
@@ -236,6 +282,9 @@ class Certificates:
             if self.paper_delay_free is None
             else self.paper_delay_free.to_dict(),
         }
+        if self.deployed_loop_robust is not None:
+            out["deployed_loop_robust"] = self.deployed_loop_robust.to_dict()
+        return out
 
 
 @dataclass(frozen=True)

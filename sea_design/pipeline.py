@@ -12,7 +12,10 @@ For an actuator (default Table I with T_i = 1 ms, T_o = 2 ms) and demands
    loop itself (``"implemented"``: the exported coefficients on the sampled
    plant with the delays): passive or not with its witness, b*, the delay
    margin with a human contact's least damping, and the coupled stability
-   with the default human-contact family;
+   with the default human-contact family; with a box (``robust=``), the same
+   controller for every plant and delay of the box
+   (:func:`sea_design.passivity.deployed_robust.certify_deployed_robust`), its
+   gains then tuned for the whole box (the robust implemented tuning);
 3. simulates the 70 N·m locked-output step and the stepped-sine
    identification of τ_k/τ_d and of the apparent impedance;
 
@@ -34,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ._aliases import renamed_keywords
-from ._inputs import MAX_CONFIG_BYTES, read_input_text
+from ._inputs import MAX_CONFIG_BYTES, loads_toml, read_input_text
 from ._json import dumps
 from ._limits import check_simulation
 from ._outputs import check_file, check_folder, check_folder_inputs, make_parents, write_text
@@ -49,6 +52,7 @@ from .bench.identify import (
 from .bench.simulation import step_response
 from .design_findings import design_findings
 from .design_result import (
+    ROBUST_BANDWIDTH_BAND,
     BenchResult,
     Certificates,
     DelayedAlphaMax,
@@ -56,17 +60,22 @@ from .design_result import (
     Deployed,
     DesignResult,
     GainsOnLoop,
+    RobustDemand,
     StepSummary,
 )
 from .discrete import DiscreteController, discretize
-from .errors import SeaDesignError
+from .errors import BoxRefused, InvalidData, InvalidParameter, SeaDesignError
+from .estimation.covariance import WHITENESS_LAGS, WHITENESS_THRESHOLD
 from .export import design_export, render_export
 from .export.files import OutputExists
 from .export.render import export_file_names
 from .model.actuator import Actuator
+from .model.actuator_file import read_actuator_file
 from .model.gains import BUTTERWORTH_DAMPING, DobFilter, PDGains
 from .passivity.certify import alpha_max
 from .passivity.deployed import certify_deployed
+from .passivity.deployed_robust import certify_deployed_robust
+from .passivity.robust_box import UncertaintyBox
 from .plotting import plot_identification, plot_impedance, plot_step
 from .report import write_report
 from .tuning.implemented import compare_methods, paper_on_implemented_loop
@@ -82,6 +91,9 @@ __all__ = [
     "MARKER",
     "Progress",
     "DESIGN_FILES",
+    "robust_from_spec",
+    "robust_from_actuator_file",
+    "identified_box_refusal",
 ]
 
 #: ``design.json`` "tool" entry that marks a folder as ours (safe to overwrite).
@@ -178,6 +190,7 @@ def build_design(
     progress: Progress | None = None,
     passivity_layer: Any = None,
     prefix: str = "sea_controller",
+    robust: UncertaintyBox | RobustDemand | None = None,
 ) -> DesignRun:
     """Run the whole design pipeline (see the module docstring); nothing is written.
 
@@ -204,6 +217,14 @@ def build_design(
         drives ``step_pc`` with the delayed motor velocity.
     prefix : str
         C prefix of the exported symbols and files (one per joint of a robot).
+    robust : UncertaintyBox or RobustDemand, optional
+        A box of true plants and total delays
+        (:meth:`~sea_design.passivity.robust_box.UncertaintyBox.from_spec`; a
+        :class:`~sea_design.design_result.RobustDemand` also names its source
+        and the bandwidth band, default ±5 %). The result then carries
+        ``certificates.deployed_loop_robust``, and with ``method="implemented"``
+        the deployed gains are the robust implemented tuning for the box (a
+        refusal of it fails the design, as other refusals do).
 
     Raises
     ------
@@ -216,7 +237,8 @@ def build_design(
     periods = physical("periods", periods, "periods")
     check_design_budget(rate_hz, periods)
     say = progress or (lambda i, n, what: None)
-    n = 6
+    rob = _robust_demand(robust)
+    n = 6 if rob is None else 7
     q_f = q if isinstance(q, DobFilter) else DobFilter(10.0 if q is None else q, zq)
     demands = Demands(
         wd_hz=float(bandwidth_hz),
@@ -234,12 +256,19 @@ def build_design(
         step_filter_hz=float(step_filter_hz),
         periods=float(periods),
         passivity_layer=bool(passivity_layer),
+        robust=rob,
     )
     # each step is announced once it has succeeded, so that bad input (an
     # infeasible demand, a refused alpha) ends in a single line
     bundle = _export(actuator, demands, q_f, passivity_layer)
     c_files = render_export(bundle, prefix)
-    say(1, n, f"tuned PD for {bandwidth_hz:g} Hz, zd={damping:g} ({method}); exported the C")
+    robust_tuned = " for the box" if rob is not None and method == "implemented" else ""
+    say(
+        1,
+        n,
+        f"tuned PD for {bandwidth_hz:g} Hz, zd={damping:g} ({method}{robust_tuned}); "
+        "exported the C",
+    )
     paper, loop = _gains_on_loop(actuator, demands, q_f, bundle.pd, bundle.design.alpha)
     deployed = _deployed(bundle, loop)
     say(2, n, "measured the paper's and the deployed gains on the loop that runs")
@@ -247,6 +276,10 @@ def build_design(
     say(3, n, "certified alpha_max (delay-free, exact; with delays, eq. 7)")
     deployed_loop = certify_deployed(bundle.design, actuator)
     say(4, n, "certified the deployed (sampled) loop: b*, delay margin, human contact")
+    robust_loop = None
+    if rob is not None:
+        robust_loop = certify_deployed_robust(bundle.design, rob.box)
+        say(5, n, "certified the deployed loop for every plant and delay of the box")
     sims = _simulate(actuator, demands, q_f, bundle, say, n)
     certs = Certificates(
         deployed_loop,
@@ -254,6 +287,7 @@ def build_design(
         delayed,
         bundle.verdict,
         _paper_alpha_max(actuator, paper, q_f),
+        robust_loop,
     )
     draft = DesignResult(
         demands=demands,
@@ -278,8 +312,120 @@ def build_design(
     )
 
 
+def _robust_demand(robust: UncertaintyBox | RobustDemand | None) -> RobustDemand | None:
+    if robust is None or isinstance(robust, RobustDemand):
+        return robust
+    if not isinstance(robust, UncertaintyBox):
+        raise InvalidParameter(
+            "robust", robust, "must be an UncertaintyBox (UncertaintyBox.from_spec) or None"
+        )
+    return RobustDemand(robust)
+
+
+def robust_from_spec(
+    actuator: Actuator,
+    spec: Any,
+    *,
+    bandwidth_band: float = ROBUST_BANDWIDTH_BAND,
+    source: str = "given",
+) -> RobustDemand:
+    """The :class:`RobustDemand` of a box specification around ``actuator``
+    (:meth:`~sea_design.passivity.robust_box.UncertaintyBox.from_spec`: relative
+    half-widths or absolute (lo, hi), ``delay`` the total loop delay in s)."""
+    band = physical("bandwidth_band", bandwidth_band, "fraction")
+    if not 0.0 < band < 1.0:
+        raise InvalidParameter("bandwidth_band", bandwidth_band, "must lie in (0, 1)")
+    return RobustDemand(UncertaintyBox.from_spec(actuator, spec), band, source)
+
+
+def identified_box_refusal(path: str | Path) -> str | None:
+    """Why the identified box of an actuator file must not be used (None: it may).
+
+    ``sea-design identify -o`` records its fit in the file's ``[identification]``
+    table: a residual that failed the Ljung-Box whiteness test (``whiteness_p``
+    below :data:`~sea_design.estimation.covariance.WHITENESS_THRESHOLD`) without
+    an explicit acceptance (``box_accepted``, ``widen``: identify's
+    ``--accept-coloured`` / ``--widen``) refuses the box, as
+    :meth:`sea_design.estimation.Identification.uncertainty` does.
+    """
+    doc = loads_toml(read_input_text(path, field="actuator"), str(path))
+    if set(doc) == {"actuator"} and isinstance(doc["actuator"], dict):
+        doc = doc["actuator"]
+    ident = doc.get("identification")
+    if not isinstance(ident, dict):
+        return None
+    p = ident.get("whiteness_p")
+    if isinstance(p, bool) or not isinstance(p, (int, float)) or p >= WHITENESS_THRESHOLD:
+        return None
+    if "box_accepted" in ident or "widen" in ident:
+        return None
+    return (
+        f"the identified box of {path} is not handed to the robust certificate: the fit's "
+        f"tau_k residual fails the Ljung-Box whiteness test ({WHITENESS_LAGS} lags, p = "
+        f"{float(p):.3g} < {WHITENESS_THRESHOLD:g}), so the box may miss the true plant; "
+        "identify again modelling the friction (--friction coulomb), or accept the box "
+        "explicitly (identify --accept-coloured or --widen FACTOR)"
+    )
+
+
+def robust_from_actuator_file(
+    path: str | Path,
+    actuator: Actuator,
+    *,
+    jitter_s: float = 0.0,
+    bandwidth_band: float = ROBUST_BANDWIDTH_BAND,
+) -> RobustDemand:
+    """The identified confidence box of an actuator file as a :class:`RobustDemand`.
+
+    The file's ``[uncertainty]`` table (absolute or relative, as
+    :func:`~sea_design.model.actuator_file.read_actuator_file` reads it) around
+    ``actuator`` (the file's plant, possibly with flags overriding it); the
+    delay interval is the table's ``delay`` (the fit's, else the actuator's
+    total delay) widened by ±``jitter_s`` of computation jitter (the low end
+    kept ≥ 0).
+
+    Raises
+    ------
+    BoxRefused
+        The file records a fit whose residual failed its whiteness test
+        (:func:`identified_box_refusal`).
+    InvalidData
+        The file has no ``[uncertainty]`` box, or is not a valid actuator file.
+    """
+    jitter = physical("jitter_s", jitter_s, "delay")
+    refusal = identified_box_refusal(path)
+    if refusal is not None:
+        raise BoxRefused(refusal, "Ljung-Box", threshold=WHITENESS_THRESHOLD)
+    f = read_actuator_file(path)
+    if not f.uncertainty:
+        raise InvalidData(
+            f"{path}: no [uncertainty] box to design for (write one with 'sea-design identify "
+            "-o', or give the box explicitly)",
+            key="uncertainty",
+        )
+    spec: dict[str, Any] = dict(f.uncertainty)
+    lo, hi = spec.get("delay", (actuator.total_delay, actuator.total_delay))
+    spec["delay"] = (max(0.0, lo - jitter), hi + jitter)
+    conf = "" if f.confidence is None else f" ({100 * f.confidence:g} % confidence)"
+    delay_from = "the fit's delay interval" if "delay" in f.uncertainty else "its total delay"
+    source = f"the [uncertainty] box of {path}{conf}, {delay_from}" + (
+        f" widened by ±{jitter * 1e3:g} ms of jitter" if jitter > 0 else ""
+    )
+    return robust_from_spec(actuator, spec, bandwidth_band=bandwidth_band, source=source)
+
+
 def _export(actuator: Actuator, d: Demands, q: DobFilter, passivity_layer: Any) -> Any:
-    """Tune, certify α on the delay-free model and discretize: once, as the C export does."""
+    """Tune, certify α on the delay-free model and discretize: once, as the C export does.
+
+    With a box and the implemented tuning, the gains are the robust implemented
+    tuning for the box (its delay interval included) and the demanded band.
+    """
+    rob = d.robust
+    robust = (
+        {"uncertainty": rob.box, "bandwidth_band": rob.bandwidth_band}
+        if rob is not None and d.method == "implemented"
+        else None
+    )
     return design_export(
         actuator,
         d.wd_hz,
@@ -293,6 +439,7 @@ def _export(actuator: Actuator, d: Demands, q: DobFilter, passivity_layer: Any) 
         allow_nonpassive=d.allow_nonpassive,
         peak_db=d.peak_db,
         passivity_layer=passivity_layer or None,
+        robust=robust,
     )
 
 
@@ -383,7 +530,7 @@ def _simulate(
         duration=STEP_DURATION_S,
         controller=ctrl,
     )
-    say(5, n, f"simulated the {d.step_amplitude:g} N*m step (locked output, saturation)")
+    say(n - 1, n, f"simulated the {d.step_amplitude:g} N*m step (locked output, saturation)")
     f_t, f_z = paper_torque_frequencies(), impedance_frequencies()
     torque = identify_torque_transfer(actuator, pd, chosen, q, frequencies_hz=f_t, **common)
     imped = identify_impedance(actuator, pd, chosen, q, frequencies_hz=f_z, **common)
@@ -391,7 +538,7 @@ def _simulate(
     ref = identify_impedance(
         actuator, pd, 0.0, q, frequencies_hz=f_z, **{**common, "controller": ref_ctrl}
     )
-    say(6, n, "stepped-sine identification: torque transfer and impedance")
+    say(n, n, "stepped-sine identification: torque transfer and impedance")
     fine_t = np.linspace(f_t[0], f_t[-1], 600)
     fine_z = np.geomspace(f_z[0], f_z[-1], 300)
     sampled: dict[str, Any] = dict(sample_rate_hz=d.rate_hz, d_filter_hz=dd.d_filter_hz)

@@ -8,12 +8,15 @@ result; any other non-empty folder needs ``--force``.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 from ._common import (
+    UsageError,
     actuator_from_args,
     actuator_line,
     add_actuator_flags,
@@ -24,12 +27,22 @@ from ._common import (
     print_table,
     quantity,
 )
+from ._uncertainty import (
+    add_delay_interval_flag,
+    add_uncertainty_flag,
+    parse_delay_ms,
+    parse_uncertainty,
+)
 from .design_robot import run_robot
+from .gains import parse_band
 
 if TYPE_CHECKING:  # the CLI answers --help without importing the design stack
-    from ..design_result import DesignResult, GainsOnLoop
+    from ..design_result import DesignResult, GainsOnLoop, RobustDemand
+    from ..model.actuator import Actuator
 
-__all__ = ["register", "run", "print_methods", "design_rows"]
+__all__ = ["register", "run", "print_methods", "print_robust", "design_rows", "robust_demand"]
+
+PROG = "sea-design design"
 
 
 def print_methods(r: DesignResult) -> None:
@@ -59,11 +72,36 @@ def print_methods(r: DesignResult) -> None:
             print(f"  {label}: {g.reason}")
 
 
+def print_robust(r: DesignResult) -> None:
+    """The nominal and the robust certificate of the deployed loop side by side."""
+    content = _stack().report.content
+    rh = content.robust_headline(r)
+    if rh is None:
+        return
+    h = content.headline(r)
+    print(f"  certificate over the box: {rh.box}")
+    print(f"    box from: {rh.source}")
+    print(f"    deployed gains: {rh.tuned}")
+    if not rh.ok:
+        print(f"    robust certificate failed: {rh.error}")
+        return
+    rows = [
+        ("b* bracket", h.b_star_bracket, rh.b_star_bracket),
+        ("worst plant", "the nominal plant", rh.witness),
+        (f"delay margin (b >= {h.contact_damping_text})", h.delay_margin, rh.delay_margin),
+        (h.contact_family, h.contact, rh.contact),
+    ]
+    w0 = max(len(x[0]) for x in rows)
+    w1 = max(len(x[1]) for x in rows + [("", "nominal", "")])
+    print(f"    {'':<{w0}}  {'nominal':<{w1}}  robust (every plant and delay of the box)")
+    for name, nom, rob in rows:
+        print(f"    {name:<{w0}}  {nom:<{w1}}  {rob}")
+    print(f"    method: {rh.method}")
+
+
 def design_rows(r: DesignResult) -> list[tuple[str, str, str]]:
     """The terminal table of a design: the loop that runs first, then the context."""
-    from ..report.content import headline  # lazy: keeps `--help` free of the design stack
-
-    h = headline(r)
+    h = _stack().report.content.headline(r)
     c = r.certificates.deployed_loop
     b = r.bench
     rows = [
@@ -189,6 +227,32 @@ def register(sub: argparse._SubParsersAction) -> None:
         "-q", "--quiet", action="store_true", help="quiet: no progress and no table (errors only)"
     )
     add_allow_large_flag(p)
+    g = p.add_argument_group(
+        "robust design (a box of true plants and total delays; the deployed loop certified "
+        "for all of them, the implemented gains tuned for all of them)"
+    )
+    add_uncertainty_flag(g)
+    add_delay_interval_flag(g, "the box's delay interval")
+    g.add_argument(
+        "--robust",
+        action="store_true",
+        help="take the box from --actuator FILE: its [uncertainty] table (the confidence box "
+        "written by 'sea-design identify -o'), the delay interval of the fit",
+    )
+    g.add_argument(
+        "--jitter-ms",
+        type=number,
+        default=None,
+        metavar="J",
+        help="with --robust: widen the delay interval by +-J ms of computation jitter",
+    )
+    g.add_argument(
+        "--bandwidth-band",
+        default=None,
+        metavar="BAND",
+        help="with a box: the robust tuning holds the bandwidth within +-BAND of the demand "
+        "on every plant (5%% or 0.05; default 5%%)",
+    )
     p.add_argument(
         "--config",
         metavar="ROBOT.toml",
@@ -199,16 +263,28 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+#: The robust-design flags (refused with --config: a robot's joints are designed nominal).
+ROBUST_FLAGS = ("uncertainty", "delay_ms", "robust", "jitter_ms", "bandwidth_band")
+
+
 def run(a: argparse.Namespace) -> int:
     if a.config is not None:
+        given = [f for f in ROBUST_FLAGS if getattr(a, f) not in (None, False)]
+        if given:
+            flag = "--" + given[0].replace("_", "-")
+            raise UsageError(
+                f"{PROG}: {flag} cannot be combined with --config (a robot's joints are "
+                "designed for their nominal plant)",
+                field=given[0],
+            )
         return run_robot(a)
-    # lazy: keeps --help free of the design stack
-    from .. import model, pipeline
-
+    stack = _stack()
+    model, pipeline = stack.model, stack.pipeline
     out = Path(a.output)
     pipeline.check_design_dir(out, a.force)
     pipeline.check_design_budget(a.rate, a.periods, field="rate")
     act = actuator_from_args(a)
+    robust = robust_demand(a, act)
     r = pipeline.build_design(
         act,
         a.wd,
@@ -226,6 +302,7 @@ def run(a: argparse.Namespace) -> int:
         periods=a.periods,
         progress=None if a.quiet else _progress(),
         passivity_layer=True if a.passivity_layer else None,
+        robust=robust,
     )
     pipeline.write_design(r, out)
     if a.quiet:
@@ -244,6 +321,7 @@ def run(a: argparse.Namespace) -> int:
         title=f"sea-design design -> {out}/ (deployed gains: {res.deployed.method})",
     )
     print_methods(res)
+    print_robust(res)
     print(f"  {actuator_line(act)}")
     for w in res.warnings:
         if w.severity == "action":
@@ -251,3 +329,76 @@ def run(a: argparse.Namespace) -> int:
     for note in res.notes:
         print(f"note: {note}")
     return 0
+
+
+def _stack() -> SimpleNamespace:
+    """sea_design.model, .pipeline and .report, imported on first use (lazy: keeps --help
+    free of the design stack)."""
+    from .. import model, pipeline, report
+
+    return SimpleNamespace(model=model, pipeline=pipeline, report=report)
+
+
+def robust_demand(a: argparse.Namespace, act: Actuator) -> RobustDemand | None:
+    """The box of ``--uncertainty``/``--delay-ms``, or of ``--robust`` (the actuator file's).
+
+    Raises UsageError (exit 2, one line) on a conflict or a bad value; the
+    pipeline's :class:`~sea_design.errors.BoxRefused` when the file's identified
+    box failed its whiteness test, InvalidData when the file has no box.
+    """
+    given = a.uncertainty is not None or a.delay_ms is not None
+    if a.robust and given:
+        flag = "--uncertainty" if a.uncertainty is not None else "--delay-ms"
+        raise UsageError(
+            f"{PROG}: --robust takes the box from --actuator FILE; {flag} conflicts with it "
+            "(give one of them)",
+            field="robust",
+        )
+    if a.jitter_ms is not None and not a.robust:
+        raise UsageError(f"{PROG}: --jitter-ms needs --robust", field="jitter_ms")
+    if a.jitter_ms is not None and not (math.isfinite(a.jitter_ms) and 0 <= a.jitter_ms <= 100):
+        raise UsageError(
+            f"{PROG}: --jitter-ms {a.jitter_ms:g}: need a jitter in [0, 100] ms", field="jitter_ms"
+        )
+    if a.bandwidth_band is not None and not (a.robust or given):
+        raise UsageError(
+            f"{PROG}: --bandwidth-band needs a box (--uncertainty, --delay-ms or --robust)",
+            field="bandwidth_band",
+        )
+    if not (a.robust or given):
+        return None
+    band = {} if a.bandwidth_band is None else {"bandwidth_band": _band(a.bandwidth_band)}
+    pipeline = _stack().pipeline
+    if a.robust:
+        if a.actuator is None:
+            raise UsageError(
+                f"{PROG}: --robust needs --actuator FILE with an [uncertainty] box (as written "
+                "by 'sea-design identify -o'), or give the box with --uncertainty/--delay-ms",
+                field="robust",
+            )
+        jitter = 0.0 if a.jitter_ms is None else float(a.jitter_ms) * 1e-3
+        return pipeline.robust_from_actuator_file(a.actuator, act, jitter_s=jitter, **band)
+    spec: dict = {}
+    if a.uncertainty is not None:
+        spec = dict(parse_uncertainty(a.uncertainty, PROG))
+    if a.delay_ms is not None:
+        if "delay" in spec:
+            raise UsageError(
+                f"{PROG}: the delay interval is given twice (--uncertainty delay=... and "
+                "--delay-ms); give it once",
+                field="delay_ms",
+            )
+        spec["delay"] = parse_delay_ms(a.delay_ms, PROG)
+    parts = [f"--uncertainty {a.uncertainty}"] if a.uncertainty is not None else []
+    parts += [f"--delay-ms {a.delay_ms}"] if a.delay_ms is not None else []
+    return pipeline.robust_from_spec(act, spec, source=" ".join(parts), **band)
+
+
+def _band(text: str) -> float:
+    """--bandwidth-band, parsed as ``gains`` parses it (the message names this command)."""
+    try:
+        return parse_band(text)
+    except UsageError as exc:
+        raise UsageError(
+            str(exc).replace("sea-design gains:", f"{PROG}:", 1), field="bandwidth_band"
+        ) from None

@@ -8,6 +8,8 @@ looking keys up:
   first (:func:`deployed_view`), then the delay-free and delayed α_max (context);
 * :func:`headline` — the numbers every surface repeats (the terminal, the
   report's first cards, the robot's index), formatted once;
+  :func:`robust_headline` — the same for the certificate over a box, next to
+  the nominal one;
 * :func:`reproduce_command`, :func:`versions` — how to get the same result.
 """
 
@@ -22,19 +24,33 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from .._version import __version__
-from ..design_result import DelayedAlphaMax, DesignResult, Finding
+from ..design_findings import plant_text
+from ..design_result import (
+    ROBUST_BANDWIDTH_BAND,
+    DelayedAlphaMax,
+    DesignResult,
+    Finding,
+    RobustDemand,
+)
 from ..passivity.deployed import DeployedCertificate
+from ..passivity.deployed_robust import RobustDeployedCertificate
 from ..passivity.results import AlphaMaxResult, PassivityResult
+from ..passivity.robust_box import UncertaintyBox
 
 __all__ = [
     "CertificateRecord",
     "Headline",
+    "RobustHeadline",
     "Warning_",
     "certificate_views",
     "deployed_view",
     "alpha_max_view",
     "headline",
     "headline_of_certificate",
+    "robust_headline",
+    "robust_view",
+    "box_text",
+    "plant_text",
     "design_warnings",
     "reproduce_command",
     "versions",
@@ -238,6 +254,9 @@ def _delayed_view(d: DelayedAlphaMax) -> CertificateRecord | None:
 def certificate_views(r: DesignResult) -> list[CertificateRecord]:
     """Every certificate of the design: the loop that runs first, then the context."""
     out = [deployed_view(r.certificates.deployed_loop)]
+    rv = robust_view(r)
+    if rv is not None:
+        out.append(rv)
     out.append(
         alpha_max_view(
             "certificates.delay_free",
@@ -353,8 +372,172 @@ def headline(r: DesignResult) -> Headline:
     )
 
 
+# -- the certificate over a box ------------------------------------------------
+
+
+def box_text(box: UncertaintyBox) -> str:
+    """``j_m [lo, hi] kg·m², b_m [...], k [...], T_d [lo, hi] ms``."""
+    return (
+        f"j_m [{box.jm[0]:.6g}, {box.jm[1]:.6g}] kg·m², "
+        f"b_m [{box.bm[0]:.6g}, {box.bm[1]:.6g}] N·m·s/rad, "
+        f"k [{box.k[0]:.6g}, {box.k[1]:.6g}] N·m/rad, "
+        f"T_d [{box.delay[0] * 1e3:.6g}, {box.delay[1] * 1e3:.6g}] ms"
+    )
+
+
+@dataclass(frozen=True)
+class RobustHeadline:
+    """The robust certificate's numbers, formatted once (see :func:`robust_headline`).
+
+    ``b_star`` is the proven upper end, ``b_star_bracket`` (lower, upper] with
+    ``witness`` the plant that proves the lower end; ``delay_margin`` the proven
+    robust margin at the contact's least damping; ``contact`` the verdict for
+    the whole box.
+    """
+
+    ok: bool
+    error: str
+    box: str
+    source: str
+    bandwidth_band: str
+    tuned: str
+    b_star: str
+    b_star_bracket: str
+    witness: str
+    delay_margin: str
+    contact_damping_text: str
+    contact_family: str
+    contact: str
+    contact_stable: bool | None
+    needs_more_than_contact: bool
+    method: str
+
+
+def robust_headline(r: DesignResult) -> RobustHeadline | None:
+    """The robust certificate's part of the summary (None: no box was asked for)."""
+    rd: RobustDemand | None = r.demands.robust
+    c: RobustDeployedCertificate | None = r.certificates.deployed_loop_robust
+    if rd is None or c is None:
+        return None
+    tuned = (
+        f"robust implemented tuning, bandwidth within ±{100 * rd.bandwidth_band:.4g} % "
+        "on every plant (verified on sampled plants)"
+        if r.deployed.method == "implemented"
+        else f"{r.deployed.method} (nominal plant)"
+    )
+    common = dict(
+        box=box_text(rd.box),
+        source=rd.source,
+        bandwidth_band=f"±{100 * rd.bandwidth_band:.4g} %",
+        tuned=tuned,
+        method=c.method,
+    )
+    if not c.ok or c.b_star is None:
+        return RobustHeadline(
+            ok=False, error=c.error, b_star="—", b_star_bracket="—", witness="—",
+            delay_margin="—", contact_damping_text="—", contact_family="contact",
+            contact="—", contact_stable=None, needs_more_than_contact=False, **common,
+        )  # fmt: skip
+    br = c.b_star
+    proven = "" if br.certified else " (not proven)"
+    b_star = "∞ (no robust upper bound)" if math.isinf(br.upper) else f"{br.upper:.4g} N·m·s/rad"
+    up = "∞" if math.isinf(br.upper) else f"{br.upper:.6g}"
+    bracket = f"({br.lower:.6g}, {up}] N·m·s/rad{proven}"
+    dm = c.delay_margin
+    if dm is None:
+        margin = "not computed" if br.certified else "none (no robust b*)"
+    elif dm.lower is None:
+        margin = "none" + (
+            " (not passive at the smallest delay)" if dm.upper_plant is None else " (not proven)"
+        )
+    else:
+        margin = f"{dm.lower * 1e3:.3g} ms" + ("" if dm.certified else " (not proven)")
+    cd = "—" if c.contact_damping is None else f"{c.contact_damping:g} N·m·s/rad"
+    ct = c.contact
+    if ct is None:
+        family, contact, stable = "contact", "—", None
+    else:
+        family, contact, stable = ct.family, ct.verdict, ct.stable
+        if ct.verdict == "unstable" and ct.spectral_radius is not None:
+            contact += f" (spectral radius {ct.spectral_radius:.5g})"
+    return RobustHeadline(
+        ok=True, error="", b_star=b_star, b_star_bracket=bracket,
+        witness=plant_text(br.witness), delay_margin=margin, contact_damping_text=cd,
+        contact_family=family, contact=contact, contact_stable=stable,
+        needs_more_than_contact=c.needs_more_than_contact, **common,
+    )  # fmt: skip
+
+
+def robust_view(r: DesignResult) -> CertificateRecord | None:
+    """The certificate of the loop that runs over the design's box, in words."""
+    h = robust_headline(r)
+    c = r.certificates.deployed_loop_robust
+    if h is None or c is None:
+        return None
+    key = "certificates.deployed_loop_robust"
+    title = "The loop that runs, for every plant and delay of the box"
+    model = f"{MODEL_TEXT_ROBUST}; box {h.box} ({h.source})"
+    if not h.ok:
+        return CertificateRecord(
+            key, title, model, h.method, c.error, "—", "failed", False, None,
+            [("box", h.box), ("box from", h.source)],
+        )  # fmt: skip
+    br = c.b_star
+    assert br is not None
+    margins = [
+        ("box", h.box),
+        ("box from", h.source),
+        ("deployed gains", h.tuned),
+        ("robust b*: least damping for every plant and delay", h.b_star_bracket),
+        ("worst plant found (proves the lower end)", h.witness),
+        ("plants certified one by one", str(br.candidates)),
+        (f"robust delay margin with b ≥ {h.contact_damping_text}", h.delay_margin),
+        (f"{h.contact_family}, whole box", h.contact),
+    ]
+    dm = c.delay_margin
+    if dm is not None and dm.upper is not None and dm.upper_plant is not None:
+        margins.append(
+            (
+                "a plant not passive at",
+                f"{dm.upper * 1e3:.4g} ms ({plant_text(dm.upper_plant)})",
+            )
+        )
+    if c.contact is not None and c.contact.statement:
+        margins.append(("contact statement", c.contact.statement))
+    ok: bool | None = None
+    if (c.contact is not None and c.contact.verdict == "unstable") or c.needs_more_than_contact:
+        ok = False
+    elif br.certified and h.contact_stable:
+        ok = True
+    return CertificateRecord(
+        key=key,
+        title=title,
+        model=model,
+        method=h.method,
+        statement=br.note,
+        band=band_text([0.0, None if c.rate_hz is None else math.pi * c.rate_hz]),
+        verdict=f"robust b* ∈ {h.b_star_bracket}",
+        ok=ok,
+        certified=br.certified,
+        margins=margins,
+        short_margins=[
+            ("robust b*", h.b_star),
+            ("robust delay margin", h.delay_margin),
+            (h.contact_family, h.contact),
+        ],
+    )
+
+
+#: What the robust certificate is about, in words.
+MODEL_TEXT_ROBUST = (
+    "the exported coefficients (built on the nominal model) on the ZOH plant of every "
+    "plant of the box with every total delay of its interval, continuous port"
+)
+
+
 # -- reproduce ----------------------------------------------------------------
 
+_BOX = ("jm", "bm", "k")
 _ACTUATOR_FLAGS = (("jm", "--jm"), ("bm", "--bm"), ("k", "--k"), ("ti", "--ti"), ("to", "--to"))
 
 
@@ -389,6 +572,16 @@ def reproduce_command(r: DesignResult, output: str = "sea-design-out") -> str:
         parts.append("--allow-nonpassive")
     if d.passivity_layer:
         parts.append("--passivity-layer")
+    if d.robust is not None:
+        b = d.robust.box
+        parts += [
+            "--uncertainty",
+            ",".join(f"{n}={_num(getattr(b, n)[0])}:{_num(getattr(b, n)[1])}" for n in _BOX),
+            "--delay-ms",
+            f"{_num(b.delay[0] * 1e3)}:{_num(b.delay[1] * 1e3)}",
+        ]
+        if d.robust.bandwidth_band != ROBUST_BANDWIDTH_BAND:
+            parts += ["--bandwidth-band", _num(d.robust.bandwidth_band)]
     parts += ["-o", output]
     return shlex.join(parts)
 

@@ -23,6 +23,7 @@ from .content import (
     format_value,
     headline,
     reproduce_command,
+    robust_headline,
     versions,
 )
 from .discrepancies import applicable_discrepancies, is_table_one
@@ -117,6 +118,7 @@ def report_context(
     return {
         "r": r,
         "h": headline(r),
+        "rh": robust_headline(r),
         "joint": joint,
         "title": (f"{joint}: " if joint else "")
         + f"SEA torque controller, {d.wd_hz:g} Hz, ζ_d = {d.zd:g}",
