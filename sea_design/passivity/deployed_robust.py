@@ -262,7 +262,7 @@ def robust_delay_margin(
     box: UncertaintyBox,
     env_damping: float,
     *,
-    budget: int = 400_000,
+    budget: int = 100_000,
     precision: Precision = "double",
     kernel: BoxKernel | None = None,
 ) -> RobustDelayMargin:

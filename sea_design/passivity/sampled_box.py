@@ -54,7 +54,7 @@ __all__ = ["N_VARIABLES", "VARIABLES", "DEFAULT_ALIASES", "Cells", "CellBounds",
 VARIABLES = ("theta", "jm", "bm", "k", "delay")
 N_VARIABLES = len(VARIABLES)
 #: Aliases summed term by term on each side (the rest is enclosed).
-DEFAULT_ALIASES = 48
+DEFAULT_ALIASES = 16
 _EPS = 2.0**-52
 
 
