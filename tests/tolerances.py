@@ -84,6 +84,17 @@ class _Tolerances:
     # The frontier's worst |G00| (product form from the exact coefficients) vs the
     # direct form from the realization read off the controller's step: kappa's 1e-9
     frontier_impedance_rel = 1e-8
+    # The box kernel (sea_design.passivity.sampled_box: Taylor models, truncated alias sums
+    # and tail bounds) on a thin cell vs the per-plant closed form (SampledOperator.criterion),
+    # relative to max(|phi|, B) (phi crosses 0 near b*): the issue's requirement
+    box_kernel_rel = 1e-3
+    # ... on a wide cell (j_m ±1 %, b_m ±3 %, k ±1 %, T_d ±20 us, theta ±0.5 rad/s): its lower
+    # bound below the least closed-form value sampled inside, relative to max(|phi|, B)
+    # (measured <= 7 %: the first-order range of the cell)
+    box_cell_rel = 0.1
+    # ... on a theta cell of +-0.05 rad/s (the plant a point): below the least closed-form
+    # value at its ends and centre (measured <= 0.8 %, at 10-25 rad/s where phi bends most)
+    box_theta_cell_rel = 0.02
     # Identification from bench data (sea_design.estimation), issue 14:
     # the fitter's ZOH + fractional-delay prediction vs solve_ivp of eq. (1) with the
     # held, shifted input (DOP853 at rtol 1e-11; relative to the record's peak)
