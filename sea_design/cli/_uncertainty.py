@@ -12,6 +12,7 @@ __all__ = [
     "add_delay_interval_flag",
     "parse_uncertainty",
     "parse_delay_ms",
+    "parse_bandwidth_band",
     "format_params",
 ]
 
@@ -109,3 +110,17 @@ def add_delay_interval_flag(p, how: str = "the whole delay on the output side") 
         metavar="LO:HI",
         help=f"interval of the total delay T_i + T_o, ms ({how})",
     )
+
+
+def parse_bandwidth_band(text: str, prog: str = "sea-design") -> float:
+    """``--bandwidth-band 5%`` or ``0.05``: a relative half-width in (0, 1)."""
+    try:
+        x = parse_float(text[:-1]) / 100.0 if text.endswith("%") else parse_float(text)
+    except ValueError:
+        x = math.nan
+    if not 0.0 < x < 1.0:
+        raise UsageError(
+            f"{prog}: --bandwidth-band {text!r}: a fraction in (0, 1) or a percentage such as 5%",
+            field="bandwidth_band",
+        )
+    return x

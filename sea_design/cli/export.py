@@ -20,6 +20,13 @@ from ._common import (
     quantity,
 )
 from ._defaults import PASSIVITY_LAYER
+from ._uncertainty import (
+    add_delay_interval_flag,
+    add_uncertainty_flag,
+    parse_bandwidth_band,
+    parse_delay_ms,
+    parse_uncertainty,
+)
 
 if TYPE_CHECKING:  # the CLI answers --help without importing the design stack
     from ..export import ExportBundle
@@ -106,6 +113,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--allow-nonpassive",
         action="store_true",
         help="export even if alpha is certified non-passive",
+    )
+    r = p.add_argument_group(
+        "robust (--method implemented)",
+        "gains tuned for every plant of a box and every total delay of an interval (verified "
+        "on sampled plants), and the exported controller certified for all of them (b*, delay "
+        "margin, human contact; docs/robust_deployed.md), recorded in design.json",
+    )
+    add_uncertainty_flag(r)
+    add_delay_interval_flag(r, "the whole delay on the output side")
+    r.add_argument(
+        "--bandwidth-band",
+        default=None,
+        metavar="BAND",
+        help="with a box: allowed bandwidth error over it, e.g. 5%% or 0.05 (default 5%%)",
     )
     add_runtime_flags(p)
     p.add_argument("--force", action="store_true", help="write into a non-empty folder")
@@ -243,6 +264,9 @@ def run(a: argparse.Namespace) -> int:
             "sea-design export-c: --alpha is not used with --q-synth --model implemented"
         )
     extra = {"q_model": "implemented", "env_damping": a.env_damping} if implemented_q else {}
+    rob = _robust_demand(a, act)
+    if rob is not None:
+        extra["robust"] = {"uncertainty": rob.box, "bandwidth_band": rob.bandwidth_band}
     bundle = design_export(
         act,
         a.wd,
@@ -258,6 +282,9 @@ def run(a: argparse.Namespace) -> int:
         **runtime,
         **extra,
     )
+    robust_rows: list[tuple[str, str, str]] = []
+    if rob is not None:
+        bundle, robust_rows = _certify_robust(bundle, rob.box, a.precision)
     files = export.render_export(bundle, prefix, a.precision)
     written = export.write_export(a.output, files, force=a.force)
     d, prov = bundle.design, bundle.provenance
@@ -286,6 +313,7 @@ def run(a: argparse.Namespace) -> int:
         ("prewarp", f"{d.prewarp_hz:.6g}", "Hz"),
         ("precision", a.precision, ""),
         *_implemented_rows(bundle.pd),
+        *robust_rows,
         _layer_row(d),
     ]
     what = " (synthesized Q)" if q_synth else ""
@@ -296,6 +324,69 @@ def run(a: argparse.Namespace) -> int:
     for note in prov["passivity"].get("notes", []):
         print(f"  note: {note}")
     return 0
+
+
+def _robust_demand(a: argparse.Namespace, act: Actuator):
+    """The box of --uncertainty/--delay-ms (None without them); needs --method implemented."""
+    prog = "sea-design export-c"
+    if a.uncertainty is None and a.delay_ms is None:
+        if a.bandwidth_band is not None:
+            raise UsageError(
+                f"{prog}: --bandwidth-band needs --uncertainty or --delay-ms",
+                field="bandwidth_band",
+            )
+        return None
+    flag = "--uncertainty" if a.uncertainty is not None else "--delay-ms"
+    if a.method != "implemented" or getattr(a, "q_synth", False):
+        raise UsageError(
+            f"{prog}: {flag} needs --method implemented (the gains and the certificate of the "
+            "loop that runs), without --q-synth",
+            field="uncertainty" if a.uncertainty is not None else "delay_ms",
+        )
+    spec: dict = {} if a.uncertainty is None else dict(parse_uncertainty(a.uncertainty, prog))
+    if a.delay_ms is not None:
+        if "delay" in spec:
+            raise UsageError(
+                f"{prog}: the delay is given twice (--uncertainty delay=... and --delay-ms)",
+                field="delay_ms",
+            )
+        spec["delay"] = parse_delay_ms(a.delay_ms, prog)
+    band = {}
+    if a.bandwidth_band is not None:
+        band["bandwidth_band"] = parse_bandwidth_band(a.bandwidth_band, prog)
+    from .. import pipeline  # lazy: keeps --help free of the design stack
+
+    return pipeline.robust_from_spec(act, spec, source="--uncertainty/--delay-ms", **band)
+
+
+def _certify_robust(bundle: ExportBundle, box, precision: str):
+    """The exported controller certified over ``box``: in the provenance (design.json) and
+    as table rows."""
+    from dataclasses import replace
+
+    from ..passivity.deployed_robust import certify_deployed_robust  # lazy: the design stack
+
+    c = certify_deployed_robust(bundle.design, box, precision=precision)  # type: ignore[arg-type]
+    prov = {**bundle.provenance, "deployed_loop_robust": c.to_dict()}
+    if not c.ok or c.b_star is None:
+        return replace(bundle, provenance=prov), [("robust b*", "-", f"failed: {c.error}")]
+    br, mg = c.b_star, c.delay_margin
+    w = br.witness
+    rows = [
+        (
+            "robust b*",
+            f"{br.upper:.6g}",
+            f"N*m*s/rad, every plant and delay of the box (> {br.lower:.6g} at jm={w.jm:.6g}, "
+            f"bm={w.bm:.6g}, k={w.k:.6g}, Td={w.delay_s * 1e3:.4g} ms)",
+        ),
+        (
+            "robust delay margin",
+            "-" if mg is None or mg.lower is None else f"{mg.lower * 1e3:.4g}",
+            f"ms at B = {c.contact_damping:g}" if mg is not None else "not computed",
+        ),
+        ("robust contact", "-" if c.contact is None else c.contact.verdict, "human contact"),
+    ]
+    return replace(bundle, provenance=prov), rows
 
 
 def _protect_inputs(a: argparse.Namespace, prefix: str) -> None:

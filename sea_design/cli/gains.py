@@ -17,7 +17,6 @@ from ._common import (
     gains_record,
     guard_implemented,
     number,
-    parse_float,
     positive_number,
     print_table,
     tune_from_args,
@@ -26,6 +25,7 @@ from ._uncertainty import (
     add_delay_interval_flag,
     add_uncertainty_flag,
     format_params,
+    parse_bandwidth_band,
     parse_delay_ms,
     parse_uncertainty,
 )
@@ -51,18 +51,8 @@ def alpha_arg(text: str) -> float | str:
 
 
 def parse_band(text: str) -> float:
-    """``--bandwidth-band 5%`` or ``0.05``: a relative half-width in (0, 1)."""
-    try:
-        x = parse_float(text[:-1]) / 100.0 if text.endswith("%") else parse_float(text)
-    except ValueError:
-        x = math.nan
-    if not 0.0 < x < 1.0:
-        raise UsageError(
-            f"sea-design gains: --bandwidth-band {text!r}: a fraction in (0, 1) or a percentage "
-            "such as 5%",
-            field="bandwidth_band",
-        )
-    return x
+    """``--bandwidth-band`` of ``gains`` (:func:`._uncertainty.parse_bandwidth_band`)."""
+    return parse_bandwidth_band(text, "sea-design gains")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
