@@ -21,8 +21,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="estimate jm, bm, k and the delay from bench data (CSV), with uncertainty",
         description="Grey-box least-squares fit of eq. (1) with the 1 kHz hold and the "
         "delay to a CSV: a time series t,u,tau_k[,theta_m] (output locked, any "
-        "excitation) or a frequency response f_hz,mag_db,phase_deg (tau_k/u open loop, "
-        "or tau_k/tau_d closed loop with --controller). Without a theta_m column only "
+        "excitation), a closed-loop time series t,tau_d,tau_k[,u][,theta_m] of the "
+        "controller of --controller, or a frequency response f_hz,mag_db,phase_deg "
+        "(tau_k/u open loop, or tau_k/tau_d closed loop with --controller). Without a "
+        "theta_m column only "
         "jm/k and bm/k are identifiable: give the known stiffness with --k. The box is "
         "written (-o) only when the fit passes its whiteness test, or with --accept-coloured "
         "or --widen.",
@@ -47,8 +49,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--controller",
         metavar="design.json",
         default=None,
-        help="controller of a closed-loop frequency response (an export's or a design "
-        "folder's design.json)",
+        help="the controller that closed the loop of a frequency response or of a "
+        "t,tau_d,tau_k time series (an export's or a design folder's design.json)",
+    )
+    p.add_argument(
+        "--loop-noise",
+        choices=("sensor", "output"),
+        default=None,
+        help="closed-loop time series: sensor = the noise is in the torque reading the "
+        "controller used (fed back; one-step prediction error, the default), output = "
+        "only in the log (output error of the loop simulated from tau_d)",
     )
     p.add_argument(
         "--fit-d-filter",
@@ -165,6 +175,11 @@ def _provenance(a: argparse.Namespace, r: Any, ignored: tuple[str, ...]) -> dict
         **({"whiteness_p": r.whiteness_p} if r.whiteness_p is not None else {}),
         **({"ignored_columns": list(ignored)} if ignored else {}),
         **({"d_filter_hz": r.estimate["d_filter_hz"]} if "d_filter_hz" in r.parameters else {}),
+        **(
+            {"controller": str(a.controller), "loop_noise": r.details["loop_noise"]}
+            if "loop_noise" in r.details
+            else {}
+        ),
     }
 
 
@@ -187,7 +202,9 @@ def run(a: argparse.Namespace) -> int:
             outputs={"output": a.output},
         )
         prior = actuator_file_from_args(a)
-        record, ignored = estimation.records.read_record(a.data)
+        record, ignored = estimation.records.read_record(
+            a.data, closed_loop=a.controller is not None
+        )
         controller = (
             None
             if a.controller is None
@@ -211,6 +228,7 @@ def run(a: argparse.Namespace) -> int:
             friction=a.friction,
             offset=a.offset,
             covariance_method=a.covariance,
+            loop_noise=a.loop_noise,
         )
         try:  # the box the robust certificate takes: refused while the residual is coloured
             unc = r.uncertainty(accept_coloured=a.accept_coloured, widen=a.widen)

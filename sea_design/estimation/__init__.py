@@ -20,12 +20,14 @@ from .fit import (
 from .friction import coulomb_torque_prediction
 from .predict import (
     ClosedLoopModel,
+    controller_command,
     free_response_basis,
     load_controller_design,
     open_loop_response,
     torque_prediction,
 )
 from .records import (
+    CLOSED_LOOP_COLUMNS,
     FREQUENCY_COLUMNS,
     JITTER_MAX,
     MIN_SAMPLES,
@@ -44,6 +46,7 @@ __all__ = [
     "read_record",
     "load_controller_design",
     "ClosedLoopModel",
+    "controller_command",
     "torque_prediction",
     "free_response_basis",
     "open_loop_response",
@@ -57,6 +60,7 @@ __all__ = [
     "PLANT_PARAMETERS",
     "UNITS",
     "TIME_SERIES_COLUMNS",
+    "CLOSED_LOOP_COLUMNS",
     "FREQUENCY_COLUMNS",
     "MIN_SAMPLES",
     "JITTER_MAX",

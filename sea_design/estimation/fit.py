@@ -18,6 +18,23 @@ on the ratios only, so a wrong known k scales j_m, b_m without changing the
 design. Closed-loop frequency responses with the known controller add the
 D-filter cutoff as an optional parameter.
 
+Closed-loop time series
+-----------------------
+A record t, τ_d, τ_k of the known controller (the exported one, read from its
+design.json) is fitted through that controller: the command that drove the
+plant is what the controller computed from τ_d and the measured τ_k, u =
+K(τ_d, τ_k) (:func:`~sea_design.estimation.predict.controller_command`, the step
+of the C from reset, clip included), and the prediction of τ_k is the closed
+loop of the controller and the ZOH plant. With ``loop_noise="sensor"`` (default:
+the noise is in the reading the controller used, so it is fed back) the
+residual is the closed loop's one-step prediction error τ_k − P(z) u, white
+for white sensor noise — the closed-loop output error (τ_k − T(z) τ_d) is that
+noise filtered by the loop's sensitivity 1/(1 + P K_y), coloured; with
+``loop_noise="output"`` (the noise is only in the log, not fed back) it is the
+output error of the closed loop simulated from τ_d
+(:meth:`~sea_design.estimation.predict.ClosedLoopModel.time_response`), started
+from the prediction-error fit. Both use the fit, covariance and box below.
+
 Fit
 ---
 Internal coordinates are ln j_m, ln b_m, ln k, ln f_d and T_d in samples
@@ -54,6 +71,7 @@ sample).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any, Literal
 
 import numpy as np
@@ -61,7 +79,7 @@ import numpy as np
 from .._validate import in_range, positive
 from ..errors import InvalidData, InvalidParameter, NotIdentifiable
 from .covariance import WHITENESS_LAGS, WHITENESS_THRESHOLD, covariance, ljung_box
-from .predict import ClosedLoopModel
+from .predict import ClosedLoopModel, controller_command
 from .problem import (
     STATE_PARAMETERS,
     FrequencyResidual,
@@ -82,6 +100,8 @@ __all__ = [
     "CovarianceMethod",
     "FRICTION_MODELS",
     "COVARIANCE_METHODS",
+    "NOISE_MODELS",
+    "CLOSED_LOOP_RATE_TOLERANCE",
 ]
 
 #: Largest total delay the fit admits by default, s.
@@ -100,6 +120,15 @@ Friction = Literal["none", "coulomb"]
 CovarianceMethod = Literal["auto", "gauss-newton", "newey-west"]
 FRICTION_MODELS = ("none", "coulomb")
 COVARIANCE_METHODS = ("auto", "gauss-newton", "newey-west")
+#: Where the noise of a closed-loop time series is (``loop_noise=``): ``"sensor"``, in the
+#: reading the controller used (fed back: prediction error); ``"output"``, in the log
+#: only (output error of the closed loop driven by τ_d).
+Noise = Literal["sensor", "output"]
+NOISE_MODELS = ("sensor", "output")
+#: Largest relative difference between a closed-loop record's rate and its controller's.
+CLOSED_LOOP_RATE_TOLERANCE = 1e-3
+#: A recorded u farther than this (re its peak) from the controller's command is noted.
+_COMMAND_MISMATCH_NOTE = 1e-3
 
 
 def _hint(name: str, v: dict[str, float]) -> str:
@@ -181,6 +210,13 @@ def _record_rate(
         rate = record.rate_hz
         if given is not None and abs(given - rate) > JITTER_MAX * rate:
             raise InvalidParameter("rate_hz", given, f"the record is sampled at {rate:.6g} Hz")
+        if ctl_rate is not None and abs(ctl_rate - rate) > CLOSED_LOOP_RATE_TOLERANCE * ctl_rate:
+            raise InvalidParameter(
+                "controller",
+                f"{ctl_rate:g} Hz",
+                f"the controller runs at {ctl_rate:g} Hz but the record is sampled at "
+                f"{rate:.6g} Hz (t): a closed-loop record must be logged at the control rate",
+            )
         return rate
     if ctl_rate is not None:
         if given is not None and abs(given - ctl_rate) > 1e-9 * ctl_rate:
@@ -192,9 +228,16 @@ def _record_rate(
 
 
 def _time_series_fit(
-    record: TimeSeriesRecord, space: ParameterSpace, max_delay_s: float, friction: bool
+    record: TimeSeriesRecord,
+    space: ParameterSpace,
+    max_delay_s: float,
+    friction: bool,
+    prior_ratios: tuple[float, float] | None = None,
 ):
+    """The open-loop fit u -> tau_k [and theta_m]; ``prior_ratios`` (j_m/k, b_m/k): a second
+    start (a closed loop's design model), taken where it starts with the lower cost."""
     u, y = record.u, record.tau_k
+    assert u is not None
     if float(np.ptp(u)) <= 1e-12 * max(1.0, float(np.max(np.abs(u)))):
         raise NotIdentifiable(
             "u is constant (no excitation): jm, bm, k and delay are not identifiable; "
@@ -229,7 +272,12 @@ def _time_series_fit(
         record, space, n0, [1.0 / max(float(np.std(c)), 1e-300) for c in chans]
     )
     ratios = steiglitz_mcbride(u, y, rate, n0)
-    z0 = best_start(space, fun, ratios, k0, {}, delay_grid(rate, max_delay_s))[0]
+    grid = delay_grid(rate, max_delay_s)
+    z0, cost0 = best_start(space, fun, ratios, k0, {}, grid)
+    if prior_ratios is not None:
+        z1, cost1 = best_start(space, fun, prior_ratios, k0, {}, grid)
+        if cost1 < cost0:
+            z0 = z1
     if z0 is None:
         z0 = multistart(space, fun, k0, {}, max_delay_s)
     lo, hi = bounds(space, z0, max_delay_s)
@@ -252,6 +300,7 @@ def _friction_fit(
     """The Coulomb-friction fit, started from the linear fit and a few trial τ_c."""
     rate = record.rate_hz
     n0 = linear.n0
+    assert record.u is not None
     u_rms = max(float(np.std(record.u)), 1e-12)
     y_std = max(float(np.std(record.tau_k)), 1e-12)
     names = linear_space.names + ("tau_c",) + STATE_PARAMETERS
@@ -282,6 +331,105 @@ def _friction_fit(
         res = solve(fun, res.x, lo, hi)
     fun.calls += linear.calls
     return fun, res, lo, hi
+
+
+def _closed_loop_series_fit(
+    record: TimeSeriesRecord,
+    space: ParameterSpace,
+    controller: Any,
+    max_delay_s: float,
+    noise: str,
+):
+    """A closed-loop time series: the prediction-error fit, then (``"output"``) the output error.
+
+    Returns the fit as :func:`_time_series_fit` does, plus a dict of what the
+    controller's command showed (saturated samples, its difference from a recorded u).
+    """
+    td = record.tau_d
+    assert td is not None
+    if float(np.ptp(td)) <= 1e-12 * max(1.0, float(np.max(np.abs(td)))):
+        raise NotIdentifiable(
+            "tau_d is constant (no excitation): jm, bm, k and delay are not identifiable; "
+            "demand steps, a chirp or a multisine",
+            ("jm", "bm", "k", "delay"),
+        )
+    u = controller_command(controller, td, record.tau_k)
+    tau_max = controller.tau_max
+    info: dict[str, Any] = {
+        "command_saturated_samples": 0
+        if tau_max is None
+        else int(np.count_nonzero(np.abs(u) >= tau_max * (1.0 - 1e-12)))
+    }
+    if record.u is not None:
+        peak = max(float(np.max(np.abs(record.u))), 1e-300)
+        info["command_mismatch"] = float(np.max(np.abs(u - record.u))) / peak
+    # the plant u -> tau_k with the command the controller computed: the one-step predictor
+    predictor = replace(record, u=u)
+    # the design's model as a second start (ARX on closed-loop data may fail)
+    design_ratios = (controller.jm / controller.k, controller.bm / controller.k)
+    fun, res, lo, hi = _time_series_fit(predictor, space, max_delay_s, False, design_ratios)
+    if noise == "output":
+        oe = TimeSeriesResidual(
+            record, fun.space, fun.n0, list(fun.weights), closed=ClosedLoopModel(controller)
+        )
+        res = solve(oe, res.x, lo, hi)
+        if len(oe.channels) > 1:
+            oe.weights = [1.0 / max(float(np.sqrt(np.mean(p**2))), 1e-300) for p in oe.parts(res.x)]
+            res = solve(oe, res.x, lo, hi)
+        oe.calls += fun.calls
+        fun = oe
+        # the linear loop must hold: the command it predicts (not the one computed from
+        # the noisy log, whose noise the controller did not see) stays below the limit
+        v = fun.space.values(res.x)
+        assert oe.closed is not None
+        sim = oe.closed.time_response(v["jm"], v["bm"], v["k"], v["delay"], td)
+        peak = math.inf if sim is None else float(np.max(np.abs(sim[2])))
+        info["command_saturated_samples"] = (
+            0
+            if tau_max is None or sim is None
+            else int(np.count_nonzero(np.abs(sim[2]) >= tau_max * (1.0 - 1e-12)))
+        )
+        if tau_max is not None and peak >= tau_max:
+            raise InvalidData(
+                f"{record.source or 'record'}: the command of the fitted closed loop reaches "
+                f"the controller's limit tau_max = {tau_max:g} N*m (peak {peak:.4g} N*m): "
+                "the loop is not linear there, so it cannot be simulated from tau_d "
+                "(loop_noise='output', --loop-noise output); fit it with the default "
+                "loop_noise='sensor' (the command as clipped) or lower the demand"
+            )
+    return fun, res, lo, hi, info
+
+
+def _closed_loop_notes(controller: Any, noise: Any, info: dict[str, Any]) -> list[str]:
+    out = [
+        f"closed loop with the controller of design.json ({controller.rate_hz:g} Hz, "
+        f"alpha = {controller.alpha:.6g}), its command computed from tau_d and tau_k from its "
+        "reset state; "
+        + (
+            "residual: the one-step prediction error tau_k - P(z) u (loop_noise='sensor': the "
+            "measurement noise is fed back)"
+            if noise == "sensor"
+            else "residual: the output error of the closed loop simulated from tau_d "
+            "(loop_noise='output': the noise is not fed back)"
+        )
+    ]
+    if getattr(controller, "passivity_layer", None) is not None:
+        out.append(
+            "design.json has a passivity layer: the prediction assumes it stayed inactive "
+            "(the command of PREFIX_step, not of PREFIX_step_pc)"
+        )
+    if info.get("command_saturated_samples"):
+        out.append(
+            f"the command is at the torque limit in {info['command_saturated_samples']} "
+            "samples (the clipped command is what the prediction uses)"
+        )
+    if info.get("command_mismatch", 0.0) > _COMMAND_MISMATCH_NOTE:
+        out.append(
+            f"the recorded u differs from the command of design.json's controller by "
+            f"{100 * info['command_mismatch']:.3g} % of its peak: is design.json the "
+            "controller that ran, started from reset with the record?"
+        )
+    return out
 
 
 def _frequency_fit(
@@ -322,20 +470,25 @@ def identify_actuator(
     friction: Friction = "none",
     offset: bool = False,
     covariance_method: CovarianceMethod = "auto",
+    loop_noise: Noise | None = None,
 ) -> Identification:
     """Estimate j_m, b_m, k and T_d (and the D-filter cutoff, friction) with their covariance.
 
     Parameters
     ----------
     record : TimeSeriesRecord or FrequencyRecord
-        Format A (u → τ_k [and θ_m], any excitation, output locked) or B
-        (τ_k/u open loop; τ_k/τ_d closed loop with ``controller``).
+        Format A (u → τ_k [and θ_m], any excitation, output locked; or τ_d → τ_k
+        in closed loop with ``controller``) or B (τ_k/u open loop; τ_k/τ_d closed
+        loop with ``controller``).
     k : float, optional
         Known spring stiffness, N·m/rad, held fixed. Required unless the
         record has a ``theta_m`` channel (see the module docstring).
     controller : DiscreteControllerDesign, optional
-        The controller that closed the loop of a frequency response
-        (:func:`~sea_design.estimation.predict.load_controller_design`).
+        The controller that closed the loop of a frequency response or of a
+        time series with a ``tau_d`` column
+        (:func:`~sea_design.estimation.predict.load_controller_design`); its rate
+        must be the record's. A time series with u and without a controller is
+        fitted open loop (u → τ_k) whatever closed the loop.
     fit_d_filter : bool
         Also estimate the D-filter cutoff (closed-loop response only), Hz.
     rate_hz : float, optional
@@ -370,6 +523,13 @@ def identify_actuator(
         :mod:`sea_design.estimation.covariance`); ``"auto"`` (default): Gauss–Newton
         when the τ_k residual passes the Ljung–Box test (p ≥ 0.01), Newey–West
         when it does not (and Gauss–Newton for a frequency response).
+    loop_noise : {"sensor", "output"}, optional
+        Closed-loop time series only (default ``"sensor"``): where the
+        measurement noise is. ``"sensor"``: in the torque reading the controller
+        used (fed back), the residual is the closed loop's one-step prediction
+        error τ_k − P(z) u with u the controller's command; ``"output"``: in the
+        log only, the residual is the output error of the closed loop simulated
+        from τ_d (the linear loop: refused if the command saturates).
 
     Returns
     -------
@@ -407,13 +567,41 @@ def identify_actuator(
                 raise InvalidParameter(
                     name, value, "applies to a time series only (a frequency response is linear)"
                 )
-    if controller is not None and series:
+    closed_series = series and controller is not None
+    if closed_series and not record.closed_loop:  # type: ignore[union-attr]
         raise InvalidParameter(
             "controller",
             "given",
-            "a time series records u, so it is fitted open loop (u -> tau_k) whatever "
-            "closed the loop; the controller applies to a frequency response",
+            "a time series with a controller needs the torque demand it ran on (a tau_d "
+            "column: t,tau_d,tau_k); t,u,tau_k is fitted open loop (u -> tau_k) without one",
         )
+    if series and controller is None and record.u is None:  # type: ignore[union-attr]
+        raise InvalidParameter(
+            "controller",
+            None,
+            "a closed-loop record t,tau_d,tau_k is fitted through the controller that ran: "
+            "give it (controller=load_controller_design(...), sea-design identify "
+            "--controller design.json)",
+        )
+    if loop_noise is not None and loop_noise not in NOISE_MODELS:
+        raise InvalidParameter("loop_noise", loop_noise, f"must be one of {NOISE_MODELS}")
+    if loop_noise is not None and not closed_series:
+        raise InvalidParameter(
+            "loop_noise",
+            loop_noise,
+            "applies to a closed-loop time series (t,tau_d,tau_k with a controller)",
+        )
+    if closed_series:
+        for name, value, bad in (
+            ("friction", friction, friction != "none"),
+            ("offset", offset, offset),
+        ):
+            if bad:
+                raise InvalidParameter(
+                    name,
+                    value,
+                    "applies to an open-loop time series (t,u,tau_k), not to a closed-loop one",
+                )
     if fit_d_filter and (controller is None or series):
         raise InvalidParameter(
             "fit_d_filter", True, "needs a closed-loop frequency response and its controller"
@@ -431,7 +619,15 @@ def identify_actuator(
     fixed = {} if k is None else {"k": positive("k", k)}
     space = ParameterSpace(names, tuple(n for n in names if n not in fixed), fixed, rate)
     fun: TimeSeriesResidual | FrequencyResidual
-    if isinstance(record, TimeSeriesRecord):
+    closed_info: dict[str, Any] = {}
+    if isinstance(record, TimeSeriesRecord) and closed_series:
+        kind = "closed-loop time series"
+        loop_noise = "sensor" if loop_noise is None else loop_noise
+        fun, res, lo, hi, closed_info = _closed_loop_series_fit(
+            record, space, controller, max_delay_s, loop_noise
+        )
+        space = fun.space
+    elif isinstance(record, TimeSeriesRecord):
         kind = "time series"
         fun, res, lo, hi = _time_series_fit(record, space, max_delay_s, friction == "coulomb")
         space = fun.space
@@ -493,6 +689,8 @@ def identify_actuator(
             f"k = {fixed['k']:g} N*m/rad held fixed (given): jm and bm scale with it; "
             "the PD tuning and alpha_max depend on jm/k and bm/k only"
         )
+    if closed_series:
+        notes.extend(_closed_loop_notes(controller, loop_noise, closed_info))
     notes.append("only the total delay T_d = T_i + T_o is observable (actuator(): T_i = T_d)")
     v = c.values
     return Identification(
@@ -523,6 +721,7 @@ def identify_actuator(
             "quantile_box": c.q_box,
             "solver": "scipy.optimize.least_squares (trf)",
             **({"newey_west_lag": c.lag} if c.lag is not None else {}),
+            **({"loop_noise": loop_noise, **closed_info} if closed_series else {}),
             **(
                 {"initial_state": {n: float(space.values(res.x)[n]) for n in STATE_PARAMETERS}}
                 if friction == "coulomb"

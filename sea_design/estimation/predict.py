@@ -14,7 +14,13 @@ continuous fit parameter, not rounded to samples.
   last two solved linearly inside the fit;
 * frequency response (format B): P(e^{jωT_s}) open loop, or the measured
   closed loop P K_r/(1 + P K_y) with the controller of a design.json read off
-  the realization the C runs (:func:`sea_design.model.sampled.controller_state_space`).
+  the realization the C runs (:func:`sea_design.model.sampled.controller_state_space`);
+* closed-loop time series (t, τ_d, τ_k): the same closed loop in the time
+  domain (:meth:`ClosedLoopModel.time_response`: plant and controller in one
+  exact discrete state space, driven by τ_d from rest — the output-error
+  simulation), or its one-step predictor P(z) u with u the command the
+  controller computed from τ_d and the measured τ_k (:func:`controller_command`,
+  the exported controller stepped sample by sample).
 
 Only T_d is observable in these data, not its split into T_i and T_o.
 """
@@ -30,17 +36,26 @@ from typing import Any
 import numpy as np
 from scipy.signal import lfilter
 
+from ..discrete.controller import DiscreteController
 from ..discrete.design import DiscreteControllerDesign, discretize
 from ..errors import InvalidData
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, PDGains
-from ..model.sampled import SampledLoop, StateSpace, controller_state_space, zoh_plant
+from ..model.sampled import (
+    SampledLoop,
+    StateSpace,
+    _plant_state_space,
+    controller_state_space,
+    zoh_plant,
+)
 
 __all__ = [
     "torque_prediction",
     "free_response_basis",
     "open_loop_response",
     "ClosedLoopModel",
+    "controller_command",
+    "markov_parameters",
     "load_controller_design",
 ]
 
@@ -89,6 +104,48 @@ def open_loop_response(
     return _plant(jm, bm, k, delay, rate_hz).response(omega, rate_hz)
 
 
+def controller_command(design: Any, tau_d: np.ndarray, tau_k: np.ndarray) -> np.ndarray:
+    """The command u[n] the controller of ``design`` computes from τ_d[n] and the measured τ_k[n].
+
+    :class:`~sea_design.discrete.DiscreteController` (the step of the generated C,
+    clip at ``tau_max``, anti-windup and input guards included) from its reset
+    state, stepped through the record: with a known controller the command that
+    drove the plant follows from the two logged signals exactly.
+    """
+    return DiscreteController(design).run(np.asarray(tau_d).tolist(), np.asarray(tau_k).tolist())
+
+
+def markov_parameters(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, n: int):
+    """h[0] = d, h[m] = c a^{m-1} b for m < n: shape (n, outputs, inputs).
+
+    Blocks of √n: the columns a^j b (j < √n) and the rows c (a^√n)^i, one
+    product per block — the impulse response of x⁺ = a x + b v, out = c x + d v
+    without a Python loop over the samples.
+    """
+    nx, q, p = a.shape[0], b.shape[1], c.shape[0]
+    out = np.empty((n, p, q))
+    out[0] = d
+    if n == 1:
+        return out
+    blk = max(8, math.isqrt(n - 1) + 1)
+    cols = np.empty((blk, nx, q))
+    x = b
+    for j in range(blk):
+        cols[j] = x
+        x = a @ x
+    apow = np.linalg.matrix_power(a, blk)
+    nb = -(-(n - 1) // blk)
+    rows = np.empty((nb, p, nx))
+    r = c
+    for i in range(nb):
+        rows[i] = r
+        r = r @ apow
+    prod = rows.reshape(nb * p, nx) @ cols.transpose(1, 0, 2).reshape(nx, blk * q)
+    h = prod.reshape(nb, p, blk, q).transpose(0, 2, 1, 3).reshape(nb * blk, p, q)
+    out[1:] = h[: n - 1]
+    return out
+
+
 @dataclass
 class ClosedLoopModel:
     """τ_k/τ_d measured in closed loop with a known discrete controller.
@@ -133,6 +190,55 @@ class ClosedLoopModel:
         p = _plant(jm, bm, k, delay, self.rate_hz)
         loop = SampledLoop(self.rate_hz, p, p, self._controller(d_filter_hz))
         return loop.torque_response(omega)
+
+    def time_response(
+        self,
+        jm: float,
+        bm: float,
+        k: float,
+        delay: float,
+        tau_d: np.ndarray,
+        d_filter_hz: float | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The closed loop in the time domain, from rest, driven by ``tau_d``.
+
+        Plant (the ZOH plant with the total delay, :func:`~sea_design.model.sampled.zoh_plant`,
+        in its transposed-direct-form realization) and controller (the realization the C
+        runs, unsaturated) in one discrete state space,
+
+            x_p⁺ = A_p x_p + B_p u,  y = C_p x_p + c (the reading the controller sees),
+            x_c⁺ = A_k x_c + B_k (τ_d, y),  u = C_k x_c + D_k (τ_d, y),
+
+        simulated exactly: its impulse response (:func:`markov_parameters`)
+        convolved with the inputs (FFT). ``c`` is a sensor offset present from the
+        first sample.
+
+        Returns
+        -------
+        (tau_k, offset_response, u) : tuple of ndarray, or None
+            The reading τ_k[n] for τ_d from rest; the reading for a unit sensor
+            offset from n = 0 (τ_d = 0: the step response of the sensitivity);
+            the controller's command for τ_d. None if the closed loop is unstable
+            (spectral radius ≥ 1) at these parameters.
+        """
+        from scipy.signal import fftconvolve
+
+        n = int(np.asarray(tau_d).size)
+        p = _plant_state_space(_plant(jm, bm, k, delay, self.rate_hz))
+        ctl = self._controller(d_filter_hz)
+        bk0, bk1 = ctl.b[:, 0:1], ctl.b[:, 1:2]
+        dk0, dk1 = ctl.d[:, 0:1], ctl.d[:, 1:2]
+        a = np.block([[p.a + p.b @ dk1 @ p.c, p.b @ ctl.c], [bk1 @ p.c, ctl.a]])
+        if not np.all(np.isfinite(a)) or np.max(np.abs(np.linalg.eigvals(a))) >= 1.0:
+            return None
+        b = np.block([[p.b @ dk0, p.b @ dk1], [bk0, bk1]])  # inputs (τ_d, sensor offset)
+        c = np.block([[p.c, np.zeros((1, ctl.a.shape[0]))], [dk1 @ p.c, ctl.c]])  # (y, u)
+        d = np.array([[0.0, 1.0], [dk0[0, 0], dk1[0, 0]]])
+        h = markov_parameters(a, b, c, d, n)
+        td = np.asarray(tau_d, dtype=float)
+        y = fftconvolve(h[:, 0, 0], td)[:n]
+        u = fftconvolve(h[:, 1, 0], td)[:n]
+        return y, np.cumsum(h[:, 0, 1]), u
 
     def plant_from(self, t_meas: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """Invert T = P K_r/(1 + P K_y) for P at the nominal controller (an initial guess)."""

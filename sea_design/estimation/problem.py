@@ -10,7 +10,10 @@ projected out linearly — variable projection: the nonlinear solver sees only
 the physical parameters and the covariance of the projected residual is the
 marginal one. With friction the free response is not linear in the initial
 state (the friction sign depends on it), so the initial state is fitted
-nonlinearly instead. The solver is ``scipy.optimize.least_squares``
+nonlinearly instead. A closed-loop time series simulated as output error
+(driven by τ_d, :meth:`~sea_design.estimation.predict.ClosedLoopModel.time_response`)
+projects out a constant and a sensor offset present from the first sample
+(its response through the loop). The solver is ``scipy.optimize.least_squares``
 (trust-region reflective, bounds).
 """
 
@@ -97,7 +100,10 @@ class TimeSeriesResidual:
     the record started). With ``friction`` the prediction is the simulated
     Coulomb-friction model (:func:`~sea_design.estimation.friction.coulomb_torque_prediction`,
     parameters ``tau_c`` and the initial state :data:`STATE_PARAMETERS`) and
-    only the constant per channel is projected out.
+    only the constant per channel is projected out. With ``closed`` the
+    prediction is the closed loop of that known controller driven by the
+    record's τ_d from rest (output error), and a constant and the loop's
+    response to a sensor offset are projected out per channel.
     """
 
     record: TimeSeriesRecord
@@ -105,6 +111,7 @@ class TimeSeriesResidual:
     n0: int
     weights: list[float]
     friction: bool = False
+    closed: ClosedLoopModel | None = None
     channels: list[str] = field(default_factory=list)
     calls: int = 0
 
@@ -113,8 +120,9 @@ class TimeSeriesResidual:
 
     @property
     def columns_per_channel(self) -> int:
-        """Linear nuisance columns per channel: the offset (+ 2 initial-state modes)."""
-        return 1 if self.friction else 3
+        """Linear nuisance columns per channel: the offset (+ 2 initial-state modes; closed
+        loop: + the response to a sensor offset)."""
+        return 1 if self.friction else 2 if self.closed is not None else 3
 
     @property
     def nuisance(self) -> int:
@@ -128,6 +136,7 @@ class TimeSeriesResidual:
         r = self.record
         m = r.n_samples - self.n0
         if self.friction:
+            assert r.u is not None
             yhat = coulomb_torque_prediction(
                 v["jm"],
                 v["bm"],
@@ -141,6 +150,22 @@ class TimeSeriesResidual:
                 self.n0,
             )
             return [yhat if ch == "tau_k" else yhat / v["k"] for ch in self.channels], [np.ones(m)]
+        if self.closed is not None:
+            assert r.tau_d is not None
+            out = self.closed.time_response(
+                v["jm"], v["bm"], v["k"], v["delay"], r.tau_d, v.get("d_filter_hz")
+            )
+            if out is None:  # an unstable closed loop at this trial point: a far-off output
+                scale = 1e6 * max(float(np.std(r.tau_k)), 1.0)
+                yhat = scale * np.cos(np.pi * np.arange(r.n_samples))
+                cols = [np.ones(m), np.linspace(0.0, 1.0, m)]
+            else:
+                yhat, sens = out[0], out[1]
+                cols = [np.ones(m), sens[self.n0 :].copy()]
+            return [
+                (yhat if ch == "tau_k" else yhat / v["k"])[self.n0 :] for ch in self.channels
+            ], cols
+        assert r.u is not None
         yhat, den = torque_prediction(v["jm"], v["bm"], v["k"], v["delay"], r.u, r.rate_hz)
         modes = free_response_basis(den, r.n_samples)[self.n0 :]
         cols = [np.ones(m), modes[:, 0].copy(), modes[:, 1].copy()]

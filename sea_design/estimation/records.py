@@ -9,7 +9,9 @@ case-insensitively, extra columns are ignored and reported):
   torque τ_k as the controller read it (N·m); optional ``theta_m``, the motor
   angle re the locked output (= the spring deflection, rad, joint side), which
   sets the scale k (see :mod:`sea_design.estimation.fit`). Output locked; any
-  excitation.
+  excitation. A closed-loop record of a known controller has the torque
+  demand instead of (or with) u: ``t,tau_d,tau_k[,u][,theta_m]``
+  (:data:`CLOSED_LOOP_COLUMNS`; fitted with the controller that ran).
 * **B, frequency response** ``f_hz,mag_db,phase_deg``: τ_k/u open loop or
   τ_k/τ_d closed loop (then the controller must be known), at the sample
   instants (a stepped-sine measurement gives the discrete transfer at
@@ -34,6 +36,7 @@ from ..errors import InvalidData
 
 __all__ = [
     "TIME_SERIES_COLUMNS",
+    "CLOSED_LOOP_COLUMNS",
     "FREQUENCY_COLUMNS",
     "MIN_SAMPLES",
     "JITTER_MAX",
@@ -44,6 +47,11 @@ __all__ = [
 
 #: Required columns of format A (``theta_m`` is optional).
 TIME_SERIES_COLUMNS = ("t", "u", "tau_k")
+#: Required columns of a closed-loop time series (format A with the torque demand
+#: ``tau_d`` the controller ran on; ``u`` and ``theta_m`` are optional).
+CLOSED_LOOP_COLUMNS = ("t", "tau_d", "tau_k")
+#: Optional columns of a time series.
+OPTIONAL_COLUMNS = ("u", "tau_d", "theta_m")
 #: Required columns of format B.
 FREQUENCY_COLUMNS = ("f_hz", "mag_db", "phase_deg")
 #: Fewest samples of a time series (a few resonance periods at least).
@@ -71,14 +79,17 @@ class TimeSeriesRecord:
     ----------
     t : array_like
         Sample times, s (strictly increasing, uniform within :data:`JITTER_MAX`).
-    u : array_like
-        Motor torque command u[n] as issued (held for one sample), N·m.
+    u : array_like or None
+        Motor torque command u[n] as issued (held for one sample), N·m. May be
+        None for a closed-loop record (then ``tau_d`` is required).
     tau_k : array_like
         Spring torque as read by the controller at t[n], N·m.
     theta_m : array_like, optional
         Motor angle re the locked output (spring deflection), rad, read with τ_k.
     source : str
         Where the data came from (a path), for messages.
+    tau_d : array_like, optional
+        Torque demand τ_d[n] the controller ran on (a closed-loop record), N·m.
 
     Attributes
     ----------
@@ -87,17 +98,24 @@ class TimeSeriesRecord:
     """
 
     t: np.ndarray
-    u: np.ndarray
+    u: np.ndarray | None
     tau_k: np.ndarray
     theta_m: np.ndarray | None = None
     source: str = ""
+    tau_d: np.ndarray | None = None
     rate_hz: float = field(init=False)
 
     def __post_init__(self) -> None:
         where = f"{self.source}: " if self.source else ""
-        cols = {"t": self.t, "u": self.u, "tau_k": self.tau_k}
-        if self.theta_m is not None:
-            cols["theta_m"] = self.theta_m
+        if self.u is None and self.tau_d is None:
+            raise InvalidData(
+                f"{where}a time series needs the command u (t,u,tau_k) or, in closed loop, "
+                "the torque demand tau_d (t,tau_d,tau_k)"
+            )
+        cols = {"t": self.t, "tau_k": self.tau_k}
+        for name in OPTIONAL_COLUMNS:
+            if getattr(self, name) is not None:
+                cols[name] = getattr(self, name)
         arrays = {}
         for name, x in cols.items():
             try:
@@ -137,6 +155,11 @@ class TimeSeriesRecord:
     @property
     def n_samples(self) -> int:
         return int(self.t.size)
+
+    @property
+    def closed_loop(self) -> bool:
+        """Whether the record has the torque demand ``tau_d`` (a closed-loop record)."""
+        return self.tau_d is not None
 
     @property
     def duration_s(self) -> float:
@@ -211,7 +234,7 @@ class FrequencyRecord:
 
 
 def _header_kind(names: list[str]) -> str | None:
-    if all(c in names for c in TIME_SERIES_COLUMNS):
+    if all(c in names for c in TIME_SERIES_COLUMNS) or all(c in names for c in CLOSED_LOOP_COLUMNS):
         return "time series"
     if all(c in names for c in FREQUENCY_COLUMNS):
         return "frequency response"
@@ -226,12 +249,19 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def read_record(path: str | Path) -> tuple[TimeSeriesRecord | FrequencyRecord, tuple[str, ...]]:
+def read_record(
+    path: str | Path, *, closed_loop: bool = False
+) -> tuple[TimeSeriesRecord | FrequencyRecord, tuple[str, ...]]:
     """Read a CSV of format A (time series) or B (frequency response), chosen by its header.
 
     Parameters
     ----------
     path : str or Path
+    closed_loop : bool
+        The record is to be fitted through its controller: a ``tau_d`` column
+        is read. Otherwise it is read only when there is no ``u`` (a
+        t,tau_d,tau_k record, which needs its controller) and ignored next to u
+        (a t,u,tau_k record is fitted open loop).
 
     Returns
     -------
@@ -265,7 +295,10 @@ def read_record(path: str | Path) -> tuple[TimeSeriesRecord | FrequencyRecord, t
     if not rows:
         raise InvalidData(f"{name}: no header row and no data")
     head_line, header = rows[0]
-    wanted = "t,u,tau_k[,theta_m] (time series) or f_hz,mag_db,phase_deg (frequency response)"
+    wanted = (
+        "t,u,tau_k[,theta_m] (time series), t,tau_d,tau_k[,u][,theta_m] (closed-loop time "
+        "series) or f_hz,mag_db,phase_deg (frequency response)"
+    )
     if all(_is_number(c) for c in header if c):
         raise InvalidData(
             f"{name} line {head_line}: {','.join(header)!r} is data, not a header: "
@@ -281,8 +314,10 @@ def read_record(path: str | Path) -> tuple[TimeSeriesRecord | FrequencyRecord, t
             f"{name} line {head_line}: header {','.join(header)!r} is not a known format: "
             f"use {wanted}"
         )
+    read_td = closed_loop or "u" not in names
     used = (
-        TIME_SERIES_COLUMNS + (("theta_m",) if "theta_m" in names else ())
+        ("t", "tau_k")
+        + tuple(c for c in OPTIONAL_COLUMNS if c in names and (c != "tau_d" or read_td))
         if kind == "time series"
         else FREQUENCY_COLUMNS
     )
@@ -319,7 +354,12 @@ def read_record(path: str | Path) -> tuple[TimeSeriesRecord | FrequencyRecord, t
         )
     if kind == "time series":
         rec: TimeSeriesRecord | FrequencyRecord = TimeSeriesRecord(
-            data["t"], data["u"], data["tau_k"], data.get("theta_m"), source=name
+            data["t"],
+            data.get("u"),
+            data["tau_k"],
+            data.get("theta_m"),
+            source=name,
+            tau_d=data.get("tau_d"),
         )
     else:
         rec = FrequencyRecord.from_bode(

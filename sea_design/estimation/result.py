@@ -58,7 +58,7 @@ class Identification:
     Attributes
     ----------
     kind : str
-        ``"time series"``, ``"frequency response"`` or
+        ``"time series"``, ``"closed-loop time series"``, ``"frequency response"`` or
         ``"closed-loop frequency response"``.
     parameters : tuple of str
         Names, a subset of :data:`PARAMETERS` in that order.
