@@ -30,11 +30,11 @@ from ._common import (
 from ._uncertainty import (
     add_delay_interval_flag,
     add_uncertainty_flag,
+    parse_bandwidth_band,
     parse_delay_ms,
     parse_uncertainty,
 )
 from .design_robot import run_robot
-from .gains import parse_band
 
 if TYPE_CHECKING:  # the CLI answers --help without importing the design stack
     from ..design_result import DesignResult, GainsOnLoop, RobustDemand
@@ -367,7 +367,9 @@ def robust_demand(a: argparse.Namespace, act: Actuator) -> RobustDemand | None:
         )
     if not (a.robust or given):
         return None
-    band = {} if a.bandwidth_band is None else {"bandwidth_band": _band(a.bandwidth_band)}
+    band = {}
+    if a.bandwidth_band is not None:
+        band["bandwidth_band"] = parse_bandwidth_band(a.bandwidth_band, PROG)
     pipeline = _stack().pipeline
     if a.robust:
         if a.actuator is None:
@@ -392,13 +394,3 @@ def robust_demand(a: argparse.Namespace, act: Actuator) -> RobustDemand | None:
     parts = [f"--uncertainty {a.uncertainty}"] if a.uncertainty is not None else []
     parts += [f"--delay-ms {a.delay_ms}"] if a.delay_ms is not None else []
     return pipeline.robust_from_spec(act, spec, source=" ".join(parts), **band)
-
-
-def _band(text: str) -> float:
-    """--bandwidth-band, parsed as ``gains`` parses it (the message names this command)."""
-    try:
-        return parse_band(text)
-    except UsageError as exc:
-        raise UsageError(
-            str(exc).replace("sea-design gains:", f"{PROG}:", 1), field="bandwidth_band"
-        ) from None

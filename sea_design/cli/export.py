@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 from .._outputs import check_folder_inputs, protect_inputs
@@ -235,7 +236,7 @@ def design_export(*args: Any, **kwargs: Any) -> ExportBundle:
 
 def run(a: argparse.Namespace) -> int:
     # lazy: keeps --help free of the design stack
-    from .. import export, model
+    from .. import export, model, passivity, pipeline
 
     if a.wq is None and not getattr(a, "q_synth", False):
         raise UsageError("sea-design export-c: the following arguments are required: --wq")
@@ -264,7 +265,7 @@ def run(a: argparse.Namespace) -> int:
             "sea-design export-c: --alpha is not used with --q-synth --model implemented"
         )
     extra = {"q_model": "implemented", "env_damping": a.env_damping} if implemented_q else {}
-    rob = _robust_demand(a, act)
+    rob = _robust_demand(a, act, pipeline)
     if rob is not None:
         extra["robust"] = {"uncertainty": rob.box, "bandwidth_band": rob.bandwidth_band}
     bundle = design_export(
@@ -284,7 +285,10 @@ def run(a: argparse.Namespace) -> int:
     )
     robust_rows: list[tuple[str, str, str]] = []
     if rob is not None:
-        bundle, robust_rows = _certify_robust(bundle, rob.box, a.precision)
+        robust_cert = passivity.certify_deployed_robust(
+            bundle.design, rob.box, precision=a.precision
+        )
+        bundle, robust_rows = _with_robust(bundle, robust_cert)
     files = export.render_export(bundle, prefix, a.precision)
     written = export.write_export(a.output, files, force=a.force)
     d, prov = bundle.design, bundle.provenance
@@ -326,7 +330,7 @@ def run(a: argparse.Namespace) -> int:
     return 0
 
 
-def _robust_demand(a: argparse.Namespace, act: Actuator):
+def _robust_demand(a: argparse.Namespace, act: Actuator, pipeline: Any):
     """The box of --uncertainty/--delay-ms (None without them); needs --method implemented."""
     prog = "sea-design export-c"
     if a.uncertainty is None and a.delay_ms is None:
@@ -354,19 +358,12 @@ def _robust_demand(a: argparse.Namespace, act: Actuator):
     band = {}
     if a.bandwidth_band is not None:
         band["bandwidth_band"] = parse_bandwidth_band(a.bandwidth_band, prog)
-    from .. import pipeline  # lazy: keeps --help free of the design stack
-
     return pipeline.robust_from_spec(act, spec, source="--uncertainty/--delay-ms", **band)
 
 
-def _certify_robust(bundle: ExportBundle, box, precision: str):
-    """The exported controller certified over ``box``: in the provenance (design.json) and
-    as table rows."""
-    from dataclasses import replace
-
-    from ..passivity.deployed_robust import certify_deployed_robust  # lazy: the design stack
-
-    c = certify_deployed_robust(bundle.design, box, precision=precision)  # type: ignore[arg-type]
+def _with_robust(bundle: ExportBundle, c: Any) -> tuple[ExportBundle, list]:
+    """The robust certificate ``c`` of the exported controller in the provenance
+    (design.json), and as table rows."""
     prov = {**bundle.provenance, "deployed_loop_robust": c.to_dict()}
     if not c.ok or c.b_star is None:
         return replace(bundle, provenance=prov), [("robust b*", "-", f"failed: {c.error}")]

@@ -30,7 +30,7 @@ from ._uncertainty import (
     parse_uncertainty,
 )
 
-__all__ = ["register", "d_filter_arg", "alpha_arg", "parse_band"]
+__all__ = ["register", "d_filter_arg", "alpha_arg"]
 
 
 def d_filter_arg(text: str) -> float | str:
@@ -48,11 +48,6 @@ def alpha_arg(text: str) -> float | str:
     if not 0.0 <= x < 1.0:
         raise argparse.ArgumentTypeError(f"{text!r}: alpha must lie in [0, 1)")
     return x
-
-
-def parse_band(text: str) -> float:
-    """``--bandwidth-band`` of ``gains`` (:func:`._uncertainty.parse_bandwidth_band`)."""
-    return parse_bandwidth_band(text, "sea-design gains")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -132,7 +127,7 @@ def _tune(a: argparse.Namespace, act):
                 field="uncertainty" if a.uncertainty is not None else "delay_ms",
             )
         if a.bandwidth_band is not None:
-            robust["bandwidth_band"] = parse_band(a.bandwidth_band)
+            robust["bandwidth_band"] = parse_bandwidth_band(a.bandwidth_band, "sea-design gains")
         if a.peak_tol_db is not None:
             robust["peak_tol_db"] = a.peak_tol_db
     elif any(v is not None for v in extra.values()):

@@ -13,6 +13,15 @@ from .delayed import (
     check_delay,
     delay_model,
 )
+from .deployed_robust import (
+    PlantPoint,
+    RobustDampingBracket,
+    RobustDelayMargin,
+    RobustDeployedCertificate,
+    certify_deployed_robust,
+    robust_delay_margin,
+    robust_env_damping,
+)
 from .environments import (
     HUMAN_CONTACT,
     CoupledStability,
@@ -109,4 +118,11 @@ __all__ = [
     "CoupledStability",
     "coupled_stability",
     "parse_environment_family",
+    "PlantPoint",
+    "RobustDampingBracket",
+    "RobustDelayMargin",
+    "RobustDeployedCertificate",
+    "certify_deployed_robust",
+    "robust_env_damping",
+    "robust_delay_margin",
 ]
