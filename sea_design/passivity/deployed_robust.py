@@ -33,12 +33,11 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from ..errors import SeaDesignError
-from ..model.actuator import Actuator
 from .deployed import ContactVerdict, _contact
 from .environments import HUMAN_CONTACT, EnvironmentFamily, coupled_stability
 from .implemented import delay_margin_sampled
 from .robust_box import UncertaintyBox
-from .robust_sampled import BOX_METHOD, BoxProof, prove_box
+from .robust_sampled import BOX_METHOD, BoxProof, PlantPoint, prove_box
 from .sampled import DampingBracket, env_damping_bracket
 from .sampled_box import BoxKernel
 from .sampled_port import Precision, actuator_port, dob_controller
@@ -55,33 +54,8 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class PlantPoint:
-    """One true plant and total delay of a box.
-
-    Attributes
-    ----------
-    jm, bm, k : float
-        kg·m², N·m·s/rad, N·m/rad.
-    delay_s : float
-        Total loop delay T_d, s.
-    """
-
-    jm: float
-    bm: float
-    k: float
-    delay_s: float
-
-    def actuator(self, tau_max: float | None = None, name: str = "") -> Actuator:
-        """The plant as an :class:`Actuator` (the whole delay on the output side)."""
-        return Actuator(self.jm, self.bm, self.k, 0.0, self.delay_s, tau_max, name)
-
-    def to_dict(self) -> dict[str, float]:
-        return {"jm": self.jm, "bm": self.bm, "k": self.k, "delay_s": self.delay_s}
-
-
 def _corners(box: UncertaintyBox) -> list[PlantPoint]:
-    pts = [PlantPoint(*(0.5 * (lo + hi) for lo, hi in (box.jm, box.bm, box.k, box.delay)))]
+    pts = [PlantPoint.centre(box)]
     ranges = [sorted(set(r)) for r in (box.jm, box.bm, box.k, box.delay)]
     pts += [PlantPoint(*c) for c in itertools.product(*ranges)]
     return pts
@@ -202,7 +176,7 @@ def robust_env_damping(
         if proof.status == "undecided" or proof.counterexample is None:
             break
         c = proof.counterexample
-        consider(PlantPoint(c.jm, c.bm, c.k, c.delay_s))
+        consider(c.plant)
         if best[2] is plant:  # the counterexample's own bracket did not exceed the candidate
             rel *= 2.0
     up, lo, plant, om = best
@@ -305,7 +279,7 @@ def robust_delay_margin(
                 f"{_describe(worst[1])} is not passive (its certificate)",
             )  # fmt: skip
         d = t_lo + (d - t_lo) * 0.98 if pr.status == "undecided" else min(
-            0.98 * d, pr.counterexample.delay_s if pr.counterexample else d
+            0.98 * d, pr.counterexample.plant.delay_s if pr.counterexample else d
         )  # fmt: skip
     return RobustDelayMargin(
         None, top, worst[1], t_lo, env_damping, False,

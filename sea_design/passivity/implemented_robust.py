@@ -40,10 +40,6 @@ MODEL_TEXT = (
 )
 
 
-def _centre(box: UncertaintyBox) -> PlantPoint:
-    return PlantPoint(*(0.5 * (lo + hi) for lo, hi in (box.jm, box.bm, box.k, box.delay)))
-
-
 class BoxVerdict(NamedTuple):
     """The verdict at one B for the whole box (see :func:`_verdict`)."""
 
@@ -58,7 +54,7 @@ class BoxVerdict(NamedTuple):
 
 def _verdict(design: Any, box: UncertaintyBox, b: float, precision: Precision) -> BoxVerdict:
     """Passive with damping ``b`` for every plant and delay of ``box``?"""
-    centre = _centre(box)
+    centre = PlantPoint.centre(box)
     c0 = check_sampled(actuator_port(design, centre.actuator(), precision), b)
     w0 = None if c0.witness is None else c0.witness.omega
     if not c0.passive:
@@ -78,7 +74,7 @@ def _verdict(design: Any, box: UncertaintyBox, b: float, precision: Precision) -
         return BoxVerdict(True, True, text, None, None, pr, c0)
     if pr.status == "refuted" and pr.counterexample is not None:
         c = pr.counterexample
-        p = PlantPoint(c.jm, c.bm, c.k, c.delay_s)
+        p = c.plant
         cc = check_sampled(actuator_port(design, p.actuator(), precision), b)
         text = (
             f"not passive for the plant jm={p.jm:.6g}, bm={p.bm:.6g}, k={p.k:.6g}, "

@@ -25,10 +25,11 @@ from typing import Literal
 
 import numpy as np
 
+from ..model.actuator import Actuator
 from .robust_box import UncertaintyBox
 from .sampled_box import N_VARIABLES, VARIABLES, BoxKernel, Cells
 
-__all__ = ["BOX_METHOD", "BoxPoint", "BoxProof", "prove_box"]
+__all__ = ["BOX_METHOD", "PlantPoint", "BoxPoint", "BoxProof", "prove_box"]
 
 #: How a box proof covers the box, in words (reported in every certificate).
 BOX_METHOD = (
@@ -42,8 +43,8 @@ ProofStatus = Literal["proven", "refuted", "undecided"]
 
 
 @dataclass(frozen=True)
-class BoxPoint:
-    """A plant, a total delay and a frequency of a cell (a counterexample's, or the worst).
+class PlantPoint:
+    """One true plant and total delay of a box.
 
     Attributes
     ----------
@@ -51,28 +52,46 @@ class BoxPoint:
         kg·m², N·m·s/rad, N·m/rad.
     delay_s : float
         Total loop delay T_d, s.
-    omega : float
-        Baseband frequency θ, rad/s.
-    value : float
-        An upper bound of φ there (< 0: not passive proven), N·m·s/rad.
     """
 
     jm: float
     bm: float
     k: float
     delay_s: float
+
+    @classmethod
+    def centre(cls, box: UncertaintyBox) -> PlantPoint:
+        """The box's centre plant and delay."""
+        return cls(*(0.5 * (lo + hi) for lo, hi in (box.jm, box.bm, box.k, box.delay)))
+
+    def actuator(self, tau_max: float | None = None, name: str = "") -> Actuator:
+        """The plant as an :class:`Actuator` (the whole delay on the output side)."""
+        return Actuator(self.jm, self.bm, self.k, 0.0, self.delay_s, tau_max, name)
+
+    def to_dict(self) -> dict[str, float]:
+        return {"jm": self.jm, "bm": self.bm, "k": self.k, "delay_s": self.delay_s}
+
+
+@dataclass(frozen=True)
+class BoxPoint:
+    """A plant and delay of a cell with a frequency (a counterexample's, or where a cover got
+    stuck).
+
+    Attributes
+    ----------
+    plant : PlantPoint
+    omega : float
+        Baseband frequency θ, rad/s.
+    value : float
+        An upper bound of φ there (< 0: not passive proven), N·m·s/rad.
+    """
+
+    plant: PlantPoint
     omega: float
     value: float
 
     def to_dict(self) -> dict:
-        return {
-            "jm": self.jm,
-            "bm": self.bm,
-            "k": self.k,
-            "delay_s": self.delay_s,
-            "omega": self.omega,
-            "value": self.value,
-        }
+        return {**self.plant.to_dict(), "omega": self.omega, "value": self.value}
 
 
 @dataclass(frozen=True)
@@ -158,7 +177,8 @@ def _initial_cells(kernel: BoxKernel, box: UncertaintyBox, damping: float, n_the
 
 def _point(cells: Cells, i: int, value: float) -> BoxPoint:
     c = cells.centre[:, i]
-    return BoxPoint(float(c[1]), float(c[2]), float(c[3]), float(c[4]), float(c[0]), float(value))
+    plant = PlantPoint(float(c[1]), float(c[2]), float(c[3]), float(c[4]))
+    return BoxPoint(plant, float(c[0]), float(value))
 
 
 def prove_box(
