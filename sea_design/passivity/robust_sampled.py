@@ -20,6 +20,7 @@ No corner or vertex assumption is made: the cells cover the whole box.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -27,9 +28,12 @@ import numpy as np
 
 from ..model.actuator import Actuator
 from .robust_box import UncertaintyBox
-from .sampled_box import N_VARIABLES, VARIABLES, BoxKernel, Cells
+from .sampled_box import N_VARIABLES, VARIABLES, BoxKernel, CellBounds, Cells
 
-__all__ = ["BOX_METHOD", "PlantPoint", "BoxPoint", "BoxProof", "prove_box"]
+__all__ = ["BOX_METHOD", "PlantPoint", "BoxPoint", "BoxProof", "prove_box", "cover_box"]
+
+#: ``evaluate(cells) -> CellBounds``: bounds of the function a cover proves ≥ 0.
+Evaluate = Callable[[Cells], CellBounds]
 
 #: How a box proof covers the box, in words (reported in every certificate).
 BOX_METHOD = (
@@ -135,12 +139,19 @@ class BoxProof:
         }
 
 
-def _initial_cells(kernel: BoxKernel, box: UncertaintyBox, damping: float, n_theta: int) -> Cells:
-    """θ cells on which the box's *centre* plant is bounded to within a few % (refined where
-    the plant's resonance or the DOB make φ steep), each spanning the whole box."""
-    top = kernel.band[1]
-    edges = np.concatenate([[0.0], np.geomspace(1.0, top, n_theta)])
-    edges[-1] = top
+def _initial_cells(
+    evaluate: Evaluate, box: UncertaintyBox, band: tuple[float, float], scale: float, n_theta: int
+) -> Cells:
+    """θ cells of ``band`` on which the box's *centre* plant is bounded to within a few %
+    (refined where the plant's resonance or the DOB make the function steep), each
+    spanning the whole box."""
+    a, top = band
+    if a == top:
+        edges = np.array([a, top])
+    else:  # geometric from 1 rad/s: the DOB's dynamics live at low θ, where wide cells fail
+        start = max(a, min(1.0, 0.5 * top))
+        edges = np.unique(np.concatenate([[a], np.geomspace(start, top, n_theta)]))
+        edges[-1] = top
     ranges = [getattr(box, key) for key in ("jm", "bm", "k", "delay")]
     mids = [0.5 * (lo + hi) for lo, hi in ranges]
     th_lo, th_hi = edges[:-1], edges[1:]
@@ -152,9 +163,9 @@ def _initial_cells(kernel: BoxKernel, box: UncertaintyBox, damping: float, n_the
             break
         pts = np.array([th_lo, *[np.full(n, m) for m in mids]])
         pts_hi = np.array([th_hi, *[np.full(n, m) for m in mids]])
-        cb = kernel.evaluate(Cells(pts, pts_hi, np.ones((N_VARIABLES, n))), damping)
-        tol = 0.02 * np.maximum(np.abs(cb.centre_upper), damping)
-        fine = np.isfinite(cb.lower) & (cb.spread[0] <= tol) | (th_hi - th_lo < 1e-6 * top)
+        cb = evaluate(Cells(pts, pts_hi, np.ones((N_VARIABLES, n))))
+        tol = 0.02 * np.maximum(np.abs(cb.centre_upper), scale)
+        fine = np.isfinite(cb.lower) & (cb.spread[0] <= tol) | (th_hi - th_lo <= 1e-6 * top)
         keep_lo.append(th_lo[fine])
         keep_hi.append(th_hi[fine])
         mid = 0.5 * (th_lo + th_hi)[~fine]
@@ -169,10 +180,9 @@ def _initial_cells(kernel: BoxKernel, box: UncertaintyBox, damping: float, n_the
     lo = np.empty((N_VARIABLES, n))
     hi = np.empty((N_VARIABLES, n))
     lo[0], hi[0] = t_lo, t_hi
-    for i, (a, b) in enumerate(ranges, start=1):
-        lo[i], hi[i] = a, b
-    scale = np.maximum(hi - lo, 1e-300)
-    return Cells(lo, hi, scale)
+    for i, (r_lo, r_hi) in enumerate(ranges, start=1):
+        lo[i], hi[i] = r_lo, r_hi
+    return Cells(lo, hi, np.maximum(hi - lo, 1e-300))
 
 
 def _point(cells: Cells, i: int, value: float) -> BoxPoint:
@@ -210,7 +220,30 @@ def prove_box(
     n_theta : int
         Initial θ cells.
     """
-    queue = [_initial_cells(kernel, box, damping, n_theta)]
+    return cover_box(
+        lambda cells: kernel.evaluate(cells, damping), box, kernel.band, damping,
+        budget=budget, batch=batch, n_theta=n_theta,
+    )  # fmt: skip
+
+
+def cover_box(
+    evaluate: Evaluate,
+    box: UncertaintyBox,
+    band: tuple[float, float],
+    scale: float,
+    *,
+    budget: int = 60_000,
+    batch: int = 512,
+    n_theta: int = 64,
+) -> BoxProof:
+    """g ≥ 0 (and the loop's denominator ≠ 0) on ``band`` × ``box``, by the cover of
+    :func:`prove_box`, for any ``evaluate(cells) -> CellBounds`` of a function g.
+
+    ``scale``: the size of g that a 2 % tolerance of the initial θ cells refers to
+    (B for the criterion); reported as ``BoxProof.damping``.
+    """
+    damping = scale
+    queue = [_initial_cells(evaluate, box, band, scale, n_theta)]
     done = 0
     widths = {v: math.inf for v in VARIABLES}
     worst: BoxPoint | None = None
@@ -223,7 +256,7 @@ def prove_box(
             cells = cells.take(np.arange(batch))
         if done + len(cells) > budget:
             return BoxProof("undecided", damping, done, worst, widths)
-        cb = kernel.evaluate(cells, damping)
+        cb = evaluate(cells)
         done += len(cells)
         w = cells.hi - cells.lo
         for i, v in enumerate(VARIABLES):

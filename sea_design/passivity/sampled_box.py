@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -185,24 +186,38 @@ class BoxKernel:
         self.band = (0.0, math.pi / self.t)
 
     # -- tails ---------------------------------------------------------------------------
-    def _tails(self, cells: Cells, damping: float) -> dict:
-        """Enclosures of the rests over |k| > K (per cell), and the Kummer interval of g_bb."""
-        K, ws, t = self.aliases, self.ws, self.t
-        th_lo, jm_lo, _, k_lo, _ = cells.lo
-        th_hi, jm_hi, bm_hi, k_hi, _ = cells.hi
-        om = (K + 0.5) * ws
+    def _gamma(self, cells: Cells) -> np.ndarray:
+        """γ = j_lo − k_hi/Ω² > 0: |d(jω)| ≥ γ ω² beyond the truncation (per cell)."""
+        om = (self.aliases + 0.5) * self.ws
+        jm_lo, k_lo, k_hi = cells.lo[1], cells.lo[3], cells.hi[3]
         gamma = _down(jm_lo - _up(k_hi / (om * om)))
         if np.any(gamma <= 0) or np.any(jm_lo <= 0) or np.any(k_lo <= 0):
             raise CertificationError("alias tail: the plant box is not far below the sample rate")
+        return gamma
+
+    def _s_n(self, n: int) -> float:
+        """≥ Σ_{|k|>K} |ω_k|⁻ⁿ for θ ∈ [0, π/T]."""
+        K, ws = self.aliases, self.ws
+        return float(_up(2.0 * ws**-n * (K - 0.5) ** (1 - n) / (n - 1)))
+
+    def _pd_tail(self, cells: Cells, gamma: np.ndarray) -> np.ndarray:
+        """≥ |Σ_{|k|>K} P h e^{−jω_k τ}| for any delay τ (|P h| ≤ 2 k_hi/(γ T |ω|³))."""
+        return _up(2.0 * cells.hi[3] / (gamma * self.t)) * self._s_n(3)
+
+    def _tails(self, cells: Cells, damping: float) -> dict:
+        """Enclosures of the rests over |k| > K (per cell), and the Kummer interval of g_bb."""
+        K, ws, t = self.aliases, self.ws, self.t
+        th_lo = cells.lo[0]
+        th_hi, jm_hi, bm_hi, k_hi, _ = cells.hi
+        om = (K + 0.5) * ws
+        gamma = self._gamma(cells)
         b_minus = _down(damping - _up(k_hi * k_hi / (gamma * om**3)))
         if np.any(b_minus <= 0):
             raise CertificationError("alias tail: the damping is too small for the tail bound")
 
-        def s_n(n: int) -> float:
-            return float(_up(2.0 * ws**-n * (K - 0.5) ** (1 - n) / (n - 1)))
-
+        s_n = self._s_n
         z1 = _up(k_hi * (jm_hi + bm_hi / om) / gamma)
-        pd = _up(2.0 * k_hi / (gamma * t)) * s_n(3)
+        pd = self._pd_tail(cells, gamma)
         aa = _up(2.0 * k_hi * k_hi / (gamma * gamma * b_minus)) * s_n(6)
         ab = _up(k_hi * z1 / (gamma * t * b_minus)) * s_n(4)
         # g_bb: Σ_{|k|>K} ω_k^-2 between the integrals of its two monotone halves
@@ -225,24 +240,32 @@ class BoxKernel:
         dinv = d.inv()
         return k * dinv, k * (jm * s + bm) * dinv
 
+    def _check_theta(self, cells: Cells) -> None:
+        if np.any(cells.lo[0] < 0) or np.any(cells.hi[0] > self.band[1] * (1 + 1e-12)):
+            raise ValueError("theta outside [0, pi/T]")
+
+    def _aliases(self, cells: Cells):
+        """(ω_k, P, Z_p, h, T_d) of the aliases 0 < |k| ≤ K as Taylor models, shape (2K, n)."""
+        t = self.t
+        thr, jmr, bmr, kkr, tdr = _jets(cells, 2 * self.aliases)
+        om = thr + self._offsets
+        om = om + CBall(np.zeros(om.v.mid.shape, dtype=complex), 4 * _EPS * np.abs(om.v.mid))
+        p, zp = self._plant(om, jmr, bmr, kkr)
+        hold = (1.0 - _exp_i_real(om * (-t))) / (om * (1j * t))
+        return om, p, zp, hold, tdr
+
     def evaluate(self, cells: Cells, damping: float) -> CellBounds:
         """Bounds of φ at environment damping ``damping`` (> 0) on every cell."""
         if not damping > 0:
             raise CertificationError("the criterion over a box needs B > 0")
         n = len(cells)
-        if np.any(cells.lo[0] < 0) or np.any(cells.hi[0] > self.band[1] * (1 + 1e-12)):
-            raise ValueError("theta outside [0, pi/T]")
+        self._check_theta(cells)
         t, b = self.t, float(damping)
         tails = self._tails(cells, b)
         with quiet():
             th, jm, bm, kk, td = _jets(cells)
-            rows = 2 * self.aliases
-            thr, jmr, bmr, kkr, tdr = _jets(cells, rows)
             # -- the aliases k ≠ 0, |k| ≤ K -----------------------------------------
-            om = thr + self._offsets
-            om = om + CBall(np.zeros(om.v.mid.shape, dtype=complex), 4 * _EPS * np.abs(om.v.mid))
-            p, zp = self._plant(om, jmr, bmr, kkr)
-            hold = (1.0 - _exp_i_real(om * (-t))) / (om * (1j * t))
+            om, p, zp, hold, tdr = self._aliases(cells)
             ph = _exp_i_real(om * tdr * (-1.0))
             a = p * hold * t
             bk = zp * ph * (1.0 / t)
@@ -295,6 +318,53 @@ class BoxKernel:
             # u ≠ 0 (b_m θ > 0 or k > 0): den ≠ 0 ⇔ D_K + P_d N_K ≠ 0
             den_ok = den.range().abs_lo() > 0
             spread = np.array([d.abs_hi() * r for d, r in zip(phi.ds, phi.r)])
+        lower = np.where(np.isfinite(lower), lower, -np.inf)
+        centre = np.where(np.isfinite(centre), centre, np.inf)
+        spread = np.where(np.isfinite(spread), spread, np.inf)
+        return CellBounds(lower, centre, den_ok, spread)
+
+    # -- the torque transfer of the loop (the tuning's bandwidth and peak) ---------------
+    def _transfer(self, cells: Cells, ti_fraction: float):
+        """T = τ_k/τ_d of the loop at the cells (Taylor models, shape (n,)).
+
+        T = P_i K_r/(1 + P_y K_y) with P_i the sampled plant with the input delay
+        T_i = ``ti_fraction`` · T_d and P_y with T_d, K_r = (1 + C) L/X'; multiplied
+        through by u = d(jθ) and X' as the certificate is.
+        """
+        t = self.t
+        n = len(cells)
+        tail = CBall(np.zeros(n, dtype=complex), self._pd_tail(cells, self._gamma(cells)))
+        th, jm, bm, kk, td = _jets(cells)
+        om, p, _, hold, tdr = self._aliases(cells)
+        ph = hold * p
+        pyr = (ph * _exp_i_real(om * tdr * (-1.0))).sum(0) + tail
+        pir = (ph * _exp_i_real(om * tdr * (-float(ti_fraction)))).sum(0) + tail
+        s0 = th * 1j
+        u = jm * (s0 * s0) + bm * s0 + kk
+        hold0 = _exp_i_real(th * (-0.5 * t)) * sinc_half(th, t)
+        w = _exp_i_real(th * (-t))
+        nk, dk = self.controller.evaluate(w)
+        den = u * dk + (kk * hold0 * _exp_i_real(th * td * (-1.0)) + u * pyr) * nk
+        num = kk * hold0 * _exp_i_real(th * td * (-float(ti_fraction))) + u * pir
+        return num * self.controller.reference(w) * den.inv(), den
+
+    def transfer_bounds(
+        self, cells: Cells, ti_fraction: float, level: float, side: Literal["above", "below"]
+    ) -> CellBounds:
+        """Bounds of g = |T(θ)|²/|T(0)|² − ``level`` (``side="above"``: g ≥ 0 wanted) or
+        ``level`` − |T(θ)|²/|T(0)|² (``"below"``) on every cell; T(0) of the same plant."""
+        self._check_theta(cells)
+        zero = Cells(cells.lo.copy(), cells.hi.copy(), cells.scale)
+        zero.lo[0] = 0.0
+        zero.hi[0] = 0.0
+        with quiet():
+            tv, den = self._transfer(cells, ti_fraction)
+            t0, _ = self._transfer(zero, ti_fraction)
+            ratio = tv.abs2() * t0.abs2().inv()
+            g = ratio - float(level) if side == "above" else float(level) - ratio
+            lower, centre = g.real_lo, g.v.real_hi
+            den_ok = den.range().abs_lo() > 0
+            spread = np.array([d.abs_hi() * r for d, r in zip(g.ds, g.r)])
         lower = np.where(np.isfinite(lower), lower, -np.inf)
         centre = np.where(np.isfinite(centre), centre, np.inf)
         spread = np.where(np.isfinite(spread), spread, np.inf)

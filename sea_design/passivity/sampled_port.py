@@ -199,6 +199,12 @@ class DobKy:
         x = 1.0 - beta * (qv - g0)
         return c * x + (1.0 + c) * beta * fv, x
 
+    def reference(self, w):
+        """(1 + C) L at the w-balls: K_r · X' (K_r = (1 + C) L / X' the reference path,
+        u = K_r τ_d − K_y y; X' the denominator :meth:`evaluate` returns)."""
+        b, a = polyval_rows([_coef_ball(tuple(self.pd_b)), _coef_ball(tuple(self.pd_a))], w)
+        return (1.0 + b / a) * float(self.loop_gain)
+
 
 @functools.lru_cache(maxsize=1024)
 def _coef_ball(c: tuple[float, ...]) -> CBall:
