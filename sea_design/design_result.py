@@ -25,6 +25,7 @@ from .passivity.deployed import DeployedCertificate
 from .passivity.deployed_robust import RobustDeployedCertificate
 from .passivity.results import AlphaMaxResult, PassivityResult
 from .passivity.robust_box import UncertaintyBox
+from .tuning.robust_result import RobustTuning
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -193,6 +194,8 @@ class Deployed:
         The tuning's full record (:meth:`~sea_design.tuning.PDDesign.to_dict`).
     controller : dict
         The exported coefficients (:meth:`~sea_design.discrete.DiscreteControllerDesign.to_dict`).
+    robust_tuning : RobustTuning or None
+        The robust implemented tuning's record (a box was asked for), with its guarantee.
     """
 
     method: str
@@ -207,9 +210,12 @@ class Deployed:
     loop: GainsOnLoop
     tuning: dict[str, Any] = field(default_factory=dict)
     controller: dict[str, Any] = field(default_factory=dict)
+    robust_tuning: RobustTuning | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        out = {k: v for k, v in self.__dict__.items() if k not in ("loop", "controller")}
+        # robust_tuning is in ``tuning`` (the PDDesign's record) already
+        skip = ("loop", "controller", "robust_tuning")
+        out = {k: v for k, v in self.__dict__.items() if k not in skip}
         out["loop"] = self.loop.to_dict()
         return out
 

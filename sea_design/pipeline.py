@@ -491,6 +491,7 @@ def _deployed(bundle: Any, loop: GainsOnLoop) -> Deployed:
         loop=replace(loop, alpha=float(dd.alpha)),
         tuning=bundle.pd.to_dict(),
         controller=dd.to_dict(),
+        robust_tuning=bundle.pd.robust,
     )
 
 

@@ -312,7 +312,7 @@ def _stub(cert):
     return SimpleNamespace(
         certificates=SimpleNamespace(deployed_loop_robust=cert),
         demands=demands,
-        deployed=SimpleNamespace(method="implemented"),
+        deployed=SimpleNamespace(method="implemented", robust_tuning=None),
     )
 
 

@@ -88,7 +88,10 @@ def nominal() -> sd.PDDesign:
 def test_robust_gains_meet_the_band_on_the_tests_own_plants(robust):
     rec = robust.robust
     assert rec is not None and rec.verified_plants >= 200 and rec.scenario_count >= 17
-    assert rec.worst_violation <= 1.0 and "not proven" in rec.guarantee
+    assert rec.worst_violation <= 1.0 and "verified on 241 sampled plants" in rec.guarantee
+    # the box proof (tests/test_robust_tuning_proof.py checks it against SampledLoop)
+    proven = rec.proof is not None and rec.proof.proven
+    assert ("proven for every plant" in rec.guarantee) == proven
     target = rec.peak_target_db
     m = _measure(robust, _test_plants(200))
     assert np.all(m[:, 2] < 1.0), f"unstable on {int(np.sum(m[:, 2] >= 1.0))} plants"

@@ -95,6 +95,9 @@ class _Tolerances:
     # ... on a theta cell of +-0.05 rad/s (the plant a point): below the least closed-form
     # value at its ends and centre (measured <= 0.8 %, at 10-25 rad/s where phi bends most)
     box_theta_cell_rel = 0.02
+    # The box kernel's |T|^2/|T(0)|^2 on a thin cell vs SampledLoop's state-space torque
+    # response (relative to max(ratio, 1e-2); measured ~1e-6: the alias tails and rounding)
+    box_transfer_rel = 1e-4
     # Identification from bench data (sea_design.estimation), issue 14:
     # the fitter's ZOH + fractional-delay prediction vs solve_ivp of eq. (1) with the
     # held, shifted input (DOP853 at rtol 1e-11; relative to the record's peak)

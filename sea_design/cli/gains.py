@@ -87,7 +87,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     r = p.add_argument_group(
         "robust (implemented method)",
         "gains for every plant of a box and every total delay: bandwidth within the band "
-        "and peak <= target + tolerance, verified on sampled plants (not proven)",
+        "and peak <= target + tolerance, verified on sampled plants, then proven for every "
+        "plant and delay of the box (branch-and-bound cover) or said not proven",
     )
     add_uncertainty_flag(r)
     add_delay_interval_flag(r, "split in the actuator's ratio")
@@ -197,7 +198,10 @@ def run(a: argparse.Namespace) -> int:
             ("robust: worst peak", f"{rb.worst_peak_db:+.4f}", f"dB (<= {rb.peak_target_db:+.4f} "
              f"+ {rb.peak_tol_db:g})"),
             ("robust: scenarios", str(rb.scenario_count), f"minimax, {rb.rounds} round(s)"),
-            ("robust: verified plants", str(rb.verified_plants), "sampled, not proven"),
+            ("robust: verified plants", str(rb.verified_plants), "sampled"),
+            ("robust: box proof", "-" if rb.proof is None else rb.proof.status,
+             "band, peak, stability for every plant" if rb.proof is None or rb.proof.proven
+             else f"{rb.proof.failed} not proven"),
             ("robust: binding plant", format_params(rb.binding_plant), rb.binding),
         ]  # fmt: skip
     print_table(rows, title=f"PD gains ({d.method}, solver {d.solver})")

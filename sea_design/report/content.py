@@ -419,9 +419,15 @@ def robust_headline(r: DesignResult) -> RobustHeadline | None:
     c: RobustDeployedCertificate | None = r.certificates.deployed_loop_robust
     if rd is None or c is None:
         return None
+    rt = r.deployed.robust_tuning
+    how = (
+        "proven for every plant and delay of the box"
+        if rt is not None and rt.proof is not None and rt.proof.proven
+        else "verified on sampled plants, not proven for every plant"
+    )
     tuned = (
         f"robust implemented tuning, bandwidth within ±{100 * rd.bandwidth_band:.4g} % "
-        "on every plant (verified on sampled plants)"
+        f"and peak within its target on every plant ({how})"
         if r.deployed.method == "implemented"
         else f"{r.deployed.method} (nominal plant)"
     )

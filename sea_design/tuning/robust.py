@@ -46,6 +46,7 @@ from ..model.sampled import SampledLoop, controller_state_space, sampled_loop, z
 from ..passivity.certify import alpha_max
 from ..passivity.robust_box import UncertaintyBox, UncertaintySpec
 from .implemented_nlp import ALPHA_TOL
+from .robust_proof import TuningProof, prove_tuning
 from .robust_result import Binding, RobustTuning
 from .stability import certify_loop_stability
 
@@ -287,6 +288,33 @@ def _refuse(ev: _Evaluator, kp: float, kd: float, w: dict[str, Any], why: str) -
     )  # fmt: skip
 
 
+def _prove(ev: _Evaluator, kp: float, kd: float, box: UncertaintyBox, prove: bool):
+    """The box proof of gains that passed the sampled verification (None: not asked, or a
+    box of one plant and one delay, which the verification already decides)."""
+    point = all(lo == hi for lo, hi in (box.jm, box.bm, box.k, box.delay))
+    if not prove or point:
+        return None
+    design = discretize(ev.nominal, PDGains(kp, kd), ev.alpha, ev.q, ev.rate)
+    return prove_tuning(design, box, ev.ti_frac, ev.f_d, ev.band, ev.target + ev.tol)
+
+
+def _guarantee(n_verify: int, n_random: int, seed: int, proof: TuningProof | None) -> str:
+    sampled = (
+        f"verified on {n_verify} sampled plants of the box (its corners, edge midpoints, face "
+        f"centres and centre, and {n_random} uniform ones with seed {seed})"
+    )
+    if proof is not None and proof.proven:
+        return (
+            f"{sampled}, and proven for every plant and delay of the box: band, peak and "
+            f"stability by a branch-and-bound cover ({proof.cells} cells)"
+        )
+    why = "not attempted" if proof is None else f"{proof.failed}: {proof.status}"
+    return (
+        f"{sampled}, not proven for every plant (box proof {why}); stability by float "
+        "eigenvalues per plant (exact proof on the nominal plant only)"
+    )
+
+
 def robust_gains(
     nominal: Any,
     actuator: Actuator,
@@ -300,6 +328,7 @@ def robust_gains(
     n_random: int = N_RANDOM,
     seed: int = 0,
     max_rounds: int = 6,
+    prove: bool = True,
 ) -> tuple[float, float, RobustTuning]:
     """Gains meeting the band and the peak on every scenario and verification plant.
 
@@ -323,6 +352,10 @@ def robust_gains(
         Random verification plants and their seed.
     max_rounds : int
         Minimax solves before a refusal.
+    prove : bool
+        After the sampled verification, prove the band, the peak and stability for
+        every plant and delay of the box (:func:`.robust_proof.prove_tuning`); a
+        refuted plant joins the scenarios and the minimax is solved again.
 
     Returns
     -------
@@ -364,6 +397,7 @@ def robust_gains(
     scen = _scenarios(box)
     verify = verification_plants(box, n_random, seed)
     kp, kd = float(nominal.kp), float(nominal.kd)
+    proof: TuningProof | None = None
     for rnd in range(1, int(max_rounds) + 1):
         kp, kd, j = _minimax(ev, scen, (kp, kd), bounds, scan=rnd == 1)
         if j > 1.0:
@@ -375,13 +409,23 @@ def robust_gains(
         m = ev.metrics(kp, kd, verify, fast=False)
         assert m is not None
         w = _worst_record(ev, m, verify)
-        if w["violation"] <= 1.0:
+        if w["violation"] > 1.0:
+            scen = np.vstack([scen, verify[w["index"]]])
+            continue
+        proof = _prove(ev, kp, kd, box, prove)
+        if proof is None or proof.status != "refuted" or proof.counterexample is None:
             break
-        scen = np.vstack([scen, verify[w["index"]]])
+        c = proof.counterexample  # a plant of the box the cover refuted: one more scenario
+        scen = np.vstack([scen, [c.jm, c.bm, c.k, c.delay_s]])
     else:
-        raise _refuse(
-            ev, kp, kd, w, f"verification on {len(verify)} plants after {max_rounds} rounds"
-        )
+        why = f"verification on {len(verify)} plants after {max_rounds} rounds"
+        if w["violation"] <= 1.0 and proof is not None and proof.counterexample is not None:
+            c = proof.counterexample
+            why = (
+                f"box proof ({proof.failed}) refuted after {max_rounds} rounds, last at "
+                f"jm={c.jm:.6g} bm={c.bm:.6g} k={c.k:.6g} T_d={c.delay_s * 1e3:.4g} ms"
+            )
+        raise _refuse(ev, kp, kd, w, why)
     record = RobustTuning(
         method=f"minimax of max(|f_bw/f_d - 1|/band, (peak - target)/tol) over {len(scen)} "
         "scenarios (box corners x delay ends, centre, worst verification plants) by a gain "
@@ -402,10 +446,8 @@ def robust_gains(
         worst_violation=w["violation"],
         binding_plant=w["plant"],
         binding=w["binding"],
-        guarantee=f"verified on {len(verify)} sampled plants of the box (its corners, edge "
-        f"midpoints, face centres and centre, and {int(n_random)} uniform ones with seed "
-        f"{int(seed)}), not proven for every plant; stability by float eigenvalues per plant "
-        "(exact proof on the nominal plant only)",
+        guarantee=_guarantee(len(verify), int(n_random), int(seed), proof),
+        proof=proof,
     )
     return kp, kd, record
 

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from ..passivity.robust_box import UncertaintyBox
+from .robust_proof import TuningProof
 
 __all__ = ["RobustTuning", "Binding"]
 
@@ -56,6 +57,8 @@ class RobustTuning:
         What binds there: "bandwidth", "peak" or "stability".
     guarantee : str
         What the verification does and does not establish.
+    proof : TuningProof or None
+        The box proof of the band, the peak and stability (None: not attempted).
     """
 
     method: str
@@ -76,11 +79,13 @@ class RobustTuning:
     binding_plant: dict[str, float]
     binding: Binding
     guarantee: str
+    proof: TuningProof | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {
-            f: getattr(self, f) for f in self.__dataclass_fields__ if f not in ("box",)
+            f: getattr(self, f) for f in self.__dataclass_fields__ if f not in ("box", "proof")
         }
         d["box"] = self.box.to_dict()
+        d["proof"] = None if self.proof is None else self.proof.to_dict()
         d["binding_plant"] = dict(self.binding_plant)
         return d
