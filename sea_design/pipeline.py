@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ._aliases import renamed_keywords
-from ._inputs import MAX_CONFIG_BYTES, loads_toml, read_input_text
+from ._inputs import MAX_CONFIG_BYTES, read_input_text
 from ._json import dumps
 from ._limits import check_simulation
 from ._outputs import check_file, check_folder, check_folder_inputs, make_parents, write_text
@@ -52,7 +52,6 @@ from .bench.identify import (
 from .bench.simulation import step_response
 from .design_findings import design_findings
 from .design_result import (
-    ROBUST_BANDWIDTH_BAND,
     BenchResult,
     Certificates,
     DelayedAlphaMax,
@@ -64,13 +63,11 @@ from .design_result import (
     StepSummary,
 )
 from .discrete import DiscreteController, discretize
-from .errors import BoxRefused, InvalidData, InvalidParameter, SeaDesignError
-from .estimation.covariance import WHITENESS_LAGS, WHITENESS_THRESHOLD
+from .errors import SeaDesignError
 from .export import design_export, render_export
 from .export.files import OutputExists
 from .export.render import export_file_names
 from .model.actuator import Actuator
-from .model.actuator_file import read_actuator_file
 from .model.gains import BUTTERWORTH_DAMPING, DobFilter, PDGains
 from .passivity.certify import alpha_max
 from .passivity.deployed import certify_deployed
@@ -78,6 +75,12 @@ from .passivity.deployed_robust import certify_deployed_robust
 from .passivity.robust_box import UncertaintyBox
 from .plotting import plot_identification, plot_impedance, plot_step
 from .report import write_report
+from .robust_demand import (
+    as_robust_demand,
+    identified_box_refusal,
+    robust_from_actuator_file,
+    robust_from_spec,
+)
 from .tuning.implemented import compare_methods, paper_on_implemented_loop
 from .tuning.pd import Method, Solver
 
@@ -237,7 +240,7 @@ def build_design(
     periods = physical("periods", periods, "periods")
     check_design_budget(rate_hz, periods)
     say = progress or (lambda i, n, what: None)
-    rob = _robust_demand(robust)
+    rob = as_robust_demand(robust)
     n = 6 if rob is None else 7
     q_f = q if isinstance(q, DobFilter) else DobFilter(10.0 if q is None else q, zq)
     demands = Demands(
@@ -310,108 +313,6 @@ def build_design(
         sims["models"],
         c_files,
     )
-
-
-def _robust_demand(robust: UncertaintyBox | RobustDemand | None) -> RobustDemand | None:
-    if robust is None or isinstance(robust, RobustDemand):
-        return robust
-    if not isinstance(robust, UncertaintyBox):
-        raise InvalidParameter(
-            "robust", robust, "must be an UncertaintyBox (UncertaintyBox.from_spec) or None"
-        )
-    return RobustDemand(robust)
-
-
-def robust_from_spec(
-    actuator: Actuator,
-    spec: Any,
-    *,
-    bandwidth_band: float = ROBUST_BANDWIDTH_BAND,
-    source: str = "given",
-) -> RobustDemand:
-    """The :class:`RobustDemand` of a box specification around ``actuator``
-    (:meth:`~sea_design.passivity.robust_box.UncertaintyBox.from_spec`: relative
-    half-widths or absolute (lo, hi), ``delay`` the total loop delay in s)."""
-    band = physical("bandwidth_band", bandwidth_band, "fraction")
-    if not 0.0 < band < 1.0:
-        raise InvalidParameter("bandwidth_band", bandwidth_band, "must lie in (0, 1)")
-    return RobustDemand(UncertaintyBox.from_spec(actuator, spec), band, source)
-
-
-def identified_box_refusal(path: str | Path) -> str | None:
-    """Why the identified box of an actuator file must not be used (None: it may).
-
-    ``sea-design identify -o`` records its fit in the file's ``[identification]``
-    table: a residual that failed the Ljung-Box whiteness test (``whiteness_p``
-    below :data:`~sea_design.estimation.covariance.WHITENESS_THRESHOLD`) without
-    an explicit acceptance (``box_accepted``, ``widen``: identify's
-    ``--accept-coloured`` / ``--widen``) refuses the box, as
-    :meth:`sea_design.estimation.Identification.uncertainty` does.
-    """
-    doc = loads_toml(read_input_text(path, field="actuator"), str(path))
-    if set(doc) == {"actuator"} and isinstance(doc["actuator"], dict):
-        doc = doc["actuator"]
-    ident = doc.get("identification")
-    if not isinstance(ident, dict):
-        return None
-    p = ident.get("whiteness_p")
-    if isinstance(p, bool) or not isinstance(p, (int, float)) or p >= WHITENESS_THRESHOLD:
-        return None
-    if "box_accepted" in ident or "widen" in ident:
-        return None
-    return (
-        f"the identified box of {path} is not handed to the robust certificate: the fit's "
-        f"tau_k residual fails the Ljung-Box whiteness test ({WHITENESS_LAGS} lags, p = "
-        f"{float(p):.3g} < {WHITENESS_THRESHOLD:g}), so the box may miss the true plant; "
-        "identify again modelling the friction (--friction coulomb), or accept the box "
-        "explicitly (identify --accept-coloured or --widen FACTOR)"
-    )
-
-
-def robust_from_actuator_file(
-    path: str | Path,
-    actuator: Actuator,
-    *,
-    jitter_s: float = 0.0,
-    bandwidth_band: float = ROBUST_BANDWIDTH_BAND,
-) -> RobustDemand:
-    """The identified confidence box of an actuator file as a :class:`RobustDemand`.
-
-    The file's ``[uncertainty]`` table (absolute or relative, as
-    :func:`~sea_design.model.actuator_file.read_actuator_file` reads it) around
-    ``actuator`` (the file's plant, possibly with flags overriding it); the
-    delay interval is the table's ``delay`` (the fit's, else the actuator's
-    total delay) widened by ±``jitter_s`` of computation jitter (the low end
-    kept ≥ 0).
-
-    Raises
-    ------
-    BoxRefused
-        The file records a fit whose residual failed its whiteness test
-        (:func:`identified_box_refusal`).
-    InvalidData
-        The file has no ``[uncertainty]`` box, or is not a valid actuator file.
-    """
-    jitter = physical("jitter_s", jitter_s, "delay")
-    refusal = identified_box_refusal(path)
-    if refusal is not None:
-        raise BoxRefused(refusal, "Ljung-Box", threshold=WHITENESS_THRESHOLD)
-    f = read_actuator_file(path)
-    if not f.uncertainty:
-        raise InvalidData(
-            f"{path}: no [uncertainty] box to design for (write one with 'sea-design identify "
-            "-o', or give the box explicitly)",
-            key="uncertainty",
-        )
-    spec: dict[str, Any] = dict(f.uncertainty)
-    lo, hi = spec.get("delay", (actuator.total_delay, actuator.total_delay))
-    spec["delay"] = (max(0.0, lo - jitter), hi + jitter)
-    conf = "" if f.confidence is None else f" ({100 * f.confidence:g} % confidence)"
-    delay_from = "the fit's delay interval" if "delay" in f.uncertainty else "its total delay"
-    source = f"the [uncertainty] box of {path}{conf}, {delay_from}" + (
-        f" widened by ±{jitter * 1e3:g} ms of jitter" if jitter > 0 else ""
-    )
-    return robust_from_spec(actuator, spec, bandwidth_band=bandwidth_band, source=source)
 
 
 def _export(actuator: Actuator, d: Demands, q: DobFilter, passivity_layer: Any) -> Any:
