@@ -36,6 +36,9 @@ def reference_package(dest: Path, name: str = "sea_design_ref"):
             text=True,
         ).stdout
         (dest / name / f).write_text(txt)
+    # only the certificate's own modules: the package's re-exports reach modules newer
+    # than REF (the robust box kernel needs today's numerics), which the reference lacks
+    (dest / name / "passivity" / "__init__.py").write_text('"""The reference certificate."""\n')
     sys.path.insert(0, str(dest))
     try:
         return (
