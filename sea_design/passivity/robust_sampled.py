@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -114,6 +114,8 @@ class BoxProof:
         cell with the least lower bound (where the cover got stuck); None when proven.
     min_width : dict
         Per variable, the smallest cell width used (how fine the cover became).
+    aliases : int or None
+        K: the aliases summed term by term (the rest enclosed), when known.
     """
 
     status: ProofStatus
@@ -121,6 +123,7 @@ class BoxProof:
     cells: int
     counterexample: BoxPoint | None
     min_width: dict
+    aliases: int | None = None
 
     @property
     def proven(self) -> bool:
@@ -135,6 +138,7 @@ class BoxProof:
             if self.counterexample is None
             else self.counterexample.to_dict(),
             "min_width": dict(self.min_width),
+            "aliases": self.aliases,
             "method": BOX_METHOD,
         }
 
@@ -220,10 +224,11 @@ def prove_box(
     n_theta : int
         Initial θ cells.
     """
-    return cover_box(
+    pr = cover_box(
         lambda cells: kernel.evaluate(cells, damping), box, kernel.band, damping,
         budget=budget, batch=batch, n_theta=n_theta,
     )  # fmt: skip
+    return replace(pr, aliases=kernel.aliases)
 
 
 def cover_box(

@@ -126,7 +126,7 @@ def prove_tuning(
             lambda c, lv=level, sd=side: ker.transfer_bounds(c, frac, lv, sd),  # type: ignore[misc]
             box, band, max(level, 0.5), budget=budget,
         )  # fmt: skip
-        proofs[name] = pr.to_dict()
+        proofs[name] = {**pr.to_dict(), "aliases": ker.aliases}
         cells += pr.cells
         if not pr.proven:
             cex = None if pr.status != "refuted" or pr.counterexample is None else pr.counterexample
