@@ -143,6 +143,19 @@ def _exp_i_real(x):
     return CBall(np.exp(1j * m), r)
 
 
+def _cell_bounds(g: CJet, den: CJet) -> CellBounds:
+    """The :class:`CellBounds` of a Taylor model g with the loop's denominator ``den``
+    (u (D_K + P_d N_K); u ≠ 0 where b_m θ > 0 or k > 0, so den ≠ 0 ⇔ D_K + P_d N_K ≠ 0)."""
+    lower, centre = g.real_lo, g.v.real_hi
+    spread = np.array([d.abs_hi() * r for d, r in zip(g.ds, g.r)])
+    return CellBounds(
+        np.where(np.isfinite(lower), lower, -np.inf),
+        np.where(np.isfinite(centre), centre, np.inf),
+        den.range().abs_lo() > 0,
+        np.where(np.isfinite(spread), spread, np.inf),
+    )
+
+
 def _jets(cells: Cells, rows: int | None = None) -> list[CJet]:
     """The five variables as Taylor models, shape (n,) or tiled to (rows, n)."""
     c, r = cells.centre, cells.radius
@@ -313,15 +326,7 @@ class BoxKernel:
                 + k2d0 * det_r
             )
             phi = g00.real() + b - (d0k * gab.conj()).real() - bracket * 0.5
-            lower = phi.real_lo
-            centre = phi.v.real_hi
-            # u ≠ 0 (b_m θ > 0 or k > 0): den ≠ 0 ⇔ D_K + P_d N_K ≠ 0
-            den_ok = den.range().abs_lo() > 0
-            spread = np.array([d.abs_hi() * r for d, r in zip(phi.ds, phi.r)])
-        lower = np.where(np.isfinite(lower), lower, -np.inf)
-        centre = np.where(np.isfinite(centre), centre, np.inf)
-        spread = np.where(np.isfinite(spread), spread, np.inf)
-        return CellBounds(lower, centre, den_ok, spread)
+            return _cell_bounds(phi, den)
 
     # -- the torque transfer of the loop (the tuning's bandwidth and peak) ---------------
     def _transfer(self, cells: Cells, ti_fraction: float):
@@ -362,10 +367,4 @@ class BoxKernel:
             t0, _ = self._transfer(zero, ti_fraction)
             ratio = tv.abs2() * t0.abs2().inv()
             g = ratio - float(level) if side == "above" else float(level) - ratio
-            lower, centre = g.real_lo, g.v.real_hi
-            den_ok = den.range().abs_lo() > 0
-            spread = np.array([d.abs_hi() * r for d, r in zip(g.ds, g.r)])
-        lower = np.where(np.isfinite(lower), lower, -np.inf)
-        centre = np.where(np.isfinite(centre), centre, np.inf)
-        spread = np.where(np.isfinite(spread), spread, np.inf)
-        return CellBounds(lower, centre, den_ok, spread)
+            return _cell_bounds(g, den)
