@@ -124,3 +124,22 @@ def parse_bandwidth_band(text: str, prog: str = "sea-design") -> float:
             field="bandwidth_band",
         )
     return x
+
+
+def add_bandwidth_band_flag(p, help: str) -> None:
+    """--bandwidth-band BAND (:func:`parse_bandwidth_band`)."""
+    p.add_argument("--bandwidth-band", default=None, metavar="BAND", help=help)
+
+
+def box_spec(uncertainty: str | None, delay_ms: str | None, prog: str) -> dict:
+    """The box specification of ``--uncertainty`` and ``--delay-ms`` (the delay once)."""
+    spec: dict = {} if uncertainty is None else dict(parse_uncertainty(uncertainty, prog))
+    if delay_ms is not None:
+        if "delay" in spec:
+            raise UsageError(
+                f"{prog}: the delay interval is given twice (--uncertainty delay=... and "
+                "--delay-ms); give it once",
+                field="delay_ms",
+            )
+        spec["delay"] = parse_delay_ms(delay_ms, prog)
+    return spec

@@ -28,11 +28,11 @@ from ._common import (
     quantity,
 )
 from ._uncertainty import (
+    add_bandwidth_band_flag,
     add_delay_interval_flag,
     add_uncertainty_flag,
+    box_spec,
     parse_bandwidth_band,
-    parse_delay_ms,
-    parse_uncertainty,
 )
 from .design_robot import run_robot
 
@@ -246,11 +246,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="J",
         help="with --robust: widen the delay interval by +-J ms of computation jitter",
     )
-    g.add_argument(
-        "--bandwidth-band",
-        default=None,
-        metavar="BAND",
-        help="with a box: the robust tuning holds the bandwidth within +-BAND of the demand "
+    add_bandwidth_band_flag(
+        g,
+        "with a box: the robust tuning holds the bandwidth within +-BAND of the demand "
         "on every plant (5%% or 0.05; default 5%%)",
     )
     p.add_argument(
@@ -380,17 +378,7 @@ def robust_demand(a: argparse.Namespace, act: Actuator) -> RobustDemand | None:
             )
         jitter = 0.0 if a.jitter_ms is None else float(a.jitter_ms) * 1e-3
         return pipeline.robust_from_actuator_file(a.actuator, act, jitter_s=jitter, **band)
-    spec: dict = {}
-    if a.uncertainty is not None:
-        spec = dict(parse_uncertainty(a.uncertainty, PROG))
-    if a.delay_ms is not None:
-        if "delay" in spec:
-            raise UsageError(
-                f"{PROG}: the delay interval is given twice (--uncertainty delay=... and "
-                "--delay-ms); give it once",
-                field="delay_ms",
-            )
-        spec["delay"] = parse_delay_ms(a.delay_ms, PROG)
+    spec = box_spec(a.uncertainty, a.delay_ms, PROG)
     parts = [f"--uncertainty {a.uncertainty}"] if a.uncertainty is not None else []
     parts += [f"--delay-ms {a.delay_ms}"] if a.delay_ms is not None else []
     return pipeline.robust_from_spec(act, spec, source=" ".join(parts), **band)

@@ -22,11 +22,11 @@ from ._common import (
 )
 from ._defaults import PASSIVITY_LAYER
 from ._uncertainty import (
+    add_bandwidth_band_flag,
     add_delay_interval_flag,
     add_uncertainty_flag,
+    box_spec,
     parse_bandwidth_band,
-    parse_delay_ms,
-    parse_uncertainty,
 )
 
 if TYPE_CHECKING:  # the CLI answers --help without importing the design stack
@@ -118,16 +118,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     r = p.add_argument_group(
         "robust (--method implemented)",
         "gains tuned for every plant of a box and every total delay of an interval (verified "
-        "on sampled plants), and the exported controller certified for all of them (b*, delay "
+        "on sampled plants, then proven for the box), and the exported controller certified "
+        "for all of them (b*, delay "
         "margin, human contact; docs/robust_deployed.md), recorded in design.json",
     )
     add_uncertainty_flag(r)
     add_delay_interval_flag(r, "the whole delay on the output side")
-    r.add_argument(
-        "--bandwidth-band",
-        default=None,
-        metavar="BAND",
-        help="with a box: allowed bandwidth error over it, e.g. 5%% or 0.05 (default 5%%)",
+    add_bandwidth_band_flag(
+        r, "with a box: allowed bandwidth error over it, e.g. 5%% or 0.05 (default 5%%)"
     )
     add_runtime_flags(p)
     p.add_argument("--force", action="store_true", help="write into a non-empty folder")
@@ -347,14 +345,7 @@ def _robust_demand(a: argparse.Namespace, act: Actuator, pipeline: Any):
             "loop that runs), without --q-synth",
             field="uncertainty" if a.uncertainty is not None else "delay_ms",
         )
-    spec: dict = {} if a.uncertainty is None else dict(parse_uncertainty(a.uncertainty, prog))
-    if a.delay_ms is not None:
-        if "delay" in spec:
-            raise UsageError(
-                f"{prog}: the delay is given twice (--uncertainty delay=... and --delay-ms)",
-                field="delay_ms",
-            )
-        spec["delay"] = parse_delay_ms(a.delay_ms, prog)
+    spec = box_spec(a.uncertainty, a.delay_ms, prog)
     band = {}
     if a.bandwidth_band is not None:
         band["bandwidth_band"] = parse_bandwidth_band(a.bandwidth_band, prog)

@@ -22,6 +22,7 @@ from ._common import (
     tune_from_args,
 )
 from ._uncertainty import (
+    add_bandwidth_band_flag,
     add_delay_interval_flag,
     add_uncertainty_flag,
     format_params,
@@ -92,11 +93,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_uncertainty_flag(r)
     add_delay_interval_flag(r, "split in the actuator's ratio")
-    r.add_argument(
-        "--bandwidth-band",
-        default=None,
-        metavar="BAND",
-        help="allowed bandwidth error over the box, e.g. 5%% or 0.05 (default 5%%)",
+    add_bandwidth_band_flag(
+        r, "allowed bandwidth error over the box, e.g. 5%% or 0.05 (default 5%%)"
     )
     r.add_argument(
         "--peak-tol-db",
