@@ -28,6 +28,16 @@ __all__ = ["time_series_fit", "friction_fit", "closed_loop_series_fit", "closed_
 _COMMAND_MISMATCH_NOTE = 1e-3
 
 
+def _require_excitation(x: np.ndarray, name: str, verb: str) -> None:
+    """NotIdentifiable when the driving signal ``x`` is constant."""
+    if float(np.ptp(x)) <= 1e-12 * max(1.0, float(np.max(np.abs(x)))):
+        raise NotIdentifiable(
+            f"{name} is constant (no excitation): jm, bm, k and delay are not identifiable; "
+            f"{verb} steps, a chirp or a multisine",
+            ("jm", "bm", "k", "delay"),
+        )
+
+
 def time_series_fit(
     record: TimeSeriesRecord,
     space: ParameterSpace,
@@ -39,12 +49,7 @@ def time_series_fit(
     start (a closed loop's design model), taken where it starts with the lower cost."""
     u, y = record.u, record.tau_k
     assert u is not None
-    if float(np.ptp(u)) <= 1e-12 * max(1.0, float(np.max(np.abs(u)))):
-        raise NotIdentifiable(
-            "u is constant (no excitation): jm, bm, k and delay are not identifiable; "
-            "excite with steps, a chirp or a multisine",
-            ("jm", "bm", "k", "delay"),
-        )
+    _require_excitation(u, "u", "excite with")
     if float(np.ptp(y)) == 0.0:
         raise NotIdentifiable(
             "tau_k is constant: the record shows no response (is the sensor read?)",
@@ -148,12 +153,7 @@ def closed_loop_series_fit(
     """
     td = record.tau_d
     assert td is not None
-    if float(np.ptp(td)) <= 1e-12 * max(1.0, float(np.max(np.abs(td)))):
-        raise NotIdentifiable(
-            "tau_d is constant (no excitation): jm, bm, k and delay are not identifiable; "
-            "demand steps, a chirp or a multisine",
-            ("jm", "bm", "k", "delay"),
-        )
+    _require_excitation(td, "tau_d", "demand")
     u = controller_command(controller, td, record.tau_k)
     tau_max = controller.tau_max
     info: dict[str, Any] = {
