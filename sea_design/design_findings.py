@@ -103,8 +103,8 @@ def _deployed(r: DesignResult) -> list[Finding]:
 
 
 def plant_text(p: PlantPoint) -> str:
-    """``j_m=…, b_m=…, k=…, T_d=… ms``: one plant of a box, as every surface writes it."""
-    return f"j_m={p.jm:.6g}, b_m={p.bm:.6g}, k={p.k:.6g}, T_d={p.delay_s * 1e3:.6g} ms"
+    """``j_m=…, b_m=…, k=…, T_d=… ms``: one plant of a box (:meth:`PlantPoint.text`)."""
+    return p.text()
 
 
 def _robust(r: DesignResult) -> list[Finding]:

@@ -364,8 +364,7 @@ def _with_robust(bundle: ExportBundle, c: Any) -> tuple[ExportBundle, list]:
         (
             "robust b*",
             f"{br.upper:.6g}",
-            f"N*m*s/rad, every plant and delay of the box (> {br.lower:.6g} at jm={w.jm:.6g}, "
-            f"bm={w.bm:.6g}, k={w.k:.6g}, Td={w.delay_s * 1e3:.4g} ms)",
+            f"N*m*s/rad, every plant and delay of the box (> {br.lower:.6g} at {w.text()})",
         ),
         (
             "robust delay margin",

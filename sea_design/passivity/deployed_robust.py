@@ -170,7 +170,7 @@ def robust_env_damping(
             return RobustDampingBracket(
                 lo, b_try, True, plant, om, seen, proof.to_dict(),
                 f"passive with B = {b_try:.6g} for every plant and delay of the box "
-                f"({proof.cells} cells); the plant {_describe(plant)} is not passive below "
+                f"({proof.cells} cells); the plant {plant.text()} is not passive below "
                 f"{lo:.6g} (its own certificate)",
             )  # fmt: skip
         if proof.status == "undecided" or proof.counterexample is None:
@@ -184,10 +184,6 @@ def robust_env_damping(
         lo, math.inf, False, plant, om, seen, {} if proof is None else proof.to_dict(),
         "the box proof did not close within its budget: no robust upper bound",
     )  # fmt: skip
-
-
-def _describe(p: PlantPoint) -> str:
-    return f"jm={p.jm:.6g}, bm={p.bm:.6g}, k={p.k:.6g}, Td={p.delay_s * 1e3:.4g} ms"
 
 
 @dataclass(frozen=True)
@@ -257,7 +253,7 @@ def robust_delay_margin(
             return RobustDelayMargin(
                 None, None if worst is None else worst[0], None if worst is None else worst[1],
                 t_lo, env_damping, False,
-                f"the plant {_describe(p)} is not passive with B = {env_damping:g} even at the "
+                f"the plant {p.text()} is not passive with B = {env_damping:g} even at the "
                 "interval's smallest delay",
             )  # fmt: skip
     if worst is None:
@@ -276,7 +272,7 @@ def robust_delay_margin(
                 d, top, worst[1], t_lo, env_damping, True,
                 f"passive with B = {env_damping:g} for every plant of the box and every delay in "
                 f"[{t_lo * 1e3:.4g}, {d * 1e3:.4g}] ms ({pr.cells} cells); the plant "
-                f"{_describe(worst[1])} is not passive (its certificate)",
+                f"{worst[1].text()} is not passive (its certificate)",
             )  # fmt: skip
         d = t_lo + (d - t_lo) * 0.98 if pr.status == "undecided" else min(
             0.98 * d, pr.counterexample.plant.delay_s if pr.counterexample else d
@@ -371,16 +367,14 @@ def _robust_contact(
     port = actuator_port(design, act, precision)
     cs = _contact(coupled_stability(port, fam, actuator=act, design=design))
     if cs.verdict == "unstable":
-        return replace(
-            cs, statement=f"unstable at the plant {_describe(br.witness)}: {cs.statement}"
-        )
+        return replace(cs, statement=f"unstable at the plant {br.witness.text()}: {cs.statement}")
     return replace(
         cs,
         verdict="undecided",
         certified=False,
         statement=(
             f"robust b* exceeds the contact's least damping; at the worst plant "
-            f"({_describe(br.witness)}) the coupling is {cs.verdict}, not proven for the whole box"
+            f"({br.witness.text()}) the coupling is {cs.verdict}, not proven for the whole box"
         ),
     )
 

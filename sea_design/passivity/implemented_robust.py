@@ -76,10 +76,7 @@ def _verdict(design: Any, box: UncertaintyBox, b: float, precision: Precision) -
         c = pr.counterexample
         p = c.plant
         cc = check_sampled(actuator_port(design, p.actuator(), precision), b)
-        text = (
-            f"not passive for the plant jm={p.jm:.6g}, bm={p.bm:.6g}, k={p.k:.6g}, "
-            f"Td={p.delay_s * 1e3:.4g} ms of the box: {cc.statement}"
-        )
+        text = f"not passive for the plant {p.text()} of the box: {cc.statement}"
         om = c.omega if cc.witness is None else cc.witness.omega
         return BoxVerdict(False, cc.certified and not cc.passive, text, p, om, pr, c0)
     text = f"undecided: the box proof did not close ({pr.cells} cells)"

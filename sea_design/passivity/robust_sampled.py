@@ -72,6 +72,12 @@ class PlantPoint:
         """The plant as an :class:`Actuator` (the whole delay on the output side)."""
         return Actuator(self.jm, self.bm, self.k, 0.0, self.delay_s, tau_max, name)
 
+    def text(self) -> str:
+        """``j_m=…, b_m=…, k=…, T_d=… ms``: the plant as every message and surface writes it."""
+        return (
+            f"j_m={self.jm:.6g}, b_m={self.bm:.6g}, k={self.k:.6g}, T_d={self.delay_s * 1e3:.6g} ms"
+        )
+
     def to_dict(self) -> dict[str, float]:
         return {"jm": self.jm, "bm": self.bm, "k": self.k, "delay_s": self.delay_s}
 
