@@ -311,3 +311,45 @@ def test_other_methods_keep_their_results_and_refuse_implemented_keywords():
     assert a.rate_hz is None and "rate_hz" not in a.to_dict()
     with pytest.raises(InvalidParameter):
         sd.tune_pd(TABLE_I, 30.0, 1.0, rate_hz=1000.0)
+
+
+@pytest.mark.parametrize(
+    ("rate_hz", "ti", "to", "jm_bm", "bandwidth_hz", "damping"),
+    [
+        (1000.0, 0.001, 0.002, 1.0, 30.0, 0.9),  # Table I at 1 kHz with its delays
+        (1000.0, 0.001, 0.002, 0.2, 40.0, 0.7),
+        (1000.0, 0.001, 0.002, 5.0, 20.0, 1.1),
+        (2000.0, 0.0005, 0.001, 2.0, 50.0, 0.8),
+        (1000.0, 0.0, 0.0, 0.5, 30.0, 1.0),  # no delays
+        (1000.0, 0.001, 0.002, 0.2, 27.5, 0.7),  # refused (peak): the same refusal
+    ],
+)
+def test_warm_started_alpha_fixed_point_equals_the_full_solve(
+    rate_hz, ti, to, jm_bm, bandwidth_hz, damping
+):
+    """The α fixed point's warm steps (NLP from the previous gains, no scan) give the gains
+    (or the refusal) of the full solve at every step, the reference computed the old way."""
+    from sea_design.tuning.implemented import _alpha_fixed_point
+    from sea_design.tuning.implemented_nlp import make_demand
+    from sea_design.tuning.paper import tune_paper
+
+    act = sd.Actuator(jm_bm * TABLE_I.bm, TABLE_I.bm, TABLE_I.k, ti, to, TABLE_I.tau_max)
+    dm = make_demand(act, bandwidth_hz, damping, rate_hz, DobFilter(10.0), None, None, None, None)
+    paper = tune_paper(act.without_delays(), bandwidth_hz, damping)
+    out = []
+    for warm in (True, False):
+        try:
+            sol, alpha, alpha_max, _ = _alpha_fixed_point(dm, paper.kp, paper.kd, warm=warm)
+            assert sol.checked is not None and sol.checked[2].stable
+            assert 0.0 <= alpha_max - alpha <= ALPHA_TOL
+            out.append((sol.kp, sol.kd, alpha))
+        except InfeasibleDesign as exc:
+            out.append((exc.constraint, str(exc)))
+    warm_r, cold_r = out
+    assert isinstance(cold_r[0], str) == (bandwidth_hz == 27.5)  # the refused case refuses
+    if isinstance(cold_r[0], str):
+        assert warm_r == cold_r
+    else:
+        assert not isinstance(warm_r[0], str), warm_r
+        for w, c in zip(warm_r, cold_r):
+            assert w == pytest.approx(c, rel=TOL.warm_start_gains_rel)

@@ -74,6 +74,9 @@ class _Tolerances:
     # NLP loop formula (Tustin blocks at s = j c tan(wT/2)) vs the realization read off
     # the controller's step (SampledLoop): two computations of the same response
     loop_formula_rel = 1e-9
+    # the alpha fixed point warm-started from the previous step's gains vs the full solve at
+    # every step: the same NLP solution (IPOPT 1e-10; measured <= 2e-10 on 204 demands)
+    warm_start_gains_rel = 1e-8
     # Sampled-data passivity (sea_design.passivity.sampled):
     # K_y / kappa from the exact coefficients vs the realization read off the float
     # controller step (its unit-state steps round; the DOB loop near z = 1 amplifies it)

@@ -52,7 +52,16 @@ from ..model.gains import DobFilter, PDGains
 from ..model.sampled import sampled_loop
 from ..passivity.certify import alpha_max
 from ..passivity.robust_box import UncertaintySpec
-from .implemented_nlp import ALPHA_TOL, Demand, DFilter, Solution, make_demand, solve_demand
+from .implemented_nlp import (
+    ALPHA_TOL,
+    Demand,
+    DFilter,
+    Solution,
+    check_solution,
+    make_demand,
+    resolve_demand,
+    solve_demand,
+)
 from .loop_model import delay_free_peak_db
 from .paper import PDDesign
 from .paper import tune_paper as tune_pd
@@ -76,30 +85,47 @@ def _alpha_max(dm: Demand, kp: float, kd: float) -> float:
     return float(r.alpha)
 
 
-def _alpha_fixed_point(dm: Demand, kp0: float, kd0: float) -> tuple[Solution, float, float, int]:
+def _alpha_fixed_point(
+    dm: Demand, kp0: float, kd0: float, *, warm: bool = True
+) -> tuple[Solution, float, float, int]:
     """α with 0 ≤ α_max(g(α)) − α ≤ ALPHA_TOL: secant steps on r(α) = α_max(g(α)) − α − tol/2.
 
     When the demand is infeasible at some α the nearest feasible design (the
     lowest reachable peak) stands in for g(α), so that the refusal is reported
-    at the self-consistent α.
+    at the self-consistent α. ``warm``: after the first step the NLP starts from
+    the previous step's gains (:func:`resolve_demand`: no start scan, no stability
+    check); the gains accepted are then checked, and an unstable or unconverged
+    warm step falls back to the full :func:`solve_demand` (``warm=False`` always
+    uses it: the reference of the tests).
     """
     a = _alpha_max(dm, kp0, kd0)
     hist: list[tuple[float, float]] = []
+    prev: Solution | None = None
     for it in range(1, 41):
         refusal: InfeasibleDesign | None = None
-        try:
-            sol = solve_demand(dm, a, kp0, kd0)
-            kp, kd = sol.kp, sol.kd
-        except InfeasibleDesign as exc:
-            if "kp" not in exc.details:
-                raise
-            refusal, kp, kd = exc, exc.details["kp"], exc.details["kd"]
+        sol = resolve_demand(dm, a, prev) if warm and prev is not None else None
+        if sol is None:
+            try:
+                sol = solve_demand(dm, a, kp0, kd0)
+            except InfeasibleDesign as exc:
+                if "kp" not in exc.details:
+                    raise
+                refusal = exc
+        kp, kd = (refusal.details["kp"], refusal.details["kd"]) if refusal else (sol.kp, sol.kd)
+        prev = None if refusal else sol
         a_max = _alpha_max(dm, kp, kd)
         r = a_max - a
         if 0.0 <= r <= ALPHA_TOL:
             if refusal is not None:
                 raise refusal
-            return sol, a, a_max, it
+            assert sol is not None
+            if sol.checked is not None:
+                return sol, a, a_max, it
+            checked = check_solution(dm, a, sol)
+            if checked is not None:
+                return checked, a, a_max, it
+            prev = None  # the continuation lost stability: the full solve decides at this α
+            continue
         hist.append((a, r - 0.5 * ALPHA_TOL))
         nxt = a_max - 0.5 * ALPHA_TOL  # plain fixed-point step
         if len(hist) >= 2:

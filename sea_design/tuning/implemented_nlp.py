@@ -35,6 +35,8 @@ __all__ = [
     "Solution",
     "make_demand",
     "solve_demand",
+    "resolve_demand",
+    "check_solution",
     "implemented_gain_problem",
     "target_peak_db",
     "DFilter",
@@ -272,6 +274,7 @@ class Solution:
     x: tuple[float, ...]
     iterations: int
     checked: Any = None  # (design, loop, LoopStability) once stability was decided
+    guards_hz: tuple[float, ...] = ()  # the guard frequencies of the last solve
 
 
 def _params(dm: Demand, model: LoopModel, level: float, guards_hz: tuple[float, ...]) -> list:
@@ -345,7 +348,8 @@ def _solve(
         i = int(np.argmax(h))
         if h[i] <= lev + 1e-6 or abs(math.log(f[i] / fp)) < 0.02:
             fd_used = float(model.d_filter(kp, kd, np, fd_arg))
-            return Solution(kp, kd, fd_used, fp, lev, tuple(x), iters), stats
+            sol = Solution(kp, kd, fd_used, fp, lev, tuple(x), iters, guards_hz=tuple(guards))
+            return sol, stats
         # another maximum is higher: guard it (replace the weakest guard) and re-solve
         if len(guards) >= N_GUARDS:
             guards.pop()
@@ -474,6 +478,23 @@ def solve_demand(dm: Demand, alpha: float, kp_hint: float, kd_hint: float) -> So
         constraint="nlp",
         alpha=alpha,
     )
+
+
+def resolve_demand(dm: Demand, alpha: float, prev: Solution) -> Solution | None:
+    """The demand at a nearby DOB gain, IPOPT started from ``prev`` (a solution at another α)
+    with its guards: the continuation of that solution, or None when it does not converge.
+
+    No start scan and no stability check (``checked`` is None): the α fixed point uses it
+    for its intermediate steps and checks the accepted gains (:func:`check_solution`).
+    """
+    sol, _ = _solve(dm, dm.model(alpha), "match", list(prev.x), prev.guards_hz)
+    return sol
+
+
+def check_solution(dm: Demand, alpha: float, sol: Solution) -> Solution | None:
+    """``sol`` with its exact stability check (:func:`solve_demand`'s), or None if unstable."""
+    checked = _check(dm, dm.model(alpha), sol.kp, sol.kd, sol.d_filter_hz)
+    return replace(sol, checked=checked) if checked[2].stable else None
 
 
 def implemented_gain_problem(
