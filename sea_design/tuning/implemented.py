@@ -111,8 +111,12 @@ def _alpha_fixed_point(
                 if "kp" not in exc.details:
                     raise
                 refusal = exc
-        kp, kd = (refusal.details["kp"], refusal.details["kd"]) if refusal else (sol.kp, sol.kd)
-        prev = None if refusal else sol
+        if sol is None:  # refused at this α: the nearest feasible gains stand in
+            assert refusal is not None
+            kp, kd = refusal.details["kp"], refusal.details["kd"]
+        else:
+            kp, kd = sol.kp, sol.kd
+        prev = sol
         a_max = _alpha_max(dm, kp, kd)
         r = a_max - a
         if 0.0 <= r <= ALPHA_TOL:
