@@ -62,6 +62,7 @@ class PageReport:
     first_screen: list[tuple[str, str]] = field(default_factory=list)
     first_screen_text: str = ""
     title: str = ""
+    overflow_x_px: int = 0  # page width beyond the viewport (> 0: a horizontal scroll bar)
     screenshot: bytes = b""
     pdf: bytes = b""
 
@@ -141,6 +142,12 @@ def inspect_page(
             rep.first_screen = [(str(k), str(v)) for k, v in keys]
             rep.first_screen_text = str(text)
             rep.title = page.title()
+            rep.overflow_x_px = int(
+                page.evaluate(
+                    "() => document.documentElement.scrollWidth"
+                    " - document.documentElement.clientWidth"
+                )
+            )
             rep.screenshot = page.screenshot(full_page=True)
             if pdf:
                 page.emulate_media(media="print")

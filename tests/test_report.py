@@ -211,6 +211,7 @@ def _check_in_browser(path, n_images):
     assert not rep.console_errors and not rep.page_errors, (rep.console_errors, rep.page_errors)
     assert rep.requests == [path.resolve().as_uri()], rep.requests  # nothing else is loaded
     assert rep.images == n_images and rep.images_decoded == n_images
+    assert rep.overflow_x_px == 0, rep.overflow_x_px  # no horizontal scroll at 1200 px
     assert all(w > 200 and h > 150 for w, h in rep.image_sizes), rep.image_sizes
     assert all(rep.sections.values()), rep.sections
     std, inked = pixel_stats(rep.screenshot)

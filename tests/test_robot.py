@@ -12,6 +12,7 @@ is checked in Chromium.
 from __future__ import annotations
 
 import hashlib
+import html
 import json
 import os
 import re
@@ -342,6 +343,22 @@ def test_index_html_compares_the_joints(leg):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("joint", ["hip", "knee", "ankle"])
+def test_joint_reports_fit_the_window(leg, joint):
+    """A joint's report has no horizontal scroll bar at 1200 px: prose (the contact's
+    statement, which names the unstable member) wraps; it is not a cell of numbers."""
+    path = leg / joint / "report.html"
+    try:
+        rep = inspect_page(path)
+    except BrowserNotFound as exc:
+        pytest.fail(str(exc), pytrace=False)  # never a skip: says what is missing
+    assert rep.overflow_x_px == 0, rep.overflow_x_px
+    s = json.loads((leg / joint / "design.json").read_text())
+    statement = s["certificates"]["deployed_loop"]["contact"]["statement"]
+    assert statement and html.escape(statement, quote=False) in path.read_text()
+
+
+@pytest.mark.slow
 def test_index_html_in_chromium(leg):
     path = leg / "index.html"
     sections = ("joints", "warnings", "comparison", "figures", "library", "reproduce")
@@ -352,6 +369,7 @@ def test_index_html_in_chromium(leg):
     assert not rep.console_errors and not rep.page_errors, (rep.console_errors, rep.page_errors)
     assert rep.requests == [path.resolve().as_uri()], rep.requests
     assert rep.images == 2 and rep.images_decoded == 2
+    assert rep.overflow_x_px == 0, rep.overflow_x_px
     assert all(rep.sections.values()), rep.sections
     # the first screen marks the joints unstable against the human contact (design.json's
     # verdict), and no other

@@ -77,7 +77,11 @@ class CertificateRecord:
         failed; None: favourable only with a condition, or no verdict.
     certified : bool or None
     margins : list of (label, value text)
+        Numbers, one per row of the margins table.
     short_margins : list of (short label, value text)
+    notes : list of (label, prose)
+        Sentences about the verdict (e.g. the contact's statement), shown with the
+        model and method rather than in the table of numbers.
     """
 
     key: str
@@ -91,6 +95,7 @@ class CertificateRecord:
     certified: bool | None
     margins: list[tuple[str, str]]
     short_margins: list[tuple[str, str]] = field(default_factory=list)
+    notes: list[tuple[str, str]] = field(default_factory=list)
 
 
 # -- formatting ---------------------------------------------------------------
@@ -158,8 +163,7 @@ def deployed_view(c: DeployedCertificate) -> CertificateRecord:
         ("loop delay T_i + T_o", format_value(c.total_delay_s, "s")),
         (f"{h.contact_family}", h.contact),
     ]  # fmt: skip
-    if c.contact is not None and c.contact.statement:
-        margins.append(("contact statement", c.contact.statement))
+    notes = [("contact", c.contact.statement)] if c.contact and c.contact.statement else []
     ok: bool | None = True if c.passive else None
     if (c.contact is not None and c.contact.verdict == "unstable") or c.needs_more_than_contact:
         ok = False
@@ -176,6 +180,7 @@ def deployed_view(c: DeployedCertificate) -> CertificateRecord:
         certified=c.certified,
         margins=margins,
         short_margins=short,
+        notes=notes,
     )
 
 
@@ -508,8 +513,7 @@ def robust_view(r: DesignResult) -> CertificateRecord | None:
                 f"{dm.upper * 1e3:.4g} ms ({plant_text(dm.upper_plant)})",
             )
         )
-    if c.contact is not None and c.contact.statement:
-        margins.append(("contact statement", c.contact.statement))
+    notes = [("contact", c.contact.statement)] if c.contact and c.contact.statement else []
     ok: bool | None = None
     if (c.contact is not None and c.contact.verdict == "unstable") or c.needs_more_than_contact:
         ok = False
@@ -531,6 +535,7 @@ def robust_view(r: DesignResult) -> CertificateRecord | None:
             ("robust delay margin", h.delay_margin),
             (h.contact_family, h.contact),
         ],
+        notes=notes,
     )
 
 
