@@ -43,6 +43,7 @@ __all__ = [
     "SYNTH_BYTES_PER_CONDITION",
     "check_synthesis",
     "DESIGN_SECONDS_PER_JOINT",
+    "ROBUST_SECONDS_PER_JOINT",
     "DESIGN_BYTES_PER_JOINT",
     "FIGURE_SECONDS_PER_CURVE",
     "FIGURE_BYTES_PER_CURVE",
@@ -102,6 +103,9 @@ SYNTH_BYTES_PER_CONDITION = 64.0 * 1024
 #: simulations, figures, report) ~30 s on the reference machine
 #: (``examples/robot.toml``, 3 joints: ~90 s).
 DESIGN_SECONDS_PER_JOINT = 30.0
+#: ... plus, for a joint designed for a box, the robust tuning and certificate
+#: (measured ~35 s for an identified-size box at 1 kHz with 3 ms of delay).
+ROBUST_SECONDS_PER_JOINT = 40.0
 #: Peak memory of a robot run does not grow with the joints (one joint at a
 #: time; each keeps its small result): ~1 MiB a joint, bounded.
 DESIGN_BYTES_PER_JOINT = 1024.0**2

@@ -8,6 +8,7 @@ which :func:`sea_design.pipeline.build_design` tunes and certifies for.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -17,13 +18,14 @@ from .design_result import ROBUST_BANDWIDTH_BAND, RobustDemand
 from .errors import BoxRefused, InvalidData, InvalidParameter
 from .estimation.covariance import WHITENESS_LAGS, WHITENESS_THRESHOLD
 from .model.actuator import Actuator
-from .model.actuator_file import read_actuator_file
+from .model.actuator_file import ActuatorFile, actuator_from_table, read_actuator_file
 from .passivity.robust_box import UncertaintyBox
 
 __all__ = [
     "as_robust_demand",
     "robust_from_spec",
     "robust_from_actuator_file",
+    "robust_from_actuator_table",
     "identified_box_refusal",
 ]
 
@@ -67,6 +69,11 @@ def identified_box_refusal(path: str | Path) -> str | None:
     doc = loads_toml(read_input_text(path, field="actuator"), str(path))
     if set(doc) == {"actuator"} and isinstance(doc["actuator"], dict):
         doc = doc["actuator"]
+    return _refusal(doc, str(path))
+
+
+def _refusal(doc: Mapping[str, Any], where: str) -> str | None:
+    """:func:`identified_box_refusal` of a parsed actuator table (``where``: its name)."""
     ident = doc.get("identification")
     if not isinstance(ident, dict):
         return None
@@ -76,7 +83,7 @@ def identified_box_refusal(path: str | Path) -> str | None:
     if "box_accepted" in ident or "widen" in ident:
         return None
     return (
-        f"the identified box of {path} is not handed to the robust certificate: the fit's "
+        f"the identified box of {where} is not handed to the robust certificate: the fit's "
         f"tau_k residual fails the Ljung-Box whiteness test ({WHITENESS_LAGS} lags, p = "
         f"{float(p):.3g} < {WHITENESS_THRESHOLD:g}), so the box may miss the true plant; "
         "identify again modelling the friction (--friction coulomb), or accept the box "
@@ -108,14 +115,40 @@ def robust_from_actuator_file(
     InvalidData
         The file has no ``[uncertainty]`` box, or is not a valid actuator file.
     """
-    jitter = physical("jitter_s", jitter_s, "delay")
     refusal = identified_box_refusal(path)
     if refusal is not None:
         raise BoxRefused(refusal, "Ljung-Box", threshold=WHITENESS_THRESHOLD)
-    f = read_actuator_file(path)
+    return _identified(
+        read_actuator_file(path), actuator, str(path), jitter_s=jitter_s,
+        bandwidth_band=bandwidth_band,
+    )  # fmt: skip
+
+
+def robust_from_actuator_table(
+    table: Mapping[str, Any],
+    actuator: Actuator,
+    where: str,
+    *,
+    jitter_s: float = 0.0,
+    bandwidth_band: float = ROBUST_BANDWIDTH_BAND,
+) -> RobustDemand:
+    """:func:`robust_from_actuator_file` of a parsed actuator table (e.g. a robot file's
+    inline ``actuator = { ..., uncertainty = { ... } }``); ``where`` names it."""
+    refusal = _refusal(table, where)
+    if refusal is not None:
+        raise BoxRefused(refusal, "Ljung-Box", threshold=WHITENESS_THRESHOLD)
+    f = actuator_from_table(table, where)
+    return _identified(f, actuator, where, jitter_s=jitter_s, bandwidth_band=bandwidth_band)
+
+
+def _identified(
+    f: ActuatorFile, actuator: Actuator, where: str, *, jitter_s: float, bandwidth_band: float
+) -> RobustDemand:
+    """The [uncertainty] box of an actuator file or table, the delay widened by the jitter."""
+    jitter = physical("jitter_s", jitter_s, "delay")
     if not f.uncertainty:
         raise InvalidData(
-            f"{path}: no [uncertainty] box to design for (write one with 'sea-design identify "
+            f"{where}: no [uncertainty] box to design for (write one with 'sea-design identify "
             "-o', or give the box explicitly)",
             key="uncertainty",
         )
@@ -123,8 +156,8 @@ def robust_from_actuator_file(
     lo, hi = spec.get("delay", (actuator.total_delay, actuator.total_delay))
     spec["delay"] = (max(0.0, lo - jitter), hi + jitter)
     conf = "" if f.confidence is None else f" ({100 * f.confidence:g} % confidence)"
-    delay_from = "the fit's delay interval" if "delay" in f.uncertainty else "its total delay"
-    source = f"the [uncertainty] box of {path}{conf}, {delay_from}" + (
+    delay_from = "its delay interval" if "delay" in f.uncertainty else "its total delay"
+    source = f"the [uncertainty] box of {where}{conf}, {delay_from}" + (
         f" widened by ±{jitter * 1e3:g} ms of jitter" if jitter > 0 else ""
     )
     return robust_from_spec(actuator, spec, bandwidth_band=bandwidth_band, source=source)

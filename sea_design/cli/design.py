@@ -261,7 +261,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-#: The robust-design flags (refused with --config: a robot's joints are designed nominal).
+#: The robust-design flags (refused with --config: a robot file sets its joints' boxes).
 ROBUST_FLAGS = ("uncertainty", "delay_ms", "robust", "jitter_ms", "bandwidth_band")
 
 
@@ -271,8 +271,8 @@ def run(a: argparse.Namespace) -> int:
         if given:
             flag = "--" + given[0].replace("_", "-")
             raise UsageError(
-                f"{PROG}: {flag} cannot be combined with --config (a robot's joints are "
-                "designed for their nominal plant)",
+                f"{PROG}: {flag} cannot be combined with --config (in the robot file, a joint "
+                "with robust = true is designed for its actuator's [uncertainty] box)",
                 field=given[0],
             )
         return run_robot(a)

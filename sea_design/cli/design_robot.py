@@ -16,6 +16,7 @@ from .._limits import (
     ANNOUNCE_AFTER_S,
     DESIGN_BYTES_PER_JOINT,
     DESIGN_SECONDS_PER_JOINT,
+    ROBUST_SECONDS_PER_JOINT,
     check_budget,
     describe_seconds,
     implemented_seconds,
@@ -65,6 +66,8 @@ def _guard_joints(a: argparse.Namespace, config) -> None:
             rate, delay = float(j.option("rate_hz")), j.actuator.ti + j.actuator.to
             seconds += implemented_seconds(rate, delay, "tuning")
             seconds += implemented_seconds(rate, delay, "margins")
+        if j.robust is not None:
+            seconds += ROBUST_SECONDS_PER_JOINT
     check_budget(
         "config",
         str(a.config),
@@ -108,12 +111,21 @@ def run_robot(a: argparse.Namespace) -> int:
     rows = []
     for jr in robot_run.joints:
         h = report.content.headline(jr.run.result)
+        rh = report.content.robust_headline(jr.run.result)
+        over_box = (
+            ""
+            if rh is None
+            else f"; over its box: robust certificate failed ({rh.error})"
+            if not rh.ok
+            else f"; over its box: robust b* {rh.b_star}, delay margin {rh.delay_margin}, "
+            f"{rh.contact_family} {rh.contact}"
+        )
         rows.append(
             (
                 jr.spec.name,
                 f"{h.method}: K_P {h.kp}, K_D {h.kd} s, alpha {h.alpha}; bench {h.bandwidth}, "
                 f"peak {h.peak}; deployed loop {h.verdict}, b* {h.b_star}, delay margin "
-                f"{h.delay_margin}, {h.contact_family} {h.contact}",
+                f"{h.delay_margin}, {h.contact_family} {h.contact}{over_box}",
                 f"{jr.spec.name}/report.html",
             )
         )

@@ -129,18 +129,23 @@ def build_robot(config: RobotConfig, progress: RobotProgress | None = None) -> R
         say = None
         if progress is not None:
             say = lambda i, n, what, _j=j.name: progress(_j, i, n, what)
-        run = build_design(
-            j.actuator,
-            float(j.option("wd_hz")),
-            float(j.option("zd")),
-            _q(j),
-            step_amplitude=float(j.option("step_amplitude")),
-            step_filter_hz=float(j.option("step_filter_hz")),
-            periods=float(j.option("periods")),
-            progress=say,
-            prefix=j.prefix,
-            **_design_kwargs(j),
-        )
+        try:
+            run = build_design(
+                j.actuator,
+                float(j.option("wd_hz")),
+                float(j.option("zd")),
+                _q(j),
+                step_amplitude=float(j.option("step_amplitude")),
+                step_filter_hz=float(j.option("step_filter_hz")),
+                periods=float(j.option("periods")),
+                progress=say,
+                prefix=j.prefix,
+                robust=j.robust,
+                **_design_kwargs(j),
+            )
+        except SeaDesignError as exc:  # e.g. no gains meet the band on every plant of the box
+            msg = " ".join(str(exc).split())
+            raise RobotConfigError([f"{file}: joint '{j.name}': {msg}"]) from None
         runs.append(JointRun(j, run))
     return RobotRun(config, tuple(runs))
 
@@ -265,6 +270,7 @@ def write_robot(r: RobotRun, out_dir: str | Path) -> list[Path]:
                 "actuator": jr.spec.actuator.to_dict(),
                 "actuator_source": jr.spec.actuator_source,
                 "options": jr.spec.options,
+                "robust": None if jr.spec.robust is None else jr.spec.robust.to_dict(),
             }
             for jr in r.joints
         },

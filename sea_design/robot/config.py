@@ -23,6 +23,14 @@ default: tuned on the loop that runs; ``"corrected"``: the paper's eq. 13;
 ``"naive"``), ``solver``, ``peak_db``, ``allow_nonpassive``, ``passivity_layer``,
 ``step_amplitude``, ``step_filter_hz``, ``periods``; defaults as ``sea-design design``.
 
+A joint designed for a box of true plants, as ``sea-design design --actuator FILE
+--robust`` (its gains tuned and its deployed loop certified for every plant and
+delay of the box): ``robust = true`` takes the ``[uncertainty]`` box of the
+joint's actuator (a file written by ``sea-design identify -o``, or an inline
+table with an ``uncertainty`` table in the actuator file's format), its delay
+interval widened by ``jitter_ms`` of computation jitter; ``bandwidth_band``
+(default 0.05: the robust tuning holds the bandwidth within ±5 %).
+
 :func:`load_robot` checks everything before anything is computed and raises
 one :class:`RobotConfigError` listing every bad entry, one line each, naming
 the joint and the key.
@@ -40,11 +48,13 @@ from typing import Any
 
 from .._inputs import read_input_text
 from .._validate import PHYSICAL_RANGES
+from ..design_result import RobustDemand
 from ..errors import InvalidData, SeaDesignError
 from ..export.render import RESERVED_PREFIXES, validate_prefix
 from ..model.actuator import Actuator
 from ..model.actuator_file import actuator_from_table, read_actuator_file
 from ..model.gains import BUTTERWORTH_DAMPING
+from ..robust_demand import robust_from_actuator_file, robust_from_actuator_table
 
 __all__ = [
     "JOINT_KEYS",
@@ -74,6 +84,9 @@ JOINT_KEYS: dict[str, Any] = {
     "step_amplitude": 70.0,
     "step_filter_hz": 20.0,
     "periods": 10.0,
+    "robust": False,
+    "jitter_ms": None,
+    "bandwidth_band": None,
 }
 #: The physical range (sea_design._validate.PHYSICAL_RANGES, docs/input_ranges.md) of
 #: every numeric joint key: the same table as the CLI flags and the API arguments.
@@ -90,7 +103,7 @@ _KINDS = {
     "alpha": "fraction",
 }
 _CHOICES = {"method": ("implemented", "corrected", "naive"), "solver": ("root", "casadi")}
-_BOOLEAN = ("allow_nonpassive", "passivity_layer")
+_BOOLEAN = ("allow_nonpassive", "passivity_layer", "robust")
 _NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,47}")
 #: Joint names that would be the robot's own entries in OUT (compared case-insensitively:
 #: some file systems are); the robot's files (index.html, robot.json) have a dot, joints none.
@@ -107,13 +120,18 @@ class RobotConfigError(SeaDesignError, ValueError):
 
 @dataclass(frozen=True)
 class JointSpec:
-    """One joint: its name, C prefix, actuator and the design keys (``options``)."""
+    """One joint: its name, C prefix, actuator and the design keys (``options``).
+
+    ``robust``: the box the joint is designed for
+    (:class:`~sea_design.design_result.RobustDemand`), None for the nominal plant.
+    """
 
     name: str
     prefix: str
     actuator: Actuator
     actuator_source: str
     options: dict[str, Any] = field(default_factory=dict)
+    robust: RobustDemand | None = None
 
     def option(self, key: str) -> Any:
         return self.options.get(key, JOINT_KEYS[key])
@@ -138,7 +156,13 @@ def _option_problems(opts: Mapping[str, Any]) -> list[tuple[str, str]]:
     for key, v in opts.items():
         if key in ("actuator", "prefix"):
             continue
-        if key not in JOINT_KEYS:
+        if key == "bandwidth_band" and not (_number(v) and 0.0 < v < 1.0):
+            out.append((key, f"must be a fraction in (0, 1), e.g. 0.05 for +-5 % (got {v!r})"))
+        elif key == "jitter_ms" and not (_number(v) and 0.0 <= v <= 100.0):
+            out.append((key, f"must be a jitter in [0, 100] ms (got {v!r})"))
+        elif key in ("bandwidth_band", "jitter_ms"):
+            continue
+        elif key not in JOINT_KEYS:
             out.append((key, f"unknown key (expected one of {', '.join(JOINT_KEYS)})"))
         elif key in _CHOICES:
             if v not in _CHOICES[key]:
@@ -152,6 +176,27 @@ def _option_problems(opts: Mapping[str, Any]) -> list[tuple[str, str]]:
             r = PHYSICAL_RANGES[_KINDS[key]]
             out.append((key, f"outside the physical range {r.text()} of a {r.what} (got {v!r})"))
     return out
+
+
+def _robust(
+    opts: Mapping[str, Any], act_value: Any, act: Actuator, base: Path
+) -> tuple[RobustDemand | None, list[tuple[str, str]]]:
+    """The joint's box (None: nominal), or the problems of its robust keys."""
+    robust = opts.get("robust", False) is True
+    for key in ("jitter_ms", "bandwidth_band"):
+        if opts.get(key) is not None and not robust:
+            return None, [(key, "needs robust = true")]
+    if not robust:
+        return None, []
+    kw: dict[str, float] = {"jitter_s": float(opts.get("jitter_ms") or 0.0) * 1e-3}
+    if opts.get("bandwidth_band") is not None:
+        kw["bandwidth_band"] = float(opts["bandwidth_band"])
+    try:
+        if isinstance(act_value, str):
+            return robust_from_actuator_file(base / act_value, act, **kw), []
+        return robust_from_actuator_table(act_value, act, "the inline actuator", **kw), []
+    except SeaDesignError as exc:
+        return None, [("robust", " ".join(str(exc).split()))]
 
 
 def _rate_problem(opts: Mapping[str, Any]) -> list[tuple[str, str]]:
@@ -287,10 +332,14 @@ def load_robot(path: str | Path) -> RobotConfig:
             seen.setdefault(prefix, jname)
         act, source, act_probs = _actuator(opts.get("actuator"), p.parent)
         bad += act_probs
+        box = None
+        if not bad and act is not None:
+            box, box_probs = _robust(opts, opts.get("actuator"), act, p.parent)
+            bad += box_probs
         problems += [_line(file, jname, k, m) for k, m in bad]
         if not bad and act is not None:
             options = {k: v for k, v in opts.items() if k not in ("actuator", "prefix")}
-            joints.append(JointSpec(jname, prefix, act, source, options))
+            joints.append(JointSpec(jname, prefix, act, source, options, box))
     if problems:
         raise RobotConfigError(problems)
     return RobotConfig(str(name), p, tuple(joints), text)

@@ -18,7 +18,7 @@ from typing import Any
 from .._outputs import write_text
 from ..design_result import DesignResult
 from ..plotting import plot_identification
-from ..report.content import format_value, headline, versions
+from ..report.content import format_value, headline, robust_headline, versions
 from ..report.figures import Figure, data_uri, svg_text
 from ..report.html import file_entries, html_environment
 
@@ -36,8 +36,9 @@ def comparison_rows(results: Sequence[DesignResult]) -> list[dict[str, Any]]:
     """The rows of the comparison table: ``{label, group, cells, status}``, one cell per joint.
 
     The deployed loop's certificate (verdict, b*, delay margin, contact) comes
-    first; a joint that is unstable against its contact, or needs more damping
-    than the contact brings, is marked ✗ (red).
+    first, then, when a joint is designed for a box, the certificate over its box
+    (:func:`_robust_rows`); a joint that is unstable against its contact, or needs
+    more damping than the contact brings, is marked ✗ (red).
     """
     v = format_value
     heads = [headline(r) for r in results]
@@ -72,6 +73,7 @@ def comparison_rows(results: Sequence[DesignResult]) -> list[dict[str, Any]]:
             group="The deployed controller, on the loop that runs",
             status=[h.contact_stable for h in heads],
         ),
+        *_robust_rows(results),
         _row("demanded", [v(r.demands.wd_hz, "Hz") for r in results], group="Bandwidth"),
         _row(
             "reached on the bench (−3 dB)",
@@ -170,6 +172,49 @@ def comparison_rows(results: Sequence[DesignResult]) -> list[dict[str, Any]]:
     return rows
 
 
+#: The cell of a joint designed for its nominal plant, in the rows of the robust ones.
+NOMINAL_CELL = "— (designed for the nominal plant)"
+
+
+def _robust_rows(results: Sequence[DesignResult]) -> list[dict[str, Any]]:
+    """The rows of the joints designed for a box (none when no joint is): the box, the
+    robust b*, delay margin and contact verdict for every plant and delay of the box, and
+    how the gains were tuned (:func:`~sea_design.report.content.robust_headline`)."""
+    heads = [robust_headline(r) for r in results]
+    if all(h is None for h in heads):
+        return []
+    group = "The deployed controller over its box (every plant and delay)"
+
+    def cells(text) -> list[str]:
+        return [NOMINAL_CELL if h is None else text(h) if h.ok else f"failed: {h.error}"
+                for h in heads]  # fmt: skip
+
+    return [
+        _row("the box", cells(lambda h: f"{h.box} ({h.source})"), group=group),
+        _row(
+            "robust b*: damping needed by every plant",
+            cells(lambda h: f"{h.b_star_bracket}; worst plant {h.witness}"),
+            group=group,
+            status=[
+                None if h is None else False if not h.ok or h.needs_more_than_contact else None
+                for h in heads
+            ],
+        ),
+        _row(
+            "robust delay margin with the contact's least damping",
+            cells(lambda h: f"{h.delay_margin} (b ≥ {h.contact_damping_text})"),
+            group=group,
+        ),
+        _row(
+            "contact stability, whole box",
+            cells(lambda h: f"{h.contact_family}: {h.contact}"),
+            group=group,
+            status=[None if h is None else h.contact_stable if h.ok else False for h in heads],
+        ),
+        _row("gains", cells(lambda h: h.tuned), group=group),
+    ]
+
+
 def index_figures(r: Any) -> list[Figure]:
     """Torque Bode and identified impedance of every joint, overlaid."""
     label = lambda fr, name: dataclasses.replace(fr, label=name)
@@ -225,6 +270,7 @@ def render_index(
                 "warnings": list(res.warnings),
                 "n_action": res.n_action,
                 "h": h,
+                "rh": robust_headline(res),
                 "unstable": h.contact_stable is False,
                 "needs_more": c.needs_more_than_contact,
             }
