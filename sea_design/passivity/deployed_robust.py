@@ -240,7 +240,8 @@ def robust_delay_margin(
 
     The per-plant margins of the 2³ plant corners and the centre propose the
     upper end (the smallest); the box proof over [T_lo, D] then proves the lower
-    end, D lowered by 2 % steps until it holds (at most 8 tries).
+    end, D lowered by 2 % steps until it holds (at most 8 tries; the first, 0.1 %
+    below the upper end, with 1/8 of ``budget`` cells).
     """
     ker = kernel or BoxKernel(dob_controller(design, precision), float(design.rate_hz))
     t_lo = box.delay[0]
@@ -263,10 +264,16 @@ def robust_delay_margin(
         )  # fmt: skip
     top = worst[0]
     d = top * 0.999
-    for _ in range(8):
+    for i in range(8):
         if d <= t_lo:
             break
-        pr = prove_box(ker, replace(box, delay=(t_lo, d)), env_damping, budget=budget)
+        # 0.1 % below the worst corner's own margin φ is ~0 at that corner: the cover
+        # rarely closes there, and spent the whole budget (19 of 21 s for an identified
+        # box) before the 2 % step proved in 2,600 cells. The first try gets 1/8 of it.
+        pr = prove_box(
+            ker, replace(box, delay=(t_lo, d)), env_damping,
+            budget=max(budget // 8, 5_000) if i == 0 else budget,
+        )  # fmt: skip
         if pr.proven:
             return RobustDelayMargin(
                 d, top, worst[1], t_lo, env_damping, True,
