@@ -104,7 +104,8 @@ SYNTH_BYTES_PER_CONDITION = 64.0 * 1024
 #: (``examples/robot.toml``, 3 joints: ~90 s).
 DESIGN_SECONDS_PER_JOINT = 30.0
 #: ... plus, for a joint designed for a box, the robust tuning and certificate
-#: (measured ~35 s for an identified-size box at 1 kHz with 3 ms of delay).
+#: (measured ~20 s for an identified-size box at 1 kHz with 3 ms of delay; twice that
+#: allowed, as for the joint itself).
 ROBUST_SECONDS_PER_JOINT = 40.0
 #: Peak memory of a robot run does not grow with the joints (one joint at a
 #: time; each keeps its small result): ~1 MiB a joint, bounded.
