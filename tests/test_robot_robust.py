@@ -215,3 +215,14 @@ def test_robust_index_fits_the_window(robust_leg):
         pytest.fail(str(exc), pytrace=False)  # never a skip: says what is missing
     assert not rep.console_errors and not rep.page_errors
     assert rep.overflow_x_px == 0, rep.overflow_x_px
+
+
+@pytest.mark.slow
+def test_a_refused_robust_tuning_names_the_joint(tmp_path, capsys):
+    """±5 % (the default band) is not reachable for this box: one line, nothing written."""
+    cfg = _config(tmp_path, ROBOT.replace("bandwidth_band = 0.1\n", ""))
+    out = tmp_path / "out"
+    assert main(["design", "--config", str(cfg), "-q", "-o", str(out)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "joint 'knee'" in line and "+-5 %" in line and "bandwidth_band" in line, line
+    assert not out.exists()
