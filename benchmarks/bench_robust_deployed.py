@@ -14,7 +14,11 @@ Per box, side by side:
   centre by the per-plant certificate, then the branch-and-bound box proof);
 * **tuning** — nominal: ``tune_pd(..., method="implemented")``; robust: the same with
   ``uncertainty`` (the box's j_m, b_m, k), ``delay_s`` (its delay interval) and a ±25 %
-  ``bandwidth_band`` (the conventions of ``bench_robust_tuning.py``: α = 0.6, 10 Hz DOB).
+  ``bandwidth_band`` (the conventions of ``bench_robust_tuning.py``: α = 0.6, 10 Hz DOB);
+* **robust delay margin** at B = 0.5 (the human contact's least damping) —
+  ``robust_delay_margin`` as it runs (its first box proof, 0.1 % below the worst corner's
+  margin, with 1/8 of the cell budget) against the same with the whole budget for that
+  first proof (``first_budget=budget``, as before), one run each.
 
 Times are the median of ``--repeat`` warm runs (wall, ``time.perf_counter``; CPU,
 ``time.process_time``, in brackets), the robust b* of ``--robust-repeat`` runs (each takes
@@ -31,7 +35,7 @@ import time
 import sea_design as sd
 from sea_design.export.bundle import design_export
 from sea_design.model.gains import DobFilter
-from sea_design.passivity.deployed_robust import robust_env_damping
+from sea_design.passivity.deployed_robust import robust_delay_margin, robust_env_damping
 from sea_design.passivity.robust_box import UncertaintyBox
 from sea_design.passivity.sampled import env_damping_bracket
 from sea_design.passivity.sampled_port import actuator_port
@@ -67,6 +71,7 @@ def main() -> None:
     t_nb, c_nb, nb = timed(lambda: env_damping_bracket(actuator_port(des, act)), a.repeat)
     t_nt, c_nt, nt = timed(lambda: sd.tune_pd(act, 30.0, 1.0, **kw), a.repeat)
     rows = []
+    margins = []
     for name, spec in BOXES.items():
         box = UncertaintyBox.from_spec(act, spec)
         t_rb, c_rb, rb = timed(
@@ -80,6 +85,17 @@ def main() -> None:
             a.repeat,
         )
         rows.append((name, box, t_rb, c_rb, rb, t_rt, c_rt, rt))
+        margins.append(
+            (
+                name,
+                timed(lambda box=box: robust_delay_margin(des, box, 0.5), 1, warm=False),
+                timed(
+                    lambda box=box: robust_delay_margin(des, box, 0.5, first_budget=100_000),
+                    1,
+                    warm=False,
+                ),
+            )
+        )
 
     print(
         "deployed controller: Table I, 30 Hz zeta_d 1, 10 Hz DOB, 1 kHz, implemented; "
@@ -101,6 +117,12 @@ def main() -> None:
     print(f"{'nominal':<16} {t_nt:>7.3f} ({c_nt:>6.3f}) {nt.kp:>9.4f} {nt.kd:>9.5f}")
     for name, *_, t_rt, c_rt, rt in rows:
         print(f"{'robust ' + name:<16} {t_rt:>7.3f} ({c_rt:>6.3f}) {rt.kp:>9.4f} {rt.kd:>9.5f}")
+    print()
+    print(f"{'delay margin':<16} {'time s':>8} {'whole budget first':>19} {'lower ms':>9}")
+    for name, (t_m, _, m), (t_f, _, f) in margins:
+        same = m.lower == f.lower and m.upper == f.upper
+        low = "-" if m.lower is None else f"{m.lower * 1e3:.5g}"
+        print(f"{'robust ' + name:<16} {t_m:>8.2f} {t_f:>17.2f} s {low:>9} same margin: {same}")
     print()
     for name, box, *_, rb, _, _, rt in rows:
         w = rb.witness

@@ -233,6 +233,7 @@ def robust_delay_margin(
     env_damping: float,
     *,
     budget: int = 100_000,
+    first_budget: int | None = None,
     precision: Precision = "double",
     kernel: BoxKernel | None = None,
 ) -> RobustDelayMargin:
@@ -240,9 +241,11 @@ def robust_delay_margin(
 
     The per-plant margins of the 2³ plant corners and the centre propose the
     upper end (the smallest); the box proof over [T_lo, D] then proves the lower
-    end, D lowered by 2 % steps until it holds (at most 8 tries; the first, 0.1 %
-    below the upper end, with 1/8 of ``budget`` cells).
+    end, D lowered by 2 % steps until it holds (at most 8 tries of at most
+    ``budget`` cells; the first, 0.1 % below the upper end, of ``first_budget``,
+    default ``max(budget // 8, 5000)``).
     """
+    first = max(budget // 8, 5_000) if first_budget is None else int(first_budget)
     ker = kernel or BoxKernel(dob_controller(design, precision), float(design.rate_hz))
     t_lo = box.delay[0]
     worst: tuple[float, PlantPoint] | None = None
@@ -269,11 +272,10 @@ def robust_delay_margin(
             break
         # 0.1 % below the worst corner's own margin φ is ~0 at that corner: the cover
         # rarely closes there, and spent the whole budget (19 of 21 s for an identified
-        # box) before the 2 % step proved in 2,600 cells. The first try gets 1/8 of it.
+        # box) before the 2 % step proved in 2,600 cells: the first try gets less.
         pr = prove_box(
-            ker, replace(box, delay=(t_lo, d)), env_damping,
-            budget=max(budget // 8, 5_000) if i == 0 else budget,
-        )  # fmt: skip
+            ker, replace(box, delay=(t_lo, d)), env_damping, budget=first if i == 0 else budget
+        )
         if pr.proven:
             return RobustDelayMargin(
                 d, top, worst[1], t_lo, env_damping, True,
