@@ -156,13 +156,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "delay-free model) or implemented (tuned on the loop that runs at --rate with "
         "--ti/--to, for the DOB gain it is deployed with: the gains 'sea-design design' "
         "deploys). --map alpha: needs one --rate (no default); one IPOPT tuning a point, "
-        "~0.1 s (measured median 56 ms + the exact certificate) against ~0.1 ms: ~1000x "
+        "~0.05 s (measured mean 48 ms with the exact certificate) against ~0.1 ms: ~500x "
         "slower, so the size guard refuses grids estimated over 1 h (--allow-large; "
         "--workers divides it), and the map is no longer normalized (b_m, k of Table I, "
         "j_m = jm_bm * b_m). --map implemented: the same as --tune (also ~0.1 s a point). "
-        "--map env-damping|alpha-implemented: not slower (measured 0.27 s against 0.57 s "
-        "a b* point). The output and the file's attributes (gains_method, gains_*) name "
-        "the gains used",
+        "--map env-damping|alpha-implemented: measured 90 ms against 60 ms a b* point, "
+        "tuning included. The output and the file's attributes (gains_method, gains_*) "
+        "name the gains used",
     )
     g = p.add_argument_group("--map implemented")
     g.add_argument(

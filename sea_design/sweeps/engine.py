@@ -63,8 +63,8 @@ MAX_WORKERS = 4096
 MAX_CHUNK_SIZE = 10**8
 #: A point of a map with the implemented gains (``method="implemented"``): one IPOPT
 #: tuning with the alpha fixed point plus the exact certificate, per process
-#: (measured on the reference machine: median 56 ms, mean 63 ms, max 0.33 s over a
-#: 4 x 3 x 3 grid at 1 kHz; ~1000x the vectorized kernel's 0.1 ms a point).
+#: (measured on the reference machine: mean 48 ms over a 4 x 3 x 3 grid at 1 kHz;
+#: ~500x the vectorized kernel's 0.1 ms a point; the estimate allows a factor ~2).
 IMPLEMENTED_SECONDS_PER_POINT = 0.1
 
 

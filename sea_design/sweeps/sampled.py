@@ -9,11 +9,11 @@ the DOB gain it is deployed with, as ``sea-design design`` tunes), the
 controller is discretized at ``rate_hz`` with the DOB gain ``alpha`` (default:
 the point's certified delay-free α_max; implemented: the fixed point
 α = α_max(gains(α)) the gains were tuned for) and certified with
-:mod:`sea_design.passivity.sampled`. Each point takes up to seconds (measured on
-Table I at 1 kHz, b*: 0.57 s a point with the corrected gains, 0.27 s with the
-implemented ones, tuning included; the implemented method is not slower here):
-maps run on the sweep engine (chunks, checkpoints, ``--resume``, local processes
-or Dask, the size guard, progress).
+:mod:`sea_design.passivity.sampled`. A point takes up to a second (measured on
+the benchmark grid of ``benchmarks/bench_sampled_map.py``, Table I at 1 kHz, b*:
+60 ms a point with the corrected gains, 90 ms with the implemented ones, tuning
+included): maps run on the sweep engine (chunks, checkpoints, ``--resume``, local
+processes or Dask, the size guard, progress).
 """
 
 from __future__ import annotations
