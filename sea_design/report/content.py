@@ -32,7 +32,7 @@ from ..design_result import (
     Finding,
     RobustDemand,
 )
-from ..passivity.deployed import DeployedCertificate
+from ..passivity.deployed import ContactVerdict, DeployedCertificate
 from ..passivity.deployed_robust import RobustDeployedCertificate
 from ..passivity.results import AlphaMaxResult, PassivityResult
 from ..passivity.robust_box import UncertaintyBox
@@ -144,6 +144,11 @@ def _ns(x: float | None, unit: str = "", digits: int = 4) -> str:
     return "—" if x is None else f"{x:.{digits}g} {unit}".strip()
 
 
+def _contact_notes(contact: ContactVerdict | None) -> list[tuple[str, str]]:
+    """The contact verdict's statement as a note of its certificate (prose, not a margin)."""
+    return [("contact", contact.statement)] if contact is not None and contact.statement else []
+
+
 def deployed_view(c: DeployedCertificate) -> CertificateRecord:
     """The certificate of the loop that runs, in words."""
     title = "The loop that runs: the deployed controller"
@@ -163,7 +168,6 @@ def deployed_view(c: DeployedCertificate) -> CertificateRecord:
         ("loop delay T_i + T_o", format_value(c.total_delay_s, "s")),
         (f"{h.contact_family}", h.contact),
     ]  # fmt: skip
-    notes = [("contact", c.contact.statement)] if c.contact and c.contact.statement else []
     ok: bool | None = True if c.passive else None
     if (c.contact is not None and c.contact.verdict == "unstable") or c.needs_more_than_contact:
         ok = False
@@ -180,7 +184,7 @@ def deployed_view(c: DeployedCertificate) -> CertificateRecord:
         certified=c.certified,
         margins=margins,
         short_margins=short,
-        notes=notes,
+        notes=_contact_notes(c.contact),
     )
 
 
@@ -513,7 +517,6 @@ def robust_view(r: DesignResult) -> CertificateRecord | None:
                 f"{dm.upper * 1e3:.4g} ms ({plant_text(dm.upper_plant)})",
             )
         )
-    notes = [("contact", c.contact.statement)] if c.contact and c.contact.statement else []
     ok: bool | None = None
     if (c.contact is not None and c.contact.verdict == "unstable") or c.needs_more_than_contact:
         ok = False
@@ -535,7 +538,7 @@ def robust_view(r: DesignResult) -> CertificateRecord | None:
             ("robust delay margin", h.delay_margin),
             (h.contact_family, h.contact),
         ],
-        notes=notes,
+        notes=_contact_notes(c.contact),
     )
 
 
