@@ -44,6 +44,7 @@ __all__ = [
     "check_synthesis",
     "DESIGN_SECONDS_PER_JOINT",
     "ROBUST_SECONDS_PER_JOINT",
+    "MAX_JITTER_MS",
     "DESIGN_BYTES_PER_JOINT",
     "FIGURE_SECONDS_PER_CURVE",
     "FIGURE_BYTES_PER_CURVE",
@@ -107,6 +108,9 @@ DESIGN_SECONDS_PER_JOINT = 30.0
 #: (measured ~20 s for an identified-size box at 1 kHz with 3 ms of delay; twice that
 #: allowed, as for the joint itself).
 ROBUST_SECONDS_PER_JOINT = 40.0
+#: Largest computation jitter a robust design widens its delay interval by
+#: (``design --jitter-ms``, a robot joint's ``jitter_ms``), ms.
+MAX_JITTER_MS = 100.0
 #: Peak memory of a robot run does not grow with the joints (one joint at a
 #: time; each keeps its small result): ~1 MiB a joint, bounded.
 DESIGN_BYTES_PER_JOINT = 1024.0**2

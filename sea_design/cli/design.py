@@ -15,6 +15,7 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
+from .._limits import MAX_JITTER_MS
 from ._common import (
     UsageError,
     actuator_from_args,
@@ -354,9 +355,12 @@ def robust_demand(a: argparse.Namespace, act: Actuator) -> RobustDemand | None:
         )
     if a.jitter_ms is not None and not a.robust:
         raise UsageError(f"{PROG}: --jitter-ms needs --robust", field="jitter_ms")
-    if a.jitter_ms is not None and not (math.isfinite(a.jitter_ms) and 0 <= a.jitter_ms <= 100):
+    if a.jitter_ms is not None and not (
+        math.isfinite(a.jitter_ms) and 0 <= a.jitter_ms <= MAX_JITTER_MS
+    ):
         raise UsageError(
-            f"{PROG}: --jitter-ms {a.jitter_ms:g}: need a jitter in [0, 100] ms", field="jitter_ms"
+            f"{PROG}: --jitter-ms {a.jitter_ms:g}: need a jitter in [0, {MAX_JITTER_MS:g}] ms",
+            field="jitter_ms",
         )
     if a.bandwidth_band is not None and not (a.robust or given):
         raise UsageError(

@@ -47,6 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from .._inputs import read_input_text
+from .._limits import MAX_JITTER_MS
 from .._validate import PHYSICAL_RANGES
 from ..design_result import RobustDemand
 from ..errors import InvalidData, SeaDesignError
@@ -158,8 +159,8 @@ def _option_problems(opts: Mapping[str, Any]) -> list[tuple[str, str]]:
             continue
         if key == "bandwidth_band" and not (_number(v) and 0.0 < v < 1.0):
             out.append((key, f"must be a fraction in (0, 1), e.g. 0.05 for +-5 % (got {v!r})"))
-        elif key == "jitter_ms" and not (_number(v) and 0.0 <= v <= 100.0):
-            out.append((key, f"must be a jitter in [0, 100] ms (got {v!r})"))
+        elif key == "jitter_ms" and not (_number(v) and 0.0 <= v <= MAX_JITTER_MS):
+            out.append((key, f"must be a jitter in [0, {MAX_JITTER_MS:g}] ms (got {v!r})"))
         elif key in ("bandwidth_band", "jitter_ms"):
             continue
         elif key not in JOINT_KEYS:
