@@ -117,6 +117,11 @@ class _Tolerances:
     identify_alpha_rel = 0.01
     # noise-free data: the fit reproduces the truth to the optimizer's tolerance
     identify_exact_rel = 1e-6
+    # Designs stacked into one criterion pass (sea_design.passivity.sampled_stack) vs each
+    # design's own criterion_box: the same operations, except that a per-design constant
+    # added to a Taylor model takes the exact sum rule in the stack (it is an array there),
+    # so a lower bound may be tighter by rounding, never looser (measured <= 1.5e-13)
+    stacked_enclosure_rel = 1e-11
 
 
 TOL = _Tolerances()

@@ -443,8 +443,10 @@ def exp_i(x):
 
 
 def polyval_ball(coeffs: CBall, x):
-    """Σ_i c_i x^i (Horner; ``coeffs`` lowest degree first, a 1-D ball array; x ball or jet)."""
-    n = coeffs.mid.size
+    """Σ_i c_i x^i (Horner; ``coeffs`` lowest degree first along the first axis; x ball or
+    jet). ``coeffs`` is 1-D, or (degree + 1, N) for x of shape (N,): a polynomial per
+    element of x (designs stacked), each evaluated as its own 1-D call would."""
+    n = coeffs.mid.shape[0]
     shape = x.mid.shape
     if isinstance(x, CJet):
         # value at the centre, derivative p'(range) by the chain rule (two ball Horner passes)
@@ -479,11 +481,11 @@ def polyval_rows(polys: Sequence[CBall], x) -> list:
     the same enclosures, with the numpy call overhead of one polynomial."""
     if isinstance(x, CJet):
         vals = polyval_rows(polys, x.v)
-        ders = polyval_rows([_derivative(p) for p in polys if p.mid.size > 1], x.range())
+        ders = polyval_rows([_derivative(p) for p in polys if p.mid.shape[0] > 1], x.range())
         out: list = []
         k = 0
         for p, v in zip(polys, vals):
-            if p.mid.size == 1:
+            if p.mid.shape[0] == 1:
                 out.append(x._co(v))
             else:
                 out.append(CJet(v, tuple(ders[k] * d for d in x.ds), x.r))
@@ -492,15 +494,17 @@ def polyval_rows(polys: Sequence[CBall], x) -> list:
     if len(polys) <= 1:
         return [polyval_ball(p, x) for p in polys]
     shape = x.mid.shape
-    degs = np.array([p.mid.size - 1 for p in polys])
+    degs = np.array([p.mid.shape[0] - 1 for p in polys])
     order = np.argsort(-degs, kind="stable")
     dmax = int(degs[order[0]])
-    cm = np.zeros((len(polys), dmax + 1), dtype=complex)
-    cr = np.zeros((len(polys), dmax + 1))
+    # per-element coefficients ((degree + 1, N), :func:`polyval_ball`) keep their last axis
+    cshape = np.broadcast_shapes(*(p.mid.shape[1:] for p in polys))
+    cm = np.zeros((len(polys), dmax + 1) + cshape, dtype=complex)
+    cr = np.zeros((len(polys), dmax + 1) + cshape)
     for row, i in enumerate(order):
-        cm[row, : degs[i] + 1], cr[row, : degs[i] + 1] = polys[i].mid, polys[i].rad
+        cm[row, : degs[i] + 1], cr[row, : degs[i] + 1] = _lead(polys[i], len(cshape))
     sdeg = degs[order]
-    ext = (slice(None),) + (None,) * len(shape)
+    ext = (slice(None),) + (None,) * (len(shape) - len(cshape))
     m = np.zeros((len(polys),) + shape, dtype=complex)
     r = np.zeros((len(polys),) + shape)
     xm, xr = x.mid, x.rad
@@ -527,6 +531,13 @@ def polyval_rows(polys: Sequence[CBall], x) -> list:
     return res
 
 
+def _lead(p: CBall, extra: int) -> tuple[np.ndarray, np.ndarray]:
+    """(mid, rad) of coefficients ``p`` with axes added after the first to ``extra``
+    trailing axes (a shared polynomial beside per-element ones)."""
+    shape = p.mid.shape + (1,) * (1 + extra - p.mid.ndim)
+    return p.mid.reshape(shape), p.rad.reshape(shape)
+
+
 _DERIV: dict = {}
 
 
@@ -536,7 +547,7 @@ def _derivative(coeffs: CBall) -> CBall:
     hit = _DERIV.get(key)
     if hit is not None and hit[0] is coeffs.mid and hit[1] is coeffs.rad:
         return hit[2]
-    k = np.arange(1, coeffs.mid.size)
+    k = np.arange(1, coeffs.mid.shape[0]).reshape((-1,) + (1,) * (coeffs.mid.ndim - 1))
     dm = coeffs.mid[1:] * k
     out = CBall(dm, _up(coeffs.rad[1:] * k + REL * np.abs(dm)))
     if len(_DERIV) > 1024:
@@ -596,39 +607,96 @@ def adaptive_lower_bound(
     if edges is None:
         edges = np.linspace(lo, hi, n0 + 1)
         edges[0], edges[-1] = lo, hi
-    a, b = edges[:-1].copy(), edges[1:].copy()
-    done = evaluated = 0
-    floor = min_rel_width * max(abs(hi), abs(lo), 1e-300)
-    while a.size:
-        evaluated += a.size
-        low, up_c = enclose(a, b)
-        cex = up_c < threshold
-        if np.any(cex):
-            i = int(np.argmin(np.where(cex, up_c, np.inf)))
-            return LowerBoundResult(
-                "counterexample", float(0.5 * (a[i] + b[i])), float(up_c[i]), evaluated, done
-            )
-        ok = low >= threshold
-        done += int(np.count_nonzero(ok))
-        keep = ~ok
-        a, b, low, up_c = a[keep], b[keep], low[keep], up_c[keep]
-        if a.size == 0:
-            break
-        if np.any(b - a < floor):
-            return LowerBoundResult("budget", None, None, evaluated, done)
-        margin = up_c - threshold
-        with _err():
-            need = 2.0 * (up_c - low) / margin
-        need = np.where(np.isfinite(low) & np.isfinite(up_c) & (margin > 0), need, 1.0)
-        need = np.where(np.isfinite(up_c) & ~np.isfinite(low), float(max_split) ** 2, need)
-        k = np.clip(np.ceil(np.sqrt(need)) + 1, 2, max_split).astype(int)
-        if evaluated + int(k.sum()) > max_evaluated:
-            return LowerBoundResult("budget", None, None, evaluated, done)
-        idx = np.repeat(np.arange(a.size), k)
-        pos = np.concatenate([np.arange(n) for n in k])
-        kk = k[idx].astype(float)
-        w = (b - a)[idx]
-        na = a[idx] + w * (pos / kk)
-        nb = np.where(pos + 1 == k[idx], b[idx], a[idx] + w * ((pos + 1) / kk))
-        a, b = na, nb
-    return LowerBoundResult("proven", None, None, evaluated, done)
+    return adaptive_lower_bounds(
+        lambda a, b, owner: enclose(a, b),
+        [(lo, hi, edges)],
+        threshold=threshold,
+        max_evaluated=max_evaluated,
+        min_rel_width=min_rel_width,
+        max_split=max_split,
+    )[0]
+
+
+def adaptive_lower_bounds(
+    enclose,
+    problems: Sequence[tuple[float, float, np.ndarray]],
+    *,
+    threshold: float = 0.0,
+    max_evaluated: int = 200_000,
+    min_rel_width: float = 2.0**-40,
+    max_split: int = 64,
+) -> list[LowerBoundResult]:
+    """:func:`adaptive_lower_bound` of several functions in lockstep: each round, the open
+    intervals of every undecided problem in one ``enclose(a, b, owner)`` call (``owner[i]``:
+    the problem of interval i, an index into ``problems``, each ``(lo, hi, edges)``).
+
+    Problem by problem the same rounds, splits, budget (``max_evaluated`` each) and result
+    as its own :func:`adaptive_lower_bound`; only the enclosure calls are shared.
+    """
+    n = len(problems)
+    out: list[LowerBoundResult | None] = [None] * n
+    open_: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    evaluated, done = [0] * n, [0] * n
+    floors = []
+    for i, (lo, hi, edges) in enumerate(problems):
+        open_[i] = (edges[:-1].copy(), edges[1:].copy())
+        floors.append(min_rel_width * max(abs(hi), abs(lo), 1e-300))
+    while open_:
+        keys = list(open_)
+        a = np.concatenate([open_[i][0] for i in keys])
+        b = np.concatenate([open_[i][1] for i in keys])
+        owner = np.repeat(np.array(keys), [open_[i][0].size for i in keys])
+        low_all, up_all = enclose(a, b, owner)
+        start = 0
+        for i in keys:
+            ai, bi = open_.pop(i)
+            stop = start + ai.size
+            low, up_c = low_all[start:stop], up_all[start:stop]
+            start = stop
+            evaluated[i] += ai.size
+            res = _refine(ai, bi, low, up_c, threshold, floors[i], max_split)
+            if res[0] == "counterexample":
+                _, x, v = res
+                out[i] = LowerBoundResult("counterexample", x, v, evaluated[i], done[i])
+                continue
+            n_ok, na, nb = res
+            done[i] += n_ok
+            if na is None:  # an interval below the width floor
+                out[i] = LowerBoundResult("budget", None, None, evaluated[i], done[i])
+            elif na.size == 0:
+                out[i] = LowerBoundResult("proven", None, None, evaluated[i], done[i])
+            elif evaluated[i] + na.size > max_evaluated:
+                out[i] = LowerBoundResult("budget", None, None, evaluated[i], done[i])
+            else:
+                open_[i] = (na, nb)
+    assert all(r is not None for r in out)
+    return [r for r in out if r is not None]
+
+
+def _refine(a, b, low, up_c, threshold: float, floor: float, max_split: int):
+    """One round of :func:`adaptive_lower_bounds` for one problem: ("counterexample", x,
+    upper bound at x), or (intervals proven, the split open intervals' a, b; None, None
+    when an open interval is below the width floor)."""
+    cex = up_c < threshold
+    if np.any(cex):
+        i = int(np.argmin(np.where(cex, up_c, np.inf)))
+        return ("counterexample", float(0.5 * (a[i] + b[i])), float(up_c[i]))
+    ok = low >= threshold
+    n_ok = int(np.count_nonzero(ok))
+    keep = ~ok
+    a, b, low, up_c = a[keep], b[keep], low[keep], up_c[keep]
+    if a.size and np.any(b - a < floor):
+        return n_ok, None, None
+    margin = up_c - threshold
+    with _err():
+        need = 2.0 * (up_c - low) / margin
+    need = np.where(np.isfinite(low) & np.isfinite(up_c) & (margin > 0), need, 1.0)
+    need = np.where(np.isfinite(up_c) & ~np.isfinite(low), float(max_split) ** 2, need)
+    k = np.clip(np.ceil(np.sqrt(need)) + 1, 2, max_split).astype(int)
+    idx = np.repeat(np.arange(a.size), k)
+    pos = np.concatenate([np.arange(m) for m in k]) if a.size else np.zeros(0, dtype=int)
+    kk = k[idx].astype(float)
+    w = (b - a)[idx]
+    na = a[idx] + w * (pos / kk)
+    nb = np.where(pos + 1 == k[idx], b[idx], a[idx] + w * ((pos + 1) / kk))
+    return n_ok, na, nb

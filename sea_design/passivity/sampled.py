@@ -30,7 +30,9 @@ import numpy as np
 
 from .._validate import nonnegative
 from ..errors import CertificationError
-from ..numerics.balls import adaptive_lower_bound, ball, quiet
+from ..numerics.balls import ball, quiet
+from .sampled_band import band_edges, first_harmonic_min, first_harmonic_of, prove_band, theta_grid
+from .sampled_damping import DampingBracket, env_damping_bracket, env_damping_brackets
 from .sampled_operator import SampledOperator
 from .sampled_port import SampledPort
 
@@ -42,6 +44,7 @@ __all__ = [
     "DampingBracket",
     "check_sampled",
     "env_damping_bracket",
+    "env_damping_brackets",
     "first_harmonic_min",
     "band_edges",
     "theta_grid",
@@ -140,104 +143,6 @@ class SampledCheck:
     details: dict = field(default_factory=dict)
 
 
-@dataclass(frozen=True)
-class DampingBracket:
-    """b*, the least environment damping for a passive port: lower < b* ≤ upper.
-
-    Attributes
-    ----------
-    lower, upper : float
-        N·m·s/rad. ``upper``: passivity proven with B = upper on the whole band;
-        ``lower``: not passive, proven by a witness at ``omega``.
-    omega : float
-        rad/s, where the lower bound is witnessed (the critical frequency).
-    certified : bool
-        Both ends proven.
-    first_harmonic : float
-        max(0, −min Re Ĝ_00): the damping a single sinusoid needs (≤ b*).
-    evaluated : int
-        Ball enclosures of the upper-bound proof.
-    note : str
-    """
-
-    lower: float
-    upper: float
-    omega: float
-    certified: bool
-    first_harmonic: float
-    evaluated: int = 0
-    note: str = ""
-
-    @property
-    def tight(self) -> bool:
-        """upper ≤ 1.01 · lower (or both 0)."""
-        return self.upper <= 1.01 * self.lower or self.upper == 0.0
-
-    def to_dict(self) -> dict:
-        return {
-            "lower": self.lower,
-            "upper": self.upper,
-            "omega": self.omega,
-            "certified": self.certified,
-            "tight": self.tight,
-            "first_harmonic": self.first_harmonic,
-            "evaluated": self.evaluated,
-            "note": self.note,
-        }
-
-
-def band_edges(op: SampledOperator, n: int = 256) -> np.ndarray:
-    """Initial partition of the band (``op.band``): its start, then geometric (rad/s)."""
-    lo, top = op.band
-    first = max(1e-3 * top, lo)
-    e = (
-        np.concatenate([[lo], np.geomspace(first, top, n)])
-        if lo < first
-        else np.geomspace(lo, top, n + 1)
-    )
-    e[0], e[-1] = lo, top
-    return np.unique(e)
-
-
-def theta_grid(op: SampledOperator, n: int = 1200) -> np.ndarray:
-    """A dense estimation grid of the band: geometric plus uniform, rad/s."""
-    lo, top = op.band
-    g = np.concatenate([np.geomspace(max(1e-4 * top, lo), top, n), np.linspace(lo, top, n // 4)])
-    g = np.unique(g[g >= lo])
-    g[-1] = top
-    return g
-
-
-def first_harmonic_min(op: SampledOperator) -> tuple[float, float, float]:
-    """(min Re Ĝ_00, ω, rigorous upper bound of Re Ĝ_00(ω)) over [0, π/T].
-
-    A dense float grid, two rounds of local refinement (41 points each), then
-    one ball evaluation at the minimizer (the proof of the witness).
-    """
-    g = theta_grid(op, 600)
-    re = op.first_harmonic_float(g).real
-    i = int(np.argmin(re))
-    lo, hi = g[max(i - 1, 0)], g[min(i + 1, g.size - 1)]
-    x, v = float(g[i]), float(re[i])
-    for _ in range(2):
-        loc = np.linspace(lo, hi, 41)
-        rl = op.first_harmonic_float(loc).real
-        j = int(np.argmin(rl))
-        if rl[j] < v:
-            x, v = float(loc[j]), float(rl[j])
-        lo, hi = loc[max(j - 1, 0)], loc[min(j + 1, loc.size - 1)]
-    up = float(op.first_harmonic(ball(np.array([x]), 0.0), product=False).real_hi[0])
-    return v, x, up
-
-
-def _first_harmonic(op: SampledOperator) -> tuple[float, float, float]:
-    """:func:`first_harmonic_min` of an operator, computed once (it does not depend on B)."""
-    hit = op.__dict__.get("_first_harmonic")
-    if hit is None:
-        hit = op.__dict__["_first_harmonic"] = first_harmonic_min(op)
-    return hit
-
-
 def _alias_witness(op: SampledOperator, damping: float, thetas) -> SampledWitness | None:
     """A two-tone witness: the minor of M(θ) on {0, K} proven negative, K = 1, 2, 4, …"""
     for th in thetas:
@@ -280,51 +185,6 @@ def _gram_converges(op: SampledOperator, damping: float) -> bool:
     return True
 
 
-def focus_edges(
-    op: SampledOperator, critical: float | None = None, switch: float | None = None
-) -> np.ndarray:
-    """Extra edges where the band proof needs short intervals (a float heuristic: any
-    partition is sound; it saves the proof's second round). Around each lightly damped
-    resonance of the port's plant (ζ < 0.3: Z_p varies fast there) bands of halving width
-    from ±15 %; over 0.7–1.45 × ``critical`` (where f is smallest, e.g. b*'s critical
-    frequency); below ``switch`` (the split form's conditioning degrades toward it);
-    geometric ones down to 10⁻⁶ π/T."""
-    lo, top = op.band
-    d = np.array([float(c) for c in op.port.d.coeffs()])[::-1]
-    parts = [np.geomspace(max(1e-6 * top, lo, 1e-300), 1e-3 * top, 20)]
-    for p in np.roots(d) if d.size > 2 else ():
-        wn = abs(p)
-        if p.imag > 0 and wn > 0 and -p.real < 0.3 * wn:
-            for j in range(8):
-                h = 0.15 * 2.0**-j
-                parts.append(wn * (1.0 + np.linspace(h / 2, h, 9)))
-                parts.append(wn * (1.0 - np.linspace(h / 2, h, 9)))
-    if critical is not None and math.isfinite(critical) and critical > 0:
-        parts.append(np.geomspace(0.7 * critical, 1.45 * critical, 161))
-    if switch is not None and math.isfinite(switch):
-        parts.append(np.linspace(0.85 * switch, 0.97 * switch, 41))
-        parts.append(np.linspace(0.97 * switch, switch, 33))
-    e = np.concatenate(parts)
-    return e[(e > lo) & (e < top)]
-
-
-def _prove(op: SampledOperator, damping: float, budget: int, extra: np.ndarray | None = None):
-    def enclose(a: np.ndarray, b: np.ndarray):
-        return op.criterion_box(a, b, damping)
-
-    lo, top = op.band
-    edges = band_edges(op)
-    sw = op.switch_frequency(damping)
-    add: list[np.ndarray] = [edges]
-    if lo < sw < top:  # an edge at the switch of forms: no interval needs both
-        add.append(np.array([sw]))
-    if extra is not None:
-        add.append(extra)
-    if len(add) > 1:
-        edges = np.unique(np.concatenate(add))
-    return adaptive_lower_bound(enclose, lo, top, edges=edges, max_evaluated=budget)
-
-
 def check_sampled(
     port: SampledPort,
     env_damping: float = 0.0,
@@ -361,7 +221,7 @@ def _check_sampled(
     op = operator or SampledOperator(port)
     band = op.band
     st = op.stability()
-    min_re, w_worst, up = _first_harmonic(op)
+    min_re, w_worst, up = first_harmonic_of(op)
     details: dict = {
         "criterion": CRITERION,
         "method": METHOD,
@@ -409,7 +269,7 @@ def _check_sampled(
         return done(False, False, None, "B = 0: aliasing witness not found (undecided)")
     if st.stable is None:
         return done(False, False, None, "closed-loop stability undecided")
-    res = _prove(op, b, budget)
+    res = prove_band(op, b, budget)
     if res.status == "proven":
         txt = (
             f"passive with environment damping B = {b:.6g} N*m*s/rad: M(theta) >= 0 proven on "
@@ -426,150 +286,3 @@ def _check_sampled(
         )
         return done(False, True, w, txt, evaluated=res.evaluated)
     return done(False, False, None, "band proof ran out of budget (undecided)")
-
-
-# -- b*: the environment damping needed ------------------------------------------------
-
-
-def _fgrid(op: SampledOperator, theta: np.ndarray, kap: np.ndarray, b: float) -> np.ndarray:
-    return op.criterion_float(theta, b, kap)
-
-
-def _illinois(fun, lo: float, f_lo: float, hi: float, f_hi: float, rel: float):
-    """Bracket [lo, hi] of the sign change of a continuous increasing-sign function
-    (regula falsi, Illinois variant); bisection where a value is infinite."""
-    side = 0
-    for _ in range(60):
-        if hi - lo <= rel * hi:
-            break
-        if math.isfinite(f_lo) and math.isfinite(f_hi) and f_hi > f_lo:
-            x = hi - f_hi * (hi - lo) / (f_hi - f_lo)
-            x = min(max(x, lo + 1e-3 * (hi - lo)), hi - 1e-3 * (hi - lo))
-        else:
-            x = 0.5 * (lo + hi)
-        fx = fun(x)
-        if fx >= 0:
-            hi, f_hi = x, fx
-            if side == 1:
-                f_lo *= 0.5
-            side = 1
-        else:
-            lo, f_lo = x, fx
-            if side == -1:
-                f_hi *= 0.5
-            side = -1
-    return lo, hi
-
-
-def env_damping_bracket(
-    port: SampledPort,
-    *,
-    operator: SampledOperator | None = None,
-    rel: float = 2e-3,
-    budget: int = 200_000,
-) -> DampingBracket:
-    """Bracket b*, the least damping B for which port + damper is passive (certified).
-
-    A float search (bisection in B on a θ grid, refined around the critical
-    frequency) gives b_est; then f(·; B = b_est (1 + rel)) ≥ 0 is proven on the
-    whole band (upper) and f(θ*; b_est (1 − rel)) < 0 at the critical frequency
-    (lower). A counterexample of the band proof raises the estimate and repeats.
-
-    Parameters
-    ----------
-    port : SampledPort
-    operator : SampledOperator, optional
-    rel : float
-        Relative half-width of the bracket around the estimate.
-    budget : int
-        Ball enclosures per band proof.
-
-    Returns
-    -------
-    DampingBracket
-        ``upper = inf`` when the closed loop is not stable.
-    """
-    with quiet():
-        return _bracket(operator or SampledOperator(port), rel, budget)
-
-
-def _bracket(op: SampledOperator, rel: float, budget: int) -> DampingBracket:
-    """:func:`env_damping_bracket` of a prepared operator."""
-    st = op.stability(radius=False)  # b* needs the verdict only
-    _, w_worst, up = _first_harmonic(op)
-    b1 = max(0.0, -up)  # proven: Re G00 + B < 0 at w_worst for every B < -up
-    if st.stable is not True:
-        return DampingBracket(0.0, math.inf, math.nan, False, b1, 0, "closed loop not stable")
-    memo: dict = {}  # (grid, B) -> f on the grid: the search asks some B twice
-
-    def fvals(grid: np.ndarray, k: np.ndarray, b: float) -> np.ndarray:
-        key = (id(grid), b)
-        hit = memo.get(key)
-        if hit is None:
-            hit = memo[key] = (grid, _fgrid(op, grid, k, b))  # keeps the grid (its id) alive
-        return hit[1]
-
-    theta = theta_grid(op, 600)
-    kap = op.kappa_float(theta)
-    lo = b1 if b1 > 0 else 0.0
-    hi = max(2.0 * lo, 1e-6)
-    f_lo = float(np.min(fvals(theta, kap, lo))) if lo > 0 else -math.inf
-    for _ in range(80):
-        f_hi = float(np.min(fvals(theta, kap, hi)))
-        if f_hi >= 0:
-            break
-        lo, f_lo, hi = hi, f_hi, 2.0 * hi
-    else:
-        return DampingBracket(lo, math.inf, math.nan, False, b1, 0, "no passive damping found")
-    lo, hi = _illinois(lambda b: float(np.min(fvals(theta, kap, b))), lo, f_lo, hi, f_hi, 1e-4)
-    i = int(np.argmin(fvals(theta, kap, hi)))
-    # refine: a local grid around the critical frequency
-    loc = np.linspace(theta[max(i - 2, 0)], theta[min(i + 2, theta.size - 1)], 201)
-    kl = op.kappa_float(loc)
-    lo = lo * (1 - 1e-3)
-    f_lo, f_hi = (float(np.min(fvals(loc, kl, b))) for b in (lo, hi))
-    if f_lo < 0 <= f_hi:
-        lo, hi = _illinois(lambda b: float(np.min(fvals(loc, kl, b))), lo, f_lo, hi, f_hi, 1e-6)
-    b_est = hi
-    w_star = float(loc[int(np.argmin(fvals(loc, kl, b_est)))])
-    evaluated = 0
-    note = ""
-    upper = math.inf
-    for _ in range(6):
-        b_hi = b_est * (1.0 + rel)
-        focus = focus_edges(op, w_star, op.switch_frequency(b_hi))
-        res = _prove(op, b_hi, budget, focus)  # one round, typically
-        evaluated += res.evaluated
-        if res.status == "proven":
-            upper = b_hi
-            break
-        if res.status != "counterexample" or res.x_cex is None:
-            note = "band proof of the upper bound ran out of budget"
-            break
-        # the estimate missed a peak: re-estimate near the counterexample
-        w_star = res.x_cex
-        loc = np.linspace(w_star * (1 - 1e-3), w_star * (1 + 1e-3), 101)
-        kl = op.kappa_float(loc)
-        lo, hi = b_hi, 2 * b_hi
-        while np.min(fvals(loc, kl, hi)) < 0:
-            hi *= 2
-        for _ in range(50):
-            mid = 0.5 * (lo + hi)
-            if np.min(fvals(loc, kl, mid)) >= 0:
-                hi = mid
-            else:
-                lo = mid
-        b_est = hi
-        w_star = float(loc[int(np.argmin(fvals(loc, kl, b_est)))])
-    lower, w_low = b1, w_worst
-    for fac in (1.0 - rel, 1.0 - 2.5 * rel, 1.0 - 10 * rel):
-        cand = b_est * fac
-        if cand <= lower:
-            break
-        hi_c = op.criterion(ball(np.array([w_star]), 0.0), cand).real_hi
-        if hi_c[0] < 0:
-            lower, w_low = cand, w_star
-            break
-    first_ok = b1 == 0.0 or up < 0
-    certified = math.isfinite(upper) and first_ok
-    return DampingBracket(lower, upper, w_low, certified, b1, evaluated, note)

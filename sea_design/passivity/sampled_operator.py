@@ -61,7 +61,7 @@ from .harmonic import (
 )
 from .harmonic_float import harmonic_sum_float
 from .harmonic_kernels import SINC_MAX, prefill_e_kernels, sinc_half
-from .sampled_port import SampledPort, _cpoly, poly_ball
+from .sampled_port import DobKy, RationalKy, SampledPort, StackedKy, _cpoly, poly_ball
 from .sampled_stability import Stability, operator_stability, schur_cohn, spectral_radius_of
 
 __all__ = ["SampledOperator", "Stability", "schur_cohn", "GramSums", "poly_ball"]
@@ -137,6 +137,11 @@ class SampledOperator:
         if not self.m_is_zp:
             self._port_polys += [self.m_num, self.m_den]
 
+    @property
+    def controller(self) -> RationalKy | DobKy | StackedKy:
+        """The K_y the ball evaluations use (the port's; a stack's: one per θ-ball)."""
+        return self.port.controller
+
     # -- the B-independent parts ------------------------------------------------------
     def _phi_pd(self, phi: CBall | None) -> CBall | None:
         return None if phi is None else 1.0 - phi  # −T_d/T = −N−1 + (1 − φ)
@@ -157,7 +162,7 @@ class SampledOperator:
         """κ = K_y/(1 + P_d K_y) = N/(D + P_d N) at e^{jθT}, K_y = N/D as the controller
         evaluates it; ``beta`` (a ball) overrides the DOB's β = α L."""
         w = exp_i(theta * (-self.t))
-        nk, dk = self.port.controller.evaluate(w, beta)
+        nk, dk = self.controller.evaluate(w, beta)
         return nk / (dk + self.sampled_plant(theta, phi, high) * nk)
 
     def switch_frequency(self, damping: float) -> float:
@@ -397,7 +402,7 @@ class SampledOperator:
         form): (w = e^{−jθT}, N_K, D_K, Z_p, a_0, b_0, the k = 0 term of P_d or None).
         Elementwise in θ: the parts of a subset of balls are the subset of the parts."""
         w = exp_i(theta * (-self.t))
-        nk, dk = self.port.controller.evaluate(w)
+        nk, dk = self.controller.evaluate(w)
         cache: dict = {"w": w, "z": w.conj()}
         extra = [] if self.pd is None or self.pd.direct is None else list(self.pd.direct[:2])
         polyvals(cache, self._port_polys + extra, theta, "theta")  # P_d's k = 0 term's too
@@ -416,7 +421,7 @@ class SampledOperator:
         the kernel cache of the sums at ``theta`` (shared with :meth:`criterion`)."""
         if parts is None:
             w = exp_i(theta * (-self.t))
-            nk, dk = self.port.controller.evaluate(w)
+            nk, dk = self.controller.evaluate(w)
             p0 = None
         else:
             w, nk, dk, _, _, _, p0 = parts
@@ -436,7 +441,14 @@ class SampledOperator:
         den = dk + pdv * nk
         return nk / den, nk, dk, pdr, den
 
-    def criterion(self, theta, damping: float, high: bool = False, parts: tuple | None = None):
+    def criterion(
+        self,
+        theta,
+        damping: float | np.ndarray,
+        high: bool = False,
+        parts: tuple | None = None,
+        gram: GramSums | None = None,
+    ):
         """φ(θ) = (d_0/2) f(θ), N·m·s/rad, with the k = 0 harmonic split off (fixed delay).
 
         With Γ = Γ_0 + Γ_r (Γ_0 = w_0 w_0*/d_0, w_0 = [ā_0, b_0]ᵀ, the baseband part), the matrix
@@ -447,9 +459,10 @@ class SampledOperator:
 
         (sums ",r" over k ≠ 0): the first-harmonic damping minus what aliasing
         costs. φ ≥ 0 ⇔ M(θ) ⪰ 0. ``high``: rational forms (above
-        :meth:`switch_frequency`); ``parts``: :meth:`theta_parts` at ``theta``.
+        :meth:`switch_frequency`); ``parts``: :meth:`theta_parts` at ``theta``; ``gram``:
+        the Gram sums at B (a stack's, with B per θ-ball; default :meth:`gram`).
         """
-        gs = self.gram(damping)
+        gs = self.gram(float(damping)) if gram is None else gram
         if parts is None:
             parts = self.theta_parts(theta)
         w, _, _, zp, a0, b0, _ = parts

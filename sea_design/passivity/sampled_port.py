@@ -49,7 +49,11 @@ __all__ = [
     "Precision",
     "RationalKy",
     "DobKy",
+    "StackedKy",
     "SampledPort",
+    "controller_structure",
+    "dob_response",
+    "stack_controllers",
     "actuator_port",
     "virtual_wall_port",
     "controller_polynomials",
@@ -174,36 +178,101 @@ class DobKy:
         """Enclosures of G0 and β (computed once)."""
         return from_interval(*enclose_q(self.g0)), from_interval(*enclose_q(self.beta))
 
-    def evaluate(self, w: CBall, beta: CBall | None = None) -> tuple[CBall, CBall]:
-        """(C X' + (1 + C) β F, X') at the w-balls; ``beta`` overrides β (a ball)."""
-
-        # every stage polynomial in one Horner pass (polyval_rows: the same enclosures)
+    def stage_balls(self) -> list[CBall]:
+        """Exact ball coefficients of the stages: pd_b, pd_a, then (b, a) of each Q and
+        each F stage (the order :func:`dob_response` reads them)."""
         stages = [self.pd_b, self.pd_a]
         for bs, as_ in ((self.q_b, self.q_a), (self.f_b, self.f_a)):
             for b, a in zip(bs, as_):
                 stages += [b, a]
-        vals = iter(polyval_rows([_coef_ball(tuple(x)) for x in stages], w))
+        return [_coef_ball(tuple(x)) for x in stages]
 
-        def ratio(n: int) -> CBall:
-            out = None
-            for _ in range(n):
-                r = next(vals) / next(vals)
-                out = r if out is None else out * r
-            return out if out is not None else CBall.exact(np.ones(w.mid.shape))
-
-        c = ratio(1)
-        qv, fv = ratio(len(self.q_b)), ratio(len(self.f_b))
+    def evaluate(self, w: CBall, beta: CBall | None = None) -> tuple[CBall, CBall]:
+        """(C X' + (1 + C) β F, X') at the w-balls; ``beta`` overrides β (a ball)."""
         g0, beta0 = self._balls
-        if beta is None:
-            beta = beta0
-        x = 1.0 - beta * (qv - g0)
-        return c * x + (1.0 + c) * beta * fv, x
+        return dob_response(
+            self.stage_balls(), len(self.q_b), len(self.f_b), g0, beta0 if beta is None else beta, w
+        )
 
     def reference(self, w):
         """(1 + C) L at the w-balls: K_r · X' (K_r = (1 + C) L / X' the reference path,
         u = K_r τ_d − K_y y; X' the denominator :meth:`evaluate` returns)."""
         b, a = polyval_rows([_coef_ball(tuple(self.pd_b)), _coef_ball(tuple(self.pd_a))], w)
         return (1.0 + b / a) * float(self.loop_gain)
+
+
+def dob_response(
+    stages: list[CBall], n_q: int, n_f: int, g0: CBall, beta: CBall, w
+) -> tuple[CBall, CBall]:
+    """(C X' + (1 + C) β F, X') of :class:`DobKy` at the w-balls from its stage coefficient
+    balls (:meth:`DobKy.stage_balls`; 1-D, or (degree + 1, N) with (N,) ``g0`` and
+    ``beta`` for designs stacked along w, :class:`StackedKy`)."""
+    # every stage polynomial in one Horner pass (polyval_rows: the same enclosures)
+    vals = iter(polyval_rows(stages, w))
+
+    def ratio(n: int) -> CBall:
+        out = None
+        for _ in range(n):
+            r = next(vals) / next(vals)
+            out = r if out is None else out * r
+        return out if out is not None else CBall.exact(np.ones(w.mid.shape))
+
+    c = ratio(1)
+    qv, fv = ratio(n_q), ratio(n_f)
+    x = 1.0 - beta * (qv - g0)
+    return c * x + (1.0 + c) * beta * fv, x
+
+
+@dataclass(frozen=True, eq=False)
+class StackedKy:
+    """The K_y of several :class:`DobKy` of one structure, one per element of w.
+
+    ``stages`` are (degree + 1, N) coefficient balls, ``g0`` and ``beta`` (N,) balls
+    (:func:`stack_controllers`); :meth:`evaluate` is :meth:`DobKy.evaluate` elementwise.
+    """
+
+    stages: tuple[CBall, ...]
+    n_q: int
+    n_f: int
+    g0: CBall
+    beta: CBall
+
+    def evaluate(self, w, beta: CBall | None = None) -> tuple[CBall, CBall]:
+        """(C X' + (1 + C) β F, X') at the w-balls (element i with design i's K_y)."""
+        if beta is not None:
+            raise ValueError("a stacked K_y has its designs' beta")
+        return dob_response(list(self.stages), self.n_q, self.n_f, self.g0, self.beta, w)
+
+
+def controller_structure(k: RationalKy | DobKy) -> tuple | None:
+    """What must agree for :func:`stack_controllers` (None: not stackable)."""
+    if not isinstance(k, DobKy):
+        return None
+    return (
+        len(k.q_b),
+        len(k.f_b),
+        tuple(len(x) for x in (k.pd_b, k.pd_a, *k.q_b, *k.q_a, *k.f_b, *k.f_a)),
+    )
+
+
+def stack_controllers(ks: list[DobKy], idx: np.ndarray) -> StackedKy:
+    """The :class:`StackedKy` whose element i is ``ks[idx[i]]`` (one structure)."""
+    per = [k.stage_balls() for k in ks]
+    stages = tuple(
+        CBall(
+            np.stack([p[j].mid for p in per], axis=1)[:, idx],
+            np.stack([p[j].rad for p in per], axis=1)[:, idx],
+        )
+        for j in range(len(per[0]))
+    )
+    g0s, betas = zip(*(k._balls for k in ks))
+
+    def gather(bs) -> CBall:  # scalar balls (one per design) -> (N,)
+        mid = np.concatenate([np.ravel(b.mid) for b in bs])
+        return CBall(mid[idx], np.concatenate([np.ravel(b.rad) for b in bs])[idx])
+
+    k0 = ks[0]
+    return StackedKy(stages, len(k0.q_b), len(k0.f_b), gather(g0s), gather(betas))
 
 
 @functools.lru_cache(maxsize=1024)

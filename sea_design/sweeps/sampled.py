@@ -34,8 +34,8 @@ from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter
 from ..passivity.certify import alpha_max as certified_alpha_max
 from ..passivity.implemented import alpha_max_sampled
-from ..passivity.sampled import env_damping_bracket
-from ..passivity.sampled_port import actuator_port
+from ..passivity.sampled import DampingBracket, env_damping_bracket, env_damping_brackets
+from ..passivity.sampled_port import SampledPort, actuator_port
 from ..tuning.pd import tune_pd
 from .engine import MAX_CHUNK_SIZE, axis, estimate_procs, run_map
 from .spec import ChunkedGrid
@@ -45,6 +45,7 @@ __all__ = [
     "SampledMapSpec",
     "sampled_map",
     "sampled_point",
+    "sampled_points",
     "sampled_spec",
     "SECONDS_PER_POINT",
     "DEFAULT_CHUNK_SIZE",
@@ -79,6 +80,48 @@ SAMPLED_VARIABLES = {
 
 def sampled_point(args: tuple) -> dict[str, float]:
     """One grid point (a pure function of its arguments; picklable for worker processes)."""
+    return sampled_points([args])[0]
+
+
+def sampled_points(points: list[tuple]) -> list[dict[str, float]]:
+    """Grid points (:func:`sampled_point`'s arguments each): tuned one by one, their b*
+    brackets certified together (:func:`~sea_design.passivity.sampled.env_damping_brackets`:
+    point by point the bracket :func:`sampled_point` gives alone)."""
+    outs, ports, alphas = [], [], []
+    for args in points:
+        out, port, a = _tuned_point(args)
+        outs.append(out)
+        ports.append(port)
+        alphas.append(a)
+    todo = [(i, p) for i, p in enumerate(ports) if p is not None]
+    try:
+        brackets: list = env_damping_brackets([p for _, p in todo]) if todo else []
+    except SeaDesignError:  # one design's certificate failed: each alone (as sampled_point)
+        brackets = [_bracket_or_none(p) for _, p in todo]
+    for (i, _), br in zip(todo, brackets):
+        if br is None:
+            continue
+        outs[i].update(
+            env_damping_needed=br.upper,
+            env_damping_needed_lower=br.lower,
+            env_damping_first_harmonic=br.first_harmonic,
+            alpha=alphas[i],
+            certified=float(br.certified),
+            feasible=1.0,
+        )
+    return outs
+
+
+def _bracket_or_none(port: SampledPort) -> DampingBracket | None:
+    try:
+        return env_damping_bracket(port)
+    except SeaDesignError:
+        return None
+
+
+def _tuned_point(args: tuple) -> tuple[dict[str, float], SampledPort | None, float]:
+    """A point's outputs without its b* (an α_max(B) point: complete), the sampled port
+    whose b* it needs (None: none, or infeasible) and its DOB gain."""
     base, tau, wd, zd, q, rate, metric, b, alpha, method = args
     nan = math.nan
     out = dict.fromkeys(SAMPLED_VARIABLES, nan)
@@ -110,27 +153,17 @@ def sampled_point(args: tuple) -> dict[str, float]:
                 a = alpha
         out.update(kp=pd.kp, kd=pd.kd)
         if metric == "env-damping":
-            design = discretize(act, pd, a, q, rate)
-            br = env_damping_bracket(actuator_port(design, act))
-            out.update(
-                env_damping_needed=br.upper,
-                env_damping_needed_lower=br.lower,
-                env_damping_first_harmonic=br.first_harmonic,
-                alpha=a,
-                certified=float(br.certified),
-                feasible=1.0,
-            )
-        else:
-            r = alpha_max_sampled(act, pd, q, rate, b)
-            out.update(
-                alpha_max=r.alpha,
-                alpha_upper=nan if r.alpha_upper is None else r.alpha_upper,
-                certified=float(r.certified),
-                feasible=1.0,
-            )
+            return out, actuator_port(discretize(act, pd, a, q, rate), act), a
+        r = alpha_max_sampled(act, pd, q, rate, b)
+        out.update(
+            alpha_max=r.alpha,
+            alpha_upper=nan if r.alpha_upper is None else r.alpha_upper,
+            certified=float(r.certified),
+            feasible=1.0,
+        )
     except SeaDesignError:
         pass
-    return out
+    return out, None, nan
 
 
 @dataclass(frozen=True)
@@ -185,7 +218,7 @@ class SampledMapSpec(ChunkedGrid):
 
     def compute_chunk(self, i: int) -> dict[str, np.ndarray]:
         """Chunk ``i``: the per-point certificate of each of its points (a pure function)."""
-        rows = [sampled_point(x) for x in self.point_args(i)]
+        rows = sampled_points(self.point_args(i))
         return {k: np.array([r[k] for r in rows], dtype=float) for k in SAMPLED_VARIABLES}
 
     def assemble(self, results: dict[int, dict[str, np.ndarray]]):

@@ -1,0 +1,136 @@
+"""The band of the sampled-data criterion: its partitions, estimation grids and proof.
+
+The pieces every certificate of :mod:`.sampled` and :mod:`.sampled_damping` shares:
+the initial partition of [0, π/T] (:func:`band_edges`), dense float grids
+(:func:`theta_grid`), the first harmonic's minimum, the extra edges a proof needs near
+resonances and the critical frequency (:func:`focus_edges`), and the proof of f ≥ 0 on
+the band (:func:`band_problem`, :func:`prove_band`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..numerics.balls import adaptive_lower_bound, ball
+from .sampled_operator import SampledOperator
+
+__all__ = [
+    "band_edges",
+    "band_problem",
+    "first_harmonic_min",
+    "first_harmonic_of",
+    "focus_edges",
+    "prove_band",
+    "theta_grid",
+]
+
+
+def band_edges(op: SampledOperator, n: int = 256) -> np.ndarray:
+    """Initial partition of the band (``op.band``): its start, then geometric (rad/s)."""
+    lo, top = op.band
+    first = max(1e-3 * top, lo)
+    e = (
+        np.concatenate([[lo], np.geomspace(first, top, n)])
+        if lo < first
+        else np.geomspace(lo, top, n + 1)
+    )
+    e[0], e[-1] = lo, top
+    return np.unique(e)
+
+
+def theta_grid(op: SampledOperator, n: int = 1200) -> np.ndarray:
+    """A dense estimation grid of the band: geometric plus uniform, rad/s."""
+    lo, top = op.band
+    g = np.concatenate([np.geomspace(max(1e-4 * top, lo), top, n), np.linspace(lo, top, n // 4)])
+    g = np.unique(g[g >= lo])
+    g[-1] = top
+    return g
+
+
+def first_harmonic_min(op: SampledOperator) -> tuple[float, float, float]:
+    """(min Re Ĝ_00, ω, rigorous upper bound of Re Ĝ_00(ω)) over [0, π/T].
+
+    A dense float grid, two rounds of local refinement (41 points each), then
+    one ball evaluation at the minimizer (the proof of the witness).
+    """
+    g = theta_grid(op, 600)
+    re = op.first_harmonic_float(g).real
+    i = int(np.argmin(re))
+    lo, hi = g[max(i - 1, 0)], g[min(i + 1, g.size - 1)]
+    x, v = float(g[i]), float(re[i])
+    for _ in range(2):
+        loc = np.linspace(lo, hi, 41)
+        rl = op.first_harmonic_float(loc).real
+        j = int(np.argmin(rl))
+        if rl[j] < v:
+            x, v = float(loc[j]), float(rl[j])
+        lo, hi = loc[max(j - 1, 0)], loc[min(j + 1, loc.size - 1)]
+    up = float(op.first_harmonic(ball(np.array([x]), 0.0), product=False).real_hi[0])
+    return v, x, up
+
+
+def first_harmonic_of(op: SampledOperator) -> tuple[float, float, float]:
+    """:func:`first_harmonic_min` of an operator, computed once (it does not depend on B)."""
+    hit = op.__dict__.get("_first_harmonic")
+    if hit is None:
+        hit = op.__dict__["_first_harmonic"] = first_harmonic_min(op)
+    return hit
+
+
+def focus_edges(
+    op: SampledOperator, critical: float | None = None, switch: float | None = None
+) -> np.ndarray:
+    """Extra edges where the band proof needs short intervals (a float heuristic: any
+    partition is sound; it saves the proof's second round). Around each lightly damped
+    resonance of the port's plant (ζ < 0.3: Z_p varies fast there) bands of halving width
+    from ±15 %; over 0.7–1.45 × ``critical`` (where f is smallest, e.g. b*'s critical
+    frequency); below ``switch`` (the split form's conditioning degrades toward it);
+    geometric ones down to 10⁻⁶ π/T."""
+    lo, top = op.band
+    d = np.array([float(c) for c in op.port.d.coeffs()])[::-1]
+    parts = [np.geomspace(max(1e-6 * top, lo, 1e-300), 1e-3 * top, 20)]
+    for p in np.roots(d) if d.size > 2 else ():
+        wn = abs(p)
+        if p.imag > 0 and wn > 0 and -p.real < 0.3 * wn:
+            for j in range(8):
+                h = 0.15 * 2.0**-j
+                parts.append(wn * (1.0 + np.linspace(h / 2, h, 9)))
+                parts.append(wn * (1.0 - np.linspace(h / 2, h, 9)))
+    if critical is not None and math.isfinite(critical) and critical > 0:
+        parts.append(np.geomspace(0.7 * critical, 1.45 * critical, 161))
+    if switch is not None and math.isfinite(switch):
+        parts.append(np.linspace(0.85 * switch, 0.97 * switch, 41))
+        parts.append(np.linspace(0.97 * switch, switch, 33))
+    e = np.concatenate(parts)
+    return e[(e > lo) & (e < top)]
+
+
+def band_problem(
+    op: SampledOperator, damping: float, extra: np.ndarray | None = None
+) -> tuple[float, float, np.ndarray]:
+    """(lo, top, initial edges) of the band proof at damping B: :func:`band_edges`, an
+    edge at the switch of forms (no interval needs both), and ``extra`` edges."""
+    lo, top = op.band
+    edges = band_edges(op)
+    sw = op.switch_frequency(damping)
+    add: list[np.ndarray] = [edges]
+    if lo < sw < top:  # an edge at the switch of forms: no interval needs both
+        add.append(np.array([sw]))
+    if extra is not None:
+        add.append(extra)
+    if len(add) > 1:
+        edges = np.unique(np.concatenate(add))
+    return lo, top, edges
+
+
+def prove_band(op: SampledOperator, damping: float, budget: int, extra: np.ndarray | None = None):
+    """f(θ; B) ≥ 0 on the band, proven by subdivision (an
+    :class:`~sea_design.numerics.balls.LowerBoundResult`)."""
+    lo, top, edges = band_problem(op, damping, extra)
+
+    def enclose(a: np.ndarray, b: np.ndarray):
+        return op.criterion_box(a, b, damping)
+
+    return adaptive_lower_bound(enclose, lo, top, edges=edges, max_evaluated=budget)

@@ -1,0 +1,158 @@
+"""The band criterion of many designs in one pass: :func:`criterion_boxes`.
+
+A map's b* proofs evaluate, design after design, a few hundred θ-intervals each; one
+:meth:`~.sampled_operator.SampledOperator.criterion_box` call costs about 17 ms of numpy
+call overhead whatever its size (13 µs an interval beyond). :class:`StackedOperator`
+evaluates the intervals of every design of one structure (the same controller and plant
+orders, rate and delay; :func:`stack_key`) together: the designs' constants — controller
+stages, port polynomials, the poles and residues of P_d and of the Gram sums at each
+design's own damping B — are gathered per interval (:mod:`.harmonic_stack`), and the
+unchanged :meth:`~.sampled_operator.SampledOperator.criterion` runs on the stack. Every
+operation is elementwise the design's own, so every enclosure is the one its own call
+gives; designs of a structure met once are evaluated by their own operator.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..numerics.balls import CJet, quiet
+from .harmonic_stack import stack_coeffs, stack_sums, sum_structure
+from .sampled_operator import GramSums, SampledOperator
+from .sampled_port import DobKy, StackedKy, controller_structure, stack_controllers
+
+__all__ = ["StackedOperator", "criterion_boxes", "stack_key"]
+
+
+def stack_key(op: SampledOperator, damping: float, high: bool) -> tuple | None:
+    """What must agree for designs to share a :class:`StackedOperator` of one form
+    (``high``: the rational one) at their dampings; None: the design is evaluated alone."""
+    ky = controller_structure(op.port.controller)
+    if ky is None or op.variable_delay is not None:
+        return None
+    gs = op.gram(damping)
+    sums = (gs.aa, gs.bb, gs.ab) + ((op.pd,) if op.pd is not None else ())
+    ids = [id(g) for hs in sums for g, _ in hs.groups]
+    sharing = tuple(ids.index(i) for i in ids)  # which sums share a pole group
+    return (
+        op.t,
+        op.td,
+        op.self_measured,
+        op.m_is_zp,
+        ky,
+        tuple(p.mid.shape for p in op._port_polys),
+        op.pd is None,
+        tuple(sum_structure(hs, high) for hs in sums),
+        sharing,
+    )
+
+
+class StackedOperator(SampledOperator):
+    """The operators ``ops`` at ``dampings``, θ-ball i evaluated as ``ops[idx[i]]``'s.
+
+    Only the ball evaluations of one form (``high``: the rational one) are defined:
+    :meth:`theta_parts`, :meth:`kappa_split`, :meth:`criterion` (pass ``gram=`` the
+    :attr:`stacked_gram` and ``damping=`` :attr:`damping`). The designs must share one
+    :func:`stack_key`.
+    """
+
+    def __init__(
+        self,
+        ops: Sequence[SampledOperator],
+        dampings: Sequence[float],
+        idx: np.ndarray,
+        high: bool,
+    ) -> None:
+        op0 = ops[0]
+        self.T, self.t, self.td, self.variable_delay = op0.T, op0.t, op0.td, None
+        self.self_measured, self.m_is_zp = op0.self_measured, op0.m_is_zp
+        self._port_polys = [
+            stack_coeffs([op._port_polys[j] for op in ops], idx)
+            for j in range(len(op0._port_polys))
+        ]
+        groups: dict = {}  # stacked pole groups, shared as each design shares its own
+        self.pd = None
+        if op0.pd is not None:
+            self.pd = stack_sums([op.pd for op in ops if op.pd is not None], idx, high, groups)
+        grams = [op.gram(b) for op, b in zip(ops, dampings)]
+        self.stacked_gram = GramSums(
+            math.nan,
+            *(
+                stack_sums([getattr(g, name) for g in grams], idx, high, groups)
+                for name in ("aa", "bb", "ab")
+            ),
+        )
+        kys = [op.port.controller for op in ops]
+        assert all(isinstance(k, DobKy) for k in kys)  # stack_key: only DOB controllers
+        self._ky = stack_controllers([k for k in kys if isinstance(k, DobKy)], idx)
+        self.damping = np.asarray(dampings, dtype=float)[idx]
+
+    @property
+    def controller(self) -> StackedKy:
+        return self._ky
+
+    def gram(self, damping: float) -> GramSums:
+        raise TypeError("a stacked operator has its designs' Gram sums: stacked_gram")
+
+
+def criterion_boxes(
+    ops: Sequence[SampledOperator],
+    dampings: Sequence[float],
+    a: np.ndarray,
+    b: np.ndarray,
+    owner: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`~.sampled_operator.SampledOperator.criterion_box` of interval i of design
+    ``owner[i]`` (``ops[owner[i]]`` at damping ``dampings[owner[i]]``), the same enclosures,
+    for every design in one pass per structure and form.
+
+    Returns
+    -------
+    (lower bound of f on [a_i, b_i], upper bound of f at the centres)
+    """
+    designs = np.unique(owner)
+    if designs.size == 1:
+        k = int(designs[0])
+        return ops[k].criterion_box(a, b, dampings[k])
+    lo, hi = np.empty(a.shape), np.empty(a.shape)
+    sw = np.full(len(ops), math.inf)
+    for k in designs:
+        sw[k] = ops[k].switch_frequency(dampings[k])
+    high = a >= sw[owner]
+    # designs by structure (of the forms their intervals need); a structure met once alone
+    by_key: dict = {}
+    for k in designs:
+        mine = owner == k
+        key = tuple(
+            stack_key(ops[k], dampings[k], h) if np.any(mine & (high == h)) else "-"
+            for h in (False, True)
+        )
+        by_key.setdefault(None if None in key else key, []).append(int(k))
+    alone = by_key.pop(None, [])
+    for members in list(by_key.values()):
+        if len(members) == 1:
+            alone += members
+            continue
+        local = np.full(len(ops), -1)
+        local[members] = np.arange(len(members))
+        sub_ops = [ops[k] for k in members]
+        sub_b = [dampings[k] for k in members]
+        with quiet():
+            for h in (False, True):
+                sel = (local[owner] >= 0) & (high == h)
+                if not np.any(sel):
+                    continue
+                stack = StackedOperator(sub_ops, sub_b, local[owner[sel]], h)
+                c = 0.5 * (a[sel] + b[sel])
+                r = np.maximum(b[sel] - c, c - a[sel]) * (1.0 + 2.0**-50)  # as criterion_box
+                f = stack.criterion(
+                    CJet.variable(c, r), stack.damping, high=h, gram=stack.stacked_gram
+                )
+                lo[sel], hi[sel] = f.real_lo, f.v.real_hi
+    for k in alone:
+        sel = owner == k
+        lo[sel], hi[sel] = ops[k].criterion_box(a[sel], b[sel], dampings[k])
+    return lo, hi
