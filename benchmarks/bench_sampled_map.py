@@ -1,19 +1,26 @@
 """Benchmark (issue 22): a b* map of the deployed controller, engine vs one point at a time.
 
 The benchmark grid of the issue: j_m/b_m 0.2:5 (log) × ω_d 20:50 × ζ_d 0.7:1.1 at 1 kHz
-with Table I's delays; at each point the gains ``sea-design design`` deploys (tuned on the
-loop that runs, ``method="implemented"``, at the certified α fixed point) and the b*
-bracket of the sampled-data certificate. Side by side in one run:
+with Table I's delays; at each point the gains and the b* bracket of the sampled-data
+certificate. Two gains, each its own table (``--method``): those ``sea-design design``
+deploys (tuned on the loop that runs, ``method="implemented"``, at the certified α fixed
+point) and the paper's corrected gains at the delay-free α_max (the deployed controller
+of the issue's baseline: ``tune_pd``, ``alpha_max``, ``check_passivity``). Side by side in
+one run:
 
-* **engine** — ``sampled_map(..., metric="env-damping", method="implemented")`` on the
-  sweep engine, in-process and with 2 worker processes;
-* **public API, one point at a time** — ``tune_pd(..., method="implemented")`` then
+* **engine, one point a chunk** — ``sampled_map(..., chunk_size=1)``: every bracket
+  certified alone, as before the batched kernel;
+* **engine, batched** — the default chunks, whose brackets are certified together
+  (``env_damping_brackets``: band proofs in lockstep, designs of one structure enclosed
+  in one pass), in-process and with 2 worker processes;
+* **public API, one point at a time** — ``tune_pd`` (and ``alpha_max``) then
   ``check_passivity(..., model="implemented", margins=True)`` (b*, the verdict and the
   delay margin), serially: what a user's own loop over the grid costs.
 
-Both compute every point's b* bracket; the run reports the largest difference between
-the two (the same certificate: identical brackets expected). Wall times (the machine is
-shared; run it quiet). Run: ``python benchmarks/bench_sampled_map.py [--n 3,4,3]``.
+Every path computes every point's b* bracket; the run reports whether each path's upper
+ends equal the public API's (the same certificate: identical brackets expected). Wall
+times (the machine is shared; run it quiet). Run:
+``python benchmarks/bench_sampled_map.py [--n 3,4,3] [--method implemented,corrected]``.
 """
 
 from __future__ import annotations
@@ -27,13 +34,44 @@ import numpy as np
 import sea_design as sd
 from sea_design.model.gains import DobFilter
 from sea_design.sweeps import sampled_map
+from sea_design.sweeps.sampled import DEFAULT_CHUNK_SIZE
 
 RATE = 1000.0
+
+
+def _api_map(jm_bm, wd, zd, method: str) -> np.ndarray:
+    """The public API one point at a time: b* upper ends (NaN where infeasible)."""
+    base = sd.Actuator.symbitron()
+    q = DobFilter(10.0)
+    upper = np.full((jm_bm.size, wd.size, zd.size), math.nan)
+    for i, r in enumerate(jm_bm):
+        act = sd.Actuator(r * base.bm, base.bm, base.k, base.ti, base.to, base.tau_max)
+        for j, w in enumerate(wd):
+            for k, z in enumerate(zd):
+                try:
+                    if method == "implemented":
+                        pd = sd.tune_pd(act, w, z, method="implemented", rate_hz=RATE, q=q)
+                        alpha = pd.alpha
+                    else:
+                        free = act.without_delays()
+                        pd = sd.tune_pd(free, w, z)
+                        alpha = sd.alpha_max(free, pd, q.cutoff_hz).alpha
+                except sd.InfeasibleDesign:
+                    continue
+                v = sd.check_passivity(
+                    act, pd, alpha, q, model="implemented", sample_rate_hz=RATE, margins=True
+                )
+                if v.env_damping_needed is not None:
+                    upper[i, j, k] = v.env_damping_needed
+    return upper
 
 
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--n", default="3,4,3", help="points along jm/bm, wd, zd (default 3,4,3)")
+    p.add_argument(
+        "--method", default="implemented,corrected", help="gains: implemented, corrected or both"
+    )
     a = p.parse_args()
     n1, n2, n3 = (int(x) for x in a.n.split(","))
     jm_bm = np.geomspace(0.2, 5.0, n1)
@@ -45,49 +83,53 @@ def main() -> None:
         f"b* map of the deployed controller: {n1} x {n2} x {n3} = {size} points, "
         f"{RATE:g} Hz, T_i = {base.ti * 1e3:g} ms, T_o = {base.to * 1e3:g} ms"
     )
+    for method in a.method.split(","):
+        _bench(method, jm_bm, wd, zd, size)
+
+
+def _bench(method: str, jm_bm, wd, zd, size: int) -> None:
     # warm-up (imports, CasADi function construction, caches) outside the timings
-    sampled_map(jm_bm[:1], wd[:1], zd[:1], rate_hz=RATE, method="implemented")
+    sampled_map(jm_bm[:1], wd[:1], zd[:2], rate_hz=RATE, method=method)
     rows = []
     maps = {}
-    for workers in (None, 2):
+    cases = [
+        ("engine, in-process, one point a chunk (each bracket alone)", None, 1),
+        (f"engine, in-process, batched (chunks of {DEFAULT_CHUNK_SIZE})", None, None),
+        ("engine, 2 workers, batched", 2, None),
+    ]
+    for label, workers, chunk in cases:
         t0 = time.perf_counter()
-        ds = sampled_map(jm_bm, wd, zd, rate_hz=RATE, method="implemented", workers=workers)
+        ds = sampled_map(
+            jm_bm,
+            wd,
+            zd,
+            rate_hz=RATE,
+            method=method,
+            workers=workers,
+            chunk_size=chunk or DEFAULT_CHUNK_SIZE,
+        )
         dt = time.perf_counter() - t0
-        maps[workers] = ds
-        label = f"engine, {'in-process' if workers is None else f'{workers} workers'}"
+        maps[label] = ds["env_damping_needed"].values
         rows.append((label, dt, size / dt))
-    q = DobFilter(10.0)
-    upper = np.full((n1, n2, n3), math.nan)
     t0 = time.perf_counter()
-    for i, r in enumerate(jm_bm):
-        act = sd.Actuator(r * base.bm, base.bm, base.k, base.ti, base.to, base.tau_max)
-        for j, w in enumerate(wd):
-            for k, z in enumerate(zd):
-                try:
-                    pd = sd.tune_pd(act, w, z, method="implemented", rate_hz=RATE, q=q)
-                except sd.InfeasibleDesign:
-                    continue
-                v = sd.check_passivity(
-                    act, pd, pd.alpha, q, model="implemented", sample_rate_hz=RATE, margins=True
-                )
-                if v.env_damping_needed is not None:
-                    upper[i, j, k] = v.env_damping_needed
+    upper = _api_map(jm_bm, wd, zd, method)
     dt = time.perf_counter() - t0
     rows.append(("public API, one point at a time (tune_pd + check_passivity)", dt, size / dt))
+    print(f"\ngains: {method}")
     head = f"{'path':<62} {'wall s':>8} {'points/s':>9} {'x per-point':>12}"
     print(head)
     print("-" * len(head))
     per_point = rows[-1][2]
     for label, dt, rate in rows:
         print(f"{label:<62} {dt:>8.2f} {rate:>9.2f} {rate / per_point:>12.2f}")
-    mine = maps[2]["env_damping_needed"].values
-    both = np.isfinite(mine) & np.isfinite(upper)
-    diff = float(np.max(np.abs(mine[both] / upper[both] - 1.0))) if both.any() else math.nan
-    same = np.array_equal(np.isfinite(mine), np.isfinite(upper))
-    print(
-        f"b* upper end, engine vs public API: {int(both.sum())} points, largest relative "
-        f"difference {diff:.2e}; the same points feasible: {same}"
-    )
+    for label, mine in maps.items():
+        both = np.isfinite(mine) & np.isfinite(upper)
+        same = np.array_equal(np.isfinite(mine), np.isfinite(upper))
+        equal = bool(np.array_equal(mine[both], upper[both]))
+        print(
+            f"b* upper end, {label} vs public API: {int(both.sum())} points, identical: "
+            f"{equal}; the same points feasible: {same}"
+        )
 
 
 if __name__ == "__main__":

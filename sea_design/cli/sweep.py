@@ -207,7 +207,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=count(1, 10**8),
         default=None,
         help="points per chunk/checkpoint (default 16384; 32 with --method implemented; "
-        "4 for env-damping and alpha-implemented; --map implemented: one (rate, delay) pair)",
+        "8 for env-damping and alpha-implemented; --map implemented: one (rate, delay) pair)",
     )
     p.add_argument(
         "--checkpoint",

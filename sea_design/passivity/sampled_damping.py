@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..numerics.balls import adaptive_lower_bounds, ball, quiet
+from ..numerics.balls import adaptive_lower_bounds, quiet
 from .sampled_band import band_problem, first_harmonic_of, focus_edges, theta_grid
 from .sampled_operator import SampledOperator
 from .sampled_port import SampledPort
-from .sampled_stack import criterion_boxes
+from .sampled_stack import criterion_boxes, criterion_points
 
 __all__ = ["DampingBracket", "env_damping_bracket", "env_damping_brackets"]
 
@@ -251,20 +251,10 @@ class _Search:
         self.w_star = float(loc[int(np.argmin(fvals(loc, kl, hi)))])
         return self.proofs < MAX_PROOFS
 
-    def bracket(self) -> DampingBracket:
-        """The bracket: the proven upper bound, and the witness below the estimate."""
+    def bracket(self, lower: float, w_low: float) -> DampingBracket:
+        """The bracket: the proven upper bound, and the witness ``lower`` at ``w_low``."""
         if self.done is not None:
             return self.done
-        op, rel = self.op, self.rel
-        lower, w_low = self.b1, self.w_worst
-        for fac in (1.0 - rel, 1.0 - 2.5 * rel, 1.0 - 10 * rel):
-            cand = self.b_est * fac
-            if cand <= lower:
-                break
-            hi_c = op.criterion(ball(np.array([self.w_star]), 0.0), cand).real_hi
-            if hi_c[0] < 0:
-                lower, w_low = cand, self.w_star
-                break
         first_ok = self.b1 == 0.0 or self.up < 0
         certified = math.isfinite(self.upper) and first_ok
         return DampingBracket(
@@ -288,4 +278,21 @@ def _brackets(ops: list[SampledOperator], rel: float, budget: int) -> list[Dampi
 
         results = adaptive_lower_bounds(enclose, problems, max_evaluated=budget)
         pending = [s for s, res in zip(pending, results) if s.proved(res)]
-    return [s.bracket() for s in searches]
+    # the lower bound: f < 0 proven at the critical frequency just below the estimate,
+    # each design's candidates in turn (the first proven is its witness)
+    lower = {id(s): (s.b1, s.w_worst) for s in searches}
+    asking = [s for s in searches if s.done is None]
+    for fac in (1.0 - rel, 1.0 - 2.5 * rel, 1.0 - 10 * rel):
+        asks = [(s, s.b_est * fac) for s in asking if s.b_est * fac > lower[id(s)][0]]
+        if not asks:
+            break
+        hi = criterion_points(
+            [s.op for s, _ in asks], [c for _, c in asks], [s.w_star for s, _ in asks]
+        )
+        asking = []
+        for (s, cand), v in zip(asks, hi):
+            if v < 0:
+                lower[id(s)] = (cand, s.w_star)
+            else:
+                asking.append(s)
+    return [s.bracket(*lower[id(s)]) for s in searches]

@@ -19,12 +19,17 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..numerics.balls import CJet, quiet
+from ..numerics.balls import CJet, ball, quiet
 from .harmonic_stack import stack_coeffs, stack_sums, sum_structure
 from .sampled_operator import GramSums, SampledOperator
 from .sampled_port import DobKy, StackedKy, controller_structure, stack_controllers
 
-__all__ = ["StackedOperator", "criterion_boxes", "stack_key"]
+__all__ = [
+    "StackedOperator",
+    "criterion_boxes",
+    "criterion_points",
+    "stack_key",
+]
 
 
 def stack_key(op: SampledOperator, damping: float, high: bool) -> tuple | None:
@@ -156,3 +161,34 @@ def criterion_boxes(
         sel = owner == k
         lo[sel], hi[sel] = ops[k].criterion_box(a[sel], b[sel], dampings[k])
     return lo, hi
+
+
+def criterion_points(
+    ops: Sequence[SampledOperator], dampings: Sequence[float], thetas: Sequence[float]
+) -> np.ndarray:
+    """Rigorous upper bounds of :meth:`~.sampled_operator.SampledOperator.criterion` of
+    ``ops[i]`` at damping ``dampings[i]`` and the frequency ``thetas[i]`` (rad/s; the
+    direct form, as ``op.criterion(ball([θ], 0), B)``), designs of one structure in one
+    pass: the same enclosures, or tighter by rounding."""
+    out = np.empty(len(ops))
+    by_key: dict = {}
+    for i, (op, d) in enumerate(zip(ops, dampings)):
+        by_key.setdefault(stack_key(op, d, False), []).append(i)
+    alone = by_key.pop(None, [])
+    with quiet():
+        for members in by_key.values():
+            if len(members) == 1:
+                alone += members
+                continue
+            stack = StackedOperator(
+                [ops[i] for i in members],
+                [dampings[i] for i in members],
+                np.arange(len(members)),
+                False,
+            )
+            theta = ball(np.array([thetas[i] for i in members], dtype=float), 0.0)
+            f = stack.criterion(theta, stack.damping, gram=stack.stacked_gram)
+            out[members] = f.real_hi
+        for i in alone:
+            out[i] = ops[i].criterion(ball(np.array([thetas[i]]), 0.0), dampings[i]).real_hi[0]
+    return out

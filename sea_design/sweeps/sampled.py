@@ -57,8 +57,10 @@ Metric = Literal["env-damping", "alpha-max"]
 #: for the size guard's estimate (measured: 0.13 s a point on average over the default
 #: grid, 0.05-0.3 s single points; the estimate allows a factor ~2).
 SECONDS_PER_POINT = 0.3
-#: Points per chunk of a sampled map (each takes up to a second).
-DEFAULT_CHUNK_SIZE = 4
+#: Points per chunk of a sampled map: a b* map certifies a chunk's brackets together
+#: (:func:`~sea_design.passivity.sampled.env_damping_brackets`), 36 ms a bracket in
+#: chunks of 8 against 59 ms alone (measured, 34 designs); larger chunks gain little more.
+DEFAULT_CHUNK_SIZE = 8
 
 #: output variables: name -> (long name, units)
 SAMPLED_VARIABLES = {
