@@ -118,9 +118,11 @@ class _Tolerances:
     # noise-free data: the fit reproduces the truth to the optimizer's tolerance
     identify_exact_rel = 1e-6
     # Designs stacked into one criterion pass (sea_design.passivity.sampled_stack) vs each
-    # design's own criterion_box: the same operations, except that a per-design constant
-    # added to a Taylor model takes the exact sum rule in the stack (it is an array there),
-    # so a lower bound may be tighter by rounding, never looser (measured <= 1.5e-13)
+    # design's own criterion_box, relative to max(|f|, B): the same operations, except that
+    # a per-design constant added to a Taylor model takes the exact sum rule in the stack
+    # (it is an array there): lower bounds tighter by rounding (measured <= 1.5e-13), centre
+    # bounds equal (measured bit for bit); numpy does not promise bit-equal ufunc results
+    # across array lengths, so both are compared to rounding
     stacked_enclosure_rel = 1e-11
 
 

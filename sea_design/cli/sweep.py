@@ -160,9 +160,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "slower, so the size guard refuses grids estimated over 1 h (--allow-large; "
         "--workers divides it), and the map is no longer normalized (b_m, k of Table I, "
         "j_m = jm_bm * b_m). --map implemented: the same as --tune (also ~0.1 s a point). "
-        "--map env-damping|alpha-implemented: measured 90 ms against 60 ms a b* point, "
-        "tuning included. The output and the file's attributes (gains_method, gains_*) "
-        "name the gains used",
+        "--map env-damping|alpha-implemented: a b* point measured 74 ms against 38 ms, "
+        "tuning included, its chunk's brackets certified together. The output and the "
+        "file's attributes (gains_method, gains_*) name the gains used",
     )
     g = p.add_argument_group("--map implemented")
     g.add_argument(

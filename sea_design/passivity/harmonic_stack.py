@@ -5,8 +5,10 @@ rate and delay). Their closed forms (:mod:`.harmonic`) differ only in numbers �
 residues, Laurent and polynomial coefficients — so the sums of all their θ-intervals can
 be evaluated in one pass, each constant gathered into an array with one column per
 θ-ball. Every operation is elementwise the one the design's own sum performs, so each
-enclosure is the one the per-design evaluation gives (the tests compare them bit for
-bit); only the numpy call overhead is shared.
+enclosure is rigorous and the one the per-design evaluation gives, up to rounding (where
+a constant that is one ball per design meets a Taylor model, the stack's array takes the
+exact sum rule; measured ≤ 1.5e-13 relative, never looser); only the numpy call overhead
+is shared.
 """
 
 from __future__ import annotations

@@ -145,7 +145,7 @@ def env_damping_brackets(
     """:func:`env_damping_bracket` of every port (a map's designs), design by design the
     same search, proofs and bracket; the band proofs of all designs run in lockstep, the
     intervals of designs of one structure enclosed together
-    (:func:`.sampled_stack.criterion_boxes`: the same enclosures, or tighter by rounding),
+    (:func:`.sampled_stack.criterion_boxes`: the same enclosures up to rounding),
     which shares the numpy call overhead that dominates one design's proof.
 
     Parameters
@@ -174,6 +174,7 @@ class _Search:
         st = op.stability(radius=False)  # b* needs the verdict only
         _, self.w_worst, self.up = first_harmonic_of(op)
         self.b1 = max(0.0, -self.up)  # proven: Re G00 + B < 0 at w_worst for every B < -up
+        self.lower, self.w_low = self.b1, self.w_worst  # the witness so far
         if st.stable is not True:
             self.done = DampingBracket(
                 0.0, math.inf, math.nan, False, self.b1, 0, "closed loop not stable"
@@ -251,14 +252,14 @@ class _Search:
         self.w_star = float(loc[int(np.argmin(fvals(loc, kl, hi)))])
         return self.proofs < MAX_PROOFS
 
-    def bracket(self, lower: float, w_low: float) -> DampingBracket:
-        """The bracket: the proven upper bound, and the witness ``lower`` at ``w_low``."""
+    def bracket(self) -> DampingBracket:
+        """The bracket: the proven upper bound, and the witness below it."""
         if self.done is not None:
             return self.done
         first_ok = self.b1 == 0.0 or self.up < 0
         certified = math.isfinite(self.upper) and first_ok
         return DampingBracket(
-            lower, self.upper, w_low, certified, self.b1, self.evaluated, self.note
+            self.lower, self.upper, self.w_low, certified, self.b1, self.evaluated, self.note
         )
 
 
@@ -280,10 +281,9 @@ def _brackets(ops: list[SampledOperator], rel: float, budget: int) -> list[Dampi
         pending = [s for s, res in zip(pending, results) if s.proved(res)]
     # the lower bound: f < 0 proven at the critical frequency just below the estimate,
     # each design's candidates in turn (the first proven is its witness)
-    lower = {id(s): (s.b1, s.w_worst) for s in searches}
     asking = [s for s in searches if s.done is None]
     for fac in (1.0 - rel, 1.0 - 2.5 * rel, 1.0 - 10 * rel):
-        asks = [(s, s.b_est * fac) for s in asking if s.b_est * fac > lower[id(s)][0]]
+        asks = [(s, s.b_est * fac) for s in asking if s.b_est * fac > s.lower]
         if not asks:
             break
         hi = criterion_points(
@@ -292,7 +292,7 @@ def _brackets(ops: list[SampledOperator], rel: float, budget: int) -> list[Dampi
         asking = []
         for (s, cand), v in zip(asks, hi):
             if v < 0:
-                lower[id(s)] = (cand, s.w_star)
+                s.lower, s.w_low = cand, s.w_star
             else:
                 asking.append(s)
-    return [s.bracket(*lower[id(s)]) for s in searches]
+    return [s.bracket() for s in searches]

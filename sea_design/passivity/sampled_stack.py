@@ -8,8 +8,9 @@ orders, rate and delay; :func:`stack_key`) together: the designs' constants — 
 stages, port polynomials, the poles and residues of P_d and of the Gram sums at each
 design's own damping B — are gathered per interval (:mod:`.harmonic_stack`), and the
 unchanged :meth:`~.sampled_operator.SampledOperator.criterion` runs on the stack. Every
-operation is elementwise the design's own, so every enclosure is the one its own call
-gives; designs of a structure met once are evaluated by their own operator.
+operation is elementwise the design's own, so every enclosure is rigorous and its own
+call's up to rounding (:mod:`.harmonic_stack`); designs of a structure met once are
+evaluated by their own operator.
 """
 
 from __future__ import annotations
@@ -111,12 +112,13 @@ def criterion_boxes(
     owner: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """:meth:`~.sampled_operator.SampledOperator.criterion_box` of interval i of design
-    ``owner[i]`` (``ops[owner[i]]`` at damping ``dampings[owner[i]]``), the same enclosures,
-    for every design in one pass per structure and form.
+        ``owner[i]`` (``ops[owner[i]]`` at damping ``dampings[owner[i]]``), the same enclosures
+    up to rounding,
+        for every design in one pass per structure and form.
 
-    Returns
-    -------
-    (lower bound of f on [a_i, b_i], upper bound of f at the centres)
+        Returns
+        -------
+        (lower bound of f on [a_i, b_i], upper bound of f at the centres)
     """
     designs = np.unique(owner)
     if designs.size == 1:
@@ -169,7 +171,7 @@ def criterion_points(
     """Rigorous upper bounds of :meth:`~.sampled_operator.SampledOperator.criterion` of
     ``ops[i]`` at damping ``dampings[i]`` and the frequency ``thetas[i]`` (rad/s; the
     direct form, as ``op.criterion(ball([θ], 0), B)``), designs of one structure in one
-    pass: the same enclosures, or tighter by rounding."""
+    pass: the same enclosures up to rounding."""
     out = np.empty(len(ops))
     by_key: dict = {}
     for i, (op, d) in enumerate(zip(ops, dampings)):

@@ -9,11 +9,13 @@ the DOB gain it is deployed with, as ``sea-design design`` tunes), the
 controller is discretized at ``rate_hz`` with the DOB gain ``alpha`` (default:
 the point's certified delay-free α_max; implemented: the fixed point
 α = α_max(gains(α)) the gains were tuned for) and certified with
-:mod:`sea_design.passivity.sampled`. A point takes up to a second (measured on
-the benchmark grid of ``benchmarks/bench_sampled_map.py``, Table I at 1 kHz, b*:
-60 ms a point with the corrected gains, 90 ms with the implemented ones, tuning
-included): maps run on the sweep engine (chunks, checkpoints, ``--resume``, local
-processes or Dask, the size guard, progress).
+:mod:`sea_design.passivity.sampled`; the b* brackets of a chunk's points are certified
+together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), point by point the
+bracket each gets alone. A point takes up to a second (measured on the benchmark grid of
+``benchmarks/bench_sampled_map.py``, Table I at 1 kHz, b*, tuning included: 38 ms a point
+with the corrected gains and 74 ms with the implemented ones in chunks of 8, against 63
+and 100 ms one point a chunk): maps run on the sweep engine (chunks, checkpoints,
+``--resume``, local processes or Dask, the size guard, progress).
 """
 
 from __future__ import annotations
@@ -54,8 +56,9 @@ __all__ = [
 Metric = Literal["env-damping", "alpha-max"]
 
 #: A point's certificate (tuning, discretization, b* bracket or α_max(B)) per process,
-#: for the size guard's estimate (measured: 0.13 s a point on average over the default
-#: grid, 0.05-0.3 s single points; the estimate allows a factor ~2).
+#: for the size guard's estimate: the slowest map's, with a margin (measured: a b* point
+#: 0.04 s with the corrected gains and 0.07 s with the implemented ones, over the default
+#: grid on 2 workers; an α_max(B) point 0.02 s and 0.2 s).
 SECONDS_PER_POINT = 0.3
 #: Points per chunk of a sampled map: a b* map certifies a chunk's brackets together
 #: (:func:`~sea_design.passivity.sampled.env_damping_brackets`), 36 ms a bracket in
