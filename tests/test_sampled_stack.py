@@ -22,13 +22,8 @@ import pytest
 from tolerances import TOL
 
 import sea_design as sd
-from sea_design.numerics.balls import (
-    CBall,
-    CJet,
-    adaptive_lower_bound,
-    adaptive_lower_bounds,
-    polyval_rows,
-)
+from sea_design.numerics.balls import CBall, CJet, polyval_rows
+from sea_design.numerics.subdivision import adaptive_lower_bound, adaptive_lower_bounds
 from sea_design.passivity.sampled import band_edges, env_damping_bracket, env_damping_brackets
 from sea_design.passivity.sampled_operator import SampledOperator
 from sea_design.passivity.sampled_port import actuator_port, virtual_wall_port
@@ -79,16 +74,21 @@ def test_per_column_polynomials_are_the_1d_polynomials_bit_for_bit():
             assert g.range().rad[j] == r.range().rad[0]
 
 
+def _band_intervals(ops, n: int):
+    """Every design's initial band partition (n intervals each): a, b and the owners."""
+    parts = []
+    for k, op in enumerate(ops):
+        e = band_edges(op, n)
+        parts.append((e[:-1], e[1:], np.full(e.size - 1, k)))
+    return tuple(np.concatenate(x) for x in zip(*parts))
+
+
 def test_stacked_enclosures_are_each_designs_own(designs):
     ops, dampings = designs
     assert stack_key(ops[0], dampings[0], False) == stack_key(ops[1], dampings[1], False)
     assert stack_key(ops[0], dampings[0], False) != stack_key(ops[6], dampings[6], False)
     assert stack_key(ops[7], dampings[7], False) is None  # not a DOB controller
-    parts = []
-    for k, op in enumerate(ops):
-        e = band_edges(op, 96)
-        parts.append((e[:-1], e[1:], np.full(e.size - 1, k)))
-    a, b, owner = (np.concatenate(x) for x in zip(*parts))
+    a, b, owner = _band_intervals(ops, 96)
     lo, hi = criterion_boxes(ops, dampings, a, b, owner)
     sw = np.array([op.switch_frequency(d) for op, d in zip(ops, dampings)])
     assert np.any(a >= sw[owner]) and np.any(a < sw[owner])  # both forms stacked
@@ -110,11 +110,7 @@ def test_stacked_enclosures_contain_f_inside_every_interval(designs):
     ops, dampings = designs
     ops, dampings = ops[:6], dampings[:6]
     rng = np.random.default_rng(11)
-    parts = []
-    for k, op in enumerate(ops):
-        e = band_edges(op, 64)
-        parts.append((e[:-1], e[1:], np.full(e.size - 1, k)))
-    a, b, owner = (np.concatenate(x) for x in zip(*parts))
+    a, b, owner = _band_intervals(ops, 64)
     lo, _ = criterion_boxes(ops, dampings, a, b, owner)
     for k, op in enumerate(ops):
         sel = np.flatnonzero(owner == k)

@@ -13,7 +13,8 @@ import math
 
 import numpy as np
 
-from ..numerics.balls import adaptive_lower_bound, ball
+from ..numerics.balls import ball
+from ..numerics.subdivision import adaptive_lower_bound
 from .sampled_operator import SampledOperator
 
 __all__ = [
@@ -127,7 +128,7 @@ def band_problem(
 
 def prove_band(op: SampledOperator, damping: float, budget: int, extra: np.ndarray | None = None):
     """f(θ; B) ≥ 0 on the band, proven by subdivision (an
-    :class:`~sea_design.numerics.balls.LowerBoundResult`)."""
+    :class:`~sea_design.numerics.subdivision.LowerBoundResult`)."""
     lo, top, edges = band_problem(op, damping, extra)
 
     def enclose(a: np.ndarray, b: np.ndarray):

@@ -2,7 +2,7 @@
 
 :func:`env_damping_bracket` brackets b* for one port; :func:`env_damping_brackets` for
 many (a map's chunk) with the same result design by design, their band proofs run in
-lockstep (:func:`~sea_design.numerics.balls.adaptive_lower_bounds`) so that the
+lockstep (:func:`~sea_design.numerics.subdivision.adaptive_lower_bounds`) so that the
 intervals of all designs of one structure are enclosed in one pass
 (:func:`.sampled_stack.criterion_boxes`).
 """
@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..numerics.balls import adaptive_lower_bounds, quiet
+from ..numerics.balls import quiet
+from ..numerics.subdivision import adaptive_lower_bounds
 from .sampled_band import band_problem, first_harmonic_of, focus_edges, theta_grid
 from .sampled_operator import SampledOperator
 from .sampled_port import SampledPort
