@@ -38,7 +38,7 @@ from .environments import HUMAN_CONTACT, EnvironmentFamily, coupled_stability
 from .implemented import delay_margin_sampled
 from .robust_box import UncertaintyBox
 from .robust_sampled import BOX_METHOD, BoxProof, PlantPoint, prove_box
-from .sampled import DampingBracket, env_damping_bracket
+from .sampled import DampingBracket, env_damping_brackets
 from .sampled_box import BoxKernel
 from .sampled_port import Precision, actuator_port, dob_controller
 
@@ -113,8 +113,11 @@ class RobustDampingBracket:
         }
 
 
-def _plant_bracket(design: Any, p: PlantPoint, precision: Precision) -> DampingBracket:
-    return env_damping_bracket(actuator_port(design, p.actuator(), precision))
+def _plant_brackets(
+    design: Any, plants: list[PlantPoint], precision: Precision
+) -> list[DampingBracket]:
+    """Each plant's own b* bracket (certified together: the same brackets)."""
+    return env_damping_brackets([actuator_port(design, p.actuator(), precision) for p in plants])
 
 
 def robust_env_damping(
@@ -145,15 +148,14 @@ def robust_env_damping(
     best: tuple[float, float, PlantPoint, float] | None = None  # (upper, lower, plant, omega)
     seen = 0
 
-    def consider(p: PlantPoint) -> None:
+    def consider(plants: list[PlantPoint]) -> None:
         nonlocal best, seen
-        br = _plant_bracket(design, p, precision)
-        seen += 1
-        if best is None or br.upper > best[0] or (br.upper == best[0] and br.lower > best[1]):
-            best = (br.upper, br.lower, p, br.omega)
+        for p, br in zip(plants, _plant_brackets(design, plants, precision)):
+            seen += 1
+            if best is None or br.upper > best[0] or (br.upper == best[0] and br.lower > best[1]):
+                best = (br.upper, br.lower, p, br.omega)
 
-    for p in _corners(box):
-        consider(p)
+    consider(list(_corners(box)))
     assert best is not None
     proof: BoxProof | None = None
     for _ in range(12):
@@ -176,7 +178,7 @@ def robust_env_damping(
         if proof.status == "undecided" or proof.counterexample is None:
             break
         c = proof.counterexample
-        consider(c.plant)
+        consider([c.plant])
         if best[2] is plant:  # the counterexample's own bracket did not exceed the candidate
             rel *= 2.0
     up, lo, plant, om = best
