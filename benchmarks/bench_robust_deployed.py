@@ -15,6 +15,9 @@ Per box, side by side:
 * **tuning** — nominal: ``tune_pd(..., method="implemented")``; robust: the same with
   ``uncertainty`` (the box's j_m, b_m, k), ``delay_s`` (its delay interval) and a ±25 %
   ``bandwidth_band`` (the conventions of ``bench_robust_tuning.py``: α = 0.6, 10 Hz DOB);
+* **corner brackets** — the centre and corner plants' brackets that ``robust_env_damping``
+  starts from, certified one by one (``env_damping_bracket``) and together
+  (``env_damping_brackets``, as it now does), one run each;
 * **robust delay margin** at B = 0.5 (the human contact's least damping) —
   ``robust_delay_margin`` as it runs (its first box proof, 0.1 % below the worst corner's
   margin, with 1/8 of the cell budget) against the same with the whole budget for that
@@ -35,9 +38,13 @@ import time
 import sea_design as sd
 from sea_design.export.bundle import design_export
 from sea_design.model.gains import DobFilter
-from sea_design.passivity.deployed_robust import robust_delay_margin, robust_env_damping
+from sea_design.passivity.deployed_robust import (
+    candidate_plants,
+    robust_delay_margin,
+    robust_env_damping,
+)
 from sea_design.passivity.robust_box import UncertaintyBox
-from sea_design.passivity.sampled import env_damping_bracket
+from sea_design.passivity.sampled import env_damping_bracket, env_damping_brackets
 from sea_design.passivity.sampled_port import actuator_port
 
 BOXES = {
@@ -72,6 +79,7 @@ def main() -> None:
     t_nt, c_nt, nt = timed(lambda: sd.tune_pd(act, 30.0, 1.0, **kw), a.repeat)
     rows = []
     margins = []
+    corner_rows = []
     for name, spec in BOXES.items():
         box = UncertaintyBox.from_spec(act, spec)
         t_rb, c_rb, rb = timed(
@@ -85,6 +93,15 @@ def main() -> None:
             a.repeat,
         )
         rows.append((name, box, t_rb, c_rb, rb, t_rt, c_rt, rt))
+        ports = [actuator_port(des, p.actuator()) for p in candidate_plants(box)]
+        corner_rows.append(
+            (
+                name,
+                len(ports),
+                timed(lambda ports=ports: [env_damping_bracket(x) for x in ports], 1),
+                timed(lambda ports=ports: env_damping_brackets(ports), 1),
+            )
+        )
         margins.append(
             (
                 name,
@@ -111,6 +128,13 @@ def main() -> None:
         print(
             f"{'robust ' + name:<16} {t_rb:>7.3f} ({c_rb:>6.3f}) {rb.lower:>9.5f} "
             f"{rb.upper:>9.5f} {cells:>7} {rb.candidates:>6}"
+        )
+    print()
+    print(f"{'corner brackets':<16} {'plants':>6} {'one by one s':>13} {'together s':>11}")
+    for name, n, (t_one, _, one), (t_all, _, together) in corner_rows:
+        print(
+            f"{'robust ' + name:<16} {n:>6} {t_one:>13.3f} {t_all:>11.3f} "
+            f"same brackets: {one == together}"
         )
     print()
     print(f"{'tuning':<16} {'time s (CPU)':>16} {'K_P':>9} {'K_D s':>9}")

@@ -48,13 +48,16 @@ __all__ = [
     "RobustDampingBracket",
     "RobustDelayMargin",
     "RobustDeployedCertificate",
+    "candidate_plants",
     "robust_env_damping",
     "robust_delay_margin",
     "certify_deployed_robust",
 ]
 
 
-def _corners(box: UncertaintyBox) -> list[PlantPoint]:
+def candidate_plants(box: UncertaintyBox) -> list[PlantPoint]:
+    """The plants certified one by one before a box proof: the centre, then every corner
+    (of j_m, b_m, k and the delay)."""
     pts = [PlantPoint.centre(box)]
     ranges = [sorted(set(r)) for r in (box.jm, box.bm, box.k, box.delay)]
     pts += [PlantPoint(*c) for c in itertools.product(*ranges)]
@@ -155,7 +158,7 @@ def robust_env_damping(
             if best is None or br.upper > best[0] or (br.upper == best[0] and br.lower > best[1]):
                 best = (br.upper, br.lower, p, br.omega)
 
-    consider(list(_corners(box)))
+    consider(list(candidate_plants(box)))
     assert best is not None
     proof: BoxProof | None = None
     for _ in range(12):
@@ -251,7 +254,7 @@ def robust_delay_margin(
     ker = kernel or BoxKernel(dob_controller(design, precision), float(design.rate_hz))
     t_lo = box.delay[0]
     worst: tuple[float, PlantPoint] | None = None
-    for p in _corners(UncertaintyBox(box.jm, box.bm, box.k, (t_lo, t_lo))):
+    for p in candidate_plants(UncertaintyBox(box.jm, box.bm, box.k, (t_lo, t_lo))):
         mg = delay_margin_sampled(actuator_port(design, p.actuator(), precision), env_damping)
         if mg.upper is not None and (worst is None or mg.upper < worst[0]):
             worst = (mg.upper, replace(p, delay_s=mg.upper))
