@@ -22,9 +22,15 @@ import pytest
 from tolerances import TOL
 
 import sea_design as sd
+from sea_design.errors import CertificationError
 from sea_design.numerics.balls import CBall, CJet, polyval_rows
 from sea_design.numerics.subdivision import adaptive_lower_bound, adaptive_lower_bounds
-from sea_design.passivity.sampled import band_edges, env_damping_bracket, env_damping_brackets
+from sea_design.passivity.sampled import (
+    band_edges,
+    env_damping_bracket,
+    env_damping_brackets,
+    env_damping_brackets_or_none,
+)
 from sea_design.passivity.sampled_operator import SampledOperator
 from sea_design.passivity.sampled_port import actuator_port, virtual_wall_port
 from sea_design.passivity.sampled_stack import criterion_boxes, stack_key
@@ -184,3 +190,25 @@ def test_batched_brackets_are_the_per_point_brackets_on_a_random_subset():
         ref = env_damping_bracket(port)
         assert br == ref  # the same search, proofs and witness: identical brackets
         assert br.certified and math.isfinite(br.upper) and br.lower < br.upper
+
+
+def test_a_failing_design_leaves_the_others_their_brackets(designs, monkeypatch):
+    """env_damping_brackets_or_none: one design's certificate raises; the others get the
+    brackets they get alone, the failing one None (a map records it as not certified)."""
+    ops, _ = designs
+    ops = [SampledOperator(op.port) for op in ops[:3]]  # fresh: nothing cached
+    bad = ops[1]
+    real = SampledOperator.stability
+
+    def stability(self, radius: bool = True):
+        if self is bad:
+            raise CertificationError("injected: the certificate of this design fails")
+        return real(self, radius)
+
+    monkeypatch.setattr(SampledOperator, "stability", stability)
+    with pytest.raises(CertificationError):
+        env_damping_brackets([op.port for op in ops], operators=ops)
+    got = env_damping_brackets_or_none([op.port for op in ops], operators=ops)
+    assert got[1] is None
+    for k in (0, 2):
+        assert got[k] == env_damping_bracket(ops[k].port)

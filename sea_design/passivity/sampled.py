@@ -32,7 +32,12 @@ from .._validate import nonnegative
 from ..errors import CertificationError
 from ..numerics.balls import ball, quiet
 from .sampled_band import band_edges, first_harmonic_min, first_harmonic_of, prove_band, theta_grid
-from .sampled_damping import DampingBracket, env_damping_bracket, env_damping_brackets
+from .sampled_damping import (
+    DampingBracket,
+    env_damping_bracket,
+    env_damping_brackets,
+    env_damping_brackets_or_none,
+)
 from .sampled_operator import SampledOperator
 from .sampled_port import SampledPort
 
@@ -45,6 +50,7 @@ __all__ = [
     "check_sampled",
     "env_damping_bracket",
     "env_damping_brackets",
+    "env_damping_brackets_or_none",
     "first_harmonic_min",
     "band_edges",
     "theta_grid",

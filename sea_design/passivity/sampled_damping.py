@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import SeaDesignError
 from ..numerics.balls import quiet
 from ..numerics.subdivision import adaptive_lower_bounds
 from .sampled_band import band_problem, first_harmonic_of, focus_edges, theta_grid
@@ -22,7 +23,12 @@ from .sampled_operator import SampledOperator
 from .sampled_port import SampledPort
 from .sampled_stack import criterion_boxes, criterion_points
 
-__all__ = ["DampingBracket", "env_damping_bracket", "env_damping_brackets"]
+__all__ = [
+    "DampingBracket",
+    "env_damping_bracket",
+    "env_damping_brackets",
+    "env_damping_brackets_or_none",
+]
 
 #: Band proofs per design: the first, and re-estimates after counterexamples.
 MAX_PROOFS = 6
@@ -162,6 +168,27 @@ def env_damping_brackets(
         raise ValueError("operators: one per port")
     with quiet():
         return _brackets(ops, rel, budget)
+
+
+def env_damping_brackets_or_none(
+    ports: Sequence[SampledPort], *, operators: Sequence[SampledOperator] | None = None
+) -> list[DampingBracket | None]:
+    """:func:`env_damping_brackets` for a map's points: where one design's certificate
+    raises (a :class:`~sea_design.errors.SeaDesignError`), every design alone, None for
+    those that raise (a map records them as not certified)."""
+    ops = list(operators) if operators is not None else [SampledOperator(p) for p in ports]
+    if not ops:
+        return []
+    try:
+        return list(env_damping_brackets(ports, operators=ops))
+    except SeaDesignError:
+        out: list[DampingBracket | None] = []
+        for op in ops:
+            try:
+                out.append(env_damping_bracket(op.port, operator=op))
+            except SeaDesignError:
+                out.append(None)
+        return out
 
 
 class _Search:

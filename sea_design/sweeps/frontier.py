@@ -40,7 +40,7 @@ from ..errors import InvalidParameter, SeaDesignError
 from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter, PDGains
 from ..passivity.certify import check_passivity
-from ..passivity.sampled import env_damping_bracket
+from ..passivity.sampled import env_damping_brackets_or_none
 from ..passivity.sampled_operator import SampledOperator
 from ..passivity.sampled_port import actuator_port
 from ..tuning.pd import tune_pd
@@ -63,6 +63,7 @@ __all__ = [
     "frontier_spec",
     "frontier",
     "frontier_point",
+    "frontier_points",
     "IMPEDANCE_GRID_POINTS",
     "SECONDS_PER_POINT",
     "DEFAULT_WD_HZ",
@@ -134,9 +135,8 @@ class FrontierSpec(ChunkedGrid):
 
     def compute_chunk(self, i: int) -> dict[str, np.ndarray]:
         """Chunk ``i`` (C order over ``wd_hz`` × ``alpha``): a pure function of the spec."""
-        rows = []
-        for x, y in zip(*self.chunk_indices(i)):
-            rows.append(frontier_point(self, self.wd_hz[int(x)], self.alpha[int(y)]))
+        pairs = [(self.wd_hz[int(x)], self.alpha[int(y)]) for x, y in zip(*self.chunk_indices(i))]
+        rows = frontier_points(self, pairs)
         return {k: np.array([r[k] for r in rows], dtype=float) for k in FRONTIER_VARIABLES}
 
     def assemble(self, results: dict[int, dict[str, np.ndarray]]) -> FrontierResult:
@@ -150,8 +150,51 @@ class FrontierSpec(ChunkedGrid):
 
 def frontier_point(spec: FrontierSpec, wd_hz: float, alpha: float) -> dict[str, float]:
     """One grid point: tune on the loop that runs for ``alpha``, discretize, certify b*."""
-    out = dict.fromkeys(FRONTIER_VARIABLES, math.nan)
-    out["feasible"] = out["certified"] = 0.0
+    return frontier_points(spec, [(wd_hz, alpha)])[0]
+
+
+def frontier_points(spec: FrontierSpec, pairs: list[tuple[float, float]]) -> list[dict]:
+    """Grid points (ω_d Hz, α) each as :func:`frontier_point` gives it: tuned one by one,
+    their b* brackets certified together
+    (:func:`~sea_design.passivity.sampled.env_damping_brackets`: the same brackets)."""
+    outs, designs = [], []
+    for wd_hz, alpha in pairs:
+        out = dict.fromkeys(FRONTIER_VARIABLES, math.nan)
+        out["feasible"] = out["certified"] = 0.0
+        outs.append(out)
+        designs.append(_tuned(spec, wd_hz, alpha))
+    todo = [(i, d) for i, d in enumerate(designs) if d is not None]
+    ops = [op for _, (_, _, op) in todo]
+    brackets = env_damping_brackets_or_none([op.port for op in ops], operators=ops)
+    act = spec.actuator
+    omega = 2.0 * math.pi * np.geomspace(*spec.band_hz, IMPEDANCE_GRID_POINTS)
+    for (i, (pd, alpha, op)), br in zip(todo, brackets):
+        if br is None:
+            continue
+        assert pd.bandwidth_hz_achieved is not None and pd.peak_db_achieved is not None
+        outs[i].update(
+            feasible=1.0,
+            kp=pd.kp,
+            kd=pd.kd,
+            bandwidth_hz=float(pd.bandwidth_hz_achieved),
+            peak_db=float(pd.peak_db_achieved),
+            env_damping_needed=br.upper,
+            env_damping_needed_lower=br.lower,
+            omega_witness=br.omega,
+            certified=float(br.certified),
+            worst_impedance=float(np.max(np.abs(op.first_harmonic_float(omega)))),
+            delay_free_passive=float(
+                check_passivity(
+                    act.without_delays(), PDGains(pd.kp, pd.kd), alpha, *astuple(spec.q)
+                ).passive
+            ),
+        )
+    return outs
+
+
+def _tuned(spec: FrontierSpec, wd_hz: float, alpha: float):
+    """(gains, α, the sampled operator of the discretized design), or None when the demand
+    is infeasible (peak, stability, rate: not a design)."""
     act = spec.actuator
     try:
         pd = tune_pd(
@@ -165,30 +208,9 @@ def frontier_point(spec: FrontierSpec, wd_hz: float, alpha: float) -> dict[str, 
             peak_db=spec.peak_db,
         )
         design = discretize(act, pd, alpha, spec.q, spec.rate_hz)
-        op = SampledOperator(actuator_port(design, act))
-        br = env_damping_bracket(op.port, operator=op)
-    except SeaDesignError:  # an infeasible demand (peak, stability, rate) is not a design
-        return out
-    omega = 2.0 * math.pi * np.geomspace(*spec.band_hz, IMPEDANCE_GRID_POINTS)
-    assert pd.bandwidth_hz_achieved is not None and pd.peak_db_achieved is not None
-    out.update(
-        feasible=1.0,
-        kp=pd.kp,
-        kd=pd.kd,
-        bandwidth_hz=float(pd.bandwidth_hz_achieved),
-        peak_db=float(pd.peak_db_achieved),
-        env_damping_needed=br.upper,
-        env_damping_needed_lower=br.lower,
-        omega_witness=br.omega,
-        certified=float(br.certified),
-        worst_impedance=float(np.max(np.abs(op.first_harmonic_float(omega)))),
-        delay_free_passive=float(
-            check_passivity(
-                act.without_delays(), PDGains(pd.kp, pd.kd), alpha, *astuple(spec.q)
-            ).passive
-        ),
-    )
-    return out
+        return pd, alpha, SampledOperator(actuator_port(design, act))
+    except SeaDesignError:
+        return None
 
 
 def frontier_spec(

@@ -36,7 +36,7 @@ from ..model.actuator import Actuator
 from ..model.gains import BUTTERWORTH_DAMPING, DobFilter
 from ..passivity.certify import alpha_max as certified_alpha_max
 from ..passivity.implemented import alpha_max_sampled
-from ..passivity.sampled import DampingBracket, env_damping_bracket, env_damping_brackets
+from ..passivity.sampled import env_damping_brackets_or_none
 from ..passivity.sampled_port import SampledPort, actuator_port
 from ..tuning.pd import tune_pd
 from .engine import MAX_CHUNK_SIZE, axis, estimate_procs, run_map
@@ -99,10 +99,7 @@ def sampled_points(points: list[tuple]) -> list[dict[str, float]]:
         ports.append(port)
         alphas.append(a)
     todo = [(i, p) for i, p in enumerate(ports) if p is not None]
-    try:
-        brackets: list = env_damping_brackets([p for _, p in todo]) if todo else []
-    except SeaDesignError:  # one design's certificate failed: each alone (as sampled_point)
-        brackets = [_bracket_or_none(p) for _, p in todo]
+    brackets = env_damping_brackets_or_none([p for _, p in todo])
     for (i, _), br in zip(todo, brackets):
         if br is None:
             continue
@@ -115,13 +112,6 @@ def sampled_points(points: list[tuple]) -> list[dict[str, float]]:
             feasible=1.0,
         )
     return outs
-
-
-def _bracket_or_none(port: SampledPort) -> DampingBracket | None:
-    try:
-        return env_damping_bracket(port)
-    except SeaDesignError:
-        return None
 
 
 def _tuned_point(args: tuple) -> tuple[dict[str, float], SampledPort | None, float]:
