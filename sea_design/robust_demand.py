@@ -12,13 +12,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ._inputs import loads_toml, read_input_text
 from ._validate import physical
 from .design_result import ROBUST_BANDWIDTH_BAND, RobustDemand
 from .errors import BoxRefused, InvalidData, InvalidParameter
 from .estimation.covariance import WHITENESS_LAGS, WHITENESS_THRESHOLD
 from .model.actuator import Actuator
-from .model.actuator_file import ActuatorFile, actuator_from_table, read_actuator_file
+from .model.actuator_file import ActuatorFile, actuator_from_table, read_actuator_table
 from .passivity.robust_box import UncertaintyBox
 
 __all__ = [
@@ -66,10 +65,7 @@ def identified_box_refusal(path: str | Path) -> str | None:
     ``--accept-coloured`` / ``--widen``) refuses the box, as
     :meth:`sea_design.estimation.Identification.uncertainty` does.
     """
-    doc = loads_toml(read_input_text(path, field="actuator"), str(path))
-    if set(doc) == {"actuator"} and isinstance(doc["actuator"], dict):
-        doc = doc["actuator"]
-    return _refusal(doc, str(path))
+    return _refusal(read_actuator_table(path), str(path))
 
 
 def _refusal(doc: Mapping[str, Any], where: str) -> str | None:
@@ -115,11 +111,8 @@ def robust_from_actuator_file(
     InvalidData
         The file has no ``[uncertainty]`` box, or is not a valid actuator file.
     """
-    refusal = identified_box_refusal(path)
-    if refusal is not None:
-        raise BoxRefused(refusal, "Ljung-Box", threshold=WHITENESS_THRESHOLD)
-    return _identified(
-        read_actuator_file(path), actuator, str(path), jitter_s=jitter_s,
+    return robust_from_actuator_table(  # the file read and parsed once
+        read_actuator_table(path), actuator, str(path), jitter_s=jitter_s,
         bandwidth_band=bandwidth_band,
     )  # fmt: skip
 

@@ -48,6 +48,7 @@ __all__ = [
     "ActuatorFile",
     "UNCERTAINTY_KEYS",
     "read_actuator_file",
+    "read_actuator_table",
     "actuator_from_table",
     "actuator_file_text",
     "write_actuator_file",
@@ -173,12 +174,24 @@ def read_actuator_file(path: str | Path) -> ActuatorFile:
         TOML (also nested too deeply), a missing/unknown/ill-typed key, or a
         value outside its domain; the message names the file and the key.
     """
-    where = str(path)
+    return actuator_from_table(read_actuator_table(path), str(path), default_name=Path(path).stem)
+
+
+def read_actuator_table(path: str | Path) -> Mapping[str, Any]:
+    """The parsed table of an actuator TOML, not yet checked (:func:`actuator_from_table`
+    checks it): the top level, or its ``[actuator]`` table (robot files).
+
+    Raises
+    ------
+    InvalidData
+        Not a regular file, over :data:`~sea_design._inputs.MAX_CONFIG_BYTES`,
+        unreadable or invalid TOML (also nested too deeply).
+    """
     # a regular file of at most MAX_CONFIG_BYTES; a deeply nested document is InvalidData
-    doc = loads_toml(read_input_text(path, field="actuator"), where)
+    doc = loads_toml(read_input_text(path, field="actuator"), str(path))
     if set(doc) == {"actuator"} and isinstance(doc["actuator"], dict):
         doc = doc["actuator"]  # the parameters in an [actuator] table (robot files)
-    return actuator_from_table(doc, where, default_name=Path(path).stem)
+    return doc
 
 
 def actuator_from_table(
