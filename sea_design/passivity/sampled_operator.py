@@ -64,7 +64,7 @@ from .harmonic_kernels import SINC_MAX, prefill_e_kernels, sinc_half
 from .sampled_port import DobKy, RationalKy, SampledPort, StackedKy, _cpoly, poly_ball
 from .sampled_stability import Stability, operator_stability, schur_cohn, spectral_radius_of
 
-__all__ = ["SampledOperator", "Stability", "schur_cohn", "GramSums", "poly_ball"]
+__all__ = ["SampledOperator", "Stability", "schur_cohn", "GramSums", "poly_ball", "theta_cells"]
 
 Poly = flint.fmpq_poly
 _S = Poly([0, 1])
@@ -497,12 +497,10 @@ class SampledOperator:
         (:class:`~sea_design.numerics.balls.CJet`) propagated through the whole
         computation.
         """
-        c = 0.5 * (a + b)
-        r = np.maximum(b - c, c - a) * (1.0 + 2.0**-50)
         high = a >= self.switch_frequency(damping)
         lo, hi = np.empty(a.shape), np.empty(a.shape)
         with quiet():
-            theta = CJet.variable(c, r)
+            theta = theta_cells(a, b)
             parts = self.theta_parts(theta)  # once for both forms
             for sel, h in ((~high, False), (high, True)):
                 if np.all(sel):
@@ -546,6 +544,13 @@ class SampledOperator:
         if radius and math.isnan(st.spectral_radius) and "_chi_coeffs" in self.__dict__:
             st = self._stability = dataclasses.replace(st, spectral_radius=spectral_radius_of(self))
         return st
+
+
+def theta_cells(a: np.ndarray, b: np.ndarray) -> CJet:
+    """The frequency as a Taylor model on each interval [a_i, b_i] (rad/s): centre and a
+    radius rounded outward, so that the model covers the interval's float ends."""
+    c = 0.5 * (a + b)
+    return CJet.variable(c, np.maximum(b - c, c - a) * (1.0 + 2.0**-50))
 
 
 def _exact_div(a: Poly, b: Poly) -> Poly:

@@ -20,9 +20,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..numerics.balls import CJet, ball, quiet
+from ..numerics.balls import ball, quiet
 from .harmonic_stack import stack_coeffs, stack_sums, sum_structure
-from .sampled_operator import GramSums, SampledOperator
+from .sampled_operator import GramSums, SampledOperator, theta_cells
 from .sampled_port import DobKy, StackedKy, controller_structure, stack_controllers
 
 __all__ = [
@@ -153,10 +153,8 @@ def criterion_boxes(
                 if not np.any(sel):
                     continue
                 stack = StackedOperator(sub_ops, sub_b, local[owner[sel]], h)
-                c = 0.5 * (a[sel] + b[sel])
-                r = np.maximum(b[sel] - c, c - a[sel]) * (1.0 + 2.0**-50)  # as criterion_box
                 f = stack.criterion(
-                    CJet.variable(c, r), stack.damping, high=h, gram=stack.stacked_gram
+                    theta_cells(a[sel], b[sel]), stack.damping, high=h, gram=stack.stacked_gram
                 )
                 lo[sel], hi[sel] = f.real_lo, f.v.real_hi
     for k in alone:
