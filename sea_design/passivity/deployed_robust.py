@@ -56,8 +56,8 @@ __all__ = [
 
 
 def candidate_plants(box: UncertaintyBox) -> list[PlantPoint]:
-    """The plants certified one by one before a box proof: the centre, then every corner
-    (of j_m, b_m, k and the delay)."""
+    """The plants certified each by its own certificate before a box proof: the centre,
+    then every corner (of j_m, b_m, k and the delay)."""
     pts = [PlantPoint.centre(box)]
     ranges = [sorted(set(r)) for r in (box.jm, box.bm, box.k, box.delay)]
     pts += [PlantPoint(*c) for c in itertools.product(*ranges)]
@@ -158,7 +158,7 @@ def robust_env_damping(
             if best is None or br.upper > best[0] or (br.upper == best[0] and br.lower > best[1]):
                 best = (br.upper, br.lower, p, br.omega)
 
-    consider(list(candidate_plants(box)))
+    consider(candidate_plants(box))
     assert best is not None
     proof: BoxProof | None = None
     for _ in range(12):

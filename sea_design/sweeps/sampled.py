@@ -61,8 +61,8 @@ Metric = Literal["env-damping", "alpha-max"]
 #: grid on 2 workers; an α_max(B) point 0.02 s and 0.2 s).
 SECONDS_PER_POINT = 0.3
 #: Points per chunk of a sampled map: a b* map certifies a chunk's brackets together
-#: (:func:`~sea_design.passivity.sampled.env_damping_brackets`), 36 ms a bracket in
-#: chunks of 8 against 59 ms alone (measured, 34 designs); larger chunks gain little more.
+#: (:func:`~sea_design.passivity.sampled.env_damping_brackets`): measured on 34 designs,
+#: 59 ms a bracket alone, 42 ms in chunks of 4, 36 ms in chunks of 9 or more.
 DEFAULT_CHUNK_SIZE = 8
 
 #: output variables: name -> (long name, units)
