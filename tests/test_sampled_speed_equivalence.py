@@ -9,7 +9,11 @@ compared is computed here, at run time, by both.
 * verdicts (passive, certified, witness kind) identical, at B = 0 and at dampings on
   both sides of b* (the band proof and its counterexamples);
 * witness bounds equal or tighter (a rigorous upper bound < 0: smaller is tighter);
-* b* brackets: the new one inside the old one (lower ≥, upper ≤), both certified alike.
+* b* brackets: both certified alike, and, both being proofs, they intersect (each
+  contains b*); each end within :data:`ESTIMATE_REL` of the other's. (Until the b* search
+  took its float estimates from the split criterion of ``sampled_estimate``, the new
+  bracket was inside the old one; the estimates now differ by rounding, ~1e-10, and the
+  brackets, placed around them, by as much.)
 """
 
 from __future__ import annotations
@@ -26,7 +30,9 @@ import sea_design as sd
 from sea_design.passivity.sampled import check_sampled, env_damping_bracket
 from sea_design.passivity.sampled_port import actuator_port, virtual_wall_port
 
-REL = 1e-12
+#: Relative agreement of the bracket ends: the b* search's estimates agree to ~1e-10;
+#: where two nearly equal minima compete a bracket can move by the refine tolerance (1e-6).
+ESTIMATE_REL = 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -80,10 +86,12 @@ def _same_verdict(new, old) -> None:
     assert new.omega_worst == old.omega_worst
 
 
-def _inside(new, old) -> None:
+def _agree(new, old) -> None:
     assert new.certified == old.certified
-    assert new.lower >= old.lower * (1 - REL)
-    assert new.upper <= old.upper * (1 + REL)
+    if new.certified:  # two proofs: each bracket contains b*, so they intersect
+        assert max(new.lower, old.lower) < min(new.upper, old.upper)
+    assert new.lower == pytest.approx(old.lower, rel=ESTIMATE_REL)
+    assert new.upper == pytest.approx(old.upper, rel=ESTIMATE_REL)
     assert new.lower < new.upper
     assert new.first_harmonic == pytest.approx(old.first_harmonic, rel=1e-9)
 
@@ -98,7 +106,7 @@ def _compare_ports(ref, port, rport) -> None:
     rs, _ = ref
     _same_verdict(check_sampled(port, 0.0), rs.check_sampled(rport, 0.0))
     br, rbr = env_damping_bracket(port), rs.env_damping_bracket(rport)
-    _inside(br, rbr)
+    _agree(br, rbr)
     if not math.isfinite(rbr.upper):
         return
     # the band proof: proven passive above b*, a counterexample or witness below
@@ -115,7 +123,7 @@ def test_deployed_design_matches_reference(ref):
     for prec in ("double", "float"):
         port, rport = actuator_port(des, act, prec), rp.actuator_port(des, act, prec)
         _same_verdict(check_sampled(port, 0.0), rs.check_sampled(rport, 0.0))
-        _inside(env_damping_bracket(port), rs.env_damping_bracket(rport))
+        _agree(env_damping_bracket(port), rs.env_damping_bracket(rport))
 
 
 @pytest.mark.parametrize("case", _cases(3, seed=22))

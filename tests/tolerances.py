@@ -124,6 +124,12 @@ class _Tolerances:
     # bounds equal (measured bit for bit); numpy does not promise bit-equal ufunc results
     # across array lengths, so both are compared to rounding
     stacked_enclosure_rel = 1e-11
+    # The b* search's split float criterion (explicit aliases, rescaled closed-form
+    # remainder) against a direct alias sum, relative to the larger of |f| and the
+    # |κ|² g_aa g_bb it cancels, θ by θ; and against the float closed forms, whose
+    # partial fractions lose digits at small B (measured 1.4e-7)
+    alias_split_rel = 1e-8
+    alias_closed_rel = 1e-6
 
 
 TOL = _Tolerances()

@@ -19,6 +19,7 @@ from ..errors import SeaDesignError
 from ..numerics.balls import quiet
 from ..numerics.subdivision import adaptive_lower_bounds
 from .sampled_band import band_problem, first_harmonic_of, focus_edges, theta_grid
+from .sampled_estimate import CriterionGrid
 from .sampled_operator import SampledOperator
 from .sampled_port import SampledPort
 from .sampled_stack import criterion_boxes, criterion_points
@@ -78,10 +79,6 @@ class DampingBracket:
             "evaluated": self.evaluated,
             "note": self.note,
         }
-
-
-def _fgrid(op: SampledOperator, theta: np.ndarray, kap: np.ndarray, b: float) -> np.ndarray:
-    return op.criterion_float(theta, b, kap)
 
 
 def _illinois(fun, lo: float, f_lo: float, hi: float, f_hi: float, rel: float):
@@ -208,25 +205,21 @@ class _Search:
                 0.0, math.inf, math.nan, False, self.b1, 0, "closed loop not stable"
             )
             return
-        self.memo: dict = {}  # (grid, B) -> f on the grid: the search asks some B twice
         self._estimate()
 
-    def fvals(self, grid: np.ndarray, k: np.ndarray, b: float) -> np.ndarray:
-        key = (id(grid), b)
-        hit = self.memo.get(key)
-        if hit is None:  # keeps the grid (its id) alive
-            hit = self.memo[key] = (grid, _fgrid(self.op, grid, k, b))
-        return hit[1]
+    def grid(self, theta: np.ndarray, damping_floor: float) -> CriterionGrid:
+        """f(·; B) estimates on the grid ``theta`` for dampings ≥ ``damping_floor``."""
+        return CriterionGrid(self.op, theta, self.op.kappa_float(theta), damping_floor)
 
     def _estimate(self) -> None:
-        op, fvals, b1 = self.op, self.fvals, self.b1
+        op, b1 = self.op, self.b1
         theta = theta_grid(op, 600)
-        kap = op.kappa_float(theta)
         lo = b1 if b1 > 0 else 0.0
         hi = max(2.0 * lo, 1e-6)
-        f_lo = float(np.min(fvals(theta, kap, lo))) if lo > 0 else -math.inf
+        f = self.grid(theta, lo if lo > 0 else hi)
+        f_lo = float(np.min(f(lo))) if lo > 0 else -math.inf
         for _ in range(80):
-            f_hi = float(np.min(fvals(theta, kap, hi)))
+            f_hi = float(np.min(f(hi)))
             if f_hi >= 0:
                 break
             lo, f_lo, hi = hi, f_hi, 2.0 * hi
@@ -235,17 +228,17 @@ class _Search:
                 lo, math.inf, math.nan, False, b1, 0, "no passive damping found"
             )
             return
-        lo, hi = _illinois(lambda b: float(np.min(fvals(theta, kap, b))), lo, f_lo, hi, f_hi, 1e-4)
-        i = int(np.argmin(fvals(theta, kap, hi)))
+        lo, hi = _illinois(lambda b: float(np.min(f(b))), lo, f_lo, hi, f_hi, 1e-4)
+        i = int(np.argmin(f(hi)))
         # refine: a local grid around the critical frequency
         loc = np.linspace(theta[max(i - 2, 0)], theta[min(i + 2, theta.size - 1)], 201)
-        kl = op.kappa_float(loc)
         lo = lo * (1 - 1e-3)
-        f_lo, f_hi = (float(np.min(fvals(loc, kl, b))) for b in (lo, hi))
+        fl = self.grid(loc, lo)
+        f_lo, f_hi = (float(np.min(fl(b))) for b in (lo, hi))
         if f_lo < 0 <= f_hi:
-            lo, hi = _illinois(lambda b: float(np.min(fvals(loc, kl, b))), lo, f_lo, hi, f_hi, 1e-6)
+            lo, hi = _illinois(lambda b: float(np.min(fl(b))), lo, f_lo, hi, f_hi, 1e-6)
         self.b_est = hi
-        self.w_star = float(loc[int(np.argmin(fvals(loc, kl, hi)))])
+        self.w_star = float(loc[int(np.argmin(fl(hi)))])
 
     def problem(self) -> tuple[float, float, np.ndarray]:
         """The next band proof: at b_hi = b_est (1 + rel), focused on w_star."""
@@ -264,20 +257,19 @@ class _Search:
             self.note = "band proof of the upper bound ran out of budget"
             return False
         # the estimate missed a peak: re-estimate near the counterexample
-        op, fvals = self.op, self.fvals
         loc = np.linspace(res.x_cex * (1 - 1e-3), res.x_cex * (1 + 1e-3), 101)
-        kl = op.kappa_float(loc)
         lo, hi = self.b_hi, 2 * self.b_hi
-        while np.min(fvals(loc, kl, hi)) < 0:
+        fl = self.grid(loc, lo)
+        while np.min(fl(hi)) < 0:
             hi *= 2
         for _ in range(50):
             mid = 0.5 * (lo + hi)
-            if np.min(fvals(loc, kl, mid)) >= 0:
+            if np.min(fl(mid)) >= 0:
                 hi = mid
             else:
                 lo = mid
         self.b_est = hi
-        self.w_star = float(loc[int(np.argmin(fvals(loc, kl, hi)))])
+        self.w_star = float(loc[int(np.argmin(fl(hi)))])
         return self.proofs < MAX_PROOFS
 
     def bracket(self) -> DampingBracket:

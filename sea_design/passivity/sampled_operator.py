@@ -247,12 +247,12 @@ class SampledOperator:
         pd = self.pd.values(th)
         p = self.port
         s = 1j * th
-        ev = self._fpoly
+        ev = self.poly_float
         hold = np.exp(-0.5j * th * self.t) * np.sinc(th * self.t / (2 * np.pi))
         p0 = ev(p.n_py, s) / ev(p.d_y, s) * hold * np.exp(-1j * th * float(self.td or 0))
         return pd, p0
 
-    def _fpoly(self, q: Poly, s: np.ndarray) -> np.ndarray:
+    def poly_float(self, q: Poly, s: np.ndarray) -> np.ndarray:
         """q(s) in float64 (the coefficients converted once per polynomial of the port)."""
         fc = self.__dict__.setdefault("_fcoef", {})
         hit = fc.get(id(q))
@@ -269,7 +269,7 @@ class SampledOperator:
         p = self.port
 
         def ev(q: Poly) -> np.ndarray:
-            return self._fpoly(q, s)
+            return self.poly_float(q, s)
 
         zp = ev(p.n_z) / ev(p.d)
         pd, p0 = self.plant_float(th)

@@ -1,0 +1,140 @@
+"""Float estimates of the sampled criterion f(θ; B) on one θ grid at many dampings B.
+
+The b* search (:mod:`.sampled_damping`) evaluates f(θ; B) =
+|1 − κ ḡ_ab|² − |κ|² g_aa g_bb (:mod:`.sampled_operator`) on a fixed grid at 15–20
+dampings. The closed forms (:meth:`~.sampled_operator.SampledOperator.gram_float`)
+factor R_B = Re(n_z d̄) + B |d|² afresh for each B. Here the Gram sums are split:
+
+    g(θ; B) = Σ_{|k| ≤ K} c_k/(2(r_k + B)) + (B_0/B) Σ_{|k| > K} c_k/(2(r_k + B_0)),
+
+c_k the alias terms (|a_k|², |b_k|², conj(a_k b_k)) and r_k = Re Z_p(jω_k), tabulated
+once on the grid; the remainder at |k| > K is the closed form at one reference damping
+B_0 minus its first 2K + 1 terms, rescaled to B. The rescaling is exact up to a relative
+O(r_k/B + r_k/B_0) (its error is Σ c_k r_k (B − B_0)/(2B(r_k + B)(r_k + B_0))), and r_k
+decays fast (ω⁻⁴ for the SEA). K is the smallest of :data:`ALIAS_ORDERS` whose bound
+ρ_K = max_θ |r_k| (k = ±(K + 1) and a few aliases further out) is ≤ :data:`TAIL_TOL`
+times the least damping expected; a damping B with ρ_K > TAIL_TOL · B, or a port whose
+Re Z_p does not decay, is evaluated by the closed forms. The estimate agrees with the
+closed forms to their own rounding (measured: 1e-11 of max |f|;
+``tests/test_sampled_estimate.py``) at a fifth to a seventh of their cost. Estimates
+only: they order the proofs, never decide them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .sampled_operator import SampledOperator
+
+__all__ = ["ALIAS_ORDERS", "TAIL_TOL", "CriterionGrid"]
+
+#: The explicit alias orders K tried, smallest first (2K + 1 terms per θ).
+ALIAS_ORDERS = (4, 8, 16, 32)
+#: max r_{±(K+1)}/B below which the remainder is rescaled rather than recomputed.
+TAIL_TOL = 1e-10
+
+
+class CriterionGrid:
+    """f(θ; B) in float64 on a fixed real θ grid, for any damping B > 0 (estimates).
+
+    Parameters
+    ----------
+    op : SampledOperator
+        A port with a fixed delay.
+    theta : ndarray
+        The grid, rad/s (real, in the band).
+    kappa : ndarray
+        κ(θ) in float64 on the grid (:meth:`~.sampled_operator.SampledOperator.kappa_float`).
+    damping_floor : float
+        The least damping expected, N·m·s/rad: K is chosen for it; smaller ones fall back
+        on the closed forms.
+    """
+
+    def __init__(
+        self,
+        op: SampledOperator,
+        theta: np.ndarray,
+        kappa: np.ndarray,
+        damping_floor: float,
+    ) -> None:
+        self.op, self.theta, self.kappa = op, np.asarray(theta, dtype=float), kappa
+        self._b0: float | None = None
+        self._memo: dict[float, np.ndarray] = {}  # the b* search asks some B twice
+        self._tails: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.order, self.decay = 0, math.inf  # no explicit aliases: closed forms only
+        if op.variable_delay is not None:
+            return
+        floor = max(float(damping_floor), 0.0)
+        for k in ALIAS_ORDERS:
+            # beyond K: at K + 1 and further out (a rational Re Z_p decays monotonically
+            # once past its last mode; the far points catch a mode above K ω_s)
+            rho = max(self._re_zp(m * (k + 1)) for m in (1, -1, 2, -2, 8, -8, 64, -64))
+            if rho <= TAIL_TOL * floor or k == ALIAS_ORDERS[-1]:
+                self.order, self.decay = k, rho
+                break
+        if not math.isfinite(self.decay):
+            self.order = 0
+            return
+        self._tables()
+
+    def _re_zp(self, k: int) -> float:
+        """max over the grid of |Re Z_p(jω_k)| (NaN-safe: inf when not finite)."""
+        op, p = self.op, self.op.port
+        s = 1j * (self.theta + (2.0 * np.pi / op.t) * k)
+        r = np.abs((op.poly_float(p.n_z, s) / op.poly_float(p.d, s)).real)
+        m = float(np.max(r)) if r.size else 0.0
+        return m if math.isfinite(m) else math.inf
+
+    def _tables(self) -> None:
+        """The alias terms c_k and r_k, (grid, 2K + 1) arrays."""
+        op, p, t = self.op, self.op.port, self.op.t
+        ks = np.arange(-self.order, self.order + 1)
+        om = self.theta[:, None] + (2.0 * np.pi / t) * ks[None, :]
+        s = 1j * om
+        ev = op.poly_float
+        d = ev(p.d, s)
+        zp = ev(p.n_z, s) / d
+        pp = ev(p.n_p, s) / d
+        mm = zp if op.m_is_zp else ev(p.n_m, s) / ev(p.d_y, s)
+        zero = om == 0.0
+        hold = np.where(zero, t, (1.0 - np.exp(-1j * om * t)) / (1j * np.where(zero, 1.0, om)))
+        a = pp * hold
+        b = mm * np.exp(-1j * om * p.total_delay) / t
+        self.r = zp.real
+        self.c_aa, self.c_bb, self.c_ab = np.abs(a) ** 2, np.abs(b) ** 2, np.conj(a * b)
+
+    def rescaled(self, damping: float) -> bool:
+        """True when f at ``damping`` is the split form (else: the closed forms)."""
+        return self.order > 0 and self.decay <= TAIL_TOL * damping
+
+    def __call__(self, damping: float) -> np.ndarray:
+        """f(θ; B) on the grid at B = ``damping`` > 0 (computed once per B)."""
+        hit = self._memo.get(damping)
+        if hit is None:
+            hit = self._memo[damping] = self._evaluate(damping)
+        return hit
+
+    def _evaluate(self, damping: float) -> np.ndarray:
+        op = self.op
+        if not self.rescaled(damping):
+            return op.criterion_float(self.theta, damping, self.kappa)
+        inv = 0.5 / (self.r + damping)
+        if self._tails is None:  # the reference damping: the first one rescaled
+            self._b0 = damping
+            gs = op.gram_float(damping)
+            th = self.theta
+            self._tails = (
+                gs.aa.values(th).real - np.einsum("ij,ij->i", self.c_aa, inv),
+                gs.bb.values(th).real - np.einsum("ij,ij->i", self.c_bb, inv),
+                gs.ab.values(th) - np.einsum("ij,ij->i", self.c_ab, inv),
+            )
+        assert self._b0 is not None
+        scale = self._b0 / damping
+        t_aa, t_bb, t_ab = self._tails
+        gaa = np.einsum("ij,ij->i", self.c_aa, inv) + t_aa * scale
+        gbb = np.einsum("ij,ij->i", self.c_bb, inv) + t_bb * scale
+        gab = np.einsum("ij,ij->i", self.c_ab, inv) + t_ab * scale
+        kap = self.kappa
+        return np.abs(1.0 - kap * np.conj(gab)) ** 2 - np.abs(kap) ** 2 * gaa * gbb
