@@ -18,9 +18,18 @@ one run:
   delay margin), serially: what a user's own loop over the grid costs.
 
 Every path computes every point's b* bracket; the run reports whether each path's upper
-ends equal the public API's (the same certificate: identical brackets expected). Wall
-times (the machine is shared; run it quiet). Run:
-``python benchmarks/bench_sampled_map.py [--n 3,4,3] [--method implemented,corrected]``.
+ends equal the public API's (the same certificate: identical brackets expected).
+
+Then the brackets alone (``--brackets``, on by default): the corrected designs' b*
+brackets by ``env_damping_brackets`` in chunks of 1, 4, 8 and all, ms a bracket (what
+``DEFAULT_CHUNK_SIZE`` is chosen from), with the b* search's float estimates from the split
+criterion (``passivity.sampled_estimate.CriterionGrid``) and, as the baseline, from the
+closed forms at every damping (the search before it; the same proofs); the brackets of the
+two are compared (both certified; their ends differ by the estimates' rounding).
+
+Wall times (the machine is shared; run it quiet). Run:
+``python benchmarks/bench_sampled_map.py [--n 3,4,3] [--method implemented,corrected]
+[--no-brackets]``.
 """
 
 from __future__ import annotations
@@ -33,6 +42,10 @@ import numpy as np
 
 import sea_design as sd
 from sea_design.model.gains import DobFilter
+from sea_design.passivity import sampled_damping
+from sea_design.passivity.sampled import env_damping_brackets
+from sea_design.passivity.sampled_estimate import CriterionGrid
+from sea_design.passivity.sampled_port import actuator_port
 from sea_design.sweeps import sampled_map
 from sea_design.sweeps.sampled import DEFAULT_CHUNK_SIZE
 
@@ -72,6 +85,9 @@ def main() -> None:
     p.add_argument(
         "--method", default="implemented,corrected", help="gains: implemented, corrected or both"
     )
+    p.add_argument(
+        "--no-brackets", action="store_true", help="skip the brackets-by-chunk-size table"
+    )
     a = p.parse_args()
     n1, n2, n3 = (int(x) for x in a.n.split(","))
     jm_bm = np.geomspace(0.2, 5.0, n1)
@@ -85,6 +101,67 @@ def main() -> None:
     )
     for method in a.method.split(","):
         _bench(method, jm_bm, wd, zd, size)
+    if not a.no_brackets:
+        _brackets(jm_bm, wd, zd)
+
+
+class _ClosedForms(CriterionGrid):
+    """The baseline estimate: the closed forms at every damping (never the split form)."""
+
+    def rescaled(self, damping: float) -> bool:
+        return False
+
+
+def _corrected_ports(jm_bm, wd, zd) -> list:
+    base = sd.Actuator.symbitron()
+    q = DobFilter(10.0)
+    ports = []
+    for r in jm_bm:
+        act = sd.Actuator(r * base.bm, base.bm, base.k, base.ti, base.to, base.tau_max)
+        free = act.without_delays()
+        for w in wd:
+            for z in zd:
+                try:
+                    pd = sd.tune_pd(free, w, z)
+                    alpha = sd.alpha_max(free, pd, q.cutoff_hz).alpha
+                    ports.append(actuator_port(sd.discretize(act, pd, alpha, q, RATE), act))
+                except sd.SeaDesignError:
+                    continue
+    return ports
+
+
+def _brackets(jm_bm, wd, zd) -> None:
+    ports = _corrected_ports(jm_bm, wd, zd)
+    n = len(ports)
+    env_damping_brackets(ports[:2])  # warm-up
+    print(f"\nb* brackets of the {n} corrected designs, ms a bracket (env_damping_brackets)")
+    head = f"{'float estimates':<44}" + "".join(f"{f'chunks of {c}':>14}" for c in (1, 4, 8, n))
+    print(head)
+    print("-" * len(head))
+    found = {}
+    for label, grid in (
+        ("split criterion (sampled_estimate)", CriterionGrid),
+        ("closed forms at every damping (baseline)", _ClosedForms),
+    ):
+        sampled_damping.CriterionGrid = grid
+        try:
+            cells = []
+            for chunk in (1, 4, 8, n):
+                t0 = time.perf_counter()
+                out = []
+                for i in range(0, n, chunk):
+                    out += env_damping_brackets(ports[i : i + chunk])
+                cells.append(1e3 * (time.perf_counter() - t0) / n)
+                found[label] = out
+        finally:
+            sampled_damping.CriterionGrid = CriterionGrid
+        print(f"{label:<44}" + "".join(f"{c:>14.1f}" for c in cells))
+    split, closed = found.values()
+    rel = max(abs(a.upper - b.upper) / b.upper for a, b in zip(split, closed))
+    print(
+        f"all certified: {all(b.certified for b in split + closed)}; upper ends differ by "
+        f"at most {rel:.1e} (relative)"
+    )
 
 
 def _bench(method: str, jm_bm, wd, zd, size: int) -> None:

@@ -130,6 +130,9 @@ class _Tolerances:
     # partial fractions lose digits at small B (measured 1.4e-7)
     alias_split_rel = 1e-8
     alias_closed_rel = 1e-6
+    # A small SOCP through the synthesis solver fallbacks (SCS's bounded settings included:
+    # a first-order method, it stops at ~1e-4 relative)
+    solver_fallback_rel = 1e-3
 
 
 TOL = _Tolerances()

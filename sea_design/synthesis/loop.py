@@ -35,10 +35,36 @@ __all__ = [
     "convex_rounds",
     "TRUST_REGION",
     "FALLBACK_SOLVERS",
+    "SOLVER_SETTINGS",
+    "solve_with_fallbacks",
 ]
 
 #: Solvers tried, in this order, when the chosen one breaks down on a round.
 FALLBACK_SOLVERS = ("CLARABEL", "SCS")
+#: The settings each solver is tried with, in order, before the next solver. Clarabel's
+#: defaults, then without equilibration, then with stronger static regularization and
+#: 1e-7 tolerances: a round of the implemented synthesis (17 variables, 3,259 cones) ends
+#: in Clarabel's NumericalError at the defaults and is solved by either retry to a point
+#: feasible to 1e-14, where SCS with its default 100,000 iterations took 165 s to return
+#: "optimal_inaccurate" with its constraints violated by 4.5e-3. SCS, the last resort, is
+#: bounded. Every point a round returns is checked on the grid and certified afterwards:
+#: a looser round costs quality, never a guarantee.
+SOLVER_SETTINGS: tuple[tuple[str, tuple[tuple[tuple[str, float], ...], ...]], ...] = (
+    (
+        "CLARABEL",
+        (
+            (),
+            (("equilibrate_enable", False),),
+            (
+                ("static_regularization_constant", 1e-7),
+                ("tol_gap_abs", 1e-7),
+                ("tol_gap_rel", 1e-7),
+                ("tol_feas", 1e-7),
+            ),
+        ),
+    ),
+    ("SCS", ((("max_iters", 10_000),),)),
+)
 #: ρ of the trust region |q − q_ref| ≤ ρ |d_ref|/|d_1| (Rouché: < 1).
 TRUST_REGION = 0.9
 _STALL = 0.99  # feasibility rounds stop when the slack is not lowered by 1 %
@@ -282,22 +308,35 @@ class LoopProgram:
                 cons.append(cp.norm(cp.vstack([nr, ni]), 2, axis=0) - t_ref * ell <= z)
                 goal = z
         prob = cp.Problem(cp.Minimize(goal), cons)
-        tried = []
-        for name in dict.fromkeys([self.solver, *FALLBACK_SOLVERS]):
-            if name not in cp.installed_solvers():
-                continue
-            try:
-                with warnings.catch_warnings():  # "inaccurate": the caller checks every point
-                    warnings.simplefilter("ignore", UserWarning)
-                    prob.solve(solver=name)
-                break
-            except cp.error.SolverError as exc:
-                tried.append(f"{name}: {str(exc).splitlines()[0]}")
-        else:
-            raise CertificationError("cvxpy could not solve the program (" + "; ".join(tried) + ")")
+        solve_with_fallbacks(prob, self.solver)
         if prob.status not in ("optimal", "optimal_inaccurate") or th.value is None:
             return None, math.nan
         return np.asarray(th.value, dtype=float), float(prob.value)
+
+
+def solve_with_fallbacks(prob: Any, solver: str) -> str:
+    """Solve the cvxpy problem ``prob`` with ``solver``, then :data:`FALLBACK_SOLVERS`, each
+    with its :data:`SOLVER_SETTINGS` in turn, until one does not raise; returns what
+    solved it ("NAME" or "NAME key=value ..."). Raises CertificationError naming every
+    attempt when none does."""
+    import cvxpy as cp
+
+    settings = dict(SOLVER_SETTINGS)
+    installed = cp.installed_solvers()
+    tried = []
+    for name in dict.fromkeys([solver, *FALLBACK_SOLVERS]):
+        if name not in installed:
+            continue
+        for opts in settings.get(name, ((),)):
+            label = " ".join([name, *(f"{k}={v}" for k, v in opts)])
+            try:
+                with warnings.catch_warnings():  # "inaccurate": the caller checks every point
+                    warnings.simplefilter("ignore", UserWarning)
+                    prob.solve(solver=name, **dict(opts))
+                return label
+            except cp.error.SolverError as exc:
+                tried.append(f"{label}: {str(exc).splitlines()[0]}")
+    raise CertificationError("cvxpy could not solve the program (" + "; ".join(tried) + ")")
 
 
 def _tracking_rows(prog: LoopProgram, th: Any, ref: np.ndarray, s: Any) -> list:
