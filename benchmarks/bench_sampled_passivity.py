@@ -19,8 +19,10 @@ on the delay-free actuator and with the measured delays (38 designs):
 The verdict and b* are also timed with the **reference implementation** (the
 certificate's modules as they were before the speed work of issue 22, read from git at
 :data:`REF` into a temporary copy of the package, ``sea_design_ref``), design by design
-in the same run, and their results compared (verdicts identical, the new bracket inside
-the old one). ``--no-reference`` skips it (no git checkout).
+in the same run, and their results compared (verdicts identical; the brackets both
+certified and intersecting, as two proofs must: the b* search's float estimates now come
+from the split criterion of ``passivity.sampled_estimate``, so the brackets, placed around
+the estimates, differ by their rounding). ``--no-reference`` skips it (no git checkout).
 
 Times are CPU seconds (``time.process_time``; the machine is shared, wall
 times vary). Run: ``python benchmarks/bench_sampled_passivity.py [--designs N]``.
@@ -218,10 +220,9 @@ def main() -> None:
             and (r[3].witness and r[3].witness.kind) == (r[11].witness and r[11].witness.kind)
             for r in rows
         )
-        inside = sum(
+        agree = sum(
             r[4].certified == r[12].certified
-            and r[4].lower >= r[12].lower * (1 - 1e-12)
-            and r[4].upper <= r[12].upper * (1 + 1e-12)
+            and max(r[4].lower, r[12].lower) < min(r[4].upper, r[12].upper)
             for r in rows
         )
         print(
@@ -230,7 +231,8 @@ def main() -> None:
         )
         print(
             f"| reference b* bracket (before issue 22, same run) | {med(14)[0] * 1e3:.0f} ms | "
-            f"{med(14)[1] * 1e3:.0f} ms | - | {inside}/{len(rows)} new brackets inside |"
+            f"{med(14)[1] * 1e3:.0f} ms | - | {agree}/{len(rows)} brackets certified alike "
+            "and intersecting |"
         )
         ratio = [r[14] / r[8] for r in rows]
         print(

@@ -117,9 +117,10 @@ def env_damping_bracket(
     """Bracket b*, the least damping B for which port + damper is passive (certified).
 
     A float search (bisection in B on a θ grid, refined around the critical
-    frequency) gives b_est; then f(·; B = b_est (1 + rel)) ≥ 0 is proven on the
-    whole band (upper) and f(θ*; b_est (1 − rel)) < 0 at the critical frequency
-    (lower). A counterexample of the band proof raises the estimate and repeats.
+    frequency; f from the split criterion of :mod:`.sampled_estimate`) gives b_est;
+    then f(·; B = b_est (1 + rel)) ≥ 0 is proven on the whole band (upper) and
+    f(θ*; b_est (1 − rel)) < 0 at the critical frequency (lower). A counterexample of
+    the band proof raises the estimate and repeats.
 
     Parameters
     ----------

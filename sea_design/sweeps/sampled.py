@@ -12,9 +12,9 @@ the point's certified delay-free α_max; implemented: the fixed point
 :mod:`sea_design.passivity.sampled`; the b* brackets of a chunk's points are certified
 together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), point by point the
 bracket each gets alone. A point takes up to a second (measured on the benchmark grid of
-``benchmarks/bench_sampled_map.py``, Table I at 1 kHz, b*, tuning included: 38 ms a point
-with the corrected gains and 74 ms with the implemented ones in chunks of 8, against 63
-and 100 ms one point a chunk): maps run on the sweep engine (chunks, checkpoints,
+``benchmarks/bench_sampled_map.py``, Table I at 1 kHz, b*, tuning included: 27 ms a point
+with the corrected gains and 59 ms with the implemented ones in chunks of 8, against 48
+and 87 ms one point a chunk): maps run on the sweep engine (chunks, checkpoints,
 ``--resume``, local processes or Dask, the size guard, progress).
 """
 
@@ -57,12 +57,13 @@ Metric = Literal["env-damping", "alpha-max"]
 
 #: A point's certificate (tuning, discretization, b* bracket or α_max(B)) per process,
 #: for the size guard's estimate: the slowest map's, with a margin (measured: a b* point
-#: 0.04 s with the corrected gains and 0.07 s with the implemented ones, over the default
+#: 0.03 s with the corrected gains and 0.07 s with the implemented ones, over the default
 #: grid on 2 workers; an α_max(B) point 0.02 s and 0.2 s).
 SECONDS_PER_POINT = 0.3
 #: Points per chunk of a sampled map: a b* map certifies a chunk's brackets together
-#: (:func:`~sea_design.passivity.sampled.env_damping_brackets`): measured on 34 designs,
-#: 59 ms a bracket alone, 42 ms in chunks of 4, 36 ms in chunks of 9 or more.
+#: (:func:`~sea_design.passivity.sampled.env_damping_brackets`): measured on 34 designs
+#: (``benchmarks/bench_sampled_map.py``), 47 ms a bracket alone, 32 ms in chunks of 4,
+#: 29 ms in chunks of 8 and 25 ms all 34 together; 8 keeps checkpoints and progress fine.
 DEFAULT_CHUNK_SIZE = 8
 
 #: output variables: name -> (long name, units)
