@@ -14,9 +14,10 @@ O(r_k/B + r_k/B_0) (its error is Σ c_k r_k (B − B_0)/(2B(r_k + B)(r_k + B_0))
 decays fast (ω⁻⁴ for the SEA). K is the smallest of :data:`ALIAS_ORDERS` whose bound
 ρ_K = max_θ |r_k| (k = ±(K + 1) and a few aliases further out) is ≤ :data:`TAIL_TOL`
 times the least damping expected; a damping B with ρ_K > TAIL_TOL · B, or a port whose
-Re Z_p does not decay, is evaluated by the closed forms. The estimate agrees with the
-closed forms to their own rounding (measured: 1e-11 of max |f|;
-``tests/test_sampled_estimate.py``) at a fifth to a seventh of their cost. Estimates
+Re Z_p does not decay, is evaluated by the closed forms. Against a direct alias sum the
+estimate is within 1e-8 of the larger of |f| and the term it cancels, closer than the
+float closed forms at small B, whose partial fractions lose digits there
+(``tests/test_sampled_estimate.py``), at a fifth to an eighth of their cost. Estimates
 only: they order the proofs, never decide them.
 """
 
@@ -67,10 +68,8 @@ class CriterionGrid:
         if op.variable_delay is not None:
             return
         floor = max(float(damping_floor), 0.0)
-        for k in ALIAS_ORDERS:
-            # beyond K: at K + 1 and further out (a rational Re Z_p decays monotonically
-            # once past its last mode; the far points catch a mode above K ω_s)
-            rho = max(self._re_zp(m * (k + 1)) for m in (1, -1, 2, -2, 8, -8, 64, -64))
+        rhos = self._decay_bounds()
+        for k, rho in zip(ALIAS_ORDERS, rhos):
             if rho <= TAIL_TOL * floor or k == ALIAS_ORDERS[-1]:
                 self.order, self.decay = k, rho
                 break
@@ -79,13 +78,19 @@ class CriterionGrid:
             return
         self._tables()
 
-    def _re_zp(self, k: int) -> float:
-        """max over the grid of |Re Z_p(jω_k)| (NaN-safe: inf when not finite)."""
+    def _decay_bounds(self) -> list[float]:
+        """ρ_K of each of :data:`ALIAS_ORDERS`: max over the grid of |Re Z_p(jω_k)| at
+        k = ±(K + 1) and further out (a rational Re Z_p decays monotonically once past its
+        last mode; the far points catch a mode above K ω_s); inf when not finite."""
         op, p = self.op, self.op.port
-        s = 1j * (self.theta + (2.0 * np.pi / op.t) * k)
-        r = np.abs((op.poly_float(p.n_z, s) / op.poly_float(p.d, s)).real)
-        m = float(np.max(r)) if r.size else 0.0
-        return m if math.isfinite(m) else math.inf
+        far = (1, -1, 2, -2, 8, -8, 64, -64)
+        ks = np.array([m * (k + 1) for k in ALIAS_ORDERS for m in far], dtype=float)
+        s = 1j * (self.theta[None, :] + (2.0 * np.pi / op.t) * ks[:, None])
+        with np.errstate(all="ignore"):
+            r = np.abs((op.poly_float(p.n_z, s) / op.poly_float(p.d, s)).real)
+        r = r.reshape(len(ALIAS_ORDERS), -1)
+        out = np.max(r, axis=1) if r.shape[1] else np.zeros(len(ALIAS_ORDERS))
+        return [float(m) if math.isfinite(m) else math.inf for m in out]
 
     def _tables(self) -> None:
         """The alias terms c_k and r_k, (grid, 2K + 1) arrays."""
