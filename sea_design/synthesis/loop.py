@@ -39,8 +39,6 @@ __all__ = [
     "solve_with_fallbacks",
 ]
 
-#: Solvers tried, in this order, when the chosen one breaks down on a round.
-FALLBACK_SOLVERS = ("CLARABEL", "SCS")
 #: The settings each solver is tried with, in order, before the next solver. Clarabel's
 #: defaults, then without equilibration, then with stronger static regularization and
 #: 1e-7 tolerances: a round of the implemented synthesis (17 variables, 3,259 cones) ends
@@ -65,6 +63,8 @@ SOLVER_SETTINGS: tuple[tuple[str, tuple[tuple[tuple[str, float], ...], ...]], ..
     ),
     ("SCS", ((("max_iters", 10_000),),)),
 )
+#: Solvers tried, in this order, when the chosen one breaks down on a round.
+FALLBACK_SOLVERS = tuple(name for name, _ in SOLVER_SETTINGS)
 #: ρ of the trust region |q − q_ref| ≤ ρ |d_ref|/|d_1| (Rouché: < 1).
 TRUST_REGION = 0.9
 _STALL = 0.99  # feasibility rounds stop when the slack is not lowered by 1 %
