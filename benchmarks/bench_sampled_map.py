@@ -44,7 +44,7 @@ import sea_design as sd
 from sea_design.model.gains import DobFilter
 from sea_design.passivity import sampled_damping
 from sea_design.passivity.sampled import env_damping_brackets
-from sea_design.passivity.sampled_estimate import CriterionGrid
+from sea_design.passivity.sampled_estimate import ALIAS_ORDERS, CriterionGrid
 from sea_design.passivity.sampled_port import actuator_port
 from sea_design.sweeps import sampled_map
 from sea_design.sweeps.sampled import DEFAULT_CHUNK_SIZE
@@ -106,10 +106,11 @@ def main() -> None:
 
 
 class _ClosedForms(CriterionGrid):
-    """The baseline estimate: the closed forms at every damping (never the split form)."""
+    """The baseline estimate: the closed forms at every damping (no alias order is enough,
+    so no alias tables are built and every damping goes to the closed forms)."""
 
-    def rescaled(self, damping: float) -> bool:
-        return False
+    def _decay_bounds(self) -> list[float]:
+        return [math.inf] * len(ALIAS_ORDERS)
 
 
 def _corrected_ports(jm_bm, wd, zd) -> list:

@@ -12,9 +12,9 @@ the point's certified delay-free α_max; implemented: the fixed point
 :mod:`sea_design.passivity.sampled`; the b* brackets of a chunk's points are certified
 together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), point by point the
 bracket each gets alone. A point takes up to a second (measured on the benchmark grid of
-``benchmarks/bench_sampled_map.py``, Table I at 1 kHz, b*, tuning included: 27 ms a point
-with the corrected gains and 59 ms with the implemented ones in chunks of 8, against 48
-and 87 ms one point a chunk): maps run on the sweep engine (chunks, checkpoints,
+``benchmarks/bench_sampled_map.py``, Table I at 1 kHz, b*, tuning included: 25 ms a point
+with the corrected gains and 61 ms with the implemented ones in chunks of 8, against 41
+and 74 ms one point a chunk): maps run on the sweep engine (chunks, checkpoints,
 ``--resume``, local processes or Dask, the size guard, progress).
 """
 
@@ -62,8 +62,8 @@ Metric = Literal["env-damping", "alpha-max"]
 SECONDS_PER_POINT = 0.3
 #: Points per chunk of a sampled map: a b* map certifies a chunk's brackets together
 #: (:func:`~sea_design.passivity.sampled.env_damping_brackets`): measured on 34 designs
-#: (``benchmarks/bench_sampled_map.py``), 47 ms a bracket alone, 32 ms in chunks of 4,
-#: 29 ms in chunks of 8 and 25 ms all 34 together; 8 keeps checkpoints and progress fine.
+#: (``benchmarks/bench_sampled_map.py``), 40 ms a bracket alone, 27 ms in chunks of 4,
+#: 24 ms in chunks of 8 and 22 ms all 34 together; 8 keeps checkpoints and progress fine.
 DEFAULT_CHUNK_SIZE = 8
 
 #: output variables: name -> (long name, units)
