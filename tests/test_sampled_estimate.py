@@ -78,12 +78,22 @@ def _direct(op: SampledOperator, theta: float, kap: complex, b: float, n: int = 
     return abs(1.0 - kap * np.conj(gab)) ** 2 - abs(kap) ** 2 * gaa.real * gbb.real
 
 
+@pytest.mark.parametrize("reference", [None, 0.9e-3, 3.0])
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_split_form_matches_a_direct_alias_sum_and_the_closed_forms(name):
+def test_split_form_matches_a_direct_alias_sum_and_the_closed_forms(name, reference):
+    """``reference``: B_0 from another grid's closed forms at that damping (as the b*
+    search's local grid reuses its band grid's), else the first damping asked (1e-3):
+    a reference above twice it is not used (its remainder would be rescaled 3000-fold)."""
     op = CASES[name]()
     theta = theta_grid(op, 600)
     kap = op.kappa_float(theta)
-    grid = CriterionGrid(op, theta, kap, 1e-3)
+    ref_gs = None
+    if reference is not None:
+        other = CriterionGrid(op, theta[::7], kap[::7], 1e-3)
+        other(reference)
+        ref_gs = other.reference
+        assert ref_gs is not None and ref_gs.damping == reference
+    grid = CriterionGrid(op, theta, kap, 1e-3, reference=ref_gs)
     assert grid.order > 0
     picks = np.unique(np.linspace(1, theta.size - 1, 5).astype(int))
     for b in np.geomspace(1e-3, 10.0, 9):
@@ -99,6 +109,8 @@ def test_split_form_matches_a_direct_alias_sum_and_the_closed_forms(name):
             direct = _direct(op, float(theta[i]), complex(kap[i]), float(b))
             assert abs(est[i] - direct) <= TOL.alias_split_rel * scale[i], (name, b, i)
         assert np.all(np.abs(est - ref) <= TOL.alias_closed_rel * scale), (name, b)
+    assert grid.reference is not None
+    assert grid.reference.damping == (0.9e-3 if reference == 0.9e-3 else 1e-3)
 
 
 def test_a_damping_below_the_tail_bound_is_the_closed_form_bit_for_bit():

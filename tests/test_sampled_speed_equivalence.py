@@ -8,12 +8,17 @@ compared is computed here, at run time, by both.
 
 * verdicts (passive, certified, witness kind) identical, at B = 0 and at dampings on
   both sides of b* (the band proof and its counterexamples);
-* witness bounds equal or tighter (a rigorous upper bound < 0: smaller is tighter);
+* witness bounds equal or tighter (a rigorous upper bound < 0: smaller is tighter) at the
+  same frequency; since the band's first partition is coarser, another interval may fail
+  first and give the witness elsewhere: then both bounds negative (both proofs);
 * b* brackets: both certified alike, and, both being proofs, they intersect (each
   contains b*); each end within :data:`ESTIMATE_REL` of the other's. (Until the b* search
   took its float estimates from the split criterion of ``sampled_estimate``, the new
-  bracket was inside the old one; the estimates now differ by rounding, ~1e-10, and the
-  brackets, placed around them, by as much.)
+  bracket was inside the old one. The estimates now differ by rounding, ~1e-10, and by
+  the search's path: since its regula falsi runs on the frequencies negative at its lower
+  end, it takes other steps and stops elsewhere inside its tolerance, ``SEARCH_REL`` where
+  the local grid does not bracket the sign change; the brackets, placed around the
+  estimates, move with them.)
 """
 
 from __future__ import annotations
@@ -28,11 +33,12 @@ from reference_certificate import REF, ROOT, reference_package
 
 import sea_design as sd
 from sea_design.passivity.sampled import check_sampled, env_damping_bracket
+from sea_design.passivity.sampled_damping import SEARCH_REL
 from sea_design.passivity.sampled_port import actuator_port, virtual_wall_port
 
-#: Relative agreement of the bracket ends: the b* search's estimates agree to ~1e-10;
-#: where two nearly equal minima compete a bracket can move by the refine tolerance (1e-6).
-ESTIMATE_REL = 1e-6
+#: Relative agreement of the bracket ends: the two b* searches' stopping tolerance (two
+#: searches of one root, each stopped within it of the root).
+ESTIMATE_REL = SEARCH_REL
 
 
 @pytest.fixture(scope="module")
@@ -79,9 +85,13 @@ def _same_verdict(new, old) -> None:
     if new.witness is not None:
         assert new.witness.kind == old.witness.kind
         assert new.witness.harmonic == old.witness.harmonic
-        assert new.witness.omega == pytest.approx(old.witness.omega, rel=1e-9)
-        # a rigorous upper bound of a negative quantity: equal or tighter (smaller)
-        assert new.witness.bound <= old.witness.bound + 1e-9 * abs(old.witness.bound)
+        if new.witness.omega == pytest.approx(old.witness.omega, rel=1e-9):
+            # a rigorous upper bound of a negative quantity: equal or tighter (smaller)
+            assert new.witness.bound <= old.witness.bound + 1e-9 * abs(old.witness.bound)
+        else:  # the band's partition is coarser now: another interval fails first, and
+            # its centre is the witness; both are proofs (negative upper bounds)
+            assert new.witness.kind == "aliased"
+            assert new.witness.bound < 0 and old.witness.bound < 0
     assert new.min_re == old.min_re
     assert new.omega_worst == old.omega_worst
 

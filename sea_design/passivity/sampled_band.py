@@ -28,7 +28,7 @@ __all__ = [
 ]
 
 
-def band_edges(op: SampledOperator, n: int = 256) -> np.ndarray:
+def band_edges(op: SampledOperator, n: int = 128) -> np.ndarray:
     """Initial partition of the band (``op.band``): its start, then geometric (rad/s)."""
     lo, top = op.band
     first = max(1e-3 * top, lo)
@@ -97,13 +97,13 @@ def focus_edges(
         if p.imag > 0 and wn > 0 and -p.real < 0.3 * wn:
             for j in range(8):
                 h = 0.15 * 2.0**-j
-                parts.append(wn * (1.0 + np.linspace(h / 2, h, 9)))
-                parts.append(wn * (1.0 - np.linspace(h / 2, h, 9)))
+                parts.append(wn * (1.0 + np.linspace(h / 2, h, 5)))
+                parts.append(wn * (1.0 - np.linspace(h / 2, h, 5)))
     if critical is not None and math.isfinite(critical) and critical > 0:
-        parts.append(np.geomspace(0.7 * critical, 1.45 * critical, 161))
+        parts.append(np.geomspace(0.7 * critical, 1.45 * critical, 41))
     if switch is not None and math.isfinite(switch):
-        parts.append(np.linspace(0.85 * switch, 0.97 * switch, 41))
-        parts.append(np.linspace(0.97 * switch, switch, 33))
+        parts.append(np.linspace(0.85 * switch, 0.97 * switch, 21))
+        parts.append(np.linspace(0.97 * switch, switch, 17))
     e = np.concatenate(parts)
     return e[(e > lo) & (e < top)]
 

@@ -33,6 +33,10 @@ __all__ = [
 
 #: Band proofs per design: the first, and re-estimates after counterexamples.
 MAX_PROOFS = 6
+#: Relative tolerances of the b* estimate: on the band's grid, then on the local grid
+#: around the critical frequency (where the local grid does not bracket the sign change,
+#: the estimate is the first one's).
+SEARCH_REL, REFINE_REL = 1e-4, 1e-6
 
 
 @dataclass(frozen=True)
@@ -208,36 +212,50 @@ class _Search:
             return
         self._estimate()
 
-    def grid(self, theta: np.ndarray, damping_floor: float) -> CriterionGrid:
-        """f(·; B) estimates on the grid ``theta`` for dampings ≥ ``damping_floor``."""
-        return CriterionGrid(self.op, theta, self.op.kappa_float(theta), damping_floor)
+    def grid(
+        self, theta: np.ndarray, damping_floor: float, like: CriterionGrid | None = None
+    ) -> CriterionGrid:
+        """f(·; B) estimates on the grid ``theta`` for dampings ≥ ``damping_floor``
+        (``like``: a grid whose reference closed forms to reuse)."""
+        kappa = self.op.kappa_float(theta)
+        ref = None if like is None else like.reference
+        return CriterionGrid(self.op, theta, kappa, damping_floor, reference=ref)
 
     def _estimate(self) -> None:
         op, b1 = self.op, self.b1
         theta = theta_grid(op, 600)
         lo = b1 if b1 > 0 else 0.0
-        hi = max(2.0 * lo, 1e-6)
+        # b* is typically 1-2 % above the first harmonic's b1: a first step of 5 %,
+        # growing fourfold, brackets it tightly (fewer regula falsi steps than a doubling)
+        step = 0.05 * lo if lo > 0 else 1e-6
+        hi = lo + step
         f = self.grid(theta, lo if lo > 0 else hi)
         f_lo = float(np.min(f(lo))) if lo > 0 else -math.inf
         for _ in range(80):
             f_hi = float(np.min(f(hi)))
             if f_hi >= 0:
                 break
-            lo, f_lo, hi = hi, f_hi, 2.0 * hi
+            step *= 4.0
+            lo, f_lo, hi = hi, f_hi, hi + step
         else:
             self.done = DampingBracket(
                 lo, math.inf, math.nan, False, b1, 0, "no passive damping found"
             )
             return
-        lo, hi = _illinois(lambda b: float(np.min(f(b))), lo, f_lo, hi, f_hi, 1e-4)
+        # the min over the frequencies negative at lo only: above b* the min over the whole
+        # grid sits where f hardly depends on B, a kink that stalls regula falsi (f grows
+        # with B: the rest stay ≥ 0)
+        crit = np.isfinite(f(lo)) & (f(lo) < 0) if lo > 0 else np.ones(theta.size, bool)
+        f_hi = float(np.min(f(hi)[crit]))
+        lo, hi = _illinois(lambda b: float(np.min(f(b)[crit])), lo, f_lo, hi, f_hi, SEARCH_REL)
         i = int(np.argmin(f(hi)))
         # refine: a local grid around the critical frequency
         loc = np.linspace(theta[max(i - 2, 0)], theta[min(i + 2, theta.size - 1)], 201)
         lo = lo * (1 - 1e-3)
-        fl = self.grid(loc, lo)
+        fl = self.grid(loc, lo, like=f)
         f_lo, f_hi = (float(np.min(fl(b))) for b in (lo, hi))
         if f_lo < 0 <= f_hi:
-            lo, hi = _illinois(lambda b: float(np.min(fl(b))), lo, f_lo, hi, f_hi, 1e-6)
+            lo, hi = _illinois(lambda b: float(np.min(fl(b))), lo, f_lo, hi, f_hi, REFINE_REL)
         self.b_est = hi
         self.w_star = float(loc[int(np.argmin(fl(hi)))])
 

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .sampled_operator import SampledOperator
+from .sampled_operator import GramSums, SampledOperator
 
 __all__ = ["ALIAS_ORDERS", "TAIL_TOL", "CriterionGrid"]
 
@@ -51,6 +51,11 @@ class CriterionGrid:
     damping_floor : float
         The least damping expected, N·m·s/rad: K is chosen for it; smaller ones fall back
         on the closed forms.
+    reference : GramSums, optional
+        Float closed forms of ``op`` at a reference damping B_0 (another grid's
+        :attr:`reference`): the remainders are taken from them, not computed afresh at
+        the first damping rescaled (when B_0 itself is rescaled and at most twice that
+        damping: the remainder's rounding, rescaled by B_0/B, grows with it).
     """
 
     def __init__(
@@ -59,9 +64,10 @@ class CriterionGrid:
         theta: np.ndarray,
         kappa: np.ndarray,
         damping_floor: float,
+        reference: GramSums | None = None,
     ) -> None:
         self.op, self.theta, self.kappa = op, np.asarray(theta, dtype=float), kappa
-        self._b0: float | None = None
+        self.reference = reference  # the closed forms at B_0, once the first B is rescaled
         self._memo: dict[float, np.ndarray] = {}  # the b* search asks some B twice
         self._tails: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.order, self.decay = 0, math.inf  # no explicit aliases: closed forms only
@@ -125,18 +131,21 @@ class CriterionGrid:
         op = self.op
         if not self.rescaled(damping):
             return op.criterion_float(self.theta, damping, self.kappa)
-        inv = 0.5 / (self.r + damping)
-        if self._tails is None:  # the reference damping: the first one rescaled
-            self._b0 = damping
-            gs = op.gram_float(damping)
+        if self._tails is None:  # B_0: the given reference, else the first B rescaled
+            gs = self.reference
+            # the remainder's rounding grows with B_0/B: a reference far above B is not used
+            if gs is None or not self.rescaled(gs.damping) or gs.damping > 2.0 * damping:
+                gs = self.reference = op.gram_float(damping)
+            inv0 = 0.5 / (self.r + gs.damping)
             th = self.theta
             self._tails = (
-                gs.aa.values(th).real - np.einsum("ij,ij->i", self.c_aa, inv),
-                gs.bb.values(th).real - np.einsum("ij,ij->i", self.c_bb, inv),
-                gs.ab.values(th) - np.einsum("ij,ij->i", self.c_ab, inv),
+                gs.aa.values(th).real - np.einsum("ij,ij->i", self.c_aa, inv0),
+                gs.bb.values(th).real - np.einsum("ij,ij->i", self.c_bb, inv0),
+                gs.ab.values(th) - np.einsum("ij,ij->i", self.c_ab, inv0),
             )
-        assert self._b0 is not None
-        scale = self._b0 / damping
+        assert self.reference is not None
+        inv = 0.5 / (self.r + damping)
+        scale = self.reference.damping / damping
         t_aa, t_bb, t_ab = self._tails
         gaa = np.einsum("ij,ij->i", self.c_aa, inv) + t_aa * scale
         gbb = np.einsum("ij,ij->i", self.c_bb, inv) + t_bb * scale

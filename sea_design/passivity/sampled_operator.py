@@ -95,6 +95,7 @@ class SampledOperator:
     port: SampledPort
     variable_delay: int | None = None
     _gram: dict = field(default_factory=dict, repr=False)
+    _switch: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         p = self.port
@@ -166,13 +167,18 @@ class SampledOperator:
         return nk / (dk + self.sampled_plant(theta, phi, high) * nk)
 
     def switch_frequency(self, damping: float) -> float:
-        """θ above which the rational forms are used: max(4 |p|_max, 0.3 π/T) ≤ π/T, rad/s."""
-        gs = self.gram(damping)
-        mods = [0.0]
-        for hs in (gs.aa, gs.bb, gs.ab) + ((self.pd,) if self.pd is not None else ()):
-            for g, _ in hs.groups:
-                mods.append(float(np.max(np.abs(g.poles.mid))))
-        return min(max(4.0 * max(mods), 0.3 * np.pi / self.t), np.pi / self.t)
+        """θ above which the rational forms are used: max(4 |p|_max, 0.3 π/T) ≤ π/T, rad/s
+        (per damping, computed once: each round of a band proof asks)."""
+        memo = self._switch
+        hit = memo.get(damping)
+        if hit is None:
+            gs = self.gram(damping)
+            mods = [0.0]
+            for hs in (gs.aa, gs.bb, gs.ab) + ((self.pd,) if self.pd is not None else ()):
+                for g, _ in hs.groups:
+                    mods.append(float(np.max(np.abs(g.poles.mid))))
+            hit = memo[damping] = min(max(4.0 * max(mods), 0.3 * np.pi / self.t), np.pi / self.t)
+        return hit
 
     def port_values(self, omega: Any, cache: dict | None = None) -> tuple[Any, Any, Any]:
         """(Z_p, P, M) at jω (ω-balls; ``cache``: the polynomial values at these ω)."""
