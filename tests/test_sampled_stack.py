@@ -6,6 +6,8 @@ References, each computed another way than the batch:
 * the stacked criterion enclosures against each design's own ``criterion_box`` (equal
   within rounding), and against float values of f sampled inside every interval (each
   enclosure contains them);
+* the stacked first-harmonic bounds against each design's own ball evaluation (bit for
+  bit) and against float values (each bound above its value);
 * the lockstep subdivision against one ``adaptive_lower_bound`` per problem (the same
   results and counts), on functions with known minima;
 * every b* bracket of ``env_damping_brackets`` against ``env_damping_bracket`` alone, on
@@ -23,7 +25,7 @@ from tolerances import TOL
 
 import sea_design as sd
 from sea_design.errors import CertificationError
-from sea_design.numerics.balls import CBall, CJet, polyval_rows
+from sea_design.numerics.balls import CBall, CJet, ball, polyval_rows
 from sea_design.numerics.subdivision import adaptive_lower_bound, adaptive_lower_bounds
 from sea_design.passivity.sampled import (
     band_edges,
@@ -33,7 +35,7 @@ from sea_design.passivity.sampled import (
 )
 from sea_design.passivity.sampled_operator import SampledOperator
 from sea_design.passivity.sampled_port import actuator_port, virtual_wall_port
-from sea_design.passivity.sampled_stack import criterion_boxes, stack_key
+from sea_design.passivity.sampled_stack import criterion_boxes, first_harmonic_points, stack_key
 
 RATE = 1000.0
 Q = sd.DobFilter(10.0)
@@ -110,6 +112,20 @@ def test_stacked_enclosures_are_each_designs_own(designs):
         assert np.all(np.abs(hi[sel] - ref_hi) <= tol_c)
         if k >= 6:  # a structure of its own: the design's own call
             assert np.array_equal(lo[sel], ref_lo)
+
+
+def test_stacked_first_harmonic_bounds_are_each_designs_own_bit_for_bit(designs):
+    ops, _ = designs
+    assert stack_key(ops[0], None, False) == stack_key(ops[5], None, False)
+    assert stack_key(ops[0], None, False) != stack_key(ops[6], None, False)
+    rng = np.random.default_rng(22)
+    for _ in range(3):
+        thetas = rng.uniform(0.0, 1.0, len(ops)) * np.array([op.band[1] for op in ops])
+        got = first_harmonic_points(ops, list(thetas))
+        for op, th, up in zip(ops, thetas, got):
+            own = op.first_harmonic(ball(np.array([th]), 0.0), product=False).real_hi[0]
+            assert up == own  # the loop's sums stack elementwise: the same operations
+            assert op.first_harmonic_float(np.array([th])).real[0] <= up
 
 
 def test_stacked_enclosures_contain_f_inside_every_interval(designs):

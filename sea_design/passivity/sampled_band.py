@@ -10,18 +10,20 @@ the band (:func:`band_problem`, :func:`prove_band`).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
-from ..numerics.balls import ball
 from ..numerics.subdivision import adaptive_lower_bound
 from .sampled_operator import SampledOperator
+from .sampled_stack import first_harmonic_points
 
 __all__ = [
     "band_edges",
     "band_problem",
     "first_harmonic_min",
     "first_harmonic_of",
+    "first_harmonics_of",
     "focus_edges",
     "prove_band",
     "theta_grid",
@@ -56,6 +58,12 @@ def first_harmonic_min(op: SampledOperator) -> tuple[float, float, float]:
     A dense float grid, two rounds of local refinement (41 points each), then
     one ball evaluation at the minimizer (the proof of the witness).
     """
+    v, x = _first_harmonic_estimate(op)
+    return v, x, float(first_harmonic_points([op], [x])[0])
+
+
+def _first_harmonic_estimate(op: SampledOperator) -> tuple[float, float]:
+    """(min Re Ĝ_00, ω) in float64: :func:`first_harmonic_min` without its proof."""
     g = theta_grid(op, 600)
     re = op.first_harmonic_float(g).real
     i = int(np.argmin(re))
@@ -68,16 +76,24 @@ def first_harmonic_min(op: SampledOperator) -> tuple[float, float, float]:
         if rl[j] < v:
             x, v = float(loc[j]), float(rl[j])
         lo, hi = loc[max(j - 1, 0)], loc[min(j + 1, loc.size - 1)]
-    up = float(op.first_harmonic(ball(np.array([x]), 0.0), product=False).real_hi[0])
-    return v, x, up
+    return v, x
 
 
 def first_harmonic_of(op: SampledOperator) -> tuple[float, float, float]:
     """:func:`first_harmonic_min` of an operator, computed once (it does not depend on B)."""
-    hit = op.__dict__.get("_first_harmonic")
-    if hit is None:
-        hit = op.__dict__["_first_harmonic"] = first_harmonic_min(op)
-    return hit
+    return first_harmonics_of([op])[0]
+
+
+def first_harmonics_of(ops: Sequence[SampledOperator]) -> list[tuple[float, float, float]]:
+    """:func:`first_harmonic_of` of each operator, the proofs of those not yet known in one
+    pass per structure (:func:`~.sampled_stack.first_harmonic_points`: each design's own)."""
+    todo = [op for op in dict.fromkeys(ops) if "_first_harmonic" not in op.__dict__]
+    if todo:
+        est = [_first_harmonic_estimate(op) for op in todo]
+        ups = first_harmonic_points(todo, [x for _, x in est])
+        for op, (v, x), up in zip(todo, est, ups):
+            op.__dict__["_first_harmonic"] = (v, x, float(up))
+    return [op.__dict__["_first_harmonic"] for op in ops]
 
 
 def focus_edges(

@@ -18,7 +18,13 @@ import numpy as np
 from ..errors import SeaDesignError
 from ..numerics.balls import quiet
 from ..numerics.subdivision import adaptive_lower_bounds
-from .sampled_band import band_problem, first_harmonic_of, focus_edges, theta_grid
+from .sampled_band import (
+    band_problem,
+    first_harmonic_of,
+    first_harmonics_of,
+    focus_edges,
+    theta_grid,
+)
 from .sampled_estimate import CriterionGrid
 from .sampled_operator import SampledOperator
 from .sampled_port import SampledPort
@@ -304,6 +310,7 @@ class _Search:
 
 def _brackets(ops: list[SampledOperator], rel: float, budget: int) -> list[DampingBracket]:
     """:func:`env_damping_brackets` of prepared operators."""
+    first_harmonics_of(ops)  # the first harmonic's proofs stacked (each design's own)
     searches = [_Search(op, rel) for op in ops]
     pending = [s for s in searches if s.done is None]
     while pending:

@@ -87,11 +87,14 @@ class CriterionGrid:
     def _decay_bounds(self) -> list[float]:
         """ρ_K of each of :data:`ALIAS_ORDERS`: max over the grid of |Re Z_p(jω_k)| at
         k = ±(K + 1) and further out (a rational Re Z_p decays monotonically once past its
-        last mode; the far points catch a mode above K ω_s); inf when not finite."""
+        last mode; the far points catch a mode above K ω_s); inf when not finite. On every
+        16th grid point and the last: past K ω_s, Re Z_p is smooth across a band's width
+        (an estimate's guard, not a bound of a proof)."""
         op, p = self.op, self.op.port
         far = (1, -1, 2, -2, 8, -8, 64, -64)
         ks = np.array([m * (k + 1) for k in ALIAS_ORDERS for m in far], dtype=float)
-        s = 1j * (self.theta[None, :] + (2.0 * np.pi / op.t) * ks[:, None])
+        th = np.append(self.theta[::16], self.theta[-1:])
+        s = 1j * (th[None, :] + (2.0 * np.pi / op.t) * ks[:, None])
         with np.errstate(all="ignore"):
             r = np.abs((op.poly_float(p.n_z, s) / op.poly_float(p.d, s)).real)
         r = r.reshape(len(ALIAS_ORDERS), -1)

@@ -96,6 +96,7 @@ class SampledOperator:
     variable_delay: int | None = None
     _gram: dict = field(default_factory=dict, repr=False)
     _switch: dict = field(default_factory=dict, repr=False)
+    _float_loop: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         p = self.port
@@ -266,11 +267,26 @@ class SampledOperator:
             hit = fc[id(q)] = (q, np.array([float(c) for c in q.coeffs()] or [0.0])[::-1])
         return np.polyval(hit[1], s)
 
+    def _loop_float(self, th: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(N_K, D_K, P_d, its k = 0 term) in float64 at real θ: what κ and Ĝ_00 share,
+        kept for the last few grids (the b* search asks both on one grid)."""
+        memo = self._float_loop
+        key = (th.size, float(th[0]), float(th[-1])) if th.size else (0,)
+        hit = memo.get(key)
+        if hit is not None and np.array_equal(hit[0], th):
+            return hit[1]
+        nk, dk = self.port.controller.evaluate_float(np.exp(-1j * th * self.t))
+        vals = (nk, dk, *self.plant_float(th))
+        if len(memo) >= 4:
+            memo.clear()
+        memo[key] = (th.copy(), vals)
+        return vals
+
     def first_harmonic_float(self, theta: np.ndarray) -> np.ndarray:
         """Ĝ_00 in float64 at real θ (estimates; the product form for self-measured ports)."""
         th = np.asarray(theta, dtype=float)
         w = np.exp(-1j * th * self.t)
-        nk, dk = self.port.controller.evaluate_float(w)
+        nk, dk, pd, p0 = self._loop_float(th)
         s = 1j * th
         p = self.port
 
@@ -278,7 +294,6 @@ class SampledOperator:
             return self.poly_float(q, s)
 
         zp = ev(p.n_z) / ev(p.d)
-        pd, p0 = self.plant_float(th)
         if self.self_measured:
             return zp * (dk + nk * (pd - p0)) / (dk + nk * pd)
         hold = np.where(th == 0, 1.0, (1 - w) / (1j * np.where(th == 0, 1.0, th) * self.t))
@@ -294,10 +309,8 @@ class SampledOperator:
 
     def kappa_float(self, theta: np.ndarray) -> np.ndarray:
         """κ in float64 at real θ (estimates)."""
-        th = np.asarray(theta, dtype=float)
-        w = np.exp(-1j * th * self.t)
-        nk, dk = self.port.controller.evaluate_float(w)
-        return nk / (dk + self.plant_float(th)[0] * nk)
+        nk, dk, pd, _ = self._loop_float(np.asarray(theta, dtype=float))
+        return nk / (dk + pd * nk)
 
     def switch_frequency_plant(self) -> float:
         """θ above which the rational form of P_d is used, rad/s."""

@@ -29,18 +29,22 @@ __all__ = [
     "StackedOperator",
     "criterion_boxes",
     "criterion_points",
+    "first_harmonic_points",
     "stack_key",
 ]
 
 
-def stack_key(op: SampledOperator, damping: float, high: bool) -> tuple | None:
+def stack_key(op: SampledOperator, damping: float | None, high: bool) -> tuple | None:
     """What must agree for designs to share a :class:`StackedOperator` of one form
-    (``high``: the rational one) at their dampings; None: the design is evaluated alone."""
+    (``high``: the rational one) at their dampings (None: without Gram sums, the loop
+    alone); None: the design is evaluated alone."""
     ky = controller_structure(op.port.controller)
     if ky is None or op.variable_delay is not None:
         return None
-    gs = op.gram(damping)
-    sums = (gs.aa, gs.bb, gs.ab) + ((op.pd,) if op.pd is not None else ())
+    sums: tuple = (op.pd,) if op.pd is not None else ()
+    if damping is not None:
+        gs = op.gram(damping)
+        sums = (gs.aa, gs.bb, gs.ab) + sums
     ids = [id(g) for hs in sums for g, _ in hs.groups]
     sharing = tuple(ids.index(i) for i in ids)  # which sums share a pole group
     return (
@@ -61,14 +65,15 @@ class StackedOperator(SampledOperator):
 
     Only the ball evaluations of one form (``high``: the rational one) are defined:
     :meth:`theta_parts`, :meth:`kappa_split`, :meth:`criterion` (pass ``gram=`` the
-    :attr:`stacked_gram` and ``damping=`` :attr:`damping`). The designs must share one
-    :func:`stack_key`.
+    :attr:`stacked_gram` and ``damping=`` :attr:`damping`), and, with ``dampings=None``
+    (no Gram sums), the loop's: :meth:`first_harmonic` (``product=False``). The designs
+    must share one :func:`stack_key`.
     """
 
     def __init__(
         self,
         ops: Sequence[SampledOperator],
-        dampings: Sequence[float],
+        dampings: Sequence[float] | None,
         idx: np.ndarray,
         high: bool,
     ) -> None:
@@ -83,18 +88,21 @@ class StackedOperator(SampledOperator):
         self.pd = None
         if op0.pd is not None:
             self.pd = stack_sums([op.pd for op in ops if op.pd is not None], idx, high, groups)
-        grams = [op.gram(b) for op, b in zip(ops, dampings)]
-        self.stacked_gram = GramSums(
-            math.nan,
-            *(
-                stack_sums([getattr(g, name) for g in grams], idx, high, groups)
-                for name in ("aa", "bb", "ab")
-            ),
-        )
+        self.stacked_gram: GramSums | None = None
+        self.damping: np.ndarray | None = None
+        if dampings is not None:
+            grams = [op.gram(b) for op, b in zip(ops, dampings)]
+            self.stacked_gram = GramSums(
+                math.nan,
+                *(
+                    stack_sums([getattr(g, name) for g in grams], idx, high, groups)
+                    for name in ("aa", "bb", "ab")
+                ),
+            )
+            self.damping = np.asarray(dampings, dtype=float)[idx]
         kys = [op.port.controller for op in ops]
         assert all(isinstance(k, DobKy) for k in kys)  # stack_key: only DOB controllers
         self._ky = stack_controllers([k for k in kys if isinstance(k, DobKy)], idx)
-        self.damping = np.asarray(dampings, dtype=float)[idx]
 
     @property
     def controller(self) -> StackedKy:
@@ -102,6 +110,12 @@ class StackedOperator(SampledOperator):
 
     def gram(self, damping: float) -> GramSums:
         raise TypeError("a stacked operator has its designs' Gram sums: stacked_gram")
+
+    def stacked_criterion(self, theta, high: bool = False):
+        """:meth:`criterion` of the stacked designs at their dampings."""
+        if self.stacked_gram is None or self.damping is None:
+            raise TypeError("a stack without Gram sums (dampings=None) has no criterion")
+        return self.criterion(theta, self.damping, high=high, gram=self.stacked_gram)
 
 
 def criterion_boxes(
@@ -153,9 +167,7 @@ def criterion_boxes(
                 if not np.any(sel):
                     continue
                 stack = StackedOperator(sub_ops, sub_b, local[owner[sel]], h)
-                f = stack.criterion(
-                    theta_cells(a[sel], b[sel]), stack.damping, high=h, gram=stack.stacked_gram
-                )
+                f = stack.stacked_criterion(theta_cells(a[sel], b[sel]), high=h)
                 lo[sel], hi[sel] = f.real_lo, f.v.real_hi
     for k in alone:
         sel = owner == k
@@ -187,8 +199,31 @@ def criterion_points(
                 False,
             )
             theta = ball(np.array([thetas[i] for i in members], dtype=float), 0.0)
-            f = stack.criterion(theta, stack.damping, gram=stack.stacked_gram)
-            out[members] = f.real_hi
+            out[members] = stack.stacked_criterion(theta).real_hi
         for i in alone:
             out[i] = ops[i].criterion(ball(np.array([thetas[i]]), 0.0), dampings[i]).real_hi[0]
+    return out
+
+
+def first_harmonic_points(ops: Sequence[SampledOperator], thetas: Sequence[float]) -> np.ndarray:
+    """Rigorous upper bounds of Re Ĝ_00 of ``ops[i]`` at ``thetas[i]`` (rad/s; the direct
+    form, as ``op.first_harmonic(ball([θ], 0), product=False)``), designs of one structure
+    in one pass: the loop's sums stack elementwise, so each bound is the design's own, bit
+    for bit (``tests/test_sampled_stack.py``)."""
+    out = np.empty(len(ops))
+    by_key: dict = {}
+    for i, op in enumerate(ops):
+        by_key.setdefault(stack_key(op, None, False), []).append(i)
+    alone = by_key.pop(None, [])
+    with quiet():
+        for members in by_key.values():
+            if len(members) == 1:
+                alone += members
+                continue
+            stack = StackedOperator([ops[i] for i in members], None, np.arange(len(members)), False)
+            theta = ball(np.array([thetas[i] for i in members], dtype=float), 0.0)
+            out[members] = stack.first_harmonic(theta, product=False).real_hi
+        for i in alone:
+            th = ball(np.array([thetas[i]], dtype=float), 0.0)
+            out[i] = ops[i].first_harmonic(th, product=False).real_hi[0]
     return out
