@@ -10,7 +10,8 @@ one run:
 
 * **engine, one point a chunk** — ``sampled_map(..., chunk_size=1)``: every bracket
   certified alone, as before the batched kernel;
-* **engine, batched** — the default chunks, whose brackets are certified together
+* **engine, batched** — the default chunks (``default_chunk_size``: 1/8 of the map, 8 to
+  32 points), whose brackets are certified together
   (``env_damping_brackets``: band proofs in lockstep, designs of one structure enclosed
   in one pass), in-process and with 2 worker processes;
 * **public API, one point at a time** — ``tune_pd`` (and ``alpha_max``) then
@@ -21,7 +22,7 @@ Every path computes every point's b* bracket; the run reports whether each path'
 ends equal the public API's (the same certificate: identical brackets expected).
 
 Then the brackets alone (``--brackets``, on by default): the corrected designs' b*
-brackets by ``env_damping_brackets`` in chunks of 1, 4, 8 and all, ms a bracket (what
+brackets by ``env_damping_brackets`` in chunks of 1, 4, 8, 16 and all, ms a bracket (what
 ``DEFAULT_CHUNK_SIZE`` is chosen from), with the b* search's float estimates from the split
 criterion (``passivity.sampled_estimate.CriterionGrid``) and, as the baseline, from the
 closed forms at every damping (the search before it; the same proofs); the brackets of the
@@ -47,7 +48,7 @@ from sea_design.passivity.sampled import env_damping_brackets
 from sea_design.passivity.sampled_estimate import ALIAS_ORDERS, CriterionGrid
 from sea_design.passivity.sampled_port import actuator_port
 from sea_design.sweeps import sampled_map
-from sea_design.sweeps.sampled import DEFAULT_CHUNK_SIZE
+from sea_design.sweeps.sampled import default_chunk_size
 
 RATE = 1000.0
 
@@ -136,7 +137,8 @@ def _brackets(jm_bm, wd, zd) -> None:
     n = len(ports)
     env_damping_brackets(ports[:2])  # warm-up
     print(f"\nb* brackets of the {n} corrected designs, ms a bracket (env_damping_brackets)")
-    head = f"{'float estimates':<44}" + "".join(f"{f'chunks of {c}':>14}" for c in (1, 4, 8, n))
+    sizes = (1, 4, 8, 16, n)
+    head = f"{'float estimates':<44}" + "".join(f"{f'chunks of {c}':>14}" for c in sizes)
     print(head)
     print("-" * len(head))
     found = {}
@@ -147,7 +149,7 @@ def _brackets(jm_bm, wd, zd) -> None:
         sampled_damping.CriterionGrid = grid
         try:
             cells = []
-            for chunk in (1, 4, 8, n):
+            for chunk in sizes:
                 t0 = time.perf_counter()
                 out = []
                 for i in range(0, n, chunk):
@@ -172,7 +174,7 @@ def _bench(method: str, jm_bm, wd, zd, size: int) -> None:
     maps = {}
     cases = [
         ("engine, in-process, one point a chunk (each bracket alone)", None, 1),
-        (f"engine, in-process, batched (chunks of {DEFAULT_CHUNK_SIZE})", None, None),
+        (f"engine, in-process, batched (chunks of {default_chunk_size(size)})", None, None),
         ("engine, 2 workers, batched", 2, None),
     ]
     for label, workers, chunk in cases:
@@ -184,7 +186,7 @@ def _bench(method: str, jm_bm, wd, zd, size: int) -> None:
             rate_hz=RATE,
             method=method,
             workers=workers,
-            chunk_size=chunk or DEFAULT_CHUNK_SIZE,
+            chunk_size=chunk,
         )
         dt = time.perf_counter() - t0
         maps[label] = ds["env_damping_needed"].values

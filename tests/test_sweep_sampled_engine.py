@@ -21,10 +21,12 @@ from sea_design.model.gains import DobFilter
 from sea_design.sweeps import engine, runtime
 from sea_design.sweeps.implemented import ImplementedMapSpec, implemented_map
 from sea_design.sweeps.sampled import (
+    DEFAULT_CHUNK_SIZE,
     SAMPLED_VARIABLES,
     SampledMapSpec,
     sampled_map,
     sampled_point,
+    sampled_spec,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,6 +55,24 @@ def test_env_damping_map_is_the_per_point_certificate_exactly():
                     assert np.float64(got).tobytes() == np.float64(ref[name]).tobytes(), name
     assert ds.attrs["gains_method"] == "corrected" and ds.attrs["metric"] == "env-damping"
     assert ds["jm_bm"].attrs["units"] == "s"  # the layout of every sweep's file
+
+
+@pytest.mark.parametrize("shape", [(1, 1, 2), (3, 4, 3), (5, 7, 5), (25, 31, 5)])
+def test_default_chunks_share_a_map_and_stay_large(shape):
+    """Without ``chunk_size``: at least 8 chunks where a chunk has more than 8 points,
+    at most 32 points a chunk (the batched kernel's efficiency), a pure function of the
+    grid (a resumed map is cut the same way)."""
+    axes = (np.geomspace(0.2, 5.0, shape[0]), np.linspace(20.0, 50.0, shape[1]))
+    axes += (np.linspace(0.7, 1.1, shape[2]),)
+    spec = sampled_spec(*axes)
+    size = int(np.prod(shape))
+    assert spec.chunk_size == sampled_spec(*axes, workers=2).chunk_size
+    assert 8 <= spec.chunk_size <= DEFAULT_CHUNK_SIZE
+    if spec.chunk_size > 8:
+        assert spec.n_chunks >= 8 or spec.chunk_size == DEFAULT_CHUNK_SIZE
+    if size >= 8 * DEFAULT_CHUNK_SIZE:
+        assert spec.chunk_size == DEFAULT_CHUNK_SIZE
+    assert sampled_spec(*axes, chunk_size=5).chunk_size == 5  # a given one is kept
 
 
 def test_progress_line_when_stderr_is_not_a_terminal(monkeypatch, capsys):

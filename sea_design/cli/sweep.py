@@ -207,7 +207,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=count(1, 10**8),
         default=None,
         help="points per chunk/checkpoint (default 16384; 32 with --method implemented; "
-        "8 for env-damping and alpha-implemented; --map implemented: one (rate, delay) pair)",
+        "env-damping and alpha-implemented: 1/8 of the map, 8 to 32; --map implemented: "
+        "one (rate, delay) pair)",
     )
     p.add_argument(
         "--checkpoint",
@@ -424,7 +425,7 @@ def _map_spec(a: argparse.Namespace) -> tuple[Any, dict[str, Any], str]:
         env_damping=0.0 if a.env_damping is None else a.env_damping,
         alpha=_alpha_arg(a),
         method=a.method,
-        chunk_size=sweeps.sampled.DEFAULT_CHUNK_SIZE if a.chunk_size is None else a.chunk_size,
+        chunk_size=a.chunk_size,
         workers=a.workers,
         distributed=distributed,
     )

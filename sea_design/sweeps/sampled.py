@@ -51,6 +51,7 @@ __all__ = [
     "sampled_spec",
     "SECONDS_PER_POINT",
     "DEFAULT_CHUNK_SIZE",
+    "default_chunk_size",
 ]
 
 Metric = Literal["env-damping", "alpha-max"]
@@ -60,11 +61,16 @@ Metric = Literal["env-damping", "alpha-max"]
 #: 0.03 s with the corrected gains and 0.07 s with the implemented ones, over the default
 #: grid on 2 workers; an α_max(B) point 0.02 s and 0.2 s).
 SECONDS_PER_POINT = 0.3
-#: Points per chunk of a sampled map: a b* map certifies a chunk's brackets together
-#: (:func:`~sea_design.passivity.sampled.env_damping_brackets`): measured on 34 designs
-#: (``benchmarks/bench_sampled_map.py``), 40 ms a bracket alone, 27 ms in chunks of 4,
-#: 24 ms in chunks of 8 and 22 ms all 34 together; 8 keeps checkpoints and progress fine.
-DEFAULT_CHUNK_SIZE = 8
+#: Points per chunk of a large sampled map: a b* map certifies a chunk's brackets
+#: together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), and a round of
+#: the band proof costs nearly as much for one design as for many: measured on 34 designs
+#: (``benchmarks/bench_sampled_map.py``), 25 ms a bracket in chunks of 4, 20 ms in chunks
+#: of 8, 17 ms in chunks of 16 and 15 ms all 34 together. A smaller map has smaller chunks
+#: (:func:`default_chunk_size`).
+DEFAULT_CHUNK_SIZE = 32
+#: The least default chunk, and the chunks a map is cut into at least above it (to share
+#: among processes and to show progress).
+MIN_DEFAULT_CHUNK_SIZE, MIN_CHUNKS = 8, 8
 
 #: output variables: name -> (long name, units)
 SAMPLED_VARIABLES = {
@@ -82,6 +88,13 @@ SAMPLED_VARIABLES = {
     "kp": ("K_P of the certified controller", "1"),
     "kd": ("K_D of the certified controller", "s"),
 }
+
+
+def default_chunk_size(n_points: int) -> int:
+    """Points per chunk of a map of ``n_points`` when none is given: :data:`MIN_CHUNKS`
+    chunks, each between :data:`MIN_DEFAULT_CHUNK_SIZE` and :data:`DEFAULT_CHUNK_SIZE`
+    points (a function of the map alone: a resumed map has the chunks it had)."""
+    return max(MIN_DEFAULT_CHUNK_SIZE, min(DEFAULT_CHUNK_SIZE, math.ceil(n_points / MIN_CHUNKS)))
 
 
 def sampled_point(args: tuple) -> dict[str, float]:
@@ -312,7 +325,7 @@ def sampled_spec(
     env_damping: float = 0.0,
     alpha: float | None = None,
     method: str = "corrected",
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    chunk_size: int | None = None,
     workers: int | None = None,
     distributed: bool = False,
 ) -> SampledMapSpec:
@@ -371,7 +384,9 @@ def sampled_spec(
         alpha,
         method,
         actuator or Actuator.symbitron(),
-        integer("chunk_size", chunk_size, 1, MAX_CHUNK_SIZE),
+        default_chunk_size(int(n))
+        if chunk_size is None
+        else integer("chunk_size", chunk_size, 1, MAX_CHUNK_SIZE),
     )
 
 
@@ -389,7 +404,7 @@ def sampled_map(
     alpha: float | None = None,
     workers: int | None = None,
     method: str = "corrected",
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    chunk_size: int | None = None,
     scheduler=None,
     checkpoint: str | None = None,
     resume: bool = False,
@@ -423,8 +438,9 @@ def sampled_map(
         The gains certified: the paper's corrected ones (default) or those tuned on
         the implemented loop at ``rate_hz`` with the actuator's delays (the ones
         ``sea-design design`` deploys; tuned for ``alpha``, default the fixed point).
-    chunk_size : int
-        Points per chunk (the unit of work and of checkpointing).
+    chunk_size : int, optional
+        Points per chunk (the unit of work and of checkpointing; default
+        :func:`default_chunk_size` of the map's size).
     scheduler, checkpoint, resume, progress
         As in :func:`~sea_design.sweeps.engine.sweep`.
 
