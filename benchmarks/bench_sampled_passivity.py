@@ -21,8 +21,9 @@ certificate's modules as they were before the speed work of issue 22, read from 
 :data:`REF` into a temporary copy of the package, ``sea_design_ref``), design by design
 in the same run, and their results compared (verdicts identical; the brackets both
 certified and intersecting, as two proofs must: the b* search's float estimates now come
-from the split criterion of ``passivity.sampled_estimate``, so the brackets, placed around
-the estimates, differ by their rounding). ``--no-reference`` skips it (no git checkout).
+from the split criterion of ``passivity.sampled_estimate`` by another path of its regula
+falsi, so the brackets, placed around the estimates, differ by their rounding and within
+the search's tolerance). ``--no-reference`` skips it (no git checkout).
 
 Times are CPU seconds (``time.process_time``; the machine is shared, wall
 times vary). Run: ``python benchmarks/bench_sampled_passivity.py [--designs N]``.

@@ -237,7 +237,7 @@ class _Search:
         hi = lo + step
         f = self.grid(theta, lo if lo > 0 else hi)
         f_lo = float(np.min(f(lo))) if lo > 0 else -math.inf
-        for _ in range(80):
+        for _ in range(40):  # up to 4^40 ~ 1e24 times the first step
             f_hi = float(np.min(f(hi)))
             if f_hi >= 0:
                 break
@@ -252,6 +252,8 @@ class _Search:
         # grid sits where f hardly depends on B, a kink that stalls regula falsi (f grows
         # with B: the rest stay ≥ 0)
         crit = np.isfinite(f(lo)) & (f(lo) < 0) if lo > 0 else np.ones(theta.size, bool)
+        if not np.any(crit):  # no finite negative value at lo: the whole grid
+            crit[:] = True
         f_hi = float(np.min(f(hi)[crit]))
         lo, hi = _illinois(lambda b: float(np.min(f(b)[crit])), lo, f_lo, hi, f_hi, SEARCH_REL)
         i = int(np.argmin(f(hi)))
