@@ -28,6 +28,9 @@ criterion (``passivity.sampled_estimate.CriterionGrid``) and, as the baseline, f
 closed forms at every damping (the search before it; the same proofs); the brackets of the
 two are compared (both certified; their ends differ by the estimates' rounding).
 
+Last, the machine's own 2-process speed-up on a trivially parallel pure-Python loop (no
+numpy, no shared state): the most 2 workers can give over one process here.
+
 Wall times (the machine is shared; run it quiet). Run:
 ``python benchmarks/bench_sampled_map.py [--n 3,4,3] [--method implemented,corrected]
 [--no-brackets]``.
@@ -38,6 +41,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -104,6 +108,34 @@ def main() -> None:
         _bench(method, jm_bm, wd, zd, size)
     if not a.no_brackets:
         _brackets(jm_bm, wd, zd)
+    _machine_scaling()
+
+
+def _spin(n: int) -> int:
+    acc = 0
+    for i in range(n):
+        acc += i * i % 7
+    return acc
+
+
+def _machine_scaling(n: int = 3_000_000, repeats: int = 5) -> None:
+    """Two equal pure-Python loops, one after the other and on 2 processes, alternately
+    ``repeats`` times (the least of each: the machine's speed drifts)."""
+    serial = both = math.inf
+    with ProcessPoolExecutor(2) as pool:
+        list(pool.map(_spin, [1000, 1000]))  # the processes started outside the timing
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            _spin(n), _spin(n)
+            serial = min(serial, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            list(pool.map(_spin, [n, n]))
+            both = min(both, time.perf_counter() - t0)
+    print(
+        f"\nthis machine, 2 processes of a pure-Python loop: {serial / both:.2f}x one process "
+        f"({serial:.2f} s serial, {both:.2f} s on 2, the least of {repeats} each): the most "
+        "2 workers can give here"
+    )
 
 
 class _ClosedForms(CriterionGrid):
