@@ -182,6 +182,29 @@ def criterion_points(
     ``ops[i]`` at damping ``dampings[i]`` and the frequency ``thetas[i]`` (rad/s; the
     direct form, as ``op.criterion(ball([θ], 0), B)``), designs of one structure in one
     pass: the same enclosures up to rounding."""
+    return _point_bounds(
+        ops, list(dampings), thetas, lambda op, th, d: op.criterion(th, d), criterion=True
+    )
+
+
+def first_harmonic_points(ops: Sequence[SampledOperator], thetas: Sequence[float]) -> np.ndarray:
+    """Rigorous upper bounds of Re Ĝ_00 of ``ops[i]`` at ``thetas[i]`` (rad/s; the direct
+    form, as ``op.first_harmonic(ball([θ], 0), product=False)``), designs of one structure
+    in one pass: the loop's sums stack elementwise, so each bound is the design's own, bit
+    for bit (``tests/test_sampled_stack.py``)."""
+    return _point_bounds(
+        ops,
+        [None] * len(ops),
+        thetas,
+        lambda op, th, d: op.first_harmonic(th, product=False),
+        criterion=False,
+    )
+
+
+def _point_bounds(ops, dampings: list, thetas, value, criterion: bool) -> np.ndarray:
+    """Upper bounds of the real part of ``value(op, θ-ball, damping)`` at one frequency a
+    design: the designs of one :func:`stack_key` as one :class:`StackedOperator` (with
+    its Gram sums when ``criterion``), a structure met once by its own operator."""
     out = np.empty(len(ops))
     by_key: dict = {}
     for i, (op, d) in enumerate(zip(ops, dampings)):
@@ -194,36 +217,14 @@ def criterion_points(
                 continue
             stack = StackedOperator(
                 [ops[i] for i in members],
-                [dampings[i] for i in members],
+                [dampings[i] for i in members] if criterion else None,
                 np.arange(len(members)),
                 False,
             )
             theta = ball(np.array([thetas[i] for i in members], dtype=float), 0.0)
-            out[members] = stack.stacked_criterion(theta).real_hi
-        for i in alone:
-            out[i] = ops[i].criterion(ball(np.array([thetas[i]]), 0.0), dampings[i]).real_hi[0]
-    return out
-
-
-def first_harmonic_points(ops: Sequence[SampledOperator], thetas: Sequence[float]) -> np.ndarray:
-    """Rigorous upper bounds of Re Ĝ_00 of ``ops[i]`` at ``thetas[i]`` (rad/s; the direct
-    form, as ``op.first_harmonic(ball([θ], 0), product=False)``), designs of one structure
-    in one pass: the loop's sums stack elementwise, so each bound is the design's own, bit
-    for bit (``tests/test_sampled_stack.py``)."""
-    out = np.empty(len(ops))
-    by_key: dict = {}
-    for i, op in enumerate(ops):
-        by_key.setdefault(stack_key(op, None, False), []).append(i)
-    alone = by_key.pop(None, [])
-    with quiet():
-        for members in by_key.values():
-            if len(members) == 1:
-                alone += members
-                continue
-            stack = StackedOperator([ops[i] for i in members], None, np.arange(len(members)), False)
-            theta = ball(np.array([thetas[i] for i in members], dtype=float), 0.0)
-            out[members] = stack.first_harmonic(theta, product=False).real_hi
+            f = stack.stacked_criterion(theta) if criterion else value(stack, theta, None)
+            out[members] = f.real_hi
         for i in alone:
             th = ball(np.array([thetas[i]], dtype=float), 0.0)
-            out[i] = ops[i].first_harmonic(th, product=False).real_hi[0]
+            out[i] = value(ops[i], th, dampings[i]).real_hi[0]
     return out

@@ -12,10 +12,10 @@ the point's certified delay-free α_max; implemented: the fixed point
 :mod:`sea_design.passivity.sampled`; the b* brackets of a chunk's points are certified
 together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), point by point the
 bracket each gets alone. A point takes up to a second (measured on the benchmark grid of
-``benchmarks/bench_sampled_map.py``, Table I at 1 kHz, b*, tuning included: 25 ms a point
-with the corrected gains and 61 ms with the implemented ones in chunks of 8, against 41
-and 74 ms one point a chunk): maps run on the sweep engine (chunks, checkpoints,
-``--resume``, local processes or Dask, the size guard, progress).
+``benchmarks/bench_sampled_map.py``, 5 × 7 × 5 points, Table I at 1 kHz, b*, tuning
+included: 20 ms a point with the corrected gains and 65 ms with the implemented ones in
+chunks of 22, against 51 and 95 ms one point a chunk): maps run on the sweep engine
+(chunks, checkpoints, ``--resume``, local processes or Dask, the size guard, progress).
 """
 
 from __future__ import annotations
@@ -58,8 +58,8 @@ Metric = Literal["env-damping", "alpha-max"]
 
 #: A point's certificate (tuning, discretization, b* bracket or α_max(B)) per process,
 #: for the size guard's estimate: the slowest map's, with a margin (measured: a b* point
-#: 0.03 s with the corrected gains and 0.07 s with the implemented ones, over the default
-#: grid on 2 workers; an α_max(B) point 0.02 s and 0.2 s).
+#: 0.022 s with the corrected gains and 0.061 s with the implemented ones, process time
+#: over the default grid on 2 workers; an α_max(B) point 0.02 s and 0.2 s).
 SECONDS_PER_POINT = 0.3
 #: Points per chunk of a large sampled map: a b* map certifies a chunk's brackets
 #: together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), and a round of
