@@ -84,7 +84,7 @@ def _check_name(field: str, path: Path) -> None:
         raise OutputRefused(field, text, "contains a control character (newline, tab, ...)")
 
 
-def _check_parent(field: str, path: Path) -> None:
+def _check_parent(field: str, path: Path, probe: bool = True) -> None:
     parent = path.parent
     try:
         st = os.stat(parent)
@@ -102,7 +102,8 @@ def _check_parent(field: str, path: Path) -> None:
         raise OutputRefused(field, str(path), f"{str(parent)!r} is not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputRefused(field, str(path), f"folder {str(parent)!r} is not writable")
-    _probe(field, str(path), parent)
+    if probe:
+        _probe(field, str(path), parent)
 
 
 def _probe(field: str, target: str, folder: Path) -> None:
@@ -242,6 +243,7 @@ def check_file(
     *,
     field: str = "output",
     suffixes: Iterable[str] | None = None,
+    probe: bool = True,
 ) -> Path:
     """Check an output file before computing; return it as a :class:`Path`.
 
@@ -254,6 +256,10 @@ def check_file(
         The option named in the error (``output``, ``plot``, ...).
     suffixes : iterable of str, optional
         Accepted extensions (case-insensitive, e.g. ``(".nc", ".csv")``).
+    probe : bool
+        Create and remove a file in the folder (:func:`_probe`). ``False`` for a
+        writer that creates its own file there next (:func:`atomic_write`): a probe at
+        every write would be left behind by a writer killed between its two steps.
 
     Raises
     ------
@@ -288,7 +294,7 @@ def check_file(
             )
         if not is_link and not os.access(p, os.W_OK):
             raise OutputRefused(field, str(p), "exists and is read-only")
-    _check_parent(field, p)
+    _check_parent(field, p, probe)
     return p
 
 
@@ -447,7 +453,7 @@ def atomic_write(
     writers that no longer run (checkpoint chunks are cleaned by their store).
     """
     target = Path(path)
-    check_file(target, field=field)
+    check_file(target, field=field, probe=False)  # the temporary file below is the probe
     if fsync if clean_stale is None else clean_stale:
         _remove_stale(target)
     tmp = target.with_name(temp_name(target.name))
@@ -460,7 +466,7 @@ def atomic_write(
         if fsync:
             with open(tmp, "rb") as fh:
                 os.fsync(fh.fileno())
-        check_file(target, field=field)
+        check_file(target, field=field, probe=False)
         try:
             old = os.lstat(target)
         except FileNotFoundError:

@@ -18,10 +18,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from sea_design import _outputs
 from sea_design.cli import main
 from sea_design.cli.sweep import parse_range
 from sea_design.sweeps.engine import SweepSpec, compute_chunk, sweep, sweep_spec
-from sea_design.sweeps.store import CheckpointMismatch, ChunkStore
+from sea_design.sweeps.store import MANIFEST, CheckpointMismatch, ChunkStore
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = ["--jm-bm", "0.1:10:30", "--wd", "20:50:30", "--zd", "0.7:1.5:30", "--chunk-size", "60"]
@@ -142,6 +143,26 @@ def test_sigkill_corrupt_and_foreign_chunks_resume_to_the_clean_map(tmp_path, cl
     assert "another sweep" in res.stderr
     assert (tmp_path / "map.nc").read_bytes() == clean_map
     assert not ckpt.exists(), sorted(p.name for p in ckpt.iterdir())
+
+
+def test_a_chunk_write_leaves_nothing_but_its_own_files(tmp_path, monkeypatch):
+    """The folder is probed (a file created and removed) when the sweep starts, not at
+    every write: a writer killed between a probe's two steps left it in the checkpoint,
+    which then could not be removed after the resume."""
+
+    def no_probe(field, target, folder):
+        raise AssertionError(f"probed {folder} at write time")
+
+    monkeypatch.setattr(_outputs, "_probe", no_probe)
+    with pytest.raises(AssertionError, match="probed"):  # the startup checks still probe
+        _outputs.check_file(tmp_path / "map.nc")
+    spec = sweep_spec(JM_BM, WD, ZD, 10.0, chunk_size=7)
+    store = ChunkStore(tmp_path / "ck", spec, resume=False)
+    store.save(1, compute_chunk(spec, 1))
+    with _outputs.atomic_write(tmp_path / "map.nc") as tmp:
+        tmp.write_bytes(b"x")
+    names = {p.name for p in (tmp_path / "ck").iterdir()}
+    assert names == {"chunk_000001.chunk", MANIFEST}, names
 
 
 def _checkpointed(folder, **kw):
