@@ -64,8 +64,9 @@ SECONDS_PER_POINT = 0.3
 #: Points per chunk of a large sampled map: a b* map certifies a chunk's brackets
 #: together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), and a round of
 #: the band proof costs nearly as much for one design as for many: measured on 34 designs
-#: (``benchmarks/bench_sampled_map.py``), 25 ms a bracket in chunks of 4, 20 ms in chunks
-#: of 8, 17 ms in chunks of 16 and 15 ms all 34 together. A smaller map has smaller chunks
+#: (``benchmarks/bench_sampled_map.py``), 45 ms a bracket alone, 25 ms in chunks of 4,
+#: 21 ms in chunks of 8, 18 ms in chunks of 16 and 16 ms all 34 together (on 141 designs,
+#: 15.3 ms in chunks of 32 and 14.7 ms in chunks of 64). A smaller map has smaller chunks
 #: (:func:`default_chunk_size`).
 DEFAULT_CHUNK_SIZE = 32
 #: The least default chunk, and the chunks a map is cut into at least above it (to share
