@@ -285,7 +285,6 @@ class SampledOperator:
     def first_harmonic_float(self, theta: np.ndarray) -> np.ndarray:
         """Ĝ_00 in float64 at real θ (estimates; the product form for self-measured ports)."""
         th = np.asarray(theta, dtype=float)
-        w = np.exp(-1j * th * self.t)
         nk, dk, pd, p0 = self._loop_float(th)
         s = 1j * th
         p = self.port
@@ -296,6 +295,7 @@ class SampledOperator:
         zp = ev(p.n_z) / ev(p.d)
         if self.self_measured:
             return zp * (dk + nk * (pd - p0)) / (dk + nk * pd)
+        w = np.exp(-1j * th * self.t)
         hold = np.where(th == 0, 1.0, (1 - w) / (1j * np.where(th == 0, 1.0, th) * self.t))
         ab = (
             ev(p.n_p)

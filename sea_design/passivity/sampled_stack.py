@@ -64,8 +64,8 @@ class StackedOperator(SampledOperator):
     """The operators ``ops`` at ``dampings``, θ-ball i evaluated as ``ops[idx[i]]``'s.
 
     Only the ball evaluations of one form (``high``: the rational one) are defined:
-    :meth:`theta_parts`, :meth:`kappa_split`, :meth:`criterion` (pass ``gram=`` the
-    :attr:`stacked_gram` and ``damping=`` :attr:`damping`), and, with ``dampings=None``
+    :meth:`theta_parts`, :meth:`kappa_split`, :meth:`criterion` (at :attr:`damping`
+    with :attr:`stacked_gram` unless given), and, with ``dampings=None``
     (no Gram sums), the loop's: :meth:`first_harmonic` (``product=False``). The designs
     must share one :func:`stack_key`.
     """
@@ -111,11 +111,19 @@ class StackedOperator(SampledOperator):
     def gram(self, damping: float) -> GramSums:
         raise TypeError("a stacked operator has its designs' Gram sums: stacked_gram")
 
-    def stacked_criterion(self, theta, high: bool = False):
-        """:meth:`criterion` of the stacked designs at their dampings."""
+    def criterion(self, theta, damping=None, high: bool = False, parts=None, gram=None):
+        """:meth:`~.sampled_operator.SampledOperator.criterion` of the stacked designs,
+        by default at their dampings with their Gram sums (:attr:`damping`,
+        :attr:`stacked_gram`)."""
         if self.stacked_gram is None or self.damping is None:
             raise TypeError("a stack without Gram sums (dampings=None) has no criterion")
-        return self.criterion(theta, self.damping, high=high, gram=self.stacked_gram)
+        return super().criterion(
+            theta,
+            self.damping if damping is None else damping,
+            high=high,
+            parts=parts,
+            gram=self.stacked_gram if gram is None else gram,
+        )
 
 
 def criterion_boxes(
@@ -167,7 +175,7 @@ def criterion_boxes(
                 if not np.any(sel):
                     continue
                 stack = StackedOperator(sub_ops, sub_b, local[owner[sel]], h)
-                f = stack.stacked_criterion(theta_cells(a[sel], b[sel]), high=h)
+                f = stack.criterion(theta_cells(a[sel], b[sel]), high=h)
                 lo[sel], hi[sel] = f.real_lo, f.v.real_hi
     for k in alone:
         sel = owner == k
@@ -182,9 +190,7 @@ def criterion_points(
     ``ops[i]`` at damping ``dampings[i]`` and the frequency ``thetas[i]`` (rad/s; the
     direct form, as ``op.criterion(ball([θ], 0), B)``), designs of one structure in one
     pass: the same enclosures up to rounding."""
-    return _point_bounds(
-        ops, list(dampings), thetas, lambda op, th, d: op.criterion(th, d), criterion=True
-    )
+    return _point_bounds(ops, dampings, thetas, lambda op, th, d: op.criterion(th, d))
 
 
 def first_harmonic_points(ops: Sequence[SampledOperator], thetas: Sequence[float]) -> np.ndarray:
@@ -192,22 +198,18 @@ def first_harmonic_points(ops: Sequence[SampledOperator], thetas: Sequence[float
     form, as ``op.first_harmonic(ball([θ], 0), product=False)``), designs of one structure
     in one pass: the loop's sums stack elementwise, so each bound is the design's own, bit
     for bit (``tests/test_sampled_stack.py``)."""
-    return _point_bounds(
-        ops,
-        [None] * len(ops),
-        thetas,
-        lambda op, th, d: op.first_harmonic(th, product=False),
-        criterion=False,
-    )
+    return _point_bounds(ops, None, thetas, lambda op, th, d: op.first_harmonic(th, product=False))
 
 
-def _point_bounds(ops, dampings: list, thetas, value, criterion: bool) -> np.ndarray:
+def _point_bounds(ops, dampings, thetas, value) -> np.ndarray:
     """Upper bounds of the real part of ``value(op, θ-ball, damping)`` at one frequency a
     design: the designs of one :func:`stack_key` as one :class:`StackedOperator` (with
-    its Gram sums when ``criterion``), a structure met once by its own operator."""
+    their Gram sums at ``dampings``; None: without), a structure met once by its own
+    operator."""
     out = np.empty(len(ops))
+    damp = [None] * len(ops) if dampings is None else list(dampings)
     by_key: dict = {}
-    for i, (op, d) in enumerate(zip(ops, dampings)):
+    for i, (op, d) in enumerate(zip(ops, damp)):
         by_key.setdefault(stack_key(op, d, False), []).append(i)
     alone = by_key.pop(None, [])
     with quiet():
@@ -217,14 +219,13 @@ def _point_bounds(ops, dampings: list, thetas, value, criterion: bool) -> np.nda
                 continue
             stack = StackedOperator(
                 [ops[i] for i in members],
-                [dampings[i] for i in members] if criterion else None,
+                None if dampings is None else [damp[i] for i in members],
                 np.arange(len(members)),
                 False,
             )
             theta = ball(np.array([thetas[i] for i in members], dtype=float), 0.0)
-            f = stack.stacked_criterion(theta) if criterion else value(stack, theta, None)
-            out[members] = f.real_hi
+            out[members] = value(stack, theta, stack.damping).real_hi
         for i in alone:
             th = ball(np.array([thetas[i]], dtype=float), 0.0)
-            out[i] = value(ops[i], th, dampings[i]).real_hi[0]
+            out[i] = value(ops[i], th, damp[i]).real_hi[0]
     return out
