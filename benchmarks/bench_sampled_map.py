@@ -16,10 +16,16 @@ one run:
   in one pass), in-process and with 2 worker processes;
 * **public API, one point at a time** — ``tune_pd`` (and ``alpha_max``) then
   ``check_passivity(..., model="implemented", margins=True)`` (b*, the verdict and the
-  delay margin), serially: what a user's own loop over the grid costs.
+  delay margin), serially: what a user's own loop over the grid costs;
+* **the issue's baseline** — the same loop on the whole package as it was at
+  ``REF`` (``tests/reference_certificate.py``: where the speed work started, 166 ms a
+  point when the issue was filed), read with ``git archive`` and run in a process of its
+  own (``_api_map.py``); ``--no-reference`` skips it (no git checkout).
 
 Every path computes every point's b* bracket; the run reports whether each path's upper
-ends equal the public API's (the same certificate: identical brackets expected).
+ends equal the public API's (the same certificate: identical brackets expected), and how
+far the baseline's are from them (another certificate of the same b*: within the search's
+tolerance). Speed-ups are given against both the API and the baseline.
 
 Then the brackets alone (``--brackets``, on by default): the corrected designs' b*
 brackets by ``env_damping_brackets`` in chunks of 1, 4, 8, 16 and all, ms a bracket (what
@@ -33,17 +39,23 @@ numpy, no shared state): the most 2 workers can give over one process here.
 
 Wall times (the machine is shared; run it quiet). Run:
 ``python benchmarks/bench_sampled_map.py [--n 3,4,3] [--method implemented,corrected]
-[--no-brackets]``.
+[--no-brackets] [--no-reference]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import subprocess
+import sys
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
+from _api_map import RATE, api_map, benchmark_axes
 
 import sea_design as sd
 from sea_design.model.gains import DobFilter
@@ -54,34 +66,9 @@ from sea_design.passivity.sampled_port import actuator_port
 from sea_design.sweeps import sampled_map
 from sea_design.sweeps.sampled import default_chunk_size
 
-RATE = 1000.0
-
-
-def _api_map(jm_bm, wd, zd, method: str) -> np.ndarray:
-    """The public API one point at a time: b* upper ends (NaN where infeasible)."""
-    base = sd.Actuator.symbitron()
-    q = DobFilter(10.0)
-    upper = np.full((jm_bm.size, wd.size, zd.size), math.nan)
-    for i, r in enumerate(jm_bm):
-        act = sd.Actuator(r * base.bm, base.bm, base.k, base.ti, base.to, base.tau_max)
-        for j, w in enumerate(wd):
-            for k, z in enumerate(zd):
-                try:
-                    if method == "implemented":
-                        pd = sd.tune_pd(act, w, z, method="implemented", rate_hz=RATE, q=q)
-                        alpha = pd.alpha
-                    else:
-                        free = act.without_delays()
-                        pd = sd.tune_pd(free, w, z)
-                        alpha = sd.alpha_max(free, pd, q.cutoff_hz).alpha
-                except sd.InfeasibleDesign:
-                    continue
-                v = sd.check_passivity(
-                    act, pd, alpha, q, model="implemented", sample_rate_hz=RATE, margins=True
-                )
-                if v.env_damping_needed is not None:
-                    upper[i, j, k] = v.env_damping_needed
-    return upper
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "tests"))  # the reference commit is the test's
+from reference_certificate import REF  # noqa: E402
 
 
 def main() -> None:
@@ -93,22 +80,49 @@ def main() -> None:
     p.add_argument(
         "--no-brackets", action="store_true", help="skip the brackets-by-chunk-size table"
     )
+    p.add_argument(
+        "--no-reference",
+        action="store_true",
+        help=f"skip the public API at {REF[:10]} (the issue's baseline; needs git)",
+    )
     a = p.parse_args()
-    n1, n2, n3 = (int(x) for x in a.n.split(","))
-    jm_bm = np.geomspace(0.2, 5.0, n1)
-    wd = np.linspace(20.0, 50.0, n2)
-    zd = np.linspace(0.7, 1.1, n3)
+    jm_bm, wd, zd = benchmark_axes(a.n)
     base = sd.Actuator.symbitron()
-    size = n1 * n2 * n3
+    size = jm_bm.size * wd.size * zd.size
     print(
-        f"b* map of the deployed controller: {n1} x {n2} x {n3} = {size} points, "
+        f"b* map of the deployed controller: {a.n.replace(',', ' x ')} = {size} points, "
         f"{RATE:g} Hz, T_i = {base.ti * 1e3:g} ms, T_o = {base.to * 1e3:g} ms"
     )
-    for method in a.method.split(","):
-        _bench(method, jm_bm, wd, zd, size)
+    with tempfile.TemporaryDirectory(prefix="sd_ref_api_") as tmp:
+        ref_root = None if a.no_reference else _reference_package(Path(tmp))
+        for method in a.method.split(","):
+            _bench(method, jm_bm, wd, zd, size, a.n, ref_root)
     if not a.no_brackets:
         _brackets(jm_bm, wd, zd)
     _machine_scaling()
+
+
+def _reference_package(dest: Path) -> Path:
+    """A folder holding the whole package as it was at REF (``git archive``)."""
+    tar = subprocess.run(
+        ["git", "-C", str(HERE.parent), "archive", REF, "sea_design"],
+        check=True,
+        capture_output=True,
+    ).stdout
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=tar, check=True)
+    return dest
+
+
+def _reference_api(root: Path, n: str, method: str) -> tuple[float, np.ndarray]:
+    """(seconds, b* upper ends) of :func:`_api_map.api_map` on the package at ``root``, in
+    a process of its own (its modules must not meet today's)."""
+    out = root / f"upper_{method}.npy"
+    run = subprocess.run(
+        [sys.executable, str(HERE / "_api_map.py"), "--package-root", str(root), "--n", n,
+         "--method", method, "--out", str(out)],
+        capture_output=True, text=True, check=True, cwd=root,
+    )  # fmt: skip
+    return float(json.loads(run.stdout.strip().splitlines()[-1])["seconds"]), np.load(out)
 
 
 def _spin(n: int) -> int:
@@ -199,7 +213,7 @@ def _brackets(jm_bm, wd, zd) -> None:
     )
 
 
-def _bench(method: str, jm_bm, wd, zd, size: int) -> None:
+def _bench(method: str, jm_bm, wd, zd, size: int, n: str, ref_root: Path | None) -> None:
     # warm-up (imports, CasADi function construction, caches) outside the timings
     sampled_map(jm_bm[:1], wd[:1], zd[:2], rate_hz=RATE, method=method)
     rows = []
@@ -224,16 +238,23 @@ def _bench(method: str, jm_bm, wd, zd, size: int) -> None:
         maps[label] = ds["env_damping_needed"].values
         rows.append((label, dt, size / dt))
     t0 = time.perf_counter()
-    upper = _api_map(jm_bm, wd, zd, method)
+    upper = api_map(jm_bm, wd, zd, method)
     dt = time.perf_counter() - t0
     rows.append(("public API, one point at a time (tune_pd + check_passivity)", dt, size / dt))
+    ref_upper = None
+    if ref_root is not None:
+        dt, ref_upper = _reference_api(ref_root, n, method)
+        rows.append((f"public API at {REF[:10]} (the issue's baseline)", dt, size / dt))
     print(f"\ngains: {method}")
-    head = f"{'path':<62} {'wall s':>8} {'points/s':>9} {'x per-point':>12}"
+    head = f"{'path':<62} {'wall s':>8} {'points/s':>9} {'x API':>7} {'x baseline':>11}"
     print(head)
     print("-" * len(head))
-    per_point = rows[-1][2]
+    api_rate, base_rate = rows[3][2], rows[-1][2]
     for label, dt, rate in rows:
-        print(f"{label:<62} {dt:>8.2f} {rate:>9.2f} {rate / per_point:>12.2f}")
+        print(
+            f"{label:<62} {dt:>8.2f} {rate:>9.2f} {rate / api_rate:>7.2f} "
+            f"{rate / base_rate if ref_upper is not None else math.nan:>11.2f}"
+        )
     for label, mine in maps.items():
         both = np.isfinite(mine) & np.isfinite(upper)
         same = np.array_equal(np.isfinite(mine), np.isfinite(upper))
@@ -241,6 +262,14 @@ def _bench(method: str, jm_bm, wd, zd, size: int) -> None:
         print(
             f"b* upper end, {label} vs public API: {int(both.sum())} points, identical: "
             f"{equal}; the same points feasible: {same}"
+        )
+    if ref_upper is not None:  # two certificates of one b*: each upper end is ≥ b*
+        both = np.isfinite(ref_upper) & np.isfinite(upper)
+        rel = np.max(np.abs(ref_upper[both] - upper[both]) / upper[both]) if both.any() else 0.0
+        print(
+            f"b* upper end, public API vs at {REF[:10]}: {int(both.sum())} points, the same "
+            f"points feasible: {np.array_equal(np.isfinite(ref_upper), np.isfinite(upper))}, "
+            f"largest relative difference {rel:.2g}"
         )
 
 

@@ -1,6 +1,7 @@
 """The sampled-data certificate as it was before its speed work: a copy of ``sea_design``
 with the certificate's modules read from git at :data:`REF` (the reference of
-``tests/test_sampled_speed_equivalence.py`` and ``benchmarks/bench_sampled_passivity.py``)."""
+``tests/test_sampled_speed_equivalence.py`` and ``benchmarks/bench_sampled_passivity.py``;
+``benchmarks/bench_sampled_map.py`` runs the whole package at REF, the issue's baseline)."""
 
 from __future__ import annotations
 

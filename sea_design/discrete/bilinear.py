@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -49,6 +50,29 @@ def _proper(num: RealSequence, den: RealSequence) -> tuple[np.ndarray, np.ndarra
     return np.concatenate([np.zeros(n + 1 - len(num_p)), num_p]), den_p, n
 
 
+def _integer_poly(factors: list[list[float]], pad: int) -> np.ndarray:
+    """The product of ``factors`` (highest power first), ``pad`` zeros appended; small
+    integer coefficients, exact in float64 (read-only: shared by every call)."""
+    term = np.ones(1)
+    for f in factors:
+        term = np.convolve(term, f)
+    out = np.concatenate([term, np.zeros(pad)])
+    out.flags.writeable = False
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _tustin_basis(n: int) -> tuple[np.ndarray, ...]:
+    """(z - 1)^k (z + 1)^(n - k) for k = 0..n (what s^k becomes in :func:`tustin`)."""
+    return tuple(_integer_poly([[1.0, -1.0]] * k + [[1.0, 1.0]] * (n - k), 0) for k in range(n + 1))
+
+
+@functools.lru_cache(maxsize=16)
+def _delta_basis(n: int) -> tuple[np.ndarray, ...]:
+    """(2 + d)^(n - k) d^k for k = 0..n (what s^k becomes in :func:`tustin_delta`)."""
+    return tuple(_integer_poly([[1.0, 2.0]] * (n - k), k) for k in range(n + 1))
+
+
 def tustin(num: RealSequence, den: RealSequence, c: float) -> tuple[np.ndarray, np.ndarray]:
     """Tustin transform of a proper continuous transfer function.
 
@@ -70,18 +94,14 @@ def tustin(num: RealSequence, den: RealSequence, c: float) -> tuple[np.ndarray, 
         The transfer function is improper or its denominator is zero.
     """
     num_p, den_p, n = _proper(num, den)
+    basis = _tustin_basis(n)
 
     def subst(p: np.ndarray) -> np.ndarray:
         # multiply by (z + 1)^n: s^k -> c^k (z - 1)^k (z + 1)^(n - k), degree n in z
         out = np.zeros(n + 1)
         for i, coef in enumerate(p):
             k = n - i  # power of s
-            term = np.ones(1)
-            for _ in range(k):
-                term = np.convolve(term, [1.0, -1.0])
-            for _ in range(n - k):
-                term = np.convolve(term, [1.0, 1.0])
-            out += coef * c**k * term
+            out += coef * c**k * basis[k]
         return out
 
     b, a = subst(num_p), subst(den_p)
@@ -120,17 +140,14 @@ def tustin_delta(num: RealSequence, den: RealSequence, c: float) -> tuple[np.nda
         The transfer function is improper or its denominator is zero.
     """
     num_p, den_p, n = _proper(num, den)
+    basis = _delta_basis(n)
 
     def subst(p: np.ndarray) -> np.ndarray:
         # s^k -> (c d)^k (2 + d)^(n - k): coefficients in powers of d, highest first
         out = np.zeros(n + 1)
         for i, coef in enumerate(p):
             k = n - i
-            term = np.ones(1)
-            for _ in range(n - k):
-                term = np.convolve(term, [1.0, 2.0])
-            term = np.concatenate([term, np.zeros(k)]) * c**k
-            out += coef * term
+            out += coef * (basis[k] * c**k)
         return out
 
     beta, alpha = subst(num_p), subst(den_p)

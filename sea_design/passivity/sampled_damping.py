@@ -222,10 +222,19 @@ class _Search:
         self, theta: np.ndarray, damping_floor: float, like: CriterionGrid | None = None
     ) -> CriterionGrid:
         """f(·; B) estimates on the grid ``theta`` for dampings ≥ ``damping_floor``
-        (``like``: a grid whose reference closed forms to reuse)."""
+        (``like``: a grid spanning this one whose reference closed forms and decay bounds
+        to reuse)."""
         kappa = self.op.kappa_float(theta)
-        ref = None if like is None else like.reference
-        return CriterionGrid(self.op, theta, kappa, damping_floor, reference=ref)
+        if like is None:
+            return CriterionGrid(self.op, theta, kappa, damping_floor)
+        return CriterionGrid(
+            self.op,
+            theta,
+            kappa,
+            damping_floor,
+            reference=like.reference,
+            decay_bounds=like.decay_bounds or None,
+        )
 
     def _estimate(self) -> None:
         op, b1 = self.op, self.b1

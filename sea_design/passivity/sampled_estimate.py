@@ -56,6 +56,9 @@ class CriterionGrid:
         :attr:`reference`): the remainders are taken from them, not computed afresh at
         the first damping rescaled (when B_0 itself is rescaled and at most twice that
         damping: the remainder's rounding, rescaled by B_0/B, grows with it).
+    decay_bounds : sequence of float, optional
+        ρ_K of :data:`ALIAS_ORDERS` of a grid spanning this one (another grid's
+        :attr:`decay_bounds`; its maxima bound this grid's): not computed again.
     """
 
     def __init__(
@@ -65,16 +68,18 @@ class CriterionGrid:
         kappa: np.ndarray,
         damping_floor: float,
         reference: GramSums | None = None,
+        decay_bounds: list[float] | None = None,
     ) -> None:
         self.op, self.theta, self.kappa = op, np.asarray(theta, dtype=float), kappa
         self.reference = reference  # the closed forms at B_0, once the first B is rescaled
         self._memo: dict[float, np.ndarray] = {}  # the b* search asks some B twice
         self._tails: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.order, self.decay = 0, math.inf  # no explicit aliases: closed forms only
+        self.decay_bounds: list[float] = []
         if op.variable_delay is not None:
             return
         floor = max(float(damping_floor), 0.0)
-        rhos = self._decay_bounds()
+        rhos = self.decay_bounds = decay_bounds or self._decay_bounds()
         for k, rho in zip(ALIAS_ORDERS, rhos):
             if rho <= TAIL_TOL * floor or k == ALIAS_ORDERS[-1]:
                 self.order, self.decay = k, rho
@@ -113,11 +118,23 @@ class CriterionGrid:
         pp = ev(p.n_p, s) / d
         mm = zp if op.m_is_zp else ev(p.n_m, s) / ev(p.d_y, s)
         zero = om == 0.0
-        hold = np.where(zero, t, (1.0 - np.exp(-1j * om * t)) / (1j * np.where(zero, 1.0, om)))
+        # e^{-jω_k t} = e^{-jθt} and e^{-jω_k T_d} = e^{-jθT_d} e^{-j2πk T_d/t}: the
+        # exponentials of one column and one row (ω_s t = 2π)
+        th = self.theta[:, None]
+        td = p.total_delay
+        hold = np.where(zero, t, (1.0 - np.exp(-1j * t * th)) / (1j * np.where(zero, 1.0, om)))
+        turns = np.exp(-2j * np.pi * np.remainder(ks * (td / t), 1.0))[None, :]
         a = pp * hold
-        b = mm * np.exp(-1j * om * p.total_delay) / t
+        b = mm * (np.exp(-1j * td * th) * turns) / t
         self.r = zp.real
-        self.c_aa, self.c_bb, self.c_ab = np.abs(a) ** 2, np.abs(b) ** 2, np.conj(a * b)
+        c_ab = np.conj(a * b)
+        # one (4, grid, 2K + 1) real table: c_aa, c_bb, Re c_ab, Im c_ab (one einsum a B)
+        self._c = np.stack([np.abs(a) ** 2, np.abs(b) ** 2, c_ab.real, c_ab.imag])
+
+    def _sums(self, inv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The explicit alias sums Σ_k c_k inv_k of g_aa, g_bb, g_ab on the grid."""
+        s = np.einsum("mij,ij->mi", self._c, inv)
+        return s[0], s[1], s[2] + 1j * s[3]
 
     def rescaled(self, damping: float) -> bool:
         """True when f at ``damping`` is the split form (else: the closed forms)."""
@@ -139,19 +156,19 @@ class CriterionGrid:
             # the remainder's rounding grows with B_0/B: a reference far above B is not used
             if gs is None or not self.rescaled(gs.damping) or gs.damping > 2.0 * damping:
                 gs = self.reference = op.gram_float(damping)
-            inv0 = 0.5 / (self.r + gs.damping)
+            e_aa, e_bb, e_ab = self._sums(0.5 / (self.r + gs.damping))
             th = self.theta
             self._tails = (
-                gs.aa.values(th).real - np.einsum("ij,ij->i", self.c_aa, inv0),
-                gs.bb.values(th).real - np.einsum("ij,ij->i", self.c_bb, inv0),
-                gs.ab.values(th) - np.einsum("ij,ij->i", self.c_ab, inv0),
+                gs.aa.values(th).real - e_aa,
+                gs.bb.values(th).real - e_bb,
+                gs.ab.values(th) - e_ab,
             )
         assert self.reference is not None
-        inv = 0.5 / (self.r + damping)
         scale = self.reference.damping / damping
         t_aa, t_bb, t_ab = self._tails
-        gaa = np.einsum("ij,ij->i", self.c_aa, inv) + t_aa * scale
-        gbb = np.einsum("ij,ij->i", self.c_bb, inv) + t_bb * scale
-        gab = np.einsum("ij,ij->i", self.c_ab, inv) + t_ab * scale
+        e_aa, e_bb, e_ab = self._sums(0.5 / (self.r + damping))
+        gaa = e_aa + t_aa * scale
+        gbb = e_bb + t_bb * scale
+        gab = e_ab + t_ab * scale
         kap = self.kappa
         return np.abs(1.0 - kap * np.conj(gab)) ** 2 - np.abs(kap) ** 2 * gaa * gbb

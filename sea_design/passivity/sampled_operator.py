@@ -97,6 +97,7 @@ class SampledOperator:
     _gram: dict = field(default_factory=dict, repr=False)
     _switch: dict = field(default_factory=dict, repr=False)
     _float_loop: dict = field(default_factory=dict, repr=False)
+    _stack_keys: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         p = self.port

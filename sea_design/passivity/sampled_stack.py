@@ -37,7 +37,16 @@ __all__ = [
 def stack_key(op: SampledOperator, damping: float | None, high: bool) -> tuple | None:
     """What must agree for designs to share a :class:`StackedOperator` of one form
     (``high``: the rational one) at their dampings (None: without Gram sums, the loop
-    alone); None: the design is evaluated alone."""
+    alone); None: the design is evaluated alone. Computed once per operator, damping and
+    form (every round of a band proof asks)."""
+    memo = op._stack_keys
+    hit = memo.get((damping, high), memo)
+    if hit is memo:
+        hit = memo[(damping, high)] = _stack_key(op, damping, high)
+    return hit
+
+
+def _stack_key(op: SampledOperator, damping: float | None, high: bool) -> tuple | None:
     ky = controller_structure(op.port.controller)
     if ky is None or op.variable_delay is not None:
         return None
