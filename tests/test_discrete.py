@@ -29,6 +29,7 @@ from sea_design.discrete import (
     default_d_filter_hz,
     discretize,
     tustin,
+    tustin_delta,
 )
 from sea_design.errors import InvalidParameter
 from sea_design.model.transfer import dob_torque_transfer
@@ -161,6 +162,28 @@ def test_tustin_matches_scipy_bilinear(pd30, amax30):
         np.testing.assert_allclose(
             getattr(d, f"{name}_a"), a, rtol=TOL.double_rel * 100, atol=1e-14, err_msg=name
         )
+
+
+@pytest.mark.parametrize("order", range(6))
+def test_tustin_forms_of_every_order_match_the_substitution(order):
+    """Both transforms (their basis polynomials are cached per order) against the
+    substitution itself: H(s) at s = c (z - 1)/(z + 1), evaluated directly at points z."""
+    rng = np.random.default_rng(100 + order)
+    den = rng.normal(size=order + 1) * 10.0 ** rng.uniform(-2, 2, size=order + 1)
+    num = rng.normal(size=int(rng.integers(0, order + 1)) + 1)
+    c = 2000.0
+    z = np.exp(1j * np.array([0.3, 1.1, 2.5]))
+    s = c * (z - 1.0) / (z + 1.0)
+    want = np.polyval(num, s) / np.polyval(den, s)
+    b, a = tustin(num, den, c)
+    zinv = 1.0 / z
+    got = np.polyval(b[::-1], zinv) / np.polyval(a[::-1], zinv)
+    beta, alpha = tustin_delta(num, den, c)
+    dinv = 1.0 / (z - 1.0)
+    got_delta = np.polyval(beta[::-1], dinv) / np.polyval(alpha[::-1], dinv)
+    assert a[0] == 1.0 and alpha[0] == 1.0 and len(b) == len(a) == order + 1
+    np.testing.assert_allclose(got, want, rtol=TOL.double_rel * 1e3)
+    np.testing.assert_allclose(got_delta, want, rtol=TOL.double_rel * 1e3)
 
 
 def test_prewarp_makes_blocks_exact_at_bandwidth(amax30):
