@@ -68,7 +68,7 @@ from sea_design.sweeps.sampled import default_chunk_size
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))  # the reference commit is the test's
-from reference_certificate import REF  # noqa: E402
+from reference_certificate import REF, whole_package  # noqa: E402
 
 
 def main() -> None:
@@ -94,23 +94,12 @@ def main() -> None:
         f"{RATE:g} Hz, T_i = {base.ti * 1e3:g} ms, T_o = {base.to * 1e3:g} ms"
     )
     with tempfile.TemporaryDirectory(prefix="sd_ref_api_") as tmp:
-        ref_root = None if a.no_reference else _reference_package(Path(tmp))
+        ref_root = None if a.no_reference else whole_package(Path(tmp))
         for method in a.method.split(","):
             _bench(method, jm_bm, wd, zd, size, a.n, ref_root)
     if not a.no_brackets:
         _brackets(jm_bm, wd, zd)
     _machine_scaling()
-
-
-def _reference_package(dest: Path) -> Path:
-    """A folder holding the whole package as it was at REF (``git archive``)."""
-    tar = subprocess.run(
-        ["git", "-C", str(HERE.parent), "archive", REF, "sea_design"],
-        check=True,
-        capture_output=True,
-    ).stdout
-    subprocess.run(["tar", "-x", "-C", str(dest)], input=tar, check=True)
-    return dest
 
 
 def _reference_api(root: Path, n: str, method: str) -> tuple[float, np.ndarray]:
@@ -240,16 +229,17 @@ def _bench(method: str, jm_bm, wd, zd, size: int, n: str, ref_root: Path | None)
     t0 = time.perf_counter()
     upper = api_map(jm_bm, wd, zd, method)
     dt = time.perf_counter() - t0
-    rows.append(("public API, one point at a time (tune_pd + check_passivity)", dt, size / dt))
+    api_rate = base_rate = size / dt
+    rows.append(("public API, one point at a time (tune_pd + check_passivity)", dt, api_rate))
     ref_upper = None
     if ref_root is not None:
         dt, ref_upper = _reference_api(ref_root, n, method)
-        rows.append((f"public API at {REF[:10]} (the issue's baseline)", dt, size / dt))
+        base_rate = size / dt
+        rows.append((f"public API at {REF[:10]} (the issue's baseline)", dt, base_rate))
     print(f"\ngains: {method}")
     head = f"{'path':<62} {'wall s':>8} {'points/s':>9} {'x API':>7} {'x baseline':>11}"
     print(head)
     print("-" * len(head))
-    api_rate, base_rate = rows[3][2], rows[-1][2]
     for label, dt, rate in rows:
         print(
             f"{label:<62} {dt:>8.2f} {rate:>9.2f} {rate / api_rate:>7.2f} "

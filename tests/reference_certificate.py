@@ -1,7 +1,8 @@
 """The sampled-data certificate as it was before its speed work: a copy of ``sea_design``
 with the certificate's modules read from git at :data:`REF` (the reference of
 ``tests/test_sampled_speed_equivalence.py`` and ``benchmarks/bench_sampled_passivity.py``;
-``benchmarks/bench_sampled_map.py`` runs the whole package at REF, the issue's baseline)."""
+``benchmarks/bench_sampled_map.py`` runs the whole package at REF, :func:`whole_package`:
+the issue's baseline)."""
 
 from __future__ import annotations
 
@@ -48,3 +49,13 @@ def reference_package(dest: Path, name: str = "sea_design_ref"):
         )
     finally:
         sys.path.remove(str(dest))
+
+
+def whole_package(dest: Path) -> Path:
+    """``dest``, holding the whole ``sea_design`` package as it was at REF (``git archive``;
+    to be imported in a process of its own: its modules must not meet today's)."""
+    tar = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", REF, "sea_design"], check=True, capture_output=True
+    ).stdout
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=tar, check=True)
+    return dest

@@ -228,12 +228,7 @@ class _Search:
         if like is None:
             return CriterionGrid(self.op, theta, kappa, damping_floor)
         return CriterionGrid(
-            self.op,
-            theta,
-            kappa,
-            damping_floor,
-            reference=like.reference,
-            decay_bounds=like.decay_bounds or None,
+            self.op, theta, kappa, damping_floor, like.reference, like.decay_bounds
         )
 
     def _estimate(self) -> None:

@@ -13,8 +13,8 @@ the point's certified delay-free α_max; implemented: the fixed point
 together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), point by point the
 bracket each gets alone. A point takes up to a second (measured on the benchmark grid of
 ``benchmarks/bench_sampled_map.py``, 5 × 7 × 5 points, Table I at 1 kHz, b*, tuning
-included: 20 ms a point with the corrected gains and 65 ms with the implemented ones in
-chunks of 22, against 51 and 95 ms one point a chunk): maps run on the sweep engine
+included: 19 ms a point with the corrected gains and 76 ms with the implemented ones in
+chunks of 22, against 60 and 93 ms one point a chunk): maps run on the sweep engine
 (chunks, checkpoints, ``--resume``, local processes or Dask, the size guard, progress).
 """
 
@@ -58,16 +58,16 @@ Metric = Literal["env-damping", "alpha-max"]
 
 #: A point's certificate (tuning, discretization, b* bracket or α_max(B)) per process,
 #: for the size guard's estimate: the slowest map's, with a margin (measured: a b* point
-#: 0.022 s with the corrected gains and 0.061 s with the implemented ones, process time
+#: 0.020 s with the corrected gains and 0.067 s with the implemented ones, process time
 #: over the default grid on 2 workers; an α_max(B) point 0.02 s and 0.2 s).
 SECONDS_PER_POINT = 0.3
 #: Points per chunk of a large sampled map: a b* map certifies a chunk's brackets
 #: together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), and a round of
-#: the band proof costs nearly as much for one design as for many: measured on 34 designs
-#: (``benchmarks/bench_sampled_map.py``), 45 ms a bracket alone, 25 ms in chunks of 4,
-#: 21 ms in chunks of 8, 18 ms in chunks of 16 and 16 ms all 34 together (on 141 designs,
-#: 15.3 ms in chunks of 32 and 14.7 ms in chunks of 64). A smaller map has smaller chunks
-#: (:func:`default_chunk_size`).
+#: the band proof costs nearly as much for one design as for many: measured on 171 designs
+#: (``benchmarks/bench_sampled_map.py --n 5,7,5``), 50 ms a bracket alone, 27 ms in chunks
+#: of 4, 20 ms in chunks of 8, 18 ms in chunks of 16 and 16 ms all 171 together (on 141
+#: designs, an earlier run: 15.3 ms in chunks of 32 and 14.7 ms in chunks of 64). A
+#: smaller map has smaller chunks (:func:`default_chunk_size`).
 DEFAULT_CHUNK_SIZE = 32
 #: The least default chunk, and the chunks a map is cut into at least above it (to share
 #: among processes and to show progress).
