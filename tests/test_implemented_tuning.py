@@ -76,6 +76,32 @@ def test_loop_formula_matches_the_controller_realization(rate, alpha, fd):
         np.testing.assert_allclose(got, ref, rtol=TOL.loop_formula_rel, atol=0)
 
 
+def test_one_model_on_many_grids_keeps_each_grids_own_plant_values():
+    """The plant's NumPy values are kept per grid: one model evaluated on grids of the same
+    shape and on a grid again, each against the realization (a key that ignored the values
+    or the period would return another grid's plant)."""
+    rng = np.random.default_rng(21)
+    model = LoopModel.of(TABLE_I, 1000.0, 0.6, Q)
+    design = discretize(TABLE_I, PDGains(1.2, 0.05), 0.6, Q, 1000.0)
+    loop = sampled_loop(design, TABLE_I)
+    grids = [2 * np.pi * np.sort(rng.uniform(0.1, 450.0, 30)) for _ in range(3)]
+    for w in grids + grids[:1] + [2 * np.pi * np.geomspace(1.0, 400.0, 7)]:
+        got = model.response(1.2, 0.05, w).value()
+        np.testing.assert_allclose(got, loop.torque_response(w), rtol=TOL.loop_formula_rel, atol=0)
+    scalar = float(grids[0][3])
+    got = model.response(1.2, 0.05, scalar).value()
+    np.testing.assert_allclose(
+        got, loop.torque_response(np.array([scalar]))[0], rtol=TOL.loop_formula_rel
+    )
+    other = LoopModel.of(TABLE_I, 2000.0, 0.6, Q)  # another period: its own plant
+    d2 = discretize(TABLE_I, PDGains(1.2, 0.05), 0.6, Q, 2000.0)
+    np.testing.assert_allclose(
+        other.response(1.2, 0.05, grids[0]).value(),
+        sampled_loop(d2, TABLE_I).torque_response(grids[0]),
+        rtol=TOL.loop_formula_rel,
+    )
+
+
 def test_prewarp_closed_form_is_the_bandwidth_of_hn():
     rng = np.random.default_rng(3)
     for kd in [0.0, *rng.uniform(0.0, 0.3, 6)]:

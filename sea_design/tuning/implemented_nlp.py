@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Any, Literal
 
 import numpy as np
@@ -175,9 +175,14 @@ class Demand:
     def kd_scale(self) -> float:
         return self.actuator.jm * self.omega_d / self.actuator.k
 
+    @cached_property
+    def plants(self) -> tuple[PlantPolynomial, PlantPolynomial]:
+        """The sampled plants (independent of the gains and α: built once a demand)."""
+        return LoopModel.plants_of(self.actuator, self.rate_hz)
+
     def model(self, alpha: float) -> LoopModel:
         fd = self.d_filter if isinstance(self.d_filter, float) else None
-        return LoopModel.of(self.actuator, self.rate_hz, alpha, self.q, fd)
+        return LoopModel.of(self.actuator, self.rate_hz, alpha, self.q, fd, self.plants)
 
     def structure(self, model: LoopModel, kind: Kind) -> _Structure:
         mode: Literal["default", "fixed", "free"] = (
@@ -214,8 +219,12 @@ class _Scan:
     response_above: bool  # no contour: |T(w_d)| stays above -3 dB
 
 
+@lru_cache(maxsize=16)
 def _grid_hz(rate_hz: float, bandwidth_hz: float, n: int) -> np.ndarray:
-    return np.geomspace(min(0.05, bandwidth_hz / 400.0), 0.499 * rate_hz, n)
+    """The demand's frequency grid, Hz (read-only: one array shared by every solve)."""
+    f = np.geomspace(min(0.05, bandwidth_hz / 400.0), 0.499 * rate_hz, n)
+    f.flags.writeable = False
+    return f
 
 
 def _local_maxima(h: np.ndarray) -> np.ndarray:

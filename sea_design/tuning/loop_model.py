@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -127,6 +127,9 @@ class PlantPolynomial:
     lag: int
     core: tuple[Any, ...]
     den: tuple[Any, ...]
+    # NumPy responses by frequency grid: a tuning evaluates one plant on the same grids
+    # at every gain and DOB gain it tries (the plant depends on neither)
+    _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def of(cls, p: ZTransfer) -> PlantPolynomial:
@@ -141,6 +144,20 @@ class PlantPolynomial:
         return (self.lag, len(self.core), len(self.den))
 
     def response(self, omega: Any, period: Any, ns: Any) -> Cplx:
+        """num/den at z = e^{jωT} (ω in rad/s, T = ``period``); NumPy values are kept per
+        grid (the same values: they are computed the same way once)."""
+        if ns is not np or not isinstance(omega, (np.ndarray, float)):
+            return self._response(omega, period, ns)
+        w = np.asarray(omega)
+        key = (w.shape, w.dtype.str, w.tobytes(), period)
+        hit = self._memo.get(key)
+        if hit is None:
+            if len(self._memo) >= 8:
+                self._memo.clear()
+            hit = self._memo[key] = self._response(omega, period, ns)
+        return hit
+
+    def _response(self, omega: Any, period: Any, ns: Any) -> Cplx:
         def poly(c: Sequence[Any], offset: int) -> Cplx:
             re: Any = 0.0
             im: Any = 0.0
@@ -238,8 +255,11 @@ class LoopModel:
         alpha: float,
         q: DobFilter,
         d_filter_hz: float | None = None,
+        plants: tuple[PlantPolynomial, PlantPolynomial] | None = None,
     ) -> LoopModel:
-        """The numeric model of ``actuator`` (with its T_i, T_o) at ``rate_hz``."""
+        """The numeric model of ``actuator`` (with its T_i, T_o) at ``rate_hz``
+        (``plants``: its :meth:`plants_of`, when already built)."""
+        p_i, p_y = plants if plants is not None else cls.plants_of(actuator, rate_hz)
         return cls(
             actuator.jm,
             actuator.bm,
@@ -249,9 +269,17 @@ class LoopModel:
             q.q0,
             q.q1,
             d_filter_hz,
+            p_i,
+            p_y,
+            dob=float(alpha) != 0.0,
+        )
+
+    @staticmethod
+    def plants_of(actuator: Actuator, rate_hz: float) -> tuple[PlantPolynomial, PlantPolynomial]:
+        """(u → τ_k with T_i, u → y with T_i + T_o) of ``actuator`` at ``rate_hz``."""
+        return (
             PlantPolynomial.of(zoh_plant(actuator, rate_hz, actuator.ti)),
             PlantPolynomial.of(zoh_plant(actuator, rate_hz, actuator.ti + actuator.to)),
-            dob=float(alpha) != 0.0,
         )
 
     def prewarp(self, kp: Any, kd: Any, ns: Any = np) -> Any:
