@@ -13,8 +13,8 @@ the point's certified delay-free α_max; implemented: the fixed point
 together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), point by point the
 bracket each gets alone. A point takes up to a second (measured on the benchmark grid of
 ``benchmarks/bench_sampled_map.py``, 5 × 7 × 5 points, Table I at 1 kHz, b*, tuning
-included: 19 ms a point with the corrected gains and 76 ms with the implemented ones in
-chunks of 22, against 60 and 93 ms one point a chunk): maps run on the sweep engine
+included: 16 ms a point with the corrected gains and 45 ms with the implemented ones in
+chunks of 22, against 42 and 65 ms one point a chunk): maps run on the sweep engine
 (chunks, checkpoints, ``--resume``, local processes or Dask, the size guard, progress).
 """
 
@@ -58,7 +58,7 @@ Metric = Literal["env-damping", "alpha-max"]
 
 #: A point's certificate (tuning, discretization, b* bracket or α_max(B)) per process,
 #: for the size guard's estimate: the slowest map's, with a margin (measured: a b* point
-#: 0.020 s with the corrected gains and 0.067 s with the implemented ones, process time
+#: 0.018 s with the corrected gains and 0.046 s with the implemented ones, process time
 #: over the default grid on 2 workers; an α_max(B) point 0.02 s and 0.2 s).
 SECONDS_PER_POINT = 0.3
 #: Points per chunk of a large sampled map: a b* map certifies a chunk's brackets
