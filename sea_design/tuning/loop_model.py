@@ -155,6 +155,9 @@ class PlantPolynomial:
             if len(self._memo) >= 8:
                 self._memo.clear()
             hit = self._memo[key] = self._response(omega, period, ns)
+            for part in (hit.re, hit.im):  # shared by every caller: read-only
+                if isinstance(part, np.ndarray):
+                    part.flags.writeable = False
         return hit
 
     def _response(self, omega: Any, period: Any, ns: Any) -> Cplx:
