@@ -100,26 +100,33 @@ def focus_edges(
     op: SampledOperator, critical: float | None = None, switch: float | None = None
 ) -> np.ndarray:
     """Extra edges where the band proof needs short intervals (a float heuristic: any
-    partition is sound; it saves the proof's second round). Around each lightly damped
-    resonance of the port's plant (ζ < 0.3: Z_p varies fast there) bands of halving width
-    from ±15 %; over 0.7–1.45 × ``critical`` (where f is smallest, e.g. b*'s critical
-    frequency); below ``switch`` (the split form's conditioning degrades toward it);
-    geometric ones down to 10⁻⁶ π/T."""
+    partition is sound; it decides how many intervals the first round encloses and how
+    many the second splits). Around each lightly damped resonance of the port's plant
+    (ζ < 0.3: Z_p varies fast there) bands of halving width from ±15 %; over 0.7–1.45 ×
+    ``critical`` (where f is smallest, e.g. b*'s critical frequency); below ``switch``
+    (the split form's conditioning degrades toward it); geometric ones down to 10⁻⁶ π/T.
+
+    The counts are measured: on the 171 corrected and 16 deployed designs of the map
+    benchmark and the 38 of the certificate benchmark, these (6 resonance bands, 7 + 5
+    switch edges, 8 low ones) enclose 7–15 % fewer intervals than 8 bands, 21 + 17 and 20,
+    with the same brackets and subdivision passes; fewer than 41 critical edges cost some
+    designs a third pass.
+    """
     lo, top = op.band
     d = np.array([float(c) for c in op.port.d.coeffs()])[::-1]
-    parts = [np.geomspace(max(1e-6 * top, lo, 1e-300), 1e-3 * top, 20)]
+    parts = [np.geomspace(max(1e-6 * top, lo, 1e-300), 1e-3 * top, 8)]
     for p in np.roots(d) if d.size > 2 else ():
         wn = abs(p)
         if p.imag > 0 and wn > 0 and -p.real < 0.3 * wn:
-            for j in range(8):
+            for j in range(6):
                 h = 0.15 * 2.0**-j
                 parts.append(wn * (1.0 + np.linspace(h / 2, h, 5)))
                 parts.append(wn * (1.0 - np.linspace(h / 2, h, 5)))
     if critical is not None and math.isfinite(critical) and critical > 0:
         parts.append(np.geomspace(0.7 * critical, 1.45 * critical, 41))
     if switch is not None and math.isfinite(switch):
-        parts.append(np.linspace(0.85 * switch, 0.97 * switch, 21))
-        parts.append(np.linspace(0.97 * switch, switch, 17))
+        parts.append(np.linspace(0.85 * switch, 0.97 * switch, 7))
+        parts.append(np.linspace(0.97 * switch, switch, 5))
     e = np.concatenate(parts)
     return e[(e > lo) & (e < top)]
 
