@@ -13,8 +13,8 @@ the point's certified delay-free α_max; implemented: the fixed point
 together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), point by point the
 bracket each gets alone. A point takes up to a second (measured on the benchmark grid of
 ``benchmarks/bench_sampled_map.py``, 5 × 7 × 5 points, Table I at 1 kHz, b*, tuning
-included: 16 ms a point with the corrected gains and 45 ms with the implemented ones in
-chunks of 22, against 42 and 65 ms one point a chunk): maps run on the sweep engine
+included: 16 ms a point with the corrected gains and 45–52 ms with the implemented ones in
+chunks of 22, against 41 and 65–68 ms one point a chunk): maps run on the sweep engine
 (chunks, checkpoints, ``--resume``, local processes or Dask, the size guard, progress).
 """
 
@@ -64,8 +64,8 @@ SECONDS_PER_POINT = 0.3
 #: Points per chunk of a large sampled map: a b* map certifies a chunk's brackets
 #: together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), and a round of
 #: the band proof costs nearly as much for one design as for many: measured on 171 designs
-#: (``benchmarks/bench_sampled_map.py --n 5,7,5``), 50 ms a bracket alone, 27 ms in chunks
-#: of 4, 20 ms in chunks of 8, 18 ms in chunks of 16 and 16 ms all 171 together (on 141
+#: (``benchmarks/bench_sampled_map.py --n 5,7,5``), 38 ms a bracket alone, 21 ms in chunks
+#: of 4, 16 ms in chunks of 8 and of 16 and 13 ms all 171 together (on 141
 #: designs, an earlier run: 15.3 ms in chunks of 32 and 14.7 ms in chunks of 64). A
 #: smaller map has smaller chunks (:func:`default_chunk_size`).
 DEFAULT_CHUNK_SIZE = 32
