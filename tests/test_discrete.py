@@ -182,8 +182,8 @@ def test_tustin_forms_of_every_order_match_the_substitution(order):
     dinv = 1.0 / (z - 1.0)
     got_delta = np.polyval(beta[::-1], dinv) / np.polyval(alpha[::-1], dinv)
     assert a[0] == 1.0 and alpha[0] == 1.0 and len(b) == len(a) == order + 1
-    np.testing.assert_allclose(got, want, rtol=TOL.double_rel * 1e3)
-    np.testing.assert_allclose(got_delta, want, rtol=TOL.double_rel * 1e3)
+    np.testing.assert_allclose(got, want, rtol=TOL.tustin_rel)
+    np.testing.assert_allclose(got_delta, want, rtol=TOL.tustin_rel)
 
 
 def test_prewarp_makes_blocks_exact_at_bandwidth(amax30):

@@ -22,6 +22,10 @@ class _Tolerances:
     float_loop_rel = 1e-3
     # Tuning solved by two different solvers (bracketed root vs. IPOPT).
     solver_rel = 1e-9
+    # A Tustin image (expanded coefficients) against the substitution s = c(z - 1)/(z + 1)
+    # evaluated directly, random transfer functions up to order 5 with coefficients over
+    # four decades: the expansion's rounding grows with c^n and the cancellation.
+    tustin_rel = 1e-9
     # A -3 dB crossing located numerically on |H_c| against the demand.
     bandwidth_rel = 1e-6
     # NLP (IPOPT) constraint satisfaction.
