@@ -33,6 +33,9 @@ from sea_design.passivity.sampled import (
     env_damping_brackets,
     env_damping_brackets_or_none,
 )
+from sea_design.passivity import harmonic, harmonic_poly
+from sea_design.passivity.harmonic_stack import Columns
+from sea_design.passivity.sampled_band import focus_edges, theta_grid
 from sea_design.passivity.sampled_operator import SampledOperator
 from sea_design.passivity.sampled_port import actuator_port, virtual_wall_port
 from sea_design.passivity.sampled_stack import criterion_boxes, first_harmonic_points, stack_key
@@ -80,6 +83,80 @@ def test_per_column_polynomials_are_the_1d_polynomials_bit_for_bit():
         for g, r in zip(got, ref):
             assert g.v.mid[j] == r.v.mid[0] and g.v.rad[j] == r.v.rad[0]
             assert g.range().rad[j] == r.range().rad[0]
+
+
+@pytest.mark.parametrize("idx", [[0, 0, 1, 3, 3, 3], [2, 0, 1, 0], [1, 1], [3], []])
+def test_columns_gather_is_fancy_indexing(idx):
+    """The stack's gather (np.repeat when the balls come design by design) against fancy
+    indexing, on 2-D (coefficients, poles) and 1-D (scalars) per-design arrays."""
+    rng = np.random.default_rng(5)
+    a = rng.normal(size=(3, 4)) + 1j * rng.normal(size=(3, 4))
+    ix = np.array(idx, dtype=int)
+    cols = Columns(ix, 4)
+    assert np.array_equal(cols(a), a[:, ix])
+    assert np.array_equal(cols(a[1].real), a[1].real[ix])
+
+
+def _gram_arrays(gs) -> list[np.ndarray]:
+    """Every number of the Gram sums' closed forms: poles, residues, Laurent coefficients,
+    the direct form's polynomials (mid and rad)."""
+    out = []
+    for hs in (gs.aa, gs.bb, gs.ab):
+        balls = [x for g, r in hs.groups for x in (g.poles, r)] + [hs.c1, hs.c2]
+        balls += list(hs.direct[:2]) if hs.direct is not None else []
+        out += [x for b in balls for x in (b.mid, b.rad)]
+    return out
+
+
+def test_gram_sums_do_not_depend_on_what_was_computed_before():
+    """The B-independent parts of the Gram sums are prepared once per object
+    (``harmonic_poly.by_identity``, the phase cache of ``harmonic``): the sums at a damping
+    computed after other dampings and another design are bit for bit the ones computed
+    with every cache empty."""
+    p1, p2 = _port(1.0, 30.0, 0.9), _port(5.0, 45.0, 1.0)
+    for cache in (
+        harmonic_poly._FACTORS,
+        harmonic_poly._NUMERATORS,
+        harmonic._NUM_BALLS,
+        harmonic._PHASES,
+        harmonic._GROUPS,
+    ):
+        cache.clear()
+    cold = _gram_arrays(SampledOperator(p1).gram(0.3))
+    op1, op2 = SampledOperator(p1), SampledOperator(p2)
+    for b in (0.1, 0.7):
+        op1.gram(b)
+        op2.gram(b)
+    warm = _gram_arrays(op1.gram(0.3))
+    assert len(cold) == len(warm) > 0
+    assert all(np.array_equal(c, w) for c, w in zip(cold, warm))
+    other = _gram_arrays(op1.gram(0.7))  # and a damping's own sums are not another's
+    assert not all(np.array_equal(c, o) for c, o in zip(cold, other))
+
+
+def test_focus_edges_and_grids_are_the_same_cold_and_cached():
+    """The port's own focus edges and grids are kept per operator: later calls with other
+    critical and switch frequencies give what a fresh operator gives, the grid is
+    read-only, and each lightly damped resonance ω_n of the port has its halving bands'
+    outer edges ω_n (1 ± 0.15 · 2^−j), j = 0 … 5."""
+    port = _port(1.0, 30.0, 0.9)
+    op = SampledOperator(port)
+    focus_edges(op, 200.0, 900.0)
+    theta_grid(op, 600)
+    fresh = SampledOperator(port)
+    assert np.array_equal(focus_edges(op, 50.0, 700.0), focus_edges(fresh, 50.0, 700.0))
+    grid = theta_grid(op, 600)
+    assert not grid.flags.writeable and np.array_equal(grid, theta_grid(fresh, 600))
+    edges = focus_edges(op, None, None)
+    d = np.array([float(c) for c in port.d.coeffs()])[::-1]
+    lo, top = op.band
+    resonances = [abs(p) for p in np.roots(d) if p.imag > 0 and -p.real < 0.3 * abs(p)]
+    assert resonances
+    for wn in resonances:
+        for j in range(6):
+            for side in (1.0, -1.0):
+                x = wn * (1.0 + side * 0.15 * 2.0**-j)
+                assert not lo < x < top or np.any(edges == x)
 
 
 def _band_intervals(ops, n: int):

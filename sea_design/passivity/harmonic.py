@@ -50,6 +50,7 @@ from .harmonic_poly import (
     PartialFractions,
     acb_poly_of,
     at_jw,
+    by_identity,
     gabs2,
     gadd,
     gconj,
@@ -499,10 +500,7 @@ def harmonic_sum(
                 raise ValueError("a variable delay needs shift")
             m_shift, phi = int(shift), None
         else:
-            x = tau / period
-            m_shift = int(x.floor())
-            lo, hi = enclose_q(x - m_shift)
-            phi = from_interval(lo, hi)
+            m_shift, phq, phi, ecoef, tau_ball = _phase(tau, period)
         sc = flint.acb(scale)
         t = float(period)
         groups = []
@@ -515,21 +513,42 @@ def harmonic_sum(
             if any(not (p.imag > 0 or p.imag < 0) for p in ps):
                 raise CertificationError("a pole of a harmonic sum on the real axis")
         c1b, c2b = from_acb([pf.c1 * sc]), from_acb([pf.c2 * sc])
-        rational = direct = ecoef = None
-        if tau is not None:
-            phq = tau / period - m_shift
+        rational = direct = None
+        if tau is None:
+            ecoef = None
+        else:
             rational = _LazyRational(pf, sc, period, phq, m_shift, pref)
             assert pf.num is not None and pf.den is not None and pf.const is not None
-            nb = _cpoly_ball(pf.num)
+            nb = by_identity(_NUM_BALLS, pf.num, _cpoly_ball)  # N: the same at every B
             db = _cpoly_ball(pf.den, pf.const / sc)
-            tlo, thi = enclose_q(tau)
-            direct = (nb, db, from_interval(tlo, thi))
-            ecoef = e_coefficients(phq)
+            direct = (nb, db, tau_ball)
     finally:
         flint.ctx.prec = old
     return HarmonicSum(
         t, tuple(groups), c1b, c2b, pf.order0, m_shift, phi, pref, rational, direct, ecoef
     )
+
+
+_PHASES: dict = {}
+_NUM_BALLS: dict = {}
+
+
+def _phase(tau: flint.fmpq, period: flint.fmpq) -> tuple:
+    """(M, φ, φ as a ball, the E_φ coefficients, τ as a ball) of τ/T = M + φ, 0 ≤ φ < 1
+    (cached per exact τ and T: every damping B's sums have the same delay)."""
+    key = (int(tau.p), int(tau.q), int(period.p), int(period.q))
+    hit = _PHASES.get(key)
+    if hit is None:
+        x = tau / period
+        m_shift = int(x.floor())
+        phq = x - m_shift
+        lo, hi = enclose_q(phq)
+        tlo, thi = enclose_q(tau)
+        hit = (m_shift, phq, from_interval(lo, hi), e_coefficients(phq), from_interval(tlo, thi))
+        if len(_PHASES) > 256:
+            _PHASES.clear()
+        _PHASES[key] = hit
+    return hit
 
 
 def _cpoly_ball(g: GPoly, scale: flint.acb | None = None) -> CBall:

@@ -29,6 +29,7 @@ __all__ = [
     "acb_poly_of",
     "PartialFractions",
     "partial_fractions",
+    "by_identity",
 ]
 
 #: Arb working precision (bits) of the pole and residue computations.
@@ -103,33 +104,68 @@ def _factor_gpoly(f: Factor) -> GPoly:
     return at_jw(f[1], f[2])
 
 
-_ROOTS: dict = {}
-
-
 def _factor_roots(f: Factor) -> list[flint.acb]:
-    """Roots in ω of a factor with nonzero constant term (simple roots required; cached)."""
+    """Roots in ω of a factor with nonzero constant term (simple roots required)."""
     p: Poly = f[1]
     if p.degree() <= 0:
         return []
-    key = (
-        f[0],
-        f[2] if f[0] == "s" else 0,
-        tuple((c.p, c.q) for c in p.coeffs()),
-        flint.ctx.prec,
-    )
-    hit = _ROOTS.get(key)
-    if hit is not None:
-        return hit
     roots = []
     pairs: Any = p.complex_roots()  # [(acb, multiplicity), ...]
     for r, mult in pairs:
         if mult != 1:
             raise CertificationError("a multiple pole in a harmonic sum")
         roots.append(r if f[0] == "w" else flint.acb(0, -f[2]) * r)  # σ j ω = s -> ω = −jσ s
-    if len(_ROOTS) > 512:
-        _ROOTS.clear()
-    _ROOTS[key] = roots
     return roots
+
+
+def by_identity(cache: dict, obj: Any, make: Any) -> Any:
+    """``make(obj)``, kept in ``cache`` per object and Arb precision (the object is held, so
+    its id is not reused while cached). For the B-independent inputs of the Gram sums —
+    the numerators and most factors, the same objects at every damping B — whose
+    preparation is otherwise repeated at each B."""
+    key = (id(obj), flint.ctx.prec)
+    hit = cache.get(key)
+    if hit is not None and hit[0] is obj:
+        return hit[1]
+    value = make(obj)
+    if len(cache) > 512:
+        cache.clear()
+    cache[key] = (obj, value)
+    return value
+
+
+_FACTORS: dict = {}
+_NUMERATORS: dict = {}
+
+
+class _Prepared:
+    """A factor prepared for :func:`partial_fractions`: without its zero roots (``reduced``,
+    their count ``zeros``, (σ j)^m or None: ``unit``), its Gaussian polynomial, its
+    :func:`_fkey` and, on first use, its roots."""
+
+    __slots__ = ("_roots", "gpoly", "key", "reduced", "unit", "zeros")
+
+    def __init__(self, f: Factor) -> None:
+        cs = list(f[1].coeffs())
+        m = 0
+        while cs and cs[0] == 0:
+            cs, m = cs[1:], m + 1
+        self.zeros = m
+        self.unit = flint.acb(0, f[2]) ** m if f[0] == "s" and m else None  # (σ j)^m
+        g = ("w", Poly(cs)) if f[0] == "w" else ("s", Poly(cs), f[2])
+        self.reduced, self.gpoly, self.key = g, _factor_gpoly(g), _fkey(g)
+        self._roots: list | None = None
+
+    def roots(self) -> list[flint.acb]:
+        if self._roots is None:
+            self._roots = _factor_roots(self.reduced)
+        return self._roots
+
+
+def _prepare_numerator(num: GPoly) -> tuple:
+    """(N without its zero roots, their count, N as an Arb polynomial)."""
+    n_red, mn = _strip_zero(num)
+    return n_red, mn, acb_poly_of(n_red)
 
 
 def _times_w(g: GPoly, k: int) -> GPoly:
@@ -177,36 +213,32 @@ def partial_fractions(num: GPoly, factors: Sequence[Factor]) -> PartialFractions
     """
     gfac: GPoly = (Poly([1]), Poly([]))
     order0 = 0
-    reduced: list[Factor] = []
+    reduced: list[_Prepared] = []
     const = flint.acb(1)
     for f in factors:
-        cs = list(f[1].coeffs())
-        m = 0
-        while cs and cs[0] == 0:
-            cs, m = cs[1:], m + 1
-        order0 += m
-        if f[0] == "s" and m:
-            const *= flint.acb(0, f[2]) ** m  # (σ j ω)^m = (σ j)^m ω^m
-        g = ("w", Poly(cs)) if f[0] == "w" else ("s", Poly(cs), f[2])
-        reduced.append(g)
-        gfac = gmul(gfac, _factor_gpoly(g))
-    n_red, mn = _strip_zero(num)
+        fac = by_identity(_FACTORS, f, _Prepared)
+        order0 += fac.zeros
+        if fac.unit is not None:
+            const *= fac.unit
+        reduced.append(fac)
+        gfac = gmul(gfac, fac.gpoly)
+    n_red, mn, nn = by_identity(_NUMERATORS, num, _prepare_numerator)
     order0 -= mn
     if order0 < 0:
         n_red, order0 = _times_w(n_red, -order0), 0
+        nn = acb_poly_of(n_red)
     if order0 > 2:
         raise CertificationError("a pole of order > 2 at omega = 0 in a harmonic sum")
     if _gdeg(gfac) + order0 < _gdeg(n_red) + 2:
         raise CertificationError("harmonic sum does not decay like omega^-2")
     den = acb_poly_of(gfac) * const
     dden = den.derivative()
-    nn = acb_poly_of(n_red)
     blocks = []
     allp: list = []
-    for f in reduced:
-        ps = _factor_roots(f)
+    for fac in reduced:
+        ps = fac.roots()
         rs = [nn(r) / (dden(r) * r**order0) for r in ps]
-        blocks.append((_fkey(f), ps, rs))
+        blocks.append((fac.key, ps, rs))
         allp.extend(ps)
     for i in range(len(allp)):
         for j in range(i):

@@ -44,11 +44,19 @@ def band_edges(op: SampledOperator, n: int = 128) -> np.ndarray:
 
 
 def theta_grid(op: SampledOperator, n: int = 1200) -> np.ndarray:
-    """A dense estimation grid of the band: geometric plus uniform, rad/s."""
-    lo, top = op.band
-    g = np.concatenate([np.geomspace(max(1e-4 * top, lo), top, n), np.linspace(lo, top, n // 4)])
-    g = np.unique(g[g >= lo])
-    g[-1] = top
+    """A dense estimation grid of the band: geometric plus uniform, rad/s (read-only: one
+    array per operator and ``n``, shared by the estimates that ask for it)."""
+    grids = op.__dict__.setdefault("_theta_grids", {})
+    g = grids.get(n)
+    if g is None:
+        lo, top = op.band
+        g = np.concatenate(
+            [np.geomspace(max(1e-4 * top, lo), top, n), np.linspace(lo, top, n // 4)]
+        )
+        g = np.unique(g[g >= lo])
+        g[-1] = top
+        g.flags.writeable = False
+        grids[n] = g
     return g
 
 
@@ -113,15 +121,7 @@ def focus_edges(
     designs a third pass.
     """
     lo, top = op.band
-    d = np.array([float(c) for c in op.port.d.coeffs()])[::-1]
-    parts = [np.geomspace(max(1e-6 * top, lo, 1e-300), 1e-3 * top, 8)]
-    for p in np.roots(d) if d.size > 2 else ():
-        wn = abs(p)
-        if p.imag > 0 and wn > 0 and -p.real < 0.3 * wn:
-            for j in range(6):
-                h = 0.15 * 2.0**-j
-                parts.append(wn * (1.0 + np.linspace(h / 2, h, 5)))
-                parts.append(wn * (1.0 - np.linspace(h / 2, h, 5)))
+    parts = [_fixed_focus(op)]
     if critical is not None and math.isfinite(critical) and critical > 0:
         parts.append(np.geomspace(0.7 * critical, 1.45 * critical, 41))
     if switch is not None and math.isfinite(switch):
@@ -129,6 +129,32 @@ def focus_edges(
         parts.append(np.linspace(0.97 * switch, switch, 5))
     e = np.concatenate(parts)
     return e[(e > lo) & (e < top)]
+
+
+#: The halving bands of :func:`focus_edges` around a resonance ω_n, relative to ω_n:
+#: 1 ± (h/2 … h, 5 edges) at h = 0.15 · 2^−j, j = 0 … 5.
+_RESONANCE_BANDS = np.concatenate(
+    [
+        np.concatenate([1.0 + band, 1.0 - band])
+        for band in (np.linspace(h / 2, h, 5) for h in (0.15 * 2.0**-j for j in range(6)))
+    ]
+)
+
+
+def _fixed_focus(op: SampledOperator) -> np.ndarray:
+    """The edges of :func:`focus_edges` that depend on the port alone (the low ones and the
+    resonances' bands; computed once per operator)."""
+    hit = op.__dict__.get("_fixed_focus")
+    if hit is None:
+        lo, top = op.band
+        d = np.array([float(c) for c in op.port.d.coeffs()])[::-1]
+        parts = [np.geomspace(max(1e-6 * top, lo, 1e-300), 1e-3 * top, 8)]
+        for p in np.roots(d) if d.size > 2 else ():
+            wn = abs(p)
+            if p.imag > 0 and wn > 0 and -p.real < 0.3 * wn:
+                parts.append(wn * _RESONANCE_BANDS)
+        hit = op.__dict__["_fixed_focus"] = np.concatenate(parts)
+    return hit
 
 
 def band_problem(

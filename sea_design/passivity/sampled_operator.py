@@ -266,7 +266,7 @@ class SampledOperator:
         hit = fc.get(id(q))
         if hit is None or hit[0] is not q:
             hit = fc[id(q)] = (q, np.array([float(c) for c in q.coeffs()] or [0.0])[::-1])
-        return np.polyval(hit[1], s)
+        return _horner(hit[1], s)
 
     def _loop_float(self, th: np.ndarray) -> tuple[np.ndarray, ...]:
         """(N_K, D_K, P_d, its k = 0 term) in float64 at real θ: what κ and Ĝ_00 share,
@@ -339,28 +339,20 @@ class SampledOperator:
             return self._gram[key]
         if not damping > 0:
             raise CertificationError("the Gram sums need B > 0")
-        p, T = self.port, self.T
-        rb = self.re_zd + bq * self.d2  # R_B(ω) = Re(n_z conj d) + B |d|²
-        aa = harmonic_sum(
-            (gabs2(self.np_j), Poly([])), [("w", Poly([0, 0, 1])), ("w", rb)], T, qx(0), "cos"
-        )
-        bb = harmonic_sum((self.num_bb, Poly([])), [("w", self.dy2_red), ("w", rb)], T, qx(0))
-        num_ab = gmul(gmul(at_jw(p.n_p, -1), at_jw(p.n_m, -1)), self.d_j)
-        scale = 1 / (2 * T)
-        ab = harmonic_sum(
-            (num_ab[0] * scale, num_ab[1] * scale),
-            [("s", _S, -1), ("s", p.d_y, -1), ("w", rb)],
-            T,
-            self.td,
-            "hold+",
-            shift=self.variable_delay,
-        )
+        T = self.T
+        rb = ("w", self.re_zd + bq * self.d2)  # R_B(ω) = Re(n_z conj d) + B |d|²
+        n_aa, f_aa, n_bb, f_bb, n_ab, f_ab, _ = self._gram_parts()
+        aa = harmonic_sum(n_aa, [f_aa, rb], T, qx(0), "cos")
+        bb = harmonic_sum(n_bb, [f_bb, rb], T, qx(0))
+        ab = harmonic_sum(n_ab, [*f_ab, rb], T, self.td, "hold+", shift=self.variable_delay)
         out = GramSums(float(damping), aa, bb, ab)
         self._gram[key] = out
         return out
 
-    def _float_parts(self) -> tuple:
-        """The B-independent numerators and factors of :meth:`gram_float` (built once)."""
+    def _gram_parts(self) -> tuple:
+        """The B-independent numerators and factors of :meth:`gram` and :meth:`gram_float`
+        (built once: the same objects at every B, whose preparation
+        :func:`~.harmonic_poly.partial_fractions` keeps)."""
         fp = self.__dict__.get("_fparts")
         if fp is None:
             p, T = self.port, self.T
@@ -382,7 +374,7 @@ class SampledOperator:
         bq = qx(float(damping))
         rb = self.re_zd + bq * self.d2
         T = self.T
-        n_aa, f_aa, n_bb, f_bb, n_ab, f_ab, td = self._float_parts()
+        n_aa, f_aa, n_bb, f_bb, n_ab, f_ab, td = self._gram_parts()
         aa = harmonic_sum_float(n_aa, [f_aa, ("w", rb)], T, qx(0), "cos")
         bb = harmonic_sum_float(n_bb, [f_bb, ("w", rb)], T, qx(0))
         ab = harmonic_sum_float(n_ab, [*f_ab, ("w", rb)], T, td, "hold+")
@@ -564,6 +556,16 @@ class SampledOperator:
         if radius and math.isnan(st.spectral_radius) and "_chi_coeffs" in self.__dict__:
             st = self._stability = dataclasses.replace(st, spectral_radius=spectral_radius_of(self))
         return st
+
+
+def _horner(c: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """np.polyval(c, x) (highest degree first) with the same operations in place: on the
+    estimates' (grid × aliases) arrays, a temporary per step costs more than the step."""
+    y = np.zeros(np.shape(x), dtype=np.result_type(c, x))
+    for cv in c:
+        y *= x
+        y += cv
+    return y
 
 
 def theta_cells(a: np.ndarray, b: np.ndarray) -> CJet:

@@ -44,6 +44,7 @@ from ..numerics.balls import CBall, from_acb, from_interval, polyval_ball, polyv
 from ..numerics.exact import q as qx
 from ..numerics.interval import enclose_q
 from .harmonic_poly import PREC
+from .harmonic_stack import Columns
 
 __all__ = [
     "Precision",
@@ -255,13 +256,13 @@ def controller_structure(k: RationalKy | DobKy) -> tuple | None:
     )
 
 
-def stack_controllers(ks: list[DobKy], idx: np.ndarray) -> StackedKy:
+def stack_controllers(ks: list[DobKy], cols: Columns) -> StackedKy:
     """The :class:`StackedKy` whose element i is ``ks[idx[i]]`` (one structure)."""
     per = [k.stage_balls() for k in ks]
     stages = tuple(
         CBall(
-            np.stack([p[j].mid for p in per], axis=1)[:, idx],
-            np.stack([p[j].rad for p in per], axis=1)[:, idx],
+            cols(np.stack([p[j].mid for p in per], axis=1)),
+            cols(np.stack([p[j].rad for p in per], axis=1)),
         )
         for j in range(len(per[0]))
     )
@@ -269,7 +270,7 @@ def stack_controllers(ks: list[DobKy], idx: np.ndarray) -> StackedKy:
 
     def gather(bs) -> CBall:  # scalar balls (one per design) -> (N,)
         mid = np.concatenate([np.ravel(b.mid) for b in bs])
-        return CBall(mid[idx], np.concatenate([np.ravel(b.rad) for b in bs])[idx])
+        return CBall(cols(mid), cols(np.concatenate([np.ravel(b.rad) for b in bs])))
 
     k0 = ks[0]
     return StackedKy(stages, len(k0.q_b), len(k0.f_b), gather(g0s), gather(betas))

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..numerics.balls import ball, quiet
-from .harmonic_stack import stack_coeffs, stack_sums, sum_structure
+from .harmonic_stack import Columns, stack_coeffs, stack_sums, sum_structure
 from .sampled_operator import GramSums, SampledOperator, theta_cells
 from .sampled_port import DobKy, StackedKy, controller_structure, stack_controllers
 
@@ -87,16 +87,17 @@ class StackedOperator(SampledOperator):
         high: bool,
     ) -> None:
         op0 = ops[0]
+        cols = Columns(idx, len(ops))
         self.T, self.t, self.td, self.variable_delay = op0.T, op0.t, op0.td, None
         self.self_measured, self.m_is_zp = op0.self_measured, op0.m_is_zp
         self._port_polys = [
-            stack_coeffs([op._port_polys[j] for op in ops], idx)
+            stack_coeffs([op._port_polys[j] for op in ops], cols)
             for j in range(len(op0._port_polys))
         ]
         groups: dict = {}  # stacked pole groups, shared as each design shares its own
         self.pd = None
         if op0.pd is not None:
-            self.pd = stack_sums([op.pd for op in ops if op.pd is not None], idx, high, groups)
+            self.pd = stack_sums([op.pd for op in ops if op.pd is not None], cols, high, groups)
         self.stacked_gram: GramSums | None = None
         self.damping: np.ndarray | None = None
         if dampings is not None:
@@ -104,14 +105,14 @@ class StackedOperator(SampledOperator):
             self.stacked_gram = GramSums(
                 math.nan,
                 *(
-                    stack_sums([getattr(g, name) for g in grams], idx, high, groups)
+                    stack_sums([getattr(g, name) for g in grams], cols, high, groups)
                     for name in ("aa", "bb", "ab")
                 ),
             )
-            self.damping = np.asarray(dampings, dtype=float)[idx]
+            self.damping = cols(np.asarray(dampings, dtype=float))
         kys = [op.port.controller for op in ops]
         assert all(isinstance(k, DobKy) for k in kys)  # stack_key: only DOB controllers
-        self._ky = stack_controllers([k for k in kys if isinstance(k, DobKy)], idx)
+        self._ky = stack_controllers([k for k in kys if isinstance(k, DobKy)], cols)
 
     @property
     def controller(self) -> StackedKy:
