@@ -31,6 +31,7 @@ from sea_design.discrete import (
     tustin,
     tustin_delta,
 )
+from sea_design.discrete.bilinear import trim_leading_zeros
 from sea_design.errors import InvalidParameter
 from sea_design.model.transfer import dob_torque_transfer
 
@@ -212,6 +213,15 @@ def test_kd_zero_gives_second_order_inverse_filter():
     assert len(d.qhinv_a) == 3 and len(d.qhinv_b) == 3
     # DC gain of Q H_n^-1 is 1 (H_n(0) = 1)
     assert sum(d.qhinv_b) / sum(d.qhinv_a) == pytest.approx(1.0, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "coeffs", [[0.0, 0.0, 1.0, 0.0], [1.0, 2.0], [0.0, -0.0, 3.0, 4.0], [0.0, 0.0], [], [5.0]]
+)
+def test_trim_leading_zeros_is_numpys_trim_zeros(coeffs):
+    ref = np.trim_zeros(np.asarray(coeffs, dtype=float), "f")
+    got = trim_leading_zeros(coeffs)
+    assert got.dtype == np.float64 and np.array_equal(got, ref)
 
 
 def test_tustin_rejects_improper():

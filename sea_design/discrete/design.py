@@ -54,7 +54,14 @@ from ..errors import InvalidData, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
 from ..model.transfer import measured_bandwidth
-from .bilinear import check_rate_rule, default_d_filter_hz, tustin, tustin_constant, tustin_delta
+from .bilinear import (
+    check_rate_rule,
+    default_d_filter_hz,
+    trim_leading_zeros,
+    tustin,
+    tustin_constant,
+    tustin_delta,
+)
 from .control_handoff import ControllerTransfers, controller_transfers
 from .passivity_layer import PassivityLayerDesign, layer_design
 from .sections import butterworth_sos, check_q_sos, pair_sections, qhinv_factors, section_pole_hz
@@ -378,9 +385,9 @@ def _floats(v: Sequence[float] | np.ndarray) -> tuple[float, ...]:
 
 
 def _stage(num: RealSequence, den: RealSequence, c: float) -> FilterStage:
-    num_t = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    num_t = trim_leading_zeros(num)
     num_t = num_t if num_t.size else np.zeros(1)
-    den_t = np.trim_zeros(np.asarray(den, dtype=float), "f")
+    den_t = trim_leading_zeros(den)
     b, a = tustin(num_t, den_t, c)
     db, da = tustin_delta(num_t, den_t, c)
     db[0] = b[0]  # one feedthrough (it enters G0 and the anti-windup)

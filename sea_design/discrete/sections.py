@@ -35,6 +35,7 @@ from .._types import FloatArray, RealSequence
 from ..errors import InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
+from .bilinear import trim_leading_zeros
 
 __all__ = [
     "pair_sections",
@@ -47,7 +48,7 @@ __all__ = [
 
 
 def _trim(p: RealSequence) -> FloatArray:
-    t = np.trim_zeros(np.asarray(p, dtype=float), "f")
+    t = trim_leading_zeros(p)
     return t if t.size else np.zeros(1)
 
 

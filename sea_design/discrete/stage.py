@@ -9,6 +9,7 @@ import numpy as np
 
 from .._units import TWO_PI
 from ..errors import InvalidParameter
+from .bilinear import trim_leading_zeros
 
 __all__ = ["FilterStage"]
 
@@ -45,7 +46,7 @@ class FilterStage:
     @property
     def pole_hz(self) -> float:
         """Natural frequency of the continuous denominator, Hz (a section's pole)."""
-        den = np.trim_zeros(np.asarray(self.den_s, dtype=float), "f")
+        den = trim_leading_zeros(self.den_s)
         if den.size < 2:
             return 0.0
         roots = np.roots(den)
