@@ -27,14 +27,14 @@ import sea_design as sd
 from sea_design.errors import CertificationError
 from sea_design.numerics.balls import CBall, CJet, ball, polyval_rows
 from sea_design.numerics.subdivision import adaptive_lower_bound, adaptive_lower_bounds
+from sea_design.passivity import harmonic, harmonic_poly
+from sea_design.passivity.harmonic_stack import Columns
 from sea_design.passivity.sampled import (
     band_edges,
     env_damping_bracket,
     env_damping_brackets,
     env_damping_brackets_or_none,
 )
-from sea_design.passivity import harmonic, harmonic_poly
-from sea_design.passivity.harmonic_stack import Columns
 from sea_design.passivity.sampled_band import focus_edges, theta_grid
 from sea_design.passivity.sampled_operator import SampledOperator
 from sea_design.passivity.sampled_port import actuator_port, virtual_wall_port
