@@ -37,9 +37,13 @@ two are compared (both certified; their ends differ by the estimates' rounding).
 Last, the machine's own 2-process speed-up on a trivially parallel pure-Python loop (no
 numpy, no shared state): the most 2 workers can give over one process here.
 
+``--pairs N``: then, per gain set, N alternating pairs of the engine on 2 workers and the
+baseline back to back, each pair's ratio and their median (in the main table the two run a
+minute or more apart, and this machine's speed drifts within minutes).
+
 Wall times (the machine is shared; run it quiet). Run:
 ``python benchmarks/bench_sampled_map.py [--n 3,4,3] [--method implemented,corrected]
-[--no-brackets] [--no-reference]``.
+[--no-brackets] [--no-reference] [--pairs N]``.
 """
 
 from __future__ import annotations
@@ -85,6 +89,12 @@ def main() -> None:
         action="store_true",
         help=f"skip the public API at {REF[:10]} (the issue's baseline; needs git)",
     )
+    p.add_argument(
+        "--pairs",
+        type=int,
+        default=0,
+        help="then N alternating pairs (engine on 2 workers, the baseline): each pair's ratio",
+    )
     a = p.parse_args()
     jm_bm, wd, zd = benchmark_axes(a.n)
     base = sd.Actuator.symbitron()
@@ -97,6 +107,9 @@ def main() -> None:
         ref_root = None if a.no_reference else whole_package(Path(tmp))
         for method in a.method.split(","):
             _bench(method, jm_bm, wd, zd, size, a.n, ref_root)
+        if ref_root is not None and a.pairs > 0:
+            for method in a.method.split(","):
+                _pairs(method, jm_bm, wd, zd, a.n, ref_root, a.pairs)
     if not a.no_brackets:
         _brackets(jm_bm, wd, zd)
     _machine_scaling()
@@ -112,6 +125,26 @@ def _reference_api(root: Path, n: str, method: str) -> tuple[float, np.ndarray]:
         capture_output=True, text=True, check=True, cwd=root,
     )  # fmt: skip
     return float(json.loads(run.stdout.strip().splitlines()[-1])["seconds"]), np.load(out)
+
+
+def _pairs(method: str, jm_bm, wd, zd, n: str, ref_root: Path, pairs: int) -> None:
+    """The engine on 2 workers and the baseline, back to back, ``pairs`` times: each pair's
+    ratio and their median (in the main table the two run a minute or more apart, and this
+    shared machine's speed drifts within minutes: the median is the figure to quote)."""
+    print(f"\ngains: {method}, {pairs} pairs (engine on 2 workers, then the baseline)")
+    ratios = []
+    for i in range(pairs):
+        t0 = time.perf_counter()
+        sampled_map(jm_bm, wd, zd, rate_hz=RATE, method=method, workers=2)
+        engine = time.perf_counter() - t0
+        baseline, _ = _reference_api(ref_root, n, method)
+        ratios.append(baseline / engine)
+        print(f"  pair {i + 1}: engine {engine:.2f} s, baseline {baseline:.2f} s: ", end="")
+        print(f"{ratios[-1]:.2f}x")
+    print(
+        f"  median {float(np.median(ratios)):.2f}x (least {min(ratios):.2f}x, most "
+        f"{max(ratios):.2f}x)"
+    )
 
 
 def _spin(n: int) -> int:
