@@ -139,8 +139,9 @@ def _pairs(method: str, jm_bm, wd, zd, n: str, ref_root: Path, pairs: int) -> No
         engine = time.perf_counter() - t0
         baseline, _ = _reference_api(ref_root, n, method)
         ratios.append(baseline / engine)
-        print(f"  pair {i + 1}: engine {engine:.2f} s, baseline {baseline:.2f} s: ", end="")
-        print(f"{ratios[-1]:.2f}x")
+        print(
+            f"  pair {i + 1}: engine {engine:.2f} s, baseline {baseline:.2f} s, {ratios[-1]:.2f}x"
+        )
     print(
         f"  median {float(np.median(ratios)):.2f}x (least {min(ratios):.2f}x, most "
         f"{max(ratios):.2f}x)"

@@ -135,10 +135,9 @@ def test_gram_sums_do_not_depend_on_what_was_computed_before():
 
 
 def test_focus_edges_and_grids_are_the_same_cold_and_cached():
-    """The port's own focus edges and grids are kept per operator: later calls with other
-    critical and switch frequencies give what a fresh operator gives, the grid is
-    read-only, and each lightly damped resonance ω_n of the port has its halving bands'
-    outer edges ω_n (1 ± 0.15 · 2^−j), j = 0 … 5."""
+    """An operator that has answered before gives the focus edges and the grid (kept per
+    operator, read-only) a fresh one gives, and each lightly damped resonance ω_n of the
+    port has its halving bands' outer edges ω_n (1 ± 0.15 · 2^−j), j = 0 … 5."""
     port = _port(1.0, 30.0, 0.9)
     op = SampledOperator(port)
     focus_edges(op, 200.0, 900.0)

@@ -498,7 +498,7 @@ def harmonic_sum(
         if tau is None:
             if shift is None:
                 raise ValueError("a variable delay needs shift")
-            m_shift, phi = int(shift), None
+            m_shift, phi, ecoef = int(shift), None, None
         else:
             m_shift, phq, phi, ecoef, tau_ball = _phase(tau, period)
         sc = flint.acb(scale)
@@ -514,12 +514,10 @@ def harmonic_sum(
                 raise CertificationError("a pole of a harmonic sum on the real axis")
         c1b, c2b = from_acb([pf.c1 * sc]), from_acb([pf.c2 * sc])
         rational = direct = None
-        if tau is None:
-            ecoef = None
-        else:
+        if tau is not None:
             rational = _LazyRational(pf, sc, period, phq, m_shift, pref)
             assert pf.num is not None and pf.den is not None and pf.const is not None
-            nb = by_identity(_NUM_BALLS, pf.num, _cpoly_ball)  # N: the same at every B
+            nb = by_identity(_NUM_BALLS, pf.num, _cpoly_ball, PREC)  # N: the same at every B
             db = _cpoly_ball(pf.den, pf.const / sc)
             direct = (nb, db, tau_ball)
     finally:

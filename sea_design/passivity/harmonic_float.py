@@ -16,7 +16,7 @@ import numpy as np
 
 from ..numerics.balls import CBall
 from .harmonic import GPoly, HarmonicSum, PoleGroup, Prefactor
-from .harmonic_poly import Factor
+from .harmonic_poly import Factor, by_identity
 
 __all__ = ["harmonic_sum_float"]
 
@@ -27,14 +27,8 @@ _FCOEF: dict = {}
 
 
 def _float_coeffs(p: Poly) -> np.ndarray:
-    """float64 coefficients (lowest first), converted once per polynomial object (kept, so
-    its id stays unique while cached)."""
-    hit = _FCOEF.get(id(p))
-    if hit is None or hit[0] is not p:
-        if len(_FCOEF) > 512:
-            _FCOEF.clear()
-        hit = _FCOEF[id(p)] = (p, np.array([float(c) for c in p.coeffs()], dtype=float))
-    return hit[1]
+    """float64 coefficients (lowest first), converted once per polynomial object."""
+    return by_identity(_FCOEF, p, lambda q: np.array([float(c) for c in q.coeffs()], dtype=float))
 
 
 def _float_gpoly(g: GPoly) -> np.ndarray:

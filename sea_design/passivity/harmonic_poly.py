@@ -118,12 +118,13 @@ def _factor_roots(f: Factor) -> list[flint.acb]:
     return roots
 
 
-def by_identity(cache: dict, obj: Any, make: Any) -> Any:
-    """``make(obj)``, kept in ``cache`` per object and Arb precision (the object is held, so
-    its id is not reused while cached). For the B-independent inputs of the Gram sums —
-    the numerators and most factors, the same objects at every damping B — whose
-    preparation is otherwise repeated at each B."""
-    key = (id(obj), flint.ctx.prec)
+def by_identity(cache: dict, obj: Any, make: Any, *extra: Any) -> Any:
+    """``make(obj)``, kept in ``cache`` per object (and ``extra``, e.g. the Arb precision the
+    value was made at); the object is held, so its id is not reused while cached. For
+    exact inputs converted again and again: the Gram sums' B-independent numerators and
+    factors (the same objects at every damping B), the float coefficients of the
+    estimates' polynomials."""
+    key = (id(obj), *extra)
     hit = cache.get(key)
     if hit is not None and hit[0] is obj:
         return hit[1]
@@ -216,13 +217,13 @@ def partial_fractions(num: GPoly, factors: Sequence[Factor]) -> PartialFractions
     reduced: list[_Prepared] = []
     const = flint.acb(1)
     for f in factors:
-        fac = by_identity(_FACTORS, f, _Prepared)
+        fac = by_identity(_FACTORS, f, _Prepared, flint.ctx.prec)
         order0 += fac.zeros
         if fac.unit is not None:
             const *= fac.unit
         reduced.append(fac)
         gfac = gmul(gfac, fac.gpoly)
-    n_red, mn, nn = by_identity(_NUMERATORS, num, _prepare_numerator)
+    n_red, mn, nn = by_identity(_NUMERATORS, num, _prepare_numerator, flint.ctx.prec)
     order0 -= mn
     if order0 < 0:
         n_red, order0 = _times_w(n_red, -order0), 0

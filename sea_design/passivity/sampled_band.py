@@ -121,7 +121,12 @@ def focus_edges(
     designs a third pass.
     """
     lo, top = op.band
-    parts = [_fixed_focus(op)]
+    d = np.array([float(c) for c in op.port.d.coeffs()])[::-1]
+    parts = [np.geomspace(max(1e-6 * top, lo, 1e-300), 1e-3 * top, 8)]
+    for p in np.roots(d) if d.size > 2 else ():
+        wn = abs(p)
+        if p.imag > 0 and wn > 0 and -p.real < 0.3 * wn:
+            parts.append(wn * _RESONANCE_BANDS)
     if critical is not None and math.isfinite(critical) and critical > 0:
         parts.append(np.geomspace(0.7 * critical, 1.45 * critical, 41))
     if switch is not None and math.isfinite(switch):
@@ -139,22 +144,6 @@ _RESONANCE_BANDS = np.concatenate(
         for band in (np.linspace(h / 2, h, 5) for h in (0.15 * 2.0**-j for j in range(6)))
     ]
 )
-
-
-def _fixed_focus(op: SampledOperator) -> np.ndarray:
-    """The edges of :func:`focus_edges` that depend on the port alone (the low ones and the
-    resonances' bands; computed once per operator)."""
-    hit = op.__dict__.get("_fixed_focus")
-    if hit is None:
-        lo, top = op.band
-        d = np.array([float(c) for c in op.port.d.coeffs()])[::-1]
-        parts = [np.geomspace(max(1e-6 * top, lo, 1e-300), 1e-3 * top, 8)]
-        for p in np.roots(d) if d.size > 2 else ():
-            wn = abs(p)
-            if p.imag > 0 and wn > 0 and -p.real < 0.3 * wn:
-                parts.append(wn * _RESONANCE_BANDS)
-        hit = op.__dict__["_fixed_focus"] = np.concatenate(parts)
-    return hit
 
 
 def band_problem(

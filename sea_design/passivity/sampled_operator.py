@@ -61,6 +61,7 @@ from .harmonic import (
 )
 from .harmonic_float import harmonic_sum_float
 from .harmonic_kernels import SINC_MAX, prefill_e_kernels, sinc_half
+from .harmonic_poly import by_identity
 from .sampled_port import DobKy, RationalKy, SampledPort, StackedKy, _cpoly, poly_ball
 from .sampled_stability import Stability, operator_stability, schur_cohn, spectral_radius_of
 
@@ -262,11 +263,8 @@ class SampledOperator:
 
     def poly_float(self, q: Poly, s: np.ndarray) -> np.ndarray:
         """q(s) in float64 (the coefficients converted once per polynomial of the port)."""
-        fc = self.__dict__.setdefault("_fcoef", {})
-        hit = fc.get(id(q))
-        if hit is None or hit[0] is not q:
-            hit = fc[id(q)] = (q, np.array([float(c) for c in q.coeffs()] or [0.0])[::-1])
-        return _horner(hit[1], s)
+        c = by_identity(self.__dict__.setdefault("_fcoef", {}), q, _float_highest_first)
+        return _horner(c, s)
 
     def _loop_float(self, th: np.ndarray) -> tuple[np.ndarray, ...]:
         """(N_K, D_K, P_d, its k = 0 term) in float64 at real θ: what κ and Ĝ_00 share,
@@ -556,6 +554,10 @@ class SampledOperator:
         if radius and math.isnan(st.spectral_radius) and "_chi_coeffs" in self.__dict__:
             st = self._stability = dataclasses.replace(st, spectral_radius=spectral_radius_of(self))
         return st
+
+
+def _float_highest_first(q: Poly) -> np.ndarray:
+    return np.array([float(c) for c in q.coeffs()] or [0.0])[::-1]
 
 
 def _horner(c: np.ndarray, x: np.ndarray) -> np.ndarray:
