@@ -5,7 +5,9 @@ cached parametric NLP + re-measurement on SampledLoop + exact stability; with
 ``alpha="max"`` the fixed point repeats the tuning and the certified α_max a
 few times, its later steps starting the NLP from the previous step's gains; the
 column "a=max, full" times the same fixed point with the full solve (contour scan,
-NLP, stability check) at every step, as before the warm start, side by side.
+NLP, stability check) at every step, as before the warm start, side by side; the
+column "IPOPT only" the same fixed point with Newton's method on the equalities
+switched off (``GainProblem.newton_x`` refusing), as before it was tried first.
 Baseline: ``tune_pd(...)`` (corrected, bracketed root, delay-free).
 The first implemented call of a process also builds the NLP's CasADi graph and
 IPOPT solver (reported as "cold"). Target: median of one implemented tuning
@@ -27,6 +29,7 @@ import sea_design as sd
 from sea_design.tuning.implemented import _alpha_fixed_point, _finish
 from sea_design.tuning.implemented_nlp import make_demand
 from sea_design.tuning.paper import tune_paper
+from sea_design.tuning.problem import GainProblem
 
 TABLE_I = sd.Actuator.symbitron()
 DEMANDS = [(20.0, 0.7), (30.0, 0.9), (30.0, 1.0), (40.0, 0.7), (50.0, 0.7)]
@@ -65,6 +68,16 @@ def _fixed_point_full(wd: float, zd: float):
     return _finish(dm, sol, a, "fixed point", a_max, it)
 
 
+def _ipopt_only(wd: float, zd: float):
+    """tune_pd(alpha="max") with every NLP solved by IPOPT (Newton's first try refused)."""
+    newton = GainProblem.newton_x
+    GainProblem.newton_x = lambda self, **kw: None  # type: ignore[method-assign]
+    try:
+        return sd.tune_pd(TABLE_I, wd, zd, method="implemented", rate_hz=1000.0, alpha="max")
+    finally:
+        GainProblem.newton_x = newton  # type: ignore[method-assign]
+
+
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--repeat", type=int, default=15)
@@ -75,7 +88,7 @@ def main() -> None:
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; {a.repeat} repeats")
     print(
         f"{'demand':<16} {'corrected root':>15} {'implemented a=0.7':>18} "
-        f"{'implemented a=max':>18} {'a=max, full':>12} {'ratio':>7}"
+        f"{'implemented a=max':>18} {'a=max, full':>12} {'IPOPT only':>11} {'ratio':>7}"
     )
     fixed = []
     for wd, zd in DEMANDS:
@@ -93,10 +106,11 @@ def main() -> None:
             max(3, a.repeat // 3),
         )
         full = _median_ms(lambda wd=wd, zd=zd: _fixed_point_full(wd, zd), max(3, a.repeat // 3))
+        ipopt = _median_ms(lambda wd=wd, zd=zd: _ipopt_only(wd, zd), max(3, a.repeat // 3))
         fixed.append(impl)
         print(
             f"{wd:g} Hz, zd {zd:<6g} {base:>12.3f} ms {impl:>15.1f} ms {fp:>15.1f} ms "
-            f"{full:>9.1f} ms {impl / base:>6.0f}x"
+            f"{full:>9.1f} ms {ipopt:>8.1f} ms {impl / base:>6.0f}x"
         )
     print(f"median of one implemented tuning (alpha fixed): {statistics.median(fixed):.1f} ms")
     print(f"cold (first call in a process, NLP build included): {_cold_ms():.0f} ms")

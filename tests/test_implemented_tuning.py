@@ -379,3 +379,60 @@ def test_warm_started_alpha_fixed_point_equals_the_full_solve(
         assert not isinstance(warm_r[0], str), warm_r
         for w, c in zip(warm_r, cold_r):
             assert w == pytest.approx(c, rel=TOL.warm_start_gains_rel)
+
+
+@pytest.mark.parametrize(
+    ("jm_bm", "bandwidth_hz", "damping", "alpha"),
+    [(1.0, 30.0, 0.9, 0.7), (0.2, 40.0, 0.7, 0.5), (5.0, 20.0, 1.1, 0.8), (1.0, 45.0, 1.0, 0.0)],
+)
+def test_newton_on_the_equalities_finds_the_gains_ipopt_finds(jm_bm, bandwidth_hz, damping, alpha):
+    """From the scan's start, Newton's method on the three equalities (the fast path) and
+    IPOPT (the reference) end on the same gains and peak frequency."""
+    from sea_design.tuning.implemented_nlp import _scan, _solve, _start, make_demand
+    from sea_design.tuning.paper import tune_paper
+
+    act = sd.Actuator(jm_bm * TABLE_I.bm, TABLE_I.bm, TABLE_I.k, TABLE_I.ti, TABLE_I.to)
+    dm = make_demand(act, bandwidth_hz, damping, 1000.0, Q, None, None, None, None)
+    model = dm.model(alpha)
+    paper = tune_paper(act.without_delays(), bandwidth_hz, damping)
+    sc = _scan(dm, model, paper.kp, paper.kd)
+    n = int(np.argmin(np.abs(sc.peak_db - dm.peak_db)))
+    x0 = _start(dm, sc, n, "match", model)
+    fast, fast_stats = _solve(dm, model, "match", x0, sc.guards_hz[n])
+    ref, ref_stats = _solve(dm, model, "match", x0, sc.guards_hz[n], newton=False)
+    assert fast_stats["return_status"] == "Newton" and ref_stats["return_status"] != "Newton"
+    assert fast is not None and ref is not None
+    for a, b in ((fast.kp, ref.kp), (fast.kd, ref.kd), (fast.peak_hz, ref.peak_hz)):
+        assert a == pytest.approx(b, rel=TOL.nlp_rel)
+    # the equalities hold on the loop as measured, not only on the NLP's model
+    loop = sampled_loop(_design(dm, fast, alpha), act)
+    assert loop.bandwidth_hz() == pytest.approx(bandwidth_hz, rel=TOL.nlp_rel)
+    assert loop.peak_db() == pytest.approx(dm.peak_db, abs=1e-6)
+
+
+def _design(dm, sol, alpha):
+    gains = PDGains(sol.kp, sol.kd, 1.0 / (2 * math.pi * sol.d_filter_hz))
+    return discretize(dm.actuator, gains, alpha, dm.q, dm.rate_hz)
+
+
+def test_newton_x_accepts_only_what_ipopt_would():
+    """GainProblem.newton_x on the paper's square problem: IPOPT's root; None outside the
+    bounds, with a violated inequality, or when the equalities are not square."""
+    from dataclasses import replace
+
+    from sea_design.tuning.problem import paper_gain_problem, solve_gains_nlp
+
+    wd = 2 * math.pi * 30.0
+    act = TABLE_I.without_delays()
+    prob = paper_gain_problem(act, wd, 1.0, "corrected")
+    kp, kd = solve_gains_nlp(act, wd, 1.0, "corrected")
+    got = prob.newton_x(x0=prob.x0, tol=1e-12)
+    assert got is not None and got[1]["return_status"] == "Newton"
+    assert got[0][0] == pytest.approx(kp, rel=TOL.nlp_rel)
+    assert got[0][1] * prob.kd_scale == pytest.approx(kd, rel=TOL.nlp_rel)
+    assert prob.newton_x(x0=prob.x0, ubx=[0.5 * kp, math.inf], tol=1e-12) is None
+    bounded = replace(prob, g=[*prob.g, prob.x[0]], lbg=[0.0, 0.0, -math.inf],
+                      ubg=[0.0, 0.0, 0.5 * kp], _solvers={})  # fmt: skip
+    assert bounded.newton_x(x0=prob.x0, tol=1e-12) is None
+    loose = replace(prob, lbg=[0.0, -math.inf], _solvers={})  # one equality, two unknowns
+    assert loose.newton_x(x0=prob.x0, tol=1e-12) is None

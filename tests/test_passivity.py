@@ -225,6 +225,36 @@ def test_wrong_float_estimate_falls_back_to_exact_bisection(monkeypatch):
     assert r.omega_critical == pytest.approx(good.omega_critical, rel=1e-6)
 
 
+def test_one_design_estimate_is_the_array_estimate_bit_for_bit(monkeypatch):
+    """estimate_one (the exact path's estimate, Python floats) gives, bit for bit, what the
+    array estimator gives for the same design inside an array of many: on the inputs of
+    real designs and on perturbed ones (cubics without a minimum, G <= 0 on the grid)."""
+    import sea_design.passivity.rational as pr
+    from sea_design.passivity.estimate import estimate, estimate_one
+
+    seen = []
+    monkeypatch.setattr(pr, "estimate_one", lambda a, g, s: seen.append((a, g, s)) or
+                        estimate_one(a, g, s))  # fmt: skip
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        act = sd.Actuator(TABLE_I.jm * 10 ** rng.uniform(-0.3, 0.3), TABLE_I.bm, TABLE_I.k)
+        d = sd.tune_pd(act, rng.uniform(35, 60), rng.uniform(0.7, 1.3))
+        sd.alpha_max(act, d, rng.uniform(2, 30), rng.uniform(0.05, 1.0))
+    assert len(seen) == 40
+    for a, g, s in list(seen):
+        for scale in (np.exp(rng.normal(0, 0.3, 8)), rng.choice([-1.0, 1.0], 8)):
+            seen.append((tuple(np.multiply(a, scale[:4])), tuple(np.multiply(g, scale[4:])),
+                         s * abs(scale[0])))  # fmt: skip
+    seen.append(((0.0, 1.0, -1.0, 1.0), (0.0, 1.0, 1.0, 1.0), 1.0))  # r3 = 0
+    cols = np.array([[*a, *g, s] for a, g, s in seen]).T
+    with np.errstate(all="ignore"):
+        x_arr, a_arr = estimate(tuple(cols[:4]), tuple(cols[4:8]), cols[8])
+    one = np.array([estimate_one(a, g, s) for a, g, s in seen])
+    assert one[:, 0].tobytes() == x_arr.tobytes()
+    assert one[:, 1].tobytes() == a_arr.tobytes()
+    assert np.isfinite(one[:, 1]).all() and (one[:, 1] < 1.0).sum() > 40
+
+
 def test_vectorized_kernel_matches_exact_and_falls_back(monkeypatch):
     """alpha_vec: float-certified points agree with the exact path; a wrong
     estimate cannot pass the rigorous test and goes to the exact fallback."""

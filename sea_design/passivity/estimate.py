@@ -9,11 +9,14 @@ certify around it.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["estimate", "cubic_min"]
+__all__ = ["estimate", "estimate_one", "cubic_min"]
 
 _GRID = np.geomspace(10**-2.5, 10**1.5, 12) ** 2  # x/(ω_c ω_q), log-spaced in ω
+_GRID_FLOATS = tuple(float(r) for r in _GRID)
 _MAX_NEWTON = 60
 
 
@@ -64,4 +67,58 @@ def estimate(a, g, scale):
             alpha[act] = np.where(down, new, al)
             x[act] = np.where(has, xm, x[act])
             act = act[down & (al - new > 2.0**-60 * al)]
+    return x, alpha
+
+
+def _cubic_min_one(r3: float, r2: float, r1: float) -> tuple[float, bool]:
+    """:func:`cubic_min` of one cubic, in Python floats (the same IEEE operations)."""
+    if r3 > 0:
+        disc = r2 * r2 - 3.0 * r3 * r1
+        if not disc > 0:
+            return 0.0, False
+        sq = math.sqrt(disc)
+        if r2 < 0:
+            x = (sq - r2) / (3.0 * r3)
+        else:
+            den = r2 + sq
+            if den == 0.0:
+                return 0.0, False
+            x = -r1 / den
+    elif r3 == 0 and r2 > 0:
+        x = -r1 / (2.0 * r2)
+    else:
+        return 0.0, False
+    return (x, True) if x > 0 and math.isfinite(x) else (0.0, False)
+
+
+def estimate_one(a: tuple, g: tuple, scale: float) -> tuple[float, float]:
+    """:func:`estimate` of one design (coefficients and scale as floats), bit for bit,
+    without NumPy's per-call cost on arrays of one element (the exact path's estimate)."""
+    a3, a2, a1, a0 = (float(v) for v in a)
+    g2, g1, g0 = (float(v) for v in g[1:])
+    alpha = 1.0
+    for r in _GRID_FLOATS:
+        xs = scale * r
+        A = ((a3 * xs + a2) * xs + a1) * xs + a0
+        G = (g2 * xs + g1) * xs + g0
+        if G > 0 and A < alpha * G:
+            alpha = A / G
+    x = 0.0
+    if not math.isfinite(alpha):
+        return x, alpha
+    for _ in range(_MAX_NEWTON):
+        al = alpha
+        r2, r1, r0 = a2 - al * g2, a1 - al * g1, a0 - al * g0
+        xm, has = _cubic_min_one(a3, r2, r1)
+        R = ((a3 * xm + r2) * xm + r1) * xm + r0
+        Gm = (g2 * xm + g1) * xm + g0
+        down = has and R < 0 and Gm > 0
+        new = al + R / Gm if down else al
+        down = down and new < al
+        if down:
+            alpha = new
+        if has:
+            x = xm
+        if not (down and al - new > 2.0**-60 * al):
+            break
     return x, alpha

@@ -36,7 +36,7 @@ from ..numerics.exact import (
     q_str,
     q_to_float,
 )
-from .estimate import estimate
+from .estimate import estimate_one
 
 if TYPE_CHECKING:
     from .results import AlphaStatus
@@ -178,11 +178,8 @@ def _float_estimate(model: RationalModel) -> tuple[float, flint.fmpq | float | N
     coeffs = [flint.fmpq(v) for v in gen.re_z_numerator_split(sb, sc0, sc1, sq0, sq1)]
     m = _log2(coeffs[3])  # a0 = b c0 q0² > 0
     unit = flint.fmpq(2) ** (-m) if m <= 0 else flint.fmpq(1, 2**m)
-    fl = [np.array([_to_float(v * unit)]) for v in coeffs]
-    scale = np.array([math.sqrt(_to_float(sc0 * sq0))])
-    with np.errstate(all="ignore"):
-        x, alpha = estimate(tuple(fl[:4]), tuple(fl[4:]), scale)
-    xs, al = float(x[0]), float(alpha[0])
+    fl = [_to_float(v * unit) for v in coeffs]
+    xs, al = estimate_one(tuple(fl[:4]), tuple(fl[4:]), math.sqrt(_to_float(sc0 * sq0)))
     if not (math.isfinite(al) and math.isfinite(xs)) or xs <= 0:
         return al, None
     return al, q(xs) * lam**2

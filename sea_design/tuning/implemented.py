@@ -4,7 +4,9 @@ The paper tunes on the delay-free continuous model (eqs. 9–14). On Table I at
 1 kHz with T_i = 1 ms, T_o = 2 ms those gains miss the demand by a factor of
 two (30 Hz asked, 58.6 Hz delivered with a +3.9 dB peak). Here the demand is
 posed on the implemented loop of :mod:`sea_design.tuning.loop_model` and
-solved with CasADi/IPOPT (:class:`~sea_design.tuning.nlp.GainProblem`):
+solved with CasADi (:class:`~sea_design.tuning.nlp.GainProblem`): Newton's method
+on the three equalities from the start, accepted only where IPOPT would accept
+it (bounds and every inequality met), else IPOPT:
 
 unknowns
     K_P, K_D, the peak frequency ω_p (and the D-filter cutoff when free);

@@ -333,19 +333,33 @@ def _solve(
     kind: Kind,
     x0: list[float],
     guards_hz: tuple[float, ...],
+    *,
+    newton: bool = True,
 ) -> tuple[Solution | None, dict]:
-    """IPOPT from ``x0``; guards are added until the dense-grid maximum is the peak."""
+    """From ``x0``, guards added until the dense-grid maximum is the peak.
+
+    ``newton``: when the equalities are square (``kind="match"`` without a free D
+    filter: the zero objective makes any feasible point a solution), Newton's method
+    on them is tried first (:meth:`GainProblem.newton_x`: accepted only inside the
+    bounds with every guard and the rate rule met, as IPOPT would accept it; about a
+    quarter of an IPOPT solve from a start this close); IPOPT when it is not accepted
+    and for the guard re-solves.
+    """
     prob = _template(dm.structure(model, kind))
     lbx, ubx = _bounds(dm, kind)
     guards = list(guards_hz)
     f = _grid_hz(dm.rate_hz, dm.bandwidth_hz, 3000)
     stats: dict = {}
     iters = 0
-    for _ in range(N_GUARDS + 2):
+    for attempt in range(N_GUARDS + 2):
         level = x0[-1] if kind != "match" else dm.peak_db
-        x, stats = prob.solve_x(
-            x0=x0, p_value=_params(dm, model, level, tuple(guards)), lbx=lbx, ubx=ubx, tol=NLP_TOL
+        p_value = _params(dm, model, level, tuple(guards))
+        fast = (
+            prob.newton_x(x0=x0, p_value=p_value, lbx=lbx, ubx=ubx, tol=NLP_TOL)
+            if newton and attempt == 0
+            else None
         )
+        x, stats = fast or prob.solve_x(x0=x0, p_value=p_value, lbx=lbx, ubx=ubx, tol=NLP_TOL)
         iters += int(stats.get("iter_count", 0))
         if not stats.get("success", False):
             return None, stats

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from .._generated import formulas as gen
 from ..errors import InfeasibleDesign
@@ -92,6 +93,76 @@ class GainProblem:
             args["p"] = self.p_value if p_value is None else p_value
         sol = solver(**args)
         return [float(v) for v in sol["x"].full().ravel()], dict(solver.stats())
+
+    def newton_x(
+        self,
+        *,
+        x0: list,
+        p_value: list | None = None,
+        lbx: list | None = None,
+        ubx: list | None = None,
+        tol: float = 1e-14,
+        max_iter: int = 12,
+    ) -> tuple[list[float], dict] | None:
+        """Newton's method on the equality rows (``lbg == ubg``) from ``x0``, when they are
+        as many as the unknowns: a continuation step, far cheaper than an IPOPT solve.
+
+        Returns ``(x, stats)`` as :meth:`solve_x` when the equalities hold within ``tol``
+        at a point inside the bounds where every inequality holds within ``tol`` (IPOPT's
+        own acceptance, with a zero objective: a solution of the NLP), else None (the
+        caller solves with IPOPT). Stops at the first step that does not shrink the
+        residual (the point before it is the result).
+        """
+        import numpy as np
+
+        fn = self._newton_function()
+        if fn is None:
+            return None
+        lo = np.array(self.lbx if lbx is None else lbx, dtype=float)
+        hi = np.array(self.ubx if ubx is None else ubx, dtype=float)
+        p = [] if self.p is None else (self.p_value if p_value is None else p_value)
+        eq = np.array([a == b for a, b in zip(self.lbg, self.ubg)])
+        lbg, ubg = np.array(self.lbg, dtype=float)[~eq], np.array(self.ubg, dtype=float)[~eq]
+        target = np.array(self.lbg, dtype=float)[eq]
+        x = np.array(x0, dtype=float)
+        best, best_x, best_g, steps = math.inf, x, None, 0
+        for step in range(max_iter + 1):
+            f, jac, g = (v.full() for v in fn(x, p))
+            r = f.ravel() - target
+            size = float(np.max(np.abs(r))) if np.all(np.isfinite(r)) else math.inf
+            if not size < best:
+                break  # diverging, or at the rounding level
+            best, best_x, best_g, steps = size, x, g.ravel(), step
+            if size <= 1e-2 * tol:
+                break
+            try:
+                x = x - np.linalg.solve(jac, r)
+            except np.linalg.LinAlgError:
+                break
+        x, g = best_x, best_g
+        if best > tol or g is None:
+            return None
+        if np.any(x < lo) or np.any(x > hi) or np.any(g < lbg - tol) or np.any(g > ubg + tol):
+            return None
+        stats = {"success": True, "iter_count": steps, "return_status": "Newton"}
+        return [float(v) for v in x], stats
+
+    def _newton_function(self):
+        """CasADi function x, p -> (equalities, their Jacobian, inequalities); None when
+        the equalities are not square."""
+        import casadi as ca
+
+        if "newton" not in self._solvers:
+            eq = [a == b for a, b in zip(self.lbg, self.ubg)]
+            x: Any = self.x
+            p: Any = self.p if self.p is not None else ca.SX.sym("p", 0)
+            fn = None
+            if sum(eq) == x.numel():
+                f = ca.vertcat(*[g for g, e in zip(self.g, eq) if e])
+                ineq = ca.vertcat(*[g for g, e in zip(self.g, eq) if not e])
+                fn = ca.Function("sea_newton", [x, p], [f, ca.jacobian(f, x), ineq])
+            self._solvers["newton"] = fn
+        return self._solvers["newton"]
 
     def solve(self, *, tol: float = 1e-14) -> tuple[float, float, dict]:
         x, stats = self.solve_x(tol=tol)
