@@ -51,11 +51,11 @@ def reference_package(dest: Path, name: str = "sea_design_ref"):
         sys.path.remove(str(dest))
 
 
-def whole_package(dest: Path) -> Path:
-    """``dest``, holding the whole ``sea_design`` package as it was at REF (``git archive``;
+def whole_package(dest: Path, rev: str = REF) -> Path:
+    """``dest``, holding the whole ``sea_design`` package as it was at ``rev`` (``git archive``;
     to be imported in a process of its own: its modules must not meet today's)."""
     tar = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", REF, "sea_design"], check=True, capture_output=True
+        ["git", "-C", str(ROOT), "archive", rev, "sea_design"], check=True, capture_output=True
     ).stdout
     subprocess.run(["tar", "-x", "-C", str(dest)], input=tar, check=True)
     return dest

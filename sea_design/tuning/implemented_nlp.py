@@ -335,6 +335,7 @@ def _solve(
     guards_hz: tuple[float, ...],
     *,
     newton: bool = True,
+    continuation: bool = False,
 ) -> tuple[Solution | None, dict]:
     """From ``x0``, guards added until the dense-grid maximum is the peak.
 
@@ -343,7 +344,10 @@ def _solve(
     on them is tried first (:meth:`GainProblem.newton_x`: accepted only inside the
     bounds with every guard and the rate rule met, as IPOPT would accept it; about a
     quarter of an IPOPT solve from a start this close); IPOPT when it is not accepted
-    and for the guard re-solves.
+    and for the guard re-solves. ``continuation``: ``x0`` solves the demand at another
+    α; when Newton does not converge from it the branch has moved, and the result is
+    None (the caller's full solve decides: IPOPT from that start either fails, often
+    after a long search, or finds what the full solve finds).
     """
     prob = _template(dm.structure(model, kind))
     lbx, ubx = _bounds(dm, kind)
@@ -359,6 +363,8 @@ def _solve(
             if newton and attempt == 0
             else None
         )
+        if fast is None and continuation and attempt == 0:
+            return None, {"success": False, "return_status": "continuation did not converge"}
         x, stats = fast or prob.solve_x(x0=x0, p_value=p_value, lbx=lbx, ubx=ubx, tol=NLP_TOL)
         iters += int(stats.get("iter_count", 0))
         if not stats.get("success", False):
@@ -504,13 +510,14 @@ def solve_demand(dm: Demand, alpha: float, kp_hint: float, kd_hint: float) -> So
 
 
 def resolve_demand(dm: Demand, alpha: float, prev: Solution) -> Solution | None:
-    """The demand at a nearby DOB gain, IPOPT started from ``prev`` (a solution at another α)
-    with its guards: the continuation of that solution, or None when it does not converge.
+    """The demand at a nearby DOB gain, from ``prev`` (a solution at another α) with its
+    guards: the continuation of that solution, or None when Newton's method does not
+    converge from it (see :func:`_solve`).
 
     No start scan and no stability check (``checked`` is None): the α fixed point uses it
     for its intermediate steps and checks the accepted gains (:func:`check_solution`).
     """
-    sol, _ = _solve(dm, dm.model(alpha), "match", list(prev.x), prev.guards_hz)
+    sol, _ = _solve(dm, dm.model(alpha), "match", list(prev.x), prev.guards_hz, continuation=True)
     return sol
 
 
