@@ -40,6 +40,7 @@ from sea_design.tuning import (
     target_peak_db,
 )
 from sea_design.tuning.implemented_nlp import ALPHA_TOL
+from sea_design.tuning.stability import loop_is_stable
 
 TABLE_I = sd.Actuator.symbitron()  # T_i = 1 ms, T_o = 2 ms
 Q = DobFilter(10.0)
@@ -193,6 +194,7 @@ def test_characteristic_polynomial_is_that_of_the_realization(gains, alpha, act)
     cert = sd.certify_loop_stability(design, act)
     assert cert.stable == (np.max(np.abs(ev)) < 1.0)
     assert cert.degree == a.shape[0]
+    assert loop_is_stable(design, act) == (np.max(np.abs(ev)) < 1.0)  # the refusals' check
 
 
 # -- the tuning -----------------------------------------------------------------------------
@@ -398,8 +400,8 @@ def test_newton_on_the_equalities_finds_the_gains_ipopt_finds(jm_bm, bandwidth_h
     sc = _scan(dm, model, paper.kp, paper.kd)
     n = int(np.argmin(np.abs(sc.peak_db - dm.peak_db)))
     x0 = _start(dm, sc, n, "match", model)
-    fast, fast_stats = _solve(dm, model, "match", x0, sc.guards_hz[n])
-    ref, ref_stats = _solve(dm, model, "match", x0, sc.guards_hz[n], newton=False)
+    fast, fast_stats = _solve(dm, model, "match", x0, sc.guards_hz(n))
+    ref, ref_stats = _solve(dm, model, "match", x0, sc.guards_hz(n), newton=False)
     assert fast_stats["return_status"] == "Newton" and ref_stats["return_status"] != "Newton"
     assert fast is not None and ref is not None
     for a, b in ((fast.kp, ref.kp), (fast.kd, ref.kd), (fast.peak_hz, ref.peak_hz)):

@@ -12,6 +12,7 @@ the same :class:`~sea_design.tuning.loop_model.LoopModel`.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from functools import cached_property, lru_cache
 from typing import Any, Literal
@@ -28,7 +29,7 @@ from ..model.sampled import sampled_loop
 from .loop_model import LoopModel, PlantPolynomial, delay_free_peak_db, hn_bandwidth
 from .paper import tune_paper as tune_pd
 from .problem import GainProblem
-from .stability import certify_loop_stability
+from .stability import certify_loop_stability, loop_is_stable
 
 __all__ = [
     "Demand",
@@ -215,8 +216,16 @@ class _Scan:
     kd: np.ndarray
     peak_db: np.ndarray
     peak_hz: np.ndarray
-    guards_hz: tuple[tuple[float, ...], ...]
     response_above: bool  # no contour: |T(w_d)| stays above -3 dB
+    grid_hz: np.ndarray | None = None  # the frequencies of ``response_db``
+    response_db: np.ndarray | None = None  # |T| of each contour point on them, dB
+
+    def guards_hz(self, n: int) -> tuple[float, ...]:
+        """The other local maxima of contour point ``n`` (the NLP's guards from it; asked
+        for the few points a solve starts from, not computed for all)."""
+        assert self.grid_hz is not None and self.response_db is not None
+        f, h = self.grid_hz, self.response_db[n]
+        return _other_maxima(f, h, float(self.peak_hz[n]), float(self.peak_db[n]) - 6.0)
 
 
 @lru_cache(maxsize=16)
@@ -255,7 +264,7 @@ def _scan(dm: Demand, model: LoopModel, kp_hint: float, kd_hint: float) -> _Scan
     i, j = np.nonzero(sg[:, :-1] * sg[:, 1:] < 0)
     if i.size == 0:
         above = bool(np.nanmedian(r) > 0)
-        return _Scan(*(np.zeros(0),) * 4, (), above)
+        return _Scan(*(np.zeros(0),) * 4, above)
     t = r[i, j] / (r[i, j] - r[i, j + 1])
     kp_c = kp_axis[i]
     kd_c = kd_axis[j] + t * (kd_axis[j + 1] - kd_axis[j])
@@ -266,11 +275,10 @@ def _scan(dm: Demand, model: LoopModel, kp_hint: float, kd_hint: float) -> _Scan
     ok &= ~np.any(h[:, f < dm.bandwidth_hz * 0.999] < -_LOG2_DB - 1e-9, axis=1)  # first crossing
     h, kp_c, kd_c = h[ok], kp_c[ok], kd_c[ok]
     if kp_c.size == 0:
-        return _Scan(*(np.zeros(0),) * 4, (), False)
+        return _Scan(*(np.zeros(0),) * 4, False)
     ip = np.argmax(h, axis=1)
     pk = h[np.arange(h.shape[0]), ip]
-    guards = tuple(_other_maxima(f, h[n], f[ip[n]], pk[n] - 6.0) for n in range(h.shape[0]))
-    return _Scan(kp_c, kd_c, pk, f[ip], guards, False)
+    return _Scan(kp_c, kd_c, pk, f[ip], False, f, h)
 
 
 @dataclass(frozen=True)
@@ -422,8 +430,11 @@ def _check(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> tup
 
 
 def _stable(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> bool:
-    """Exact closed-loop stability of these gains as exported (see :mod:`.stability`)."""
-    return bool(_check(dm, model, kp, kd, fd)[2].stable)
+    """Exact closed-loop stability of these gains as exported (see :mod:`.stability`; the
+    verdict of :func:`_check`, without the realization it reads the spectral radius off)."""
+    gains = PDGains(kp, kd, 1.0 / (TWO_PI * fd))
+    design = discretize(dm.actuator, gains, float(model.alpha), dm.q, dm.rate_hz)
+    return loop_is_stable(design, dm.actuator)
 
 
 def _refuse_peak(dm: Demand, model: LoopModel, sc: _Scan, alpha: float) -> None:
@@ -432,17 +443,20 @@ def _refuse_peak(dm: Demand, model: LoopModel, sc: _Scan, alpha: float) -> None:
     word, cmp = ("highest", "<=") if high else ("lowest", ">=")
     sign = -1.0 if high else 1.0
     n = int(np.argmin(sign * sc.peak_db))
-    cands: list[tuple[float, float, float, float, str]] = []
     kind: Kind = word  # type: ignore[assignment]
-    sol, _ = _solve(dm, model, kind, _start(dm, sc, n, kind, model), sc.guards_hz[n])
-    if sol is not None:  # the optimum; the scan's points (grid peaks) only if it is unstable
-        cands.append((sol.level_db, sol.kp, sol.kd, sol.d_filter_hz, _binding(dm, sol)))
+    sol, _ = _solve(dm, model, kind, _start(dm, sc, n, kind, model), sc.guards_hz(n))
     fd = dm.d_filter if isinstance(dm.d_filter, float) else None
-    for m in np.argsort(sign * sc.peak_db):
-        kp, kd = float(sc.kp[m]), float(sc.kd[m])
-        f_d = float(model.d_filter(kp, kd, np, fd))
-        cands.append((float(sc.peak_db[m]), kp, kd, f_d, "scan estimate"))
-    stable = next((c for c in cands if _stable(dm, model, c[1], c[2], c[3])), None)
+
+    def candidates() -> Iterator[tuple[float, float, float, float, str]]:
+        """The optimum, then the scan's points (grid peaks), built as they are tried."""
+        if sol is not None:
+            yield (sol.level_db, sol.kp, sol.kd, sol.d_filter_hz, _binding(dm, sol))
+        for m in np.argsort(sign * sc.peak_db):
+            kp, kd = float(sc.kp[m]), float(sc.kd[m])
+            yield (float(sc.peak_db[m]), kp, kd, float(model.d_filter(kp, kd, np, fd)),
+                   "scan estimate")  # fmt: skip
+
+    stable = next((c for c in candidates() if _stable(dm, model, c[1], c[2], c[3])), None)
     if stable is None:
         raise InfeasibleDesign(
             f"{dm.where()} (alpha = {alpha:.4g}), no gains with the -3 dB crossing at "
@@ -493,7 +507,7 @@ def solve_demand(dm: Demand, alpha: float, kp_hint: float, kd_hint: float) -> So
     unstable = False
     for n in order[:3]:
         x0 = _start(dm, sc, int(n), "match", model)
-        sol, last = _solve(dm, model, "match", x0, sc.guards_hz[n])
+        sol, last = _solve(dm, model, "match", x0, sc.guards_hz(n))
         if sol is not None:
             checked = _check(dm, model, sol.kp, sol.kd, sol.d_filter_hz)
             if checked[2].stable:
@@ -558,7 +572,7 @@ def implemented_gain_problem(
     return replace(
         tpl,
         x0=_start(dm, sc, n, "match", model),
-        p_value=_params(dm, model, dm.peak_db, sc.guards_hz[n]),
+        p_value=_params(dm, model, dm.peak_db, sc.guards_hz(n)),
         lbx=lbx,
         ubx=ubx,
         kd_scale=dm.kd_scale,

@@ -32,7 +32,13 @@ from ..model.actuator import Actuator
 from ..model.sampled import ZTransfer, sampled_loop, zoh_plant
 from ..numerics.exact import q, schur_stable
 
-__all__ = ["LoopStability", "closed_loop_polynomial", "certify_loop_stability", "METHOD"]
+__all__ = [
+    "LoopStability",
+    "closed_loop_polynomial",
+    "certify_loop_stability",
+    "loop_is_stable",
+    "METHOD",
+]
 
 #: How the verdict is reached (recorded with it).
 METHOD = (
@@ -125,8 +131,17 @@ def certify_loop_stability(design, actuator: Actuator, loop=None) -> LoopStabili
     loop : SampledLoop, optional
         ``sampled_loop(design, actuator)`` if already built (for the spectral radius).
     """
-    plant = zoh_plant(actuator, design.rate_hz, actuator.ti + actuator.to)
-    chi = closed_loop_polynomial(design, plant)
+    chi = _characteristic(design, actuator)
     loop = loop if loop is not None else sampled_loop(design, actuator)
     rho = float(np.max(np.abs(np.linalg.eigvals(loop.closed_loop_matrix()))))
     return LoopStability(bool(schur_stable(chi)), len(chi) - 1, rho)
+
+
+def loop_is_stable(design, actuator: Actuator) -> bool:
+    """:func:`certify_loop_stability`'s verdict alone (the same proof, no spectral radius)."""
+    return bool(schur_stable(_characteristic(design, actuator)))
+
+
+def _characteristic(design, actuator: Actuator) -> list:
+    plant = zoh_plant(actuator, design.rate_hz, actuator.ti + actuator.to)
+    return closed_loop_polynomial(design, plant)
