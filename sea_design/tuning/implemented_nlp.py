@@ -421,10 +421,15 @@ def _binding(dm: Demand, sol: Solution) -> str:
     return "loop dynamics (no gain bound active)"
 
 
+def _exported(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float):
+    """These gains discretized as exported (D filter at ``fd`` Hz, the model's α)."""
+    gains = PDGains(kp, kd, 1.0 / (TWO_PI * fd))
+    return discretize(dm.actuator, gains, float(model.alpha), dm.q, dm.rate_hz)
+
+
 def _check(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> tuple:
     """(design as exported, its SampledLoop, exact LoopStability) for these gains."""
-    gains = PDGains(kp, kd, 1.0 / (TWO_PI * fd))
-    design = discretize(dm.actuator, gains, float(model.alpha), dm.q, dm.rate_hz)
+    design = _exported(dm, model, kp, kd, fd)
     loop = sampled_loop(design, dm.actuator)
     return design, loop, certify_loop_stability(design, dm.actuator, loop)
 
@@ -432,9 +437,7 @@ def _check(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> tup
 def _stable(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> bool:
     """Exact closed-loop stability of these gains as exported (see :mod:`.stability`; the
     verdict of :func:`_check`, without the realization it reads the spectral radius off)."""
-    gains = PDGains(kp, kd, 1.0 / (TWO_PI * fd))
-    design = discretize(dm.actuator, gains, float(model.alpha), dm.q, dm.rate_hz)
-    return loop_is_stable(design, dm.actuator)
+    return loop_is_stable(_exported(dm, model, kp, kd, fd), dm.actuator)
 
 
 def _refuse_peak(dm: Demand, model: LoopModel, sc: _Scan, alpha: float) -> None:
