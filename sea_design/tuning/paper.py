@@ -74,7 +74,8 @@ class PDDesign:
     ``peak_db`` (target, dB), ``peak_db_achieved`` (measured like the
     bandwidth, dB), ``peak_hz``, ``stability``
     (:class:`~sea_design.tuning.stability.LoopStability`), ``iterations``
-    (IPOPT) and ``alpha_iterations`` (fixed point).
+    (of the last solve: Newton steps, or IPOPT iterations) and ``alpha_iterations``
+    (fixed point).
 
     robust : RobustTuning, optional
         Set by a robust implemented tuning (``uncertainty``/``delay_s``): how the
