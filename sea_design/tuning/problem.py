@@ -105,7 +105,8 @@ class GainProblem:
         max_iter: int = 12,
     ) -> tuple[list[float], dict] | None:
         """Newton's method on the equality rows (``lbg == ubg``) from ``x0``, when they are
-        as many as the unknowns: a continuation step, far cheaper than an IPOPT solve.
+        as many as the unknowns: from a start near a solution (a contour scan's point, the
+        solution at a nearby parameter), far cheaper than an IPOPT solve.
 
         Returns ``(x, stats)`` as :meth:`solve_x` when the equalities hold within ``tol``
         at a point inside the bounds where every inequality holds within ``tol`` (IPOPT's
@@ -115,15 +116,13 @@ class GainProblem:
         """
         import numpy as np
 
-        fn = self._newton_function()
-        if fn is None:
+        system = self._newton_system()
+        if system is None:
             return None
+        fn, target, lbg, ubg = system
         lo = np.array(self.lbx if lbx is None else lbx, dtype=float)
         hi = np.array(self.ubx if ubx is None else ubx, dtype=float)
         p = [] if self.p is None else (self.p_value if p_value is None else p_value)
-        eq = np.array([a == b for a, b in zip(self.lbg, self.ubg)])
-        lbg, ubg = np.array(self.lbg, dtype=float)[~eq], np.array(self.ubg, dtype=float)[~eq]
-        target = np.array(self.lbg, dtype=float)[eq]
         x = np.array(x0, dtype=float)
         best, best_x, best_g, steps = math.inf, x, None, 0
         for step in range(max_iter + 1):
@@ -147,21 +146,25 @@ class GainProblem:
         stats = {"success": True, "iter_count": steps, "return_status": "Newton"}
         return [float(v) for v in x], stats
 
-    def _newton_function(self):
-        """CasADi function x, p -> (equalities, their Jacobian, inequalities); None when
-        the equalities are not square."""
+    def _newton_system(self) -> tuple | None:
+        """(CasADi function x, p -> (equalities, their Jacobian, inequalities), the
+        equalities' values, the inequalities' lower and upper bounds), built once; None
+        when the equalities are not square."""
         import casadi as ca
+        import numpy as np
 
         if "newton" not in self._solvers:
-            eq = [a == b for a, b in zip(self.lbg, self.ubg)]
+            eq = np.array([a == b for a, b in zip(self.lbg, self.ubg)], dtype=bool)
             x: Any = self.x
             p: Any = self.p if self.p is not None else ca.SX.sym("p", 0)
-            fn = None
-            if sum(eq) == x.numel():
+            system = None
+            if int(eq.sum()) == x.numel():
                 f = ca.vertcat(*[g for g, e in zip(self.g, eq) if e])
                 ineq = ca.vertcat(*[g for g, e in zip(self.g, eq) if not e])
                 fn = ca.Function("sea_newton", [x, p], [f, ca.jacobian(f, x), ineq])
-            self._solvers["newton"] = fn
+                lbg, ubg = np.array(self.lbg, dtype=float), np.array(self.ubg, dtype=float)
+                system = (fn, lbg[eq], lbg[~eq], ubg[~eq])
+            self._solvers["newton"] = system
         return self._solvers["newton"]
 
     def solve(self, *, tol: float = 1e-14) -> tuple[float, float, dict]:
