@@ -4,7 +4,10 @@
   step response (scipy.signal.step, a different computation of g(t));
 * the closed-loop torque transfer against stepped sines on the virtual bench
   (exact ZOH plant by expm, the reference controller in the time domain);
-* the spectral radius against the bench's growth or decay.
+* the spectral radius against the bench's growth or decay;
+* the frequency response through the Hessenberg form (many frequencies) against the
+  resolvent solved in 40-digit arithmetic (mpmath) and against one LAPACK solve per
+  frequency.
 """
 
 from __future__ import annotations
@@ -17,10 +20,12 @@ from scipy import signal
 from tolerances import TOL
 
 from sea_design import Actuator, DobFilter, tune_pd
+from sea_design._units import TWO_PI
 from sea_design.bench.identify import sine_phasor
 from sea_design.bench.simulation import simulate
 from sea_design.discrete import DiscreteController, discretize
 from sea_design.model.gains import PDGains
+from sea_design.model.hessenberg import MIN_FREQUENCIES, HessenbergForm
 from sea_design.model.sampled import sampled_loop, split_delay, zoh_plant
 
 TABLE_I = Actuator.symbitron()
@@ -102,3 +107,69 @@ def test_spectral_radius_predicts_the_bench():
         tail = np.max(np.abs(r.tau_spring[-500:] - 1.0))
         assert (rho > 1.0) == grows
         assert (tail > 10.0) == grows or r.diverged == grows
+
+
+def _resolvent_mp(a, b, c, d, z: complex) -> np.ndarray:
+    """C (zI − A)⁻¹ B + D in 40-digit arithmetic (mpmath's LU)."""
+    import mpmath
+
+    with mpmath.workdps(40):
+        n = a.shape[0]
+        m = mpmath.matrix([[(z if i == j else 0) - a[i, j] for j in range(n)] for i in range(n)])
+        cols = [mpmath.lu_solve(m, mpmath.matrix(b[:, j].tolist())) for j in range(b.shape[1])]
+        cm = mpmath.matrix(c.tolist())
+        out = [
+            [complex((cm * x)[i] + d[i, j]) for j, x in enumerate(cols)] for i in range(c.shape[0])
+        ]
+        return np.array(out)
+
+
+@pytest.mark.parametrize("structure", ["full", "hessenberg", "transposed"])
+@pytest.mark.parametrize("n", [1, 2, 3, 6, 9])
+def test_the_hessenberg_response_is_the_resolvent(n, structure):
+    """Random systems (seeded; eigenvalues spread over the unit disc and just outside it,
+    a large subdiagonal so that the pivoting swaps rows; A full, upper Hessenberg or its
+    transpose: the three ways to the form): the Hessenberg path against the resolvent in
+    40 digits at frequencies on the unit circle and close to eigenvalues."""
+    rng = np.random.default_rng(20261224 + n)
+    a = rng.normal(size=(n, n)) * (1.1 / math.sqrt(n))
+    a[np.arange(1, n), np.arange(n - 1)] *= 30.0  # subdiagonal: pivots swap
+    if structure != "full":
+        a = np.triu(a, -1)
+    if structure == "transposed":
+        a = a.T.copy()
+    b, c, d = rng.normal(size=(n, 2)), rng.normal(size=(1, n)), rng.normal(size=(1, 2))
+    form = HessenbergForm.of(a, b, c, d)
+    z = np.exp(1j * np.linspace(0.0, math.pi, 401))
+    lam = np.linalg.eigvals(a)
+    # z = H[0, 0]: the first diagonal pivot is 0 (exactly, then nearly): only a row swap
+    # solves there
+    h00 = form.h[0, 0] if n > 1 else 0.5
+    z = np.concatenate([z, lam * (1.0 + 1e-6), lam + 1e-9j, [h00, h00 * (1 + 1e-12)]])
+    got = form.response(z)
+    worst = 0.0
+    for i in [*range(0, z.size, 7), z.size - 2, z.size - 1]:
+        ref = _resolvent_mp(a, b, c, d, complex(z[i]))
+        # backward stable: the error scales with the condition of zI - A
+        kappa = np.linalg.cond(z[i] * np.eye(n) - a)
+        worst = max(worst, np.max(np.abs(got[i] - ref)) / (np.max(np.abs(ref)) * kappa))
+    assert worst <= TOL.double_rel
+    assert got.shape == (z.size, 1, 2)
+    assert form.transposed == (structure == "transposed" and n > 2)
+
+
+def test_the_controller_response_is_the_same_either_way():
+    """The exported controller's realization (the DOB loop near z = 1): the Hessenberg path
+    (at MIN_FREQUENCIES frequencies or more) against one LAPACK solve per frequency."""
+    act = Actuator.symbitron()
+    design = discretize(act, PDGains(0.3575568, 0.0563378), 0.7649426, DobFilter(10.0), 1000.0)
+    ss = sampled_loop(design, act).controller
+    w = TWO_PI * np.geomspace(1e-3, 500.0 * (1 - 1e-9), max(MIN_FREQUENCIES, 1501))
+    fast = ss.response(w, 1000.0)
+    z = np.exp(1j * w / 1000.0)
+    eye = np.eye(ss.a.shape[0])
+    slow = np.array([ss.c @ np.linalg.solve(zi * eye - ss.a, ss.b) + ss.d for zi in z])
+    assert np.max(np.abs(fast - slow) / np.abs(slow)) <= TOL.double_rel
+    # below the threshold the per-frequency solve itself
+    few = ss.response(w[:3], 1000.0)
+    np.testing.assert_array_equal(few, slow[:3])

@@ -44,6 +44,7 @@ from .._validate import nonnegative, positive
 from ..discrete.controller import DiscreteController
 from ..errors import InvalidParameter
 from .actuator import Actuator
+from .hessenberg import MIN_FREQUENCIES, HessenbergForm
 
 __all__ = [
     "ZTransfer",
@@ -182,11 +183,21 @@ class StateSpace:
     d: np.ndarray
 
     def response(self, omega: np.ndarray | float, rate_hz: float) -> np.ndarray:
-        """Frequency response at z = e^{jωT_s}: shape (len(ω), outputs, inputs)."""
+        """Frequency response at z = e^{jωT_s}: shape (len(ω), outputs, inputs).
+
+        At :data:`~.hessenberg.MIN_FREQUENCIES` or more frequencies through A's Hessenberg
+        form (:class:`~.hessenberg.HessenbergForm`, computed once), else one solve of
+        zI − A per frequency (the same result to rounding)."""
         z = np.exp(1j * np.atleast_1d(np.asarray(omega, dtype=float)) / rate_hz)
+        if z.size >= MIN_FREQUENCIES:
+            return self._hessenberg.response(z)
         eye = np.eye(self.a.shape[0])
         x = np.linalg.solve(z[:, None, None] * eye - self.a, self.b)
         return np.asarray(self.c @ x + self.d)
+
+    @cached_property
+    def _hessenberg(self) -> HessenbergForm:
+        return HessenbergForm.of(self.a, self.b, self.c, self.d)
 
 
 def controller_state_space(design) -> StateSpace:
