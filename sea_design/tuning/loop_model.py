@@ -3,8 +3,9 @@
 The gain problem of ``method="implemented"`` needs |τ_k/τ_d(e^{jωT})| as a
 function of K_P, K_D (and the D-filter cutoff): :class:`LoopModel` writes it
 once, generic over the namespace (``numpy`` for scans and sweeps, ``casadi``
-for the NLP), with complex numbers as (re, im) pairs (:class:`Cplx`, CasADi
-has no complex type).
+for the NLP), with complex numbers as (re, im) pairs for CasADi (:class:`Cplx`:
+CasADi has no complex type) and as NumPy's own complex arrays for NumPy (about a third
+faster on a scan's grid than the pairs).
 
 The loop is that of :mod:`sea_design.model.sampled`: the exact ZOH plant with
 the delays as whole samples plus a fractional remainder (the modified
@@ -143,21 +144,22 @@ class PlantPolynomial:
     def structure(self) -> tuple[int, int, int]:
         return (self.lag, len(self.core), len(self.den))
 
-    def response(self, omega: Any, period: Any, ns: Any) -> Cplx:
-        """num/den at z = e^{jωT} (ω in rad/s, T = ``period``); NumPy values are kept per
-        grid (the same values: they are computed the same way once)."""
-        if ns is not np or not isinstance(omega, (np.ndarray, float)):
+    def response(self, omega: Any, period: Any, ns: Any) -> Any:
+        """num/den at z = e^{jωT} (ω in rad/s, T = ``period``): a :class:`Cplx`, or with NumPy
+        a complex array, kept per grid (the same values: they are computed the same way
+        once)."""
+        if ns is not np:
             return self._response(omega, period, ns)
+        if not isinstance(omega, (np.ndarray, float)):
+            return self._response(omega, period, ns).value()
         w = np.asarray(omega)
         key = (w.shape, w.dtype.str, w.tobytes(), period)
         hit = self._memo.get(key)
         if hit is None:
             if len(self._memo) >= 8:
                 self._memo.clear()
-            hit = self._memo[key] = self._response(omega, period, ns)
-            for part in (hit.re, hit.im):  # shared by every caller: read-only
-                if isinstance(part, np.ndarray):
-                    part.flags.writeable = False
+            hit = self._memo[key] = np.asarray(self._response(omega, period, ns).value())
+            hit.flags.writeable = False  # shared by every caller: read-only
         return hit
 
     def _response(self, omega: Any, period: Any, ns: Any) -> Cplx:
@@ -298,11 +300,19 @@ class LoopModel:
 
     def response(self, kp: Any, kd: Any, omega: Any, ns: Any = np, d_filter_hz: Any = None) -> Cplx:
         """τ_k/τ_d(e^{jωT}) (ω in rad/s); arguments broadcast (NumPy) or are expressions."""
+        h = self._transfer(kp, kd, omega, ns, d_filter_hz)
+        return Cplx(h.real, h.imag) if ns is np else h
+
+    def _transfer(self, kp: Any, kd: Any, omega: Any, ns: Any, d_filter_hz: Any) -> Any:
+        """:meth:`response` in NumPy's complex numbers (``ns`` NumPy: one complex operation
+        instead of the pairs' four to six real ones) or as :class:`Cplx` (expressions)."""
         jm, bm, k, t = self.jm, self.bm, self.k, self.period_s
         w_bw = self.prewarp(kp, kd, ns)
         c = w_bw / ns.tan(0.5 * w_bw * t)
         tau_f = 1.0 / (TWO_PI * self.d_filter(kp, kd, ns, d_filter_hz))
-        s = Cplx(0.0 * omega, c * ns.tan(0.5 * omega * t))  # s = c (z - 1)/(z + 1) on |z| = 1
+        im = c * ns.tan(0.5 * omega * t)
+        # s = c (z - 1)/(z + 1) on |z| = 1
+        s: Any = im * 1j if ns is np else Cplx(0.0 * omega, im)
         pd = kp + kd * s / (tau_f * s + 1.0)
         if self.dob:
             q = self.q0 / (s * s + self.q1 * s + self.q0)
@@ -319,5 +329,5 @@ class LoopModel:
 
     def magnitude_db(self, kp: Any, kd: Any, omega: Any, d_filter_hz: Any = None) -> np.ndarray:
         """20 log10 |τ_k/τ_d| (NumPy), dB."""
-        h = self.response(kp, kd, omega, np, d_filter_hz).abs2()
-        return np.asarray(10.0 * np.log10(h))
+        h = self._transfer(kp, kd, omega, np, d_filter_hz)
+        return np.asarray(10.0 * np.log10(h.real * h.real + h.imag * h.imag))
