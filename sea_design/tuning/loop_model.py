@@ -4,7 +4,7 @@ The gain problem of ``method="implemented"`` needs |τ_k/τ_d(e^{jωT})| as a
 function of K_P, K_D (and the D-filter cutoff): :class:`LoopModel` writes it
 once, generic over the namespace (``numpy`` for scans and sweeps, ``casadi``
 for the NLP), with complex numbers as (re, im) pairs for CasADi (:class:`Cplx`:
-CasADi has no complex type) and as NumPy's own complex arrays for NumPy (about a third
+CasADi has no complex type) and as NumPy's own complex arrays for NumPy (about a quarter
 faster on a scan's grid than the pairs).
 
 The loop is that of :mod:`sea_design.model.sampled`: the exact ZOH plant with
