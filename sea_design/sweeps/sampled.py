@@ -57,10 +57,16 @@ __all__ = [
 Metric = Literal["env-damping", "alpha-max"]
 
 #: A point's certificate (tuning, discretization, b* bracket or α_max(B)) per process,
-#: for the size guard's estimate: the slowest map's, with a margin (measured: a b* point
-#: 0.018 s with the corrected gains and 0.046 s with the implemented ones, process time
-#: over the default grid on 2 workers; an α_max(B) point 0.02 s and 0.2 s).
-SECONDS_PER_POINT = 0.3
+#: by map (metric, gains), for the size guard's estimate: about twice what was measured
+#: (process time: a b* point 0.018 s with the corrected gains and 0.046 s with the
+#: implemented ones over the default grid on 2 workers; an α_max(B) point 0.078 s and
+#: 0.155 s on a 36-point map in-process, with the test suite running on the other core).
+SECONDS_PER_POINT: dict[tuple[str, str], float] = {
+    ("env-damping", "corrected"): 0.04,
+    ("env-damping", "implemented"): 0.1,
+    ("alpha-max", "corrected"): 0.15,
+    ("alpha-max", "implemented"): 0.3,
+}
 #: Points per chunk of a large sampled map: a b* map certifies a chunk's brackets
 #: together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), and a round of
 #: the band proof costs nearly as much for one design as for many: measured on 171 designs
@@ -331,8 +337,8 @@ def sampled_spec(
     distributed: bool = False,
 ) -> SampledMapSpec:
     """The validated :class:`SampledMapSpec` of :func:`sampled_map`; checks the size guard
-    (memory, and the run time at :data:`SECONDS_PER_POINT` a point and process unless it
-    runs on a cluster) before anything is computed.
+    (memory, and the run time at :data:`SECONDS_PER_POINT` of its map a point and process
+    unless it runs on a cluster) before anything is computed.
 
     Raises
     ------
@@ -349,13 +355,14 @@ def sampled_spec(
     sizes = [np.size(v) if not isinstance(v, (str, bytes)) else 1 for v in (jm_bm, wd_hz, zd)]
     n = float(np.prod(sizes, dtype=float))
     procs = estimate_procs(workers)
+    per_point = SECONDS_PER_POINT[(metric, method)]
     check_budget(
         "grid",
         " x ".join(map(str, sizes)),
         what=f"{n:.3g} points certified on the sampled loop "
-        f"(~{SECONDS_PER_POINT:g} s a point, {procs} process(es))",
+        f"(~{per_point:g} s a point, {procs} process(es))",
         memory_bytes=n * 8.0 * len(SAMPLED_VARIABLES) * 4,
-        seconds=n * SECONDS_PER_POINT / procs,
+        seconds=n * per_point / procs,
         check_time=not distributed,
     )
     axes = (
