@@ -158,18 +158,26 @@ def test_the_hessenberg_response_is_the_resolvent(n, structure):
     assert form.transposed == (structure == "transposed" and n > 2)
 
 
-def test_the_controller_response_is_the_same_either_way():
+@pytest.mark.parametrize(
+    ("gains", "alpha", "rate", "q"),
+    [
+        (PDGains(0.3575568, 0.0563378), 0.7649426, 1000.0, DobFilter(10.0)),  # the default
+        (PDGains(2.82718, 0.0978665, 0.002), 0.0, 500.0, DobFilter(10.0)),  # no DOB, D filter
+        (PDGains(1.2, 0.05), 0.95, 4000.0, DobFilter(3.0, 0.3)),  # DOB poles near z = 1
+    ],
+)
+def test_the_controller_response_is_the_same_either_way(gains, alpha, rate, q):
     """The exported controller's realization (the DOB loop near z = 1): the Hessenberg path
     (at MIN_FREQUENCIES frequencies or more) against one LAPACK solve per frequency."""
     act = Actuator.symbitron()
-    design = discretize(act, PDGains(0.3575568, 0.0563378), 0.7649426, DobFilter(10.0), 1000.0)
+    design = discretize(act, gains, alpha, q, rate)
     ss = sampled_loop(design, act).controller
-    w = TWO_PI * np.geomspace(1e-3, 500.0 * (1 - 1e-9), max(MIN_FREQUENCIES, 1501))
-    fast = ss.response(w, 1000.0)
-    z = np.exp(1j * w / 1000.0)
+    w = TWO_PI * np.geomspace(1e-3, 0.5 * rate * (1 - 1e-9), max(MIN_FREQUENCIES, 1501))
+    fast = ss.response(w, rate)
+    z = np.exp(1j * w / rate)
     eye = np.eye(ss.a.shape[0])
     slow = np.array([ss.c @ np.linalg.solve(zi * eye - ss.a, ss.b) + ss.d for zi in z])
     assert np.max(np.abs(fast - slow) / np.abs(slow)) <= TOL.double_rel
     # below the threshold the per-frequency solve itself
-    few = ss.response(w[:3], 1000.0)
+    few = ss.response(w[:3], rate)
     np.testing.assert_array_equal(few, slow[:3])
