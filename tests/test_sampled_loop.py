@@ -181,3 +181,17 @@ def test_the_controller_response_is_the_same_either_way(gains, alpha, rate, q):
     # below the threshold the per-frequency solve itself
     few = ss.response(w[:3], rate)
     np.testing.assert_array_equal(few, slow[:3])
+
+
+def test_a_non_finite_realization_gives_nan_as_the_solve_does():
+    """A NaN in A (wherever it sits) reaches the response as NaN on either path, with no
+    exception: what the per-frequency solve always gave."""
+    from sea_design.model.sampled import StateSpace
+
+    w = np.linspace(0.1, 3.0, MIN_FREQUENCIES)
+    for row, col in ((0, 1), (2, 0)):  # Hessenberg's own entry; below its subdiagonal
+        a = np.array([[0.5, 0.3, 0.1], [0.1, 0.2, 0.0], [0.0, 0.1, 0.3]])
+        a[row, col] = np.nan
+        ss = StateSpace(a, np.ones((3, 1)), np.ones((1, 3)), np.zeros((1, 1)))
+        many, few = ss.response(w, 1.0), ss.response(w[:3], 1.0)
+        assert np.all(np.isnan(many)) and np.all(np.isnan(few))

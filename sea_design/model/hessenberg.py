@@ -51,7 +51,8 @@ class HessenbergForm:
 
     @classmethod
     def of(cls, a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> HessenbergForm:
-        """The form of x⁺ = A x + B v, out = C x + D v.
+        """The form of x⁺ = A x + B v, out = C x + D v (finite matrices: the reduction
+        raises ValueError on a non-finite entry).
 
         A or Aᵀ already upper Hessenberg (the realizations read off the controller's step
         and the plants' observable forms are: their states chain through one subdiagonal)

@@ -186,17 +186,22 @@ class StateSpace:
         """Frequency response at z = e^{jωT_s}: shape (len(ω), outputs, inputs).
 
         At :data:`~.hessenberg.MIN_FREQUENCIES` or more frequencies through A's Hessenberg
-        form (:class:`~.hessenberg.HessenbergForm`, computed once), else one solve of
-        zI − A per frequency (the same result to rounding)."""
+        form (:class:`~.hessenberg.HessenbergForm`, computed once), else (and for matrices
+        with a non-finite entry) one solve of zI − A per frequency (the same result to
+        rounding)."""
         z = np.exp(1j * np.atleast_1d(np.asarray(omega, dtype=float)) / rate_hz)
-        if z.size >= MIN_FREQUENCIES:
+        if z.size >= MIN_FREQUENCIES and self._hessenberg is not None:
             return self._hessenberg.response(z)
         eye = np.eye(self.a.shape[0])
         x = np.linalg.solve(z[:, None, None] * eye - self.a, self.b)
         return np.asarray(self.c @ x + self.d)
 
     @cached_property
-    def _hessenberg(self) -> HessenbergForm:
+    def _hessenberg(self) -> HessenbergForm | None:
+        """None for matrices with a non-finite entry: the solve then gives NaN where they
+        reach, as it always did (a reduction would raise)."""
+        if not all(np.all(np.isfinite(m)) for m in (self.a, self.b, self.c, self.d)):
+            return None
         return HessenbergForm.of(self.a, self.b, self.c, self.d)
 
 
