@@ -29,6 +29,12 @@ def _is_hessenberg(a: np.ndarray) -> bool:
     return not np.any(np.tril(a, -2))
 
 
+def _swap_rows(rows: np.ndarray, k: int, swap: np.ndarray) -> None:
+    """Rows k and k + 1 of ``rows`` (a view; frequencies last) exchanged where ``swap``."""
+    top, bottom = rows[k], rows[k + 1]
+    rows[k], rows[k + 1] = np.where(swap, bottom, top), np.where(swap, top, bottom)
+
+
 @dataclass(frozen=True)
 class HessenbergForm:
     """A real state-space system with its state matrix in upper Hessenberg form.
@@ -92,13 +98,8 @@ class HessenbergForm:
                 # pivot: the larger of the diagonal and the subdiagonal entry of column k
                 swap = np.abs(m[k + 1, k]) > np.abs(m[k, k])
                 if swap.any():
-                    top, bottom = m[k, k:], m[k + 1, k:]
-                    m[k, k:], m[k + 1, k:] = (
-                        np.where(swap, bottom, top),
-                        np.where(swap, top, bottom),
-                    )
-                    top, bottom = x[k], x[k + 1]
-                    x[k], x[k + 1] = np.where(swap, bottom, top), np.where(swap, top, bottom)
+                    _swap_rows(m[:, k:], k, swap)
+                    _swap_rows(x, k, swap)
                 low = m[k + 1, k] / m[k, k]
                 m[k + 1, k + 1 :] -= low * m[k, k + 1 :]
                 x[k + 1] -= low * x[k]
