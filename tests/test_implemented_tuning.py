@@ -383,6 +383,91 @@ def test_warm_started_alpha_fixed_point_equals_the_full_solve(
             assert w == pytest.approx(c, rel=TOL.warm_start_gains_rel)
 
 
+def test_alpha_fixed_point_solves_again_checked_when_accepted_gains_are_unstable(monkeypatch):
+    """The warm fixed point checks no full solve's gains until it accepts them; when the
+    accepted gains fail the check (forced here, once), it solves in full at that α with
+    the check and checks every full solve from then on, and still ends on the reference's
+    gains (``warm=False``: every full solve checked)."""
+    import sea_design.tuning.implemented as implemented
+    from sea_design.tuning.implemented_nlp import make_demand
+    from sea_design.tuning.paper import tune_paper
+
+    dm = make_demand(TABLE_I, 30.0, 0.9, 1000.0, DobFilter(10.0), None, None, None, None)
+    paper = tune_paper(TABLE_I.without_delays(), 30.0, 0.9)
+    cold, a_cold, _, _ = implemented._alpha_fixed_point(dm, paper.kp, paper.kd, warm=False)
+    checks: list[bool] = []
+    fails = [True]
+    real_solve, real_check = implemented.solve_demand, implemented.check_solution
+
+    def solve(*args, check: bool = True):
+        checks.append(check)
+        return real_solve(*args, check=check)
+
+    def check_once_unstable(dm_, alpha, sol):
+        if fails.pop() if fails else False:
+            return None  # as if the accepted gains had lost stability
+        return real_check(dm_, alpha, sol)
+
+    monkeypatch.setattr(implemented, "solve_demand", solve)
+    monkeypatch.setattr(implemented, "check_solution", check_once_unstable)
+    sol, a, a_max, _ = implemented._alpha_fixed_point(dm, paper.kp, paper.kd, warm=True)
+    assert checks[0] is False and checks[-1] is True and len(checks) >= 2
+    assert sol.checked is not None and sol.checked[2].stable
+    assert 0.0 <= a_max - a <= ALPHA_TOL
+    assert (sol.kp, sol.kd, a) == pytest.approx(
+        (cold.kp, cold.kd, a_cold), rel=TOL.warm_start_gains_rel
+    )
+
+
+@pytest.mark.parametrize(
+    ("jm_bm", "bandwidth_hz", "damping", "alpha"),
+    [
+        (1.0, 30.0, 0.9, "max"),
+        (0.2, 40.0, 0.7, "max"),
+        (5.0, 20.0, 1.1, 0.6),
+        (0.2, 27.5, 0.7, "max"),
+    ],
+)
+def test_implemented_controller_is_the_tuned_design_discretized(
+    jm_bm, bandwidth_hz, damping, alpha
+):
+    """``implemented_controller`` (a map's tuning, without the re-measurement) is the
+    controller of ``tune_pd(method="implemented")`` discretized by ``discretize``, or the
+    same refusal."""
+    from sea_design.tuning.implemented import implemented_controller
+
+    act = sd.Actuator(jm_bm * TABLE_I.bm, TABLE_I.bm, TABLE_I.k, TABLE_I.ti, TABLE_I.to)
+    kw = {"rate_hz": 1000.0, "alpha": alpha, "q": Q}
+    try:
+        pd = sd.tune_pd(act, bandwidth_hz, damping, method="implemented", **kw)
+    except InfeasibleDesign as exc:
+        assert bandwidth_hz == 27.5  # the refused case refuses, with the same message
+        with pytest.raises(InfeasibleDesign) as got:
+            implemented_controller(act, bandwidth_hz, damping, **kw)
+        assert str(got.value) == str(exc) and got.value.constraint == exc.constraint
+        return
+    design = implemented_controller(act, bandwidth_hz, damping, **kw)
+    assert design == discretize(act, pd, pd.alpha, Q, 1000.0)
+    assert (design.kp, design.kd, design.alpha) == (pd.kp, pd.kd, pd.alpha)
+
+
+def test_unchecked_full_solve_is_the_checked_one_without_its_check():
+    """``solve_demand(check=False)`` returns the first start's solution unchecked: where that
+    solution is stable, the gains of the checked solve (the reference), ``checked`` None."""
+    from sea_design.tuning.implemented_nlp import make_demand, solve_demand
+
+    dm = make_demand(TABLE_I, 30.0, 0.9, 1000.0, DobFilter(10.0), None, None, None, None)
+    checked = solve_demand(dm, 0.7, 0.36, 0.056)
+    unchecked = solve_demand(dm, 0.7, 0.36, 0.056, check=False)
+    assert checked.checked is not None and checked.checked[2].stable
+    assert unchecked.checked is None
+    assert (unchecked.kp, unchecked.kd, unchecked.peak_hz) == (
+        checked.kp,
+        checked.kd,
+        checked.peak_hz,
+    )
+
+
 @pytest.mark.parametrize(
     ("jm_bm", "bandwidth_hz", "damping", "alpha"),
     [(1.0, 30.0, 0.9, 0.7), (0.2, 40.0, 0.7, 0.5), (5.0, 20.0, 1.1, 0.8), (1.0, 45.0, 1.0, 0.0)],

@@ -4,6 +4,7 @@ run on local processes or Dask, show progress and plot, as the delay-free map do
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -55,6 +56,38 @@ def test_env_damping_map_is_the_per_point_certificate_exactly():
                     assert np.float64(got).tobytes() == np.float64(ref[name]).tobytes(), name
     assert ds.attrs["gains_method"] == "corrected" and ds.attrs["metric"] == "env-damping"
     assert ds["jm_bm"].attrs["units"] == "s"  # the layout of every sweep's file
+
+
+def test_deployed_gains_b_star_map_is_the_public_apis_design_point_by_point():
+    """A b* map of the gains ``design`` deploys: at every point the gains and α of
+    ``tune_pd(method="implemented")`` (NaN where it refuses) and the b* bracket of that
+    design discretized by ``discretize`` and certified alone (``env_damping_bracket``)."""
+    import sea_design as sd
+    from sea_design.passivity.sampled import env_damping_bracket
+    from sea_design.passivity.sampled_port import actuator_port
+
+    jm_bm, wd, zd = [0.2, 1.0], [20.0, 30.0], [0.7, 1.0]  # 0.2 s at 20 Hz, zeta 0.7: refused
+    ds = sampled_map(jm_bm, wd, zd, method="implemented", chunk_size=3)
+    base, q, refused = Actuator.symbitron(), DobFilter(10.0), 0
+    for i, t in enumerate(jm_bm):
+        act = Actuator(t * base.bm, base.bm, base.k, base.ti, base.to, base.tau_max)
+        for j, w in enumerate(wd):
+            for k, z in enumerate(zd):
+                got = {name: float(ds[name].values[i, j, k]) for name in SAMPLED_VARIABLES}
+                try:
+                    pd = sd.tune_pd(act, w, z, method="implemented", rate_hz=1000.0, q=q)
+                except sd.InfeasibleDesign:
+                    refused += 1
+                    assert got["feasible"] == 0.0 and math.isnan(got["kp"]), (t, w, z)
+                    continue
+                br = env_damping_bracket(
+                    actuator_port(sd.discretize(act, pd, pd.alpha, q, 1e3), act)
+                )
+                ref = {"kp": pd.kp, "kd": pd.kd, "alpha": pd.alpha, "feasible": 1.0}
+                ref |= {"env_damping_needed": br.upper, "env_damping_needed_lower": br.lower}
+                for name, value in ref.items():
+                    assert got[name] == value, (name, t, w, z)
+    assert 0 < refused < 8
 
 
 @pytest.mark.parametrize("shape", [(1, 1, 2), (3, 4, 3), (5, 7, 5), (25, 31, 5)])

@@ -38,6 +38,7 @@ from ..passivity.certify import alpha_max as certified_alpha_max
 from ..passivity.implemented import alpha_max_sampled
 from ..passivity.sampled import env_damping_brackets_or_none
 from ..passivity.sampled_port import SampledPort, actuator_port
+from ..tuning.implemented import implemented_controller
 from ..tuning.pd import tune_pd
 from .engine import MAX_CHUNK_SIZE, axis, estimate_procs, run_map
 from .spec import ChunkedGrid
@@ -145,6 +146,14 @@ def _tuned_point(args: tuple) -> tuple[dict[str, float], SampledPort | None, flo
     out["feasible"] = 0.0
     act = Actuator(tau * base.bm, base.bm, base.k, base.ti, base.to, base.tau_max)
     try:
+        if method == "implemented" and metric == "env-damping":
+            # the controller tune_pd deploys (the same gains, alpha and discretization),
+            # without the re-measurement of its bandwidth and peak, which a b* map does not use
+            design = implemented_controller(
+                act, wd, zd, rate_hz=rate, alpha="max" if alpha is None else alpha, q=q
+            )
+            out.update(kp=design.kp, kd=design.kd)
+            return out, actuator_port(design, act), design.alpha
         if method == "implemented":  # as design_export(method="implemented") tunes
             pd = tune_pd(
                 act,

@@ -72,6 +72,7 @@ from .stability import certify_loop_stability
 
 __all__ = [
     "tune_implemented",
+    "implemented_controller",
     "paper_on_implemented_loop",
     "compare_methods",
 ]
@@ -95,20 +96,23 @@ def _alpha_fixed_point(
     When the demand is infeasible at some α the nearest feasible design (the
     lowest reachable peak) stands in for g(α), so that the refusal is reported
     at the self-consistent α. ``warm``: after the first step the NLP starts from
-    the previous step's gains (:func:`resolve_demand`: no start scan, no stability
-    check); the gains accepted are then checked, and an unstable or unconverged
-    warm step falls back to the full :func:`solve_demand` (``warm=False`` always
-    uses it: the reference of the tests).
+    the previous step's gains (:func:`resolve_demand`: no start scan), an unconverged
+    warm step falls back to the full :func:`solve_demand`, and no step's gains are
+    checked for stability until they are accepted (the first step's are rarely the
+    last); accepted gains that are unstable are solved again in full at that α, and from
+    then on every full solve checks its gains (the first stable start, as with
+    ``warm=False``, which always uses checked full solves: the reference of the tests).
     """
     a = _alpha_max(dm, kp0, kd0)
     hist: list[tuple[float, float]] = []
     prev: Solution | None = None
+    check = not warm  # warm: the full solves' gains are checked when accepted, until one fails
     for it in range(1, 41):
         refusal: InfeasibleDesign | None = None
         sol = resolve_demand(dm, a, prev) if warm and prev is not None else None
         if sol is None:
             try:
-                sol = solve_demand(dm, a, kp0, kd0)
+                sol = solve_demand(dm, a, kp0, kd0, check=check)
             except InfeasibleDesign as exc:
                 if "kp" not in exc.details:
                     raise
@@ -130,7 +134,7 @@ def _alpha_fixed_point(
             checked = check_solution(dm, a, sol)
             if checked is not None:
                 return checked, a, a_max, it
-            prev = None  # the continuation lost stability: the full solve decides at this α
+            prev, check = None, True  # unstable: from now on every full solve checks its gains
             continue
         hist.append((a, r - 0.5 * ALPHA_TOL))
         nxt = a_max - 0.5 * ALPHA_TOL  # plain fixed-point step
@@ -241,29 +245,62 @@ def tune_implemented(
     dm = make_demand(
         actuator, bandwidth_hz, damping, rate_hz, q, d_filter_hz, peak_db, kp_max, kd_max
     )
-    # the size guard, before any polynomial of (T_i + T_o)·rate coefficients exists
-    check_implemented("rate_hz", dm.rate_hz, rate_hz=dm.rate_hz, delay_s=actuator.ti + actuator.to)
-    paper = tune_pd(actuator.without_delays(), bandwidth_hz, damping)
-    sol: Solution
-    if alpha == "max":
-        source = "alpha_max fixed point (certified delay-free, eq. 28)"
-        sol, a, a_max, it = _alpha_fixed_point(dm, paper.kp, paper.kd)
-    else:
-        a = in_range("alpha", alpha, 0.0, 1.0)
-        if a >= 1.0:
-            raise InvalidParameter("alpha", alpha, "must be < 1 (the loop has no DC gain at 1)")
-        source, it, a_max = "user", 0, math.nan
-        sol = solve_demand(dm, a, paper.kp, paper.kd)
-    return _finish(dm, sol, a, source, a_max, it)
+    return _finish(dm, *_tuned(dm, alpha))
 
 
-def _finish(dm: Demand, sol: Solution, alpha: float, source: str, a_max: float, it: int):
-    """Discretize as exported, re-measure on SampledLoop, prove stability: the PDDesign."""
+def implemented_controller(
+    actuator: Actuator,
+    bandwidth_hz: float,
+    damping: float,
+    *,
+    rate_hz: float,
+    alpha: float | Literal["max"] = "max",
+    q: DobFilter | None = None,
+):
+    """The controller :func:`tune_implemented` tunes, discretized as exported, without the
+    re-measurement of its bandwidth and peak (what a map of its certificate needs: the same
+    gains, α and discretization, and the same refusals).
+
+    Parameters
+    ----------
+    actuator, bandwidth_hz, damping, rate_hz, alpha, q
+        As :func:`tune_implemented` (the D filter by the default rule, the target peak
+        from ``damping``, no gain limits).
+
+    Returns
+    -------
+    DiscreteControllerDesign
+        ``kp``, ``kd``, ``alpha``: those of :func:`tune_implemented`'s PDDesign;
+        closed-loop stability proven.
+    """
+    dm = make_demand(actuator, bandwidth_hz, damping, rate_hz, q, None, None, None, None)
+    sol, a, *_ = _tuned(dm, alpha)
+    return _checked(dm, sol, a)[0]
+
+
+def _tuned(dm: Demand, alpha: float | Literal["max"]) -> tuple[Solution, float, str, float, int]:
+    """(solution, α, α's source, α_max, fixed-point iterations) of the demand."""
     act = dm.actuator
-    tau_f = 1.0 / (TWO_PI * sol.d_filter_hz)
+    # the size guard, before any polynomial of (T_i + T_o)·rate coefficients exists
+    check_implemented("rate_hz", dm.rate_hz, rate_hz=dm.rate_hz, delay_s=act.ti + act.to)
+    paper = tune_pd(act.without_delays(), dm.bandwidth_hz, dm.damping)
+    if alpha == "max":
+        sol, a, a_max, it = _alpha_fixed_point(dm, paper.kp, paper.kd)
+        return sol, a, "alpha_max fixed point (certified delay-free, eq. 28)", a_max, it
+    a = in_range("alpha", alpha, 0.0, 1.0)
+    if a >= 1.0:
+        raise InvalidParameter("alpha", alpha, "must be < 1 (the loop has no DC gain at 1)")
+    return solve_demand(dm, a, paper.kp, paper.kd), a, "user", math.nan, 0
+
+
+def _checked(dm: Demand, sol: Solution, alpha: float) -> tuple:
+    """(design as exported, its SampledLoop, LoopStability) of ``sol`` at ``alpha``; raises
+    when the loop is unstable."""
+    act = dm.actuator
     if sol.checked is not None and sol.checked[0].alpha == alpha:
         design, loop, stab = sol.checked
     else:
+        tau_f = 1.0 / (TWO_PI * sol.d_filter_hz)
         design = discretize(act, PDGains(sol.kp, sol.kd, tau_f), alpha, dm.q, dm.rate_hz)
         loop = sampled_loop(design, act)
         stab = certify_loop_stability(design, act, loop)
@@ -274,6 +311,14 @@ def _finish(dm: Demand, sol: Solution, alpha: float, source: str, a_max: float, 
             constraint="stability",
             spectral_radius=stab.spectral_radius,
         )
+    return design, loop, stab
+
+
+def _finish(dm: Demand, sol: Solution, alpha: float, source: str, a_max: float, it: int):
+    """Discretize as exported, re-measure on SampledLoop, prove stability: the PDDesign."""
+    act = dm.actuator
+    tau_f = 1.0 / (TWO_PI * sol.d_filter_hz)
+    design, loop, stab = _checked(dm, sol, alpha)
     return PDDesign(
         kp=sol.kp,
         kd=sol.kd,

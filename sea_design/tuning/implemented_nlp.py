@@ -487,7 +487,12 @@ def _refuse_peak(dm: Demand, model: LoopModel, sc: _Scan, alpha: float) -> None:
     )
 
 
-def solve_demand(dm: Demand, alpha: float, kp_hint: float, kd_hint: float) -> Solution:
+def solve_demand(
+    dm: Demand, alpha: float, kp_hint: float, kd_hint: float, *, check: bool = True
+) -> Solution:
+    """The demand at DOB gain ``alpha``: the start scan, then the NLP from the contour
+    points nearest the target; the first stable solution (``check=False``: the first
+    solution, unchecked, ``checked`` None, for a caller that checks the gains it accepts)."""
     model = dm.model(alpha)
     sc = _scan(dm, model, kp_hint, kd_hint)
     if sc.kp.size == 0:
@@ -511,6 +516,8 @@ def solve_demand(dm: Demand, alpha: float, kp_hint: float, kd_hint: float) -> So
     for n in order[:3]:
         x0 = _start(dm, sc, int(n), "match", model)
         sol, last = _solve(dm, model, "match", x0, sc.guards_hz(n))
+        if sol is not None and not check:
+            return sol
         if sol is not None:
             checked = _check(dm, model, sol.kp, sol.kd, sol.d_filter_hz)
             if checked[2].stable:
