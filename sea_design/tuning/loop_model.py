@@ -309,7 +309,10 @@ class LoopModel:
         jm, bm, k, t = self.jm, self.bm, self.k, self.period_s
         w_bw = self.prewarp(kp, kd, ns)
         c = w_bw / ns.tan(0.5 * w_bw * t)
-        tau_f = 1.0 / (TWO_PI * self.d_filter(kp, kd, ns, d_filter_hz))
+        fd = self.d_filter_hz if d_filter_hz is None else d_filter_hz
+        if fd is None:  # the default rule at this prewarp (d_filter's, not computed twice)
+            fd = default_d_filter(w_bw / TWO_PI, 1.0 / t, ns)
+        tau_f = 1.0 / (TWO_PI * fd)
         im = c * ns.tan(0.5 * omega * t)
         # s = c (z - 1)/(z + 1) on |z| = 1
         s: Any = im * 1j if ns is np else Cplx(0.0 * omega, im)
