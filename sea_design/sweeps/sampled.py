@@ -8,14 +8,17 @@ j_m = (j_m/b_m)·b_m (b_m and k kept), the PD is tuned for (ω_d, ζ_d)
 the DOB gain it is deployed with, as ``sea-design design`` tunes), the
 controller is discretized at ``rate_hz`` with the DOB gain ``alpha`` (default:
 the point's certified delay-free α_max; implemented: the fixed point
-α = α_max(gains(α)) the gains were tuned for) and certified with
+α = α_max(gains(α)) the gains were tuned for; a b* map takes that controller from
+:func:`~sea_design.tuning.implemented.implemented_controller`, the tuning without the
+re-measurement of its bandwidth and peak) and certified with
 :mod:`sea_design.passivity.sampled`; the b* brackets of a chunk's points are certified
 together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), point by point the
 bracket each gets alone. A point takes up to a second (measured on the benchmark grid of
 ``benchmarks/bench_sampled_map.py``, 5 × 7 × 5 points, Table I at 1 kHz, b*, tuning
-included: 16 ms a point with the corrected gains and 45–52 ms with the implemented ones in
-chunks of 22, against 41 and 65–68 ms one point a chunk): maps run on the sweep engine
-(chunks, checkpoints, ``--resume``, local processes or Dask, the size guard, progress).
+included, on a loaded machine: 22 ms a point with the corrected gains and 40 ms with the
+implemented ones in chunks of 22, against 47 and 63 ms one point a chunk): maps run on the
+sweep engine (chunks, checkpoints, ``--resume``, local processes or Dask, the size guard,
+progress).
 """
 
 from __future__ import annotations
@@ -59,7 +62,7 @@ Metric = Literal["env-damping", "alpha-max"]
 
 #: A point's certificate (tuning, discretization, b* bracket or α_max(B)) per process,
 #: by map (metric, gains), for the size guard's estimate: about twice what was measured
-#: (process time: a b* point 0.018 s with the corrected gains and 0.046 s with the
+#: (process time: a b* point 0.018 s with the corrected gains and 0.042 s with the
 #: implemented ones over the default grid on 2 workers; an α_max(B) point 0.078 s and
 #: 0.155 s on a 36-point map in-process, with the test suite running on the other core).
 SECONDS_PER_POINT: dict[tuple[str, str], float] = {
