@@ -47,7 +47,7 @@ from typing import Any, Literal
 from .._limits import check_implemented
 from .._units import TWO_PI
 from .._validate import in_range
-from ..discrete.design import discretize
+from ..discrete.design import DiscreteControllerDesign, discretize
 from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, PDGains
@@ -256,7 +256,7 @@ def implemented_controller(
     rate_hz: float,
     alpha: float | Literal["max"] = "max",
     q: DobFilter | None = None,
-):
+) -> DiscreteControllerDesign:
     """The controller :func:`tune_implemented` tunes, discretized as exported, without the
     re-measurement of its bandwidth and peak (what a map of its certificate needs: the same
     gains, α and discretization, and the same refusals).
