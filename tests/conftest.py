@@ -21,6 +21,25 @@ settings.register_profile("dev", deadline=None, max_examples=100)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
+# -- the suite on parallel workers (pytest-xdist, ``-n auto --dist loadgroup``) ----
+
+#: The session's expensive runs (below). Every file that uses one goes to one worker, so
+#: each run happens once a session; test_docs.py takes ``executed_notebooks`` through
+#: ``request.getfixturevalue``.
+SESSION_RUNS = frozenset({"design_run", "robot_run", "executed_notebooks"})
+SESSION_RUN_FILES = frozenset({"test_docs.py"})
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """One xdist group per test file (its module fixtures are built once, as in a serial
+    run), and one for all the files that share a session run."""
+    shared = {item.path for item in items if SESSION_RUNS & set(item.fixturenames)}
+    shared |= {item.path for item in items if item.path.name in SESSION_RUN_FILES}
+    for item in items:
+        group = "session-runs" if item.path in shared else item.path.name
+        item.add_marker(pytest.mark.xdist_group(group))
+
+
 # -- shared runs of the expensive user journeys (one per test session) ------------
 
 import functools

@@ -52,3 +52,30 @@ def test_no_public_name_shadows_a_submodule(package):
         p.name for p in folder.iterdir() if (p / "__init__.py").exists()
     }
     assert not (set(getattr(mod, "__all__", ())) & modules)
+
+
+#: The test files that take the session's expensive runs (design, robot, notebooks, and
+#: the docs build that renders the executed notebooks), written out here, not derived.
+SESSION_RUN_USERS = {
+    "test_cli_design.py",
+    "test_docs.py",
+    "test_notebooks.py",
+    "test_one_story.py",
+    "test_report.py",
+    "test_robot.py",
+    "test_robot_outputs.py",
+}
+
+
+def test_parallel_workers_run_each_file_and_each_session_run_once(request):
+    """Under ``-n auto --dist loadgroup`` an xdist group runs on one worker: every file is
+    one group (its module fixtures built once), and the files that share a session run are
+    one group together (the run happens once a session)."""
+    groups: dict[str, set] = {}
+    for item in request.session.items:
+        marker = item.get_closest_marker("xdist_group")
+        assert marker is not None, item.nodeid
+        groups.setdefault(item.path.name, set()).add(marker.args[0])
+    for name, got in groups.items():
+        want = "session-runs" if name in SESSION_RUN_USERS else name
+        assert got == {want}, (name, got)
