@@ -63,7 +63,6 @@ SESSION_RUN_USERS = {
     "test_one_story.py",
     "test_report.py",
     "test_robot.py",
-    "test_robot_outputs.py",
 }
 
 
