@@ -291,12 +291,16 @@ class LoopModel:
         """Tustin prewarp frequency ω_bw of the gains (bandwidth of H_n), rad/s."""
         return hn_bandwidth(self.jm, self.bm, self.k, kp, kd, ns)
 
-    def d_filter(self, kp: Any, kd: Any, ns: Any = np, d_filter_hz: Any = None) -> Any:
-        """The D-filter cutoff the controller uses for these gains, Hz."""
+    def d_filter(
+        self, kp: Any, kd: Any, ns: Any = np, d_filter_hz: Any = None, *, prewarp: Any = None
+    ) -> Any:
+        """The D-filter cutoff the controller uses for these gains, Hz (``prewarp``: their
+        :meth:`prewarp`, when already computed)."""
         fd = self.d_filter_hz if d_filter_hz is None else d_filter_hz
         if fd is not None:
             return fd
-        return default_d_filter(self.prewarp(kp, kd, ns) / TWO_PI, 1.0 / self.period_s, ns)
+        w_bw = self.prewarp(kp, kd, ns) if prewarp is None else prewarp
+        return default_d_filter(w_bw / TWO_PI, 1.0 / self.period_s, ns)
 
     def response(self, kp: Any, kd: Any, omega: Any, ns: Any = np, d_filter_hz: Any = None) -> Cplx:
         """τ_k/τ_d(e^{jωT}) (ω in rad/s); arguments broadcast (NumPy) or are expressions."""
@@ -309,10 +313,7 @@ class LoopModel:
         jm, bm, k, t = self.jm, self.bm, self.k, self.period_s
         w_bw = self.prewarp(kp, kd, ns)
         c = w_bw / ns.tan(0.5 * w_bw * t)
-        fd = self.d_filter_hz if d_filter_hz is None else d_filter_hz
-        if fd is None:  # the default rule at this prewarp (d_filter's, not computed twice)
-            fd = default_d_filter(w_bw / TWO_PI, 1.0 / t, ns)
-        tau_f = 1.0 / (TWO_PI * fd)
+        tau_f = 1.0 / (TWO_PI * self.d_filter(kp, kd, ns, d_filter_hz, prewarp=w_bw))
         im = c * ns.tan(0.5 * omega * t)
         # s = c (z - 1)/(z + 1) on |z| = 1
         s: Any = im * 1j if ns is np else Cplx(0.0 * omega, im)
