@@ -357,10 +357,21 @@ def test_plots_with_very_long_value_lists_are_refused_before_work(
     assert list(tmp_path.iterdir()) == []
 
 
-def test_unreachable_scheduler_is_one_line_exit_2_quickly(tmp_path, capsys):
-    """An unreachable --scheduler exited 1 after 30 s; now exit 2, one line, within the timeout."""
-    pytest.importorskip("dask.distributed")
-    t0 = time.perf_counter()
+def test_unreachable_scheduler_is_one_line_exit_2_quickly(tmp_path, capsys, monkeypatch):
+    """An unreachable --scheduler exited 1 after 30 s (Dask's default connect timeout); now
+    exit 2, one line, after the connect attempt with the sweep's own short timeout (the
+    client the CLI builds is watched for it: no wall-clock bound in a test)."""
+    distributed = pytest.importorskip("dask.distributed")
+    from sea_design.sweeps.runtime import SCHEDULER_TIMEOUT_S
+
+    timeouts: list = []
+
+    class WatchedClient(distributed.Client):
+        def __init__(self, *args, **kwargs):
+            timeouts.append(kwargs.get("timeout"))
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(distributed, "Client", WatchedClient)
     argv = [
         "sweep",
         "--scheduler",
@@ -373,7 +384,7 @@ def test_unreachable_scheduler_is_one_line_exit_2_quickly(tmp_path, capsys):
     assert main(argv) == 2
     line = _one_line(capsys)
     assert "scheduler" in line and "cannot connect" in line
-    assert time.perf_counter() - t0 < 25
+    assert timeouts == [SCHEDULER_TIMEOUT_S] and SCHEDULER_TIMEOUT_S <= 5  # not Dask's 30 s
     assert list(tmp_path.iterdir()) == []  # nothing of the sweep written
 
 
