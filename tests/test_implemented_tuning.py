@@ -404,8 +404,9 @@ def test_alpha_fixed_point_solves_again_checked_when_accepted_gains_are_unstable
         return real_solve(*args, check=check)
 
     def check_once_unstable(dm_, alpha, sol):
-        if fails.pop() if fails else False:
-            return None  # as if the accepted gains had lost stability
+        if fails:  # the first check only: as if the accepted gains had lost stability
+            fails.pop()
+            return None
         return real_check(dm_, alpha, sol)
 
     monkeypatch.setattr(implemented, "solve_demand", solve)
@@ -446,6 +447,7 @@ def test_implemented_controller_is_the_tuned_design_discretized(
             implemented_controller(act, bandwidth_hz, damping, **kw)
         assert str(got.value) == str(exc) and got.value.constraint == exc.constraint
         return
+    assert bandwidth_hz != 27.5  # the refused case does refuse
     design = implemented_controller(act, bandwidth_hz, damping, **kw)
     assert design == discretize(act, pd, pd.alpha, Q, 1000.0)
     assert (design.kp, design.kd, design.alpha) == (pd.kp, pd.kd, pd.alpha)

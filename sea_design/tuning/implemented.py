@@ -32,7 +32,8 @@ certifies), iterated as α_{i+1} = α_max(g(α_i)) − tol/2 until
 0 ≤ α_max(g(α)) − α ≤ tol, so the gains are tuned for an α that their own
 certificate covers.
 
-Every result is re-measured independently of the NLP: the gains are
+Every PDDesign is re-measured independently of the NLP (``implemented_controller``,
+for maps, returns the same controller without it): the gains are
 discretized (:func:`~sea_design.discrete.discretize`, as exported) and the
 loop's frequency response is read off the realization of the controller's
 step (:class:`~sea_design.model.sampled.SampledLoop`); closed-loop stability is
