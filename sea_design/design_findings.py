@@ -29,7 +29,6 @@ def _deployed(r: DesignResult) -> list[Finding]:
     out: list[Finding] = []
     ct = c.contact
     if ct is not None and ct.verdict == "unstable":
-        rho = f" (spectral radius {ct.spectral_radius:.5g})" if ct.spectral_radius else ""
         fix = (
             "tune on the loop that runs (--method implemented), or try a lower α or "
             "bandwidth, and certify again"
@@ -42,7 +41,8 @@ def _deployed(r: DesignResult) -> list[Finding]:
             Finding(
                 "action",
                 f"the deployed loop is unstable against a {ct.family}",
-                f"{ct.statement}{rho}. The exported controller oscillates against such a "
+                # the statement names the unstable member and its spectral radius
+                f"{ct.statement}. The exported controller oscillates against such a "
                 f"contact: {fix}.",
             )
         )
@@ -125,12 +125,12 @@ def _robust(r: DesignResult) -> list[Finding]:
     br = c.b_star
     ct = c.contact
     if ct is not None and ct.verdict == "unstable":
-        rho = f" (spectral radius {ct.spectral_radius:.5g})" if ct.spectral_radius else ""
         out.append(
             Finding(
                 "action",
                 f"a plant of the box is unstable against a {ct.family}",
-                f"{ct.statement}{rho}. The exported controller oscillates against such a "
+                # the statement names the unstable member and its spectral radius
+                f"{ct.statement}. The exported controller oscillates against such a "
                 f"contact on the plant {plant_text(br.witness)} of the box.",
             )
         )

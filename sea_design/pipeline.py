@@ -432,7 +432,7 @@ def _simulate(
         duration=STEP_DURATION_S,
         controller=ctrl,
     )
-    say(n - 1, n, f"simulated the {d.step_amplitude:g} N*m step (locked output, saturation)")
+    say(n - 1, n, f"simulated the {d.step_amplitude:g} N·m step (locked output, saturation)")
     f_t, f_z = paper_torque_frequencies(), impedance_frequencies()
     torque = identify_torque_transfer(actuator, pd, chosen, q, frequencies_hz=f_t, **common)
     imped = identify_impedance(actuator, pd, chosen, q, frequencies_hz=f_z, **common)

@@ -8,7 +8,6 @@ guard that comes too late shows up as a failure instead of a long run.
 from __future__ import annotations
 
 import json
-import time
 
 import pytest
 
@@ -241,17 +240,26 @@ def test_ranges_and_lists_are_ascii_only(text, tmp_path, capsys):
     ],
     ids=lambda a: a[0],
 )
-def test_outputs_under_proc_are_refused_before_work(argv, capsys):
-    """Root may 'access' /proc; creating a file there fails (OSError, exit 1, after the work)."""
+def test_outputs_under_proc_are_refused_before_work(argv, monkeypatch, capsys):
+    """Root may 'access' /proc; creating a file there fails (OSError, exit 1, after the work).
+
+    The work is forbidden: the corrected tuning's root solve and the gain NLP (every one of
+    these commands tunes first) and the delay-free sweep's chunks (with a writable output
+    each command reaches one of them)."""
     import os
+
+    from sea_design.sweeps import engine
+    from sea_design.tuning import paper
+    from sea_design.tuning.problem import GainProblem
 
     if not os.path.isdir("/proc/self"):
         pytest.skip("no /proc")
-    t0 = time.perf_counter()
+    _forbid(monkeypatch, paper, "_omega_c_root")
+    _forbid(monkeypatch, GainProblem, "solver", "newton_x")
+    _forbid(monkeypatch, engine, "compute_chunk")
     assert main(argv) == 2
     line = _one_line(capsys)
     assert "/proc" in line and "does not accept new files" in line
-    assert time.perf_counter() - t0 < 30
 
 
 def test_the_write_probe_leaves_nothing_behind(tmp_path):

@@ -330,7 +330,7 @@ def layer_study_tables(duration: float = 4.0) -> str:
     lines += [
         "",
         f"witness: omega_w = {w:.1f} rad/s ({w / (2 * math.pi):.1f} Hz), "
-        f"min Re Z_DOB = {re:.3f} N*m*s/rad",
+        f"min Re Z_DOB = {re:.3f} N·m·s/rad",
         "",
         "| environment | σ without [1/s] (f [Hz]) | peak / last 10 % without [N·m] | "
         "σ with [1/s] | peak / last 10 % with [N·m] | σ with zero motor torque [1/s] | "

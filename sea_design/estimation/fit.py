@@ -479,7 +479,7 @@ def identify_actuator(
         )
     if "k" in fixed:
         notes.append(
-            f"k = {fixed['k']:g} N*m/rad held fixed (given): jm and bm scale with it; "
+            f"k = {fixed['k']:g} N·m/rad held fixed (given): jm and bm scale with it; "
             "the PD tuning and alpha_max depend on jm/k and bm/k only"
         )
     if closed_series:

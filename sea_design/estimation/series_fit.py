@@ -193,7 +193,7 @@ def closed_loop_series_fit(
         if tau_max is not None and peak >= tau_max:
             raise InvalidData(
                 f"{record.source or 'record'}: the command of the fitted closed loop reaches "
-                f"the controller's limit tau_max = {tau_max:g} N*m (peak {peak:.4g} N*m): "
+                f"the controller's limit tau_max = {tau_max:g} N·m (peak {peak:.4g} N·m): "
                 "the loop is not linear there, so it cannot be simulated from tau_d "
                 "(loop_noise='output', --loop-noise output); fit it with the default "
                 "loop_noise='sensor' (the command as clipped) or lower the demand"

@@ -557,7 +557,7 @@ def _alpha_max_implemented(actuator, gains, q, rate, b, d_filter_hz, precision: 
         (0.0, math.pi * rate),
         r.note,
         f"implemented: exported coefficients at {rate:g} Hz, ZOH plant, loop delays, "
-        f"environment damping {b:g} N*m*s/rad",
+        f"environment damping {b:g} N·m·s/rad",
         None if r.alpha_upper is None else r.alpha_upper - r.alpha,
         {"env_damping": b, "no_alpha_passive": r.none_passive, "precision": precision},
     )

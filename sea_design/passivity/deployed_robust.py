@@ -373,7 +373,7 @@ def _robust_contact(
             method="passivity: b_lo >= robust b* (box proof)",
             statement=(
                 f"stable for every plant and delay of the box with every environment of damping "
-                f">= {fam.damping[0]:g} N*m*s/rad (robust b* <= {br.upper:.4g}), any mass and "
+                f">= {fam.damping[0]:g} N·m·s/rad (robust b* <= {br.upper:.4g}), any mass and "
                 "stiffness"
             ),
         )

@@ -475,7 +475,7 @@ def coupled_stability(
             family,
             bracket.omega,
             None,
-            f"stable with every environment of damping >= {family.damping[0]:g} N*m*s/rad "
+            f"stable with every environment of damping >= {family.damping[0]:g} N·m·s/rad "
             f"(b* <= {bracket.upper:.4g}), any mass and stiffness, even time-varying",
         )
     lo, top = op.band
@@ -534,7 +534,7 @@ def coupled_stability(
                     f"unstable member m={cand['mass']:.4g}, b={cand['damping']:.4g}, "
                     f"k={cand['stiffness']:.4g} (spectral radius {rho:.6f} > 1): it resonates "
                     f"at {th_c:.4g} rad/s where the first-harmonic deficit "
-                    f"{-g.real:.4g} N*m*s/rad exceeds its damping (b_lo = "
+                    f"{-g.real:.4g} N·m·s/rad exceeds its damping (b_lo = "
                     f"{family.damping[0]:g}); zero exclusion open on [{band[0]:.4g}, "
                     f"{band[1]:.4g}] rad/s",
                     extra,
@@ -561,7 +561,7 @@ def coupled_stability(
         f"{band[1]:.4g}] rad/s ([{band[0] / (2 * math.pi):.4g}, {band[1] / (2 * math.pi):.4g}] "
         f"Hz; total width {open_width:.3g} rad/s) after {used} intervals "
         f"(b_lo = {family.damping[0]:g}; first-harmonic deficit up to {need_max:.4g} "
-        f"N*m*s/rad); {why}",
+        f"N·m·s/rad); {why}",
         extra,
     )
 

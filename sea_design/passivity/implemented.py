@@ -181,7 +181,7 @@ def delay_margin_sampled(
         proofs["n"] += 1
         return _proven(port, b, td)
 
-    tail = f"(B = {b:g} N*m*s/rad; bisection on proofs)"
+    tail = f"(B = {b:g} N·m·s/rad; bisection on proofs)"
     interior = (
         "delays between 0 and the lower end checked on the T/2 grid only (float criterion, "
         "proofs where they disagreed), not proven on the whole interval"
@@ -406,7 +406,7 @@ def alpha_max_sampled(
             (not c.passive) and c.certified,
             True,
             b,
-            f"not passive at alpha = 0 with B = {b:g} N*m*s/rad",
+            f"not passive at alpha = 0 with B = {b:g} N·m·s/rad",
         )
     lo, hi = 0.0, 1.0
     scan = np.linspace(0.0, 1.0, 21)
@@ -425,7 +425,7 @@ def alpha_max_sampled(
     w = c_hi.witness.omega if c_hi.witness else None
     note = (
         f"passive proven at alpha = {a_lo:.6g}, not passive proven at {a_hi:.6g} "
-        f"(B = {b:g} N*m*s/rad); smaller alphas checked on a float grid, not proven"
+        f"(B = {b:g} N·m·s/rad); smaller alphas checked on a float grid, not proven"
     )
     return SampledAlphaMax(a_lo if c_lo.passive else 0.0, a_hi, w, cert, False, b, note)
 
@@ -435,7 +435,7 @@ def describe(v: ImplementedVerdict) -> str:
     c = v.check
     parts = ["passive" if c.passive else "not passive"]
     if v.bracket is not None and math.isfinite(v.bracket.upper):
-        parts.append(f"b* <= {v.bracket.upper:.4g} N*m*s/rad")
+        parts.append(f"b* <= {v.bracket.upper:.4g} N·m·s/rad")
     if v.margin is not None and v.margin.lower is not None:
         parts.append(f"delay margin {v.margin.lower * 1e3:.3g} ms")
     return ", ".join(parts)

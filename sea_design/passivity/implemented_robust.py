@@ -224,7 +224,7 @@ def alpha_max_implemented_robust(
         "bisection in alpha on box proofs (" + BOX_METHOD + ")",
         (0.0, math.pi * rate_hz),
         note,
-        MODEL_TEXT + f", environment damping {b:g} N*m*s/rad",
+        MODEL_TEXT + f", environment damping {b:g} N·m·s/rad",
         None if hi is None else hi - lo,
         {
             "env_damping": b,

@@ -110,7 +110,7 @@ def delay_margin_continuous(
     p_lo, _ = _proven(_with_delay(actuator, t_lo), gains, alpha, q, w_max, b)
     _, n_hi = _proven(_with_delay(actuator, t_hi), gains, alpha, q, w_max, b)
     note = (
-        f"eq. (7) on [0, {w_max:.6g}] rad/s with B = {b:g} N*m*s/rad: passive "
+        f"eq. (7) on [0, {w_max:.6g}] rad/s with B = {b:g} N·m·s/rad: passive "
         f"{'proven' if p_lo else 'NOT proven'} at {t_lo:.6g} s, not passive "
         f"{'proven' if n_hi else 'NOT proven'} at {t_hi:.6g} s; smaller delays checked on a "
         f"float grid, not proven"

@@ -257,7 +257,7 @@ def _check_sampled(
     if up + b < 0:
         w = SampledWitness("sinusoid", w_worst, 0, up + b)
         txt = (
-            f"not passive: Re G00 + B <= {up + b:.4g} N*m*s/rad at {w_worst:.6g} rad/s "
+            f"not passive: Re G00 + B <= {up + b:.4g} N·m·s/rad at {w_worst:.6g} rad/s "
             f"(proven): a load motion at this frequency extracts energy"
         )
         return done(False, st.stable is True, w, txt)
@@ -278,7 +278,7 @@ def _check_sampled(
     res = prove_band(op, b, budget)
     if res.status == "proven":
         txt = (
-            f"passive with environment damping B = {b:.6g} N*m*s/rad: M(theta) >= 0 proven on "
+            f"passive with environment damping B = {b:.6g} N·m·s/rad: M(theta) >= 0 proven on "
             f"[{band[0]:.6g}, {band[1]:.6g}] rad/s ({res.evaluated} ball enclosures), "
             f"closed loop stable"
         )
@@ -287,7 +287,7 @@ def _check_sampled(
         assert res.x_cex is not None
         w = SampledWitness("aliased", res.x_cex, 0, float(res.value_cex or math.nan))
         txt = (
-            f"not passive with B = {b:.6g} N*m*s/rad: f < 0 proven at {res.x_cex:.6g} rad/s "
+            f"not passive with B = {b:.6g} N·m·s/rad: f < 0 proven at {res.x_cex:.6g} rad/s "
             f"(an input with components at every alias extracts energy)"
         )
         return done(False, True, w, txt, evaluated=res.evaluated)

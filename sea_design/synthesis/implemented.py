@@ -490,7 +490,7 @@ def synthesize_implemented(
             worst = float(dense[int(np.argmin(dphi))])
             notes.append(
                 f"pass {passes}: dense float check: criterion < margin/2 at {bad.size} of "
-                f"{dense.size} points (min {float(np.min(dphi)):.3g} N*m*s/rad at {worst:.6g} "
+                f"{dense.size} points (min {float(np.min(dphi)):.3g} N·m·s/rad at {worst:.6g} "
                 "rad/s): grid refined there"
             )
             extra = np.concatenate([extra, bad, bad * (1 - 2e-3), bad * (1 + 2e-3)])

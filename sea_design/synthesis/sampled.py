@@ -362,7 +362,7 @@ class SampledCheck:
             f"sampled-data model at {m.rate_hz:g} Hz (ZOH, Tustin, D filter "
             f"{m.d_filter_hz:.4g} Hz), delay-free actuator: Re Z_s "
             f"{'>=' if self.ok else '<'} 0 up to {m.max_hz:.4g} Hz (over "
-            f"{m.band_lo_hz:g}-{m.max_hz:.4g} Hz min {self.min_re:.3g} N*m*s/rad at "
+            f"{m.band_lo_hz:g}-{m.max_hz:.4g} Hz min {self.min_re:.3g} N·m·s/rad at "
             f"{self.min_re_hz:.3g} Hz, min Re/|Z| {self.min_ratio:.3g} vs margin "
             f"{m.margin:g}); not constrained {m.max_hz:.4g}-"
             f"{SAMPLED_TOP_FRACTION * m.nyquist_hz:.4g} Hz: min Re Z_s "
