@@ -61,6 +61,9 @@ class GainProblem:
                 "ipopt.tol": tol,
                 "ipopt.constr_viol_tol": tol,
                 "ipopt.max_iter": 200,
+                # the parameters' multipliers are never read, and computing them after the
+                # solve cost about a third of a small implemented NLP's solve
+                "calc_lam_p": False,
                 **self.options,
             }
             self._solvers[tol] = ca.nlpsol("sea_gains", "ipopt", nlp, opts)
