@@ -518,3 +518,30 @@ def test_kernel_sound_on_adversarial_designs(lt, lwc, lzd, lwq, lzq, scale):
         return
     ref = exact_alpha_max(tau, wc, zd, wq, zq)
     assert_sound(float(r["alpha"]), float(r["alpha_upper"]), stt, ref)
+
+
+# -- the estimate the implemented tuning's fixed point steps by ---------------------------------
+
+
+def test_alpha_max_estimate_is_the_certified_alpha_or_none():
+    """alpha_max_estimate (no proofs) against the certified alpha_max_rational and the
+    exact reference: None exactly where no estimate bracket is proven (none passive,
+    capped), else the certified α itself; seeded normalized designs over six decades."""
+    tau, wd, zd = _points(120, 7)
+    wc = np.asarray(corrected_omega_c(wd, zd, 0.5 / tau)[0])
+    wq = 2 * np.pi * 10 ** np.random.default_rng(8).uniform(0, 2, tau.size)
+    kinds = set()
+    points = list(zip(tau, wc, zd, wq, np.full(tau.size, SQRT_HALF)))
+    points += [(1e-3, 10.0, 0.1, 60.0, SQRT_HALF), (0.5, 3.0, 0.2, 20.0, 0.3)]  # K_D < 0
+    for point in points:
+        if not np.all(np.isfinite(point)):
+            continue
+        model = normalized_model(*map(float, point))
+        est, cert = pr.alpha_max_estimate(model), alpha_max_rational(model)
+        kinds.add(cert.status)
+        if cert.status != "bracketed":
+            assert est is None, (point, cert.status)
+            continue
+        assert est == cert.alpha, point
+        assert_sound(est, cert.alpha_upper, "bracketed", exact_alpha_max(*point), what=point)
+    assert kinds == {"bracketed", "capped", "none-passive"}  # every side exercised

@@ -46,6 +46,7 @@ __all__ = [
     "rational_model",
     "normalized_model",
     "alpha_max_rational",
+    "alpha_max_estimate",
     "check_rational",
     "RationalAlphaMax",
     "RationalCheck",
@@ -268,6 +269,35 @@ def _not_passive_exact(
     return not nonnegative_on_halfline(r)
 
 
+def _candidates(
+    split: tuple[list, list], est: float, x_est: flint.fmpq | float | None
+) -> tuple[float, float, flint.fmpq | float | None]:
+    """(α_lo, α_hi, x̂) to prove around the float estimate ``est`` ∈ (0, 1), refined."""
+    est, x_ref = _refine(*split, est)
+    lo_c = float(np.nextafter(est * (1.0 - _REL_BRACKET), 0.0))
+    hi_c = float(np.nextafter(est * (1.0 + _REL_BRACKET), 2.0))
+    return lo_c, hi_c, x_est if x_ref is None else x_ref
+
+
+def alpha_max_estimate(model: RationalModel) -> float | None:
+    """The α :func:`alpha_max_rational` returns when it proves its estimate's bracket (the
+    usual case), without the proofs; None when that path is not taken (an unstable
+    Z_DOB, none passive, a capped or failed estimate: ask :func:`alpha_max_rational`).
+
+    An estimate only: for an iteration that certifies the α it accepts (the implemented
+    tuning's fixed point), about half the cost of the certified α_max.
+    """
+    if not model.stable_exact():
+        return None
+    split = model.split_exact()
+    if split[0][0] < 0:
+        return None
+    est, x_est = _float_estimate(model)
+    if not 0.0 < est < 1.0:
+        return None
+    return _candidates(split, est, x_est)[0]
+
+
 def alpha_max_rational(
     model: RationalModel, *, estimate: tuple[float, flint.fmpq | float | None] | None = None
 ) -> RationalAlphaMax:
@@ -332,10 +362,7 @@ def alpha_max_rational(
         return capped
     lo = hi = None
     if 0.0 < est < 1.0:
-        est, x_ref = _refine(*split, est)
-        x_est = x_est if x_ref is None else x_ref
-        lo_c = float(np.nextafter(est * (1.0 - _REL_BRACKET), 0.0))
-        hi_c = float(np.nextafter(est * (1.0 + _REL_BRACKET), 2.0))
+        lo_c, hi_c, x_est = _candidates(split, est, x_est)
         if _passive_exact(split, lo_c) and _not_passive_exact(split, hi_c, x_est):
             lo, hi = lo_c, hi_c
     if lo is None or hi is None:  # the estimate failed: exact bisection

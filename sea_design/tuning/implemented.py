@@ -54,6 +54,7 @@ from ..model.actuator import Actuator
 from ..model.gains import DobFilter, PDGains
 from ..model.sampled import sampled_loop
 from ..passivity.certify import alpha_max
+from ..passivity.rational import alpha_max_estimate, rational_model
 from ..passivity.robust_box import UncertaintySpec
 from .implemented_nlp import (
     ALPHA_TOL,
@@ -89,6 +90,15 @@ def _alpha_max(dm: Demand, kp: float, kd: float) -> float:
     return float(r.alpha)
 
 
+def _alpha_max_estimate(dm: Demand, kp: float, kd: float) -> float:
+    """:func:`_alpha_max` without its proofs where its estimate is the usual one
+    (:func:`~sea_design.passivity.rational.alpha_max_estimate`: the same number when the
+    proofs succeed); else the certified value."""
+    a, q = dm.actuator, dm.q
+    est = alpha_max_estimate(rational_model(a.jm, a.bm, a.k, kp, kd, q.omega_q, q.damping))
+    return _alpha_max(dm, kp, kd) if est is None else est
+
+
 def _alpha_fixed_point(
     dm: Demand, kp0: float, kd0: float, *, warm: bool = True
 ) -> tuple[Solution, float, float, int]:
@@ -103,8 +113,11 @@ def _alpha_fixed_point(
     last); accepted gains that are unstable are solved again in full at that α, and from
     then on every full solve checks its gains (the first stable start, as with
     ``warm=False``, which always uses checked full solves: the reference of the tests).
+    The steps take α_max's estimate (:func:`_alpha_max_estimate`, the certified number
+    whenever its proofs succeed), and a step within the band is decided by the certified
+    α_max.
     """
-    a = _alpha_max(dm, kp0, kd0)
+    a = _alpha_max_estimate(dm, kp0, kd0)  # a start: nothing rests on it
     hist: list[tuple[float, float]] = []
     prev: Solution | None = None
     check = not warm  # warm: the full solves' gains are checked when accepted, until one fails
@@ -124,8 +137,12 @@ def _alpha_fixed_point(
         else:
             kp, kd = sol.kp, sol.kd
         prev = sol
-        a_max = _alpha_max(dm, kp, kd)
+        # the steps go by the estimate; the α accepted is checked against the certified α_max
+        a_max = _alpha_max_estimate(dm, kp, kd)
         r = a_max - a
+        if 0.0 <= r <= ALPHA_TOL:
+            a_max = _alpha_max(dm, kp, kd)
+            r = a_max - a
         if 0.0 <= r <= ALPHA_TOL:
             if refusal is not None:
                 raise refusal
