@@ -126,19 +126,28 @@ class GainProblem:
         lo = np.array(self.lbx if lbx is None else lbx, dtype=float)
         hi = np.array(self.ubx if ubx is None else ubx, dtype=float)
         p = [] if self.p is None else (self.p_value if p_value is None else p_value)
-        x = np.array(x0, dtype=float)
-        best, best_x, best_g, steps = math.inf, x, None, 0
+        n = target.size
+        # CasADi's buffer interface: evaluated in place on these arrays (the DM conversions
+        # of a call cost about four times the evaluation of this small system)
+        x, pv = np.array(x0, dtype=float), np.array(p, dtype=float)
+        f, jac, g = np.empty(n), np.empty(n * n), np.empty(lbg.size)
+        buf, evaluate = fn.buffer()
+        for i, a in enumerate((x, pv)):
+            buf.set_arg(i, memoryview(a))
+        for i, a in enumerate((f, jac, g)):
+            buf.set_res(i, memoryview(a))
+        best, best_x, best_g, steps = math.inf, x.copy(), None, 0
         for step in range(max_iter + 1):
-            f, jac, g = (v.full() for v in fn(x, p))
-            r = f.ravel() - target
+            evaluate()
+            r = f - target
             size = float(np.max(np.abs(r))) if np.all(np.isfinite(r)) else math.inf
             if not size < best:
                 break  # diverging, or at the rounding level
-            best, best_x, best_g, steps = size, x, g.ravel(), step
+            best, best_x, best_g, steps = size, x.copy(), g.copy(), step
             if size <= 1e-2 * tol:
                 break
             try:
-                x = x - np.linalg.solve(jac, r)
+                x[:] = x - np.linalg.solve(jac.reshape(n, n, order="F"), r)
             except np.linalg.LinAlgError:
                 break
         x, g = best_x, best_g
@@ -164,7 +173,8 @@ class GainProblem:
             if int(eq.sum()) == x.numel():
                 f = ca.vertcat(*[g for g, e in zip(self.g, eq) if e])
                 ineq = ca.vertcat(*[g for g, e in zip(self.g, eq) if not e])
-                fn = ca.Function("sea_newton", [x, p], [f, ca.jacobian(f, x), ineq])
+                outs = [ca.densify(v) for v in (f, ca.jacobian(f, x), ineq)]  # dense buffers
+                fn = ca.Function("sea_newton", [x, p], outs)
                 lbg, ubg = np.array(self.lbg, dtype=float), np.array(self.ubg, dtype=float)
                 system = (fn, lbg[eq], lbg[~eq], ubg[~eq])
             self._solvers["newton"] = system
