@@ -13,6 +13,7 @@ from ..errors import InvalidParameter
 
 __all__ = [
     "trim_leading_zeros",
+    "trimmed_polynomial",
     "tustin",
     "tustin_delta",
     "tustin_constant",
@@ -42,6 +43,12 @@ def trim_leading_zeros(coeffs: RealSequence) -> np.ndarray:
     while i < n and a[i] == 0:
         i += 1
     return a[i:]
+
+
+def trimmed_polynomial(coeffs: RealSequence) -> np.ndarray:
+    """:func:`trim_leading_zeros`, or the zero polynomial ``[0.0]`` when every coefficient is 0."""
+    t = trim_leading_zeros(coeffs)
+    return t if t.size else np.zeros(1)
 
 
 def _proper(num: RealSequence, den: RealSequence) -> tuple[np.ndarray, np.ndarray, int]:

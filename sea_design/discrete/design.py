@@ -58,6 +58,7 @@ from .bilinear import (
     check_rate_rule,
     default_d_filter_hz,
     trim_leading_zeros,
+    trimmed_polynomial,
     tustin,
     tustin_constant,
     tustin_delta,
@@ -385,8 +386,7 @@ def _floats(v: Sequence[float] | np.ndarray) -> tuple[float, ...]:
 
 
 def _stage(num: RealSequence, den: RealSequence, c: float) -> FilterStage:
-    num_t = trim_leading_zeros(num)
-    num_t = num_t if num_t.size else np.zeros(1)
+    num_t = trimmed_polynomial(num)
     den_t = trim_leading_zeros(den)
     b, a = tustin(num_t, den_t, c)
     db, da = tustin_delta(num_t, den_t, c)

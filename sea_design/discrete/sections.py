@@ -31,11 +31,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .._types import FloatArray, RealSequence
+from .._types import RealSequence
 from ..errors import InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, Gains
-from .bilinear import trim_leading_zeros
+from .bilinear import trimmed_polynomial
 
 __all__ = [
     "pair_sections",
@@ -45,11 +45,6 @@ __all__ = [
     "check_q_sos",
     "section_pole_hz",
 ]
-
-
-def _trim(p: RealSequence) -> FloatArray:
-    t = trim_leading_zeros(p)
-    return t if t.size else np.zeros(1)
 
 
 def _freq(monic: np.ndarray) -> float:
@@ -64,7 +59,7 @@ def _freq(monic: np.ndarray) -> float:
 
 def _split_numerator(num: np.ndarray) -> tuple[float, list[np.ndarray]]:
     """gain, monic real factors (linear for real roots, quadratic for a complex pair)."""
-    num = _trim(num)
+    num = trimmed_polynomial(num)
     lead = float(num[0])
     if num.size == 1:
         return lead, []
@@ -93,7 +88,7 @@ def qhinv_factors(actuator: Actuator, gains: Gains) -> tuple[np.ndarray, np.ndar
     jm, bm, k = actuator.jm, actuator.bm, actuator.k
     return (
         np.array([jm / k, bm / k + gains.kd, 1.0 + gains.kp]),
-        _trim([gains.kd, 1.0 + gains.kp]),
+        trimmed_polynomial([gains.kd, 1.0 + gains.kp]),
     )
 
 
@@ -133,7 +128,7 @@ def pair_sections(
         zeros += facs
     bins: list[np.ndarray] = []
     for f in den_factors:
-        d = _trim(f)
+        d = trimmed_polynomial(f)
         if d.size > 3 or d[0] == 0.0:
             raise InvalidParameter(
                 "den", list(d), "section denominators must be nonzero with degree <= 2"
@@ -223,7 +218,7 @@ def check_q_sos(q_sos: np.ndarray) -> np.ndarray:
         raise InvalidParameter("q_sos", "non-finite", "coefficients must be finite")
     rel: float = 0
     for i, row in enumerate(sos):
-        num, den = _trim(row[:3]), _trim(row[3:])
+        num, den = trimmed_polynomial(row[:3]), trimmed_polynomial(row[3:])
         if den.size == 1 and den[0] == 0.0:
             raise InvalidParameter("q_sos", i, f"section {i} has a zero denominator")
         dn = den / den[0]
@@ -239,5 +234,5 @@ def check_q_sos(q_sos: np.ndarray) -> np.ndarray:
 
 def section_pole_hz(row: RealSequence) -> float:
     """Natural frequency of a section's denominator, Hz."""
-    den = _trim(row[3:])
+    den = trimmed_polynomial(row[3:])
     return _freq(den / den[0]) / (2.0 * math.pi)
