@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -156,8 +157,8 @@ class PlantPolynomial:
         key = (w.shape, w.dtype.str, w.tobytes(), period)
         hit = self._memo.get(key)
         if hit is None:
-            if len(self._memo) >= 8:
-                self._memo.clear()
+            if len(self._memo) >= 16:
+                self._memo.clear()  # (atomic: a map's threads may share the plant)
             hit = self._memo[key] = np.asarray(self._response(omega, period, ns).value())
             hit.flags.writeable = False  # shared by every caller: read-only
         return hit
@@ -173,6 +174,14 @@ class PlantPolynomial:
             return Cplx(re, im)
 
         return poly(self.core, self.lag) / poly(self.den, 0)
+
+
+@lru_cache(maxsize=16)
+def _plants(actuator: Actuator, rate_hz: float) -> tuple[PlantPolynomial, PlantPolynomial]:
+    return (
+        PlantPolynomial.of(zoh_plant(actuator, rate_hz, actuator.ti)),
+        PlantPolynomial.of(zoh_plant(actuator, rate_hz, actuator.ti + actuator.to)),
+    )
 
 
 def hn_bandwidth(jm: Any, bm: Any, k: Any, kp: Any, kd: Any, ns: Any = np) -> Any:
@@ -281,11 +290,10 @@ class LoopModel:
 
     @staticmethod
     def plants_of(actuator: Actuator, rate_hz: float) -> tuple[PlantPolynomial, PlantPolynomial]:
-        """(u → τ_k with T_i, u → y with T_i + T_o) of ``actuator`` at ``rate_hz``."""
-        return (
-            PlantPolynomial.of(zoh_plant(actuator, rate_hz, actuator.ti)),
-            PlantPolynomial.of(zoh_plant(actuator, rate_hz, actuator.ti + actuator.to)),
-        )
+        """(u → τ_k with T_i, u → y with T_i + T_o) of ``actuator`` at ``rate_hz`` (the same
+        objects for equal arguments: the demands of a map on one actuator share their
+        responses on the frequency grids they have in common)."""
+        return _plants(actuator, float(rate_hz))
 
     def prewarp(self, kp: Any, kd: Any, ns: Any = np) -> Any:
         """Tustin prewarp frequency ω_bw of the gains (bandwidth of H_n), rad/s."""
