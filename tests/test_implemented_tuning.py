@@ -525,3 +525,63 @@ def test_newton_x_accepts_only_what_ipopt_would():
     assert bounded.newton_x(x0=prob.x0, tol=1e-12) is None
     loose = replace(prob, lbg=[0.0, -math.inf], _solvers={})  # one equality, two unknowns
     assert loose.newton_x(x0=prob.x0, tol=1e-12) is None
+
+
+@pytest.mark.parametrize(
+    ("jm_bm", "bandwidth_hz", "damping", "alpha"), [(0.2, 20.0, 0.7, 0.7), (0.2, 25.0, 0.8, 0.72)]
+)
+def test_a_refusals_lowest_peak_on_the_kp_bound_is_ipopts(
+    jm_bm, bandwidth_hz, damping, alpha, monkeypatch
+):
+    """The lowest reachable peak from the scan's K_P = 0 point: Newton's method with the
+    bound active (the fast path) ends where IPOPT (the reference) does; the same point is
+    refused as the highest peak's (the bound's multiplier has the other sign) and from a
+    start off the bound; the refusal's text is the same without the fast path."""
+    from sea_design.tuning.implemented_nlp import (
+        _bounds,
+        _params,
+        _scan,
+        _solve,
+        _start,
+        _template,
+        make_demand,
+    )
+    from sea_design.tuning.problem import GainProblem
+
+    act = sd.Actuator(jm_bm * TABLE_I.bm, TABLE_I.bm, TABLE_I.k, TABLE_I.ti, TABLE_I.to)
+    dm = make_demand(act, bandwidth_hz, damping, 1000.0, Q, None, None, None, None)
+    model = dm.model(alpha)
+    sc = _scan(dm, model, 1.0, 0.01)
+    assert np.all(sc.peak_db > dm.peak_db)  # refused: every contour point peaks higher
+    n = int(np.argmin(sc.peak_db))
+    x0 = _start(dm, sc, n, "lowest", model)
+    assert x0[0] == 0.0  # the start sits on K_P >= 0
+    fast, fast_stats = _solve(dm, model, "lowest", x0, sc.guards_hz(n))
+    ref, ref_stats = _solve(dm, model, "lowest", x0, sc.guards_hz(n), newton=False)
+    assert fast_stats["return_status"] == "Newton" and ref_stats["return_status"] != "Newton"
+    assert fast is not None and ref is not None
+    assert fast.kp == 0.0 and ref.kp == pytest.approx(0.0, abs=1e-9)
+    for a, b in ((fast.kd, ref.kd), (fast.peak_hz, ref.peak_hz), (fast.level_db, ref.level_db)):
+        assert a == pytest.approx(b, rel=TOL.nlp_rel)
+    lbx, ubx = _bounds(dm, "highest")
+    p_value = _params(dm, model, x0[-1], sc.guards_hz(n))
+    highest = _template(dm.structure(model, "highest"))
+    assert highest.newton_x(x0=x0, p_value=p_value, lbx=lbx, ubx=ubx, active=(0,)) is None
+    lowest = _template(dm.structure(model, "lowest"))
+    lbx, ubx = _bounds(dm, "lowest")
+    off = [1e-3, *x0[1:]]
+    assert lowest.newton_x(x0=off, p_value=p_value, lbx=lbx, ubx=ubx, active=(0,)) is None
+
+    def tune() -> str:
+        with pytest.raises(InfeasibleDesign) as e:
+            sd.tune_pd(act, bandwidth_hz, damping, method="implemented", rate_hz=1000.0, q=Q)
+        return str(e.value)
+
+    fast_text = tune()
+    newton_x = GainProblem.newton_x
+    monkeypatch.setattr(
+        GainProblem,
+        "newton_x",
+        lambda self, **kw: None if kw.get("active") else newton_x(self, **kw),
+    )
+    assert tune() == fast_text

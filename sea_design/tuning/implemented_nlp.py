@@ -352,13 +352,19 @@ def _solve(
     on them is tried first (:meth:`GainProblem.newton_x`: accepted only inside the
     bounds with every guard and the rate rule met, as IPOPT would accept it; about a
     quarter of an IPOPT solve from a start this close); IPOPT when it is not accepted
-    and for the guard re-solves. ``continuation``: ``x0`` solves the demand at another
+    and for the guard re-solves. The lowest (highest) peak from a start on a gain bound
+    (the scan's K_P = 0 row, where a refusal's optimum usually is): Newton's method with
+    that bound active, accepted only where the bound's multiplier has the sign of an
+    optimum (:meth:`GainProblem.newton_x`, ``active``), else IPOPT. ``continuation``: ``x0`` solves the demand at another
     α; when Newton does not converge from it the branch has moved, and the result is
     None (the caller's full solve decides: IPOPT from that start either fails, often
     after a long search, or finds what the full solve finds).
     """
     prob = _template(dm.structure(model, kind))
     lbx, ubx = _bounds(dm, kind)
+    # the lowest (highest) peak from a start on a gain bound: Newton's method with that
+    # bound active, accepted where the bound's multiplier says it stays active
+    active = tuple(i for i in (0, 1) if x0[i] in (lbx[i], ubx[i])) if kind != "match" else ()
     guards = list(guards_hz)
     f = _grid_hz(dm.rate_hz, dm.bandwidth_hz, 3000)
     stats: dict = {}
@@ -367,8 +373,8 @@ def _solve(
         level = x0[-1] if kind != "match" else dm.peak_db
         p_value = _params(dm, model, level, tuple(guards))
         fast = (
-            prob.newton_x(x0=x0, p_value=p_value, lbx=lbx, ubx=ubx, tol=NLP_TOL)
-            if newton and attempt == 0
+            prob.newton_x(x0=x0, p_value=p_value, lbx=lbx, ubx=ubx, tol=NLP_TOL, active=active)
+            if newton and attempt == 0 and (kind == "match" or active)
             else None
         )
         if fast is None and continuation and attempt == 0:

@@ -106,6 +106,7 @@ class GainProblem:
         ubx: list | None = None,
         tol: float = 1e-14,
         max_iter: int = 12,
+        active: tuple[int, ...] = (),
     ) -> tuple[list[float], dict] | None:
         """Newton's method on the equality rows (``lbg == ubg``) from ``x0``, when they are
         as many as the unknowns: from a start near a solution (a contour scan's point, the
@@ -116,25 +117,41 @@ class GainProblem:
         own acceptance, with a zero objective: a solution of the NLP), else None (the
         caller solves with IPOPT). Stops at the first step that does not shrink the
         residual (the point before it is the result).
+
+        ``active``: unknowns held at a bound their start sits on; Newton's method runs on
+        the others (when the equalities are then as many), and the point is accepted only
+        where, in addition, the multipliers of those bounds have the sign of a minimum of
+        the objective, strictly (the NLP's first-order conditions with those bounds
+        active: a strict local minimum when no freedom is left); None when a start is off
+        its bound.
         """
         import numpy as np
 
-        system = self._newton_system()
+        lo = np.array(self.lbx if lbx is None else lbx, dtype=float)
+        hi = np.array(self.ubx if ubx is None else ubx, dtype=float)
+        x = np.array(x0, dtype=float)
+        side = np.array([1.0 if x[i] == lo[i] else -1.0 if x[i] == hi[i] else 0.0 for i in active])
+        if np.any(side == 0.0):
+            return None
+        system = self._newton_system(tuple(active))
         if system is None:
             return None
         fn, target, lbg, ubg = system
-        lo = np.array(self.lbx if lbx is None else lbx, dtype=float)
-        hi = np.array(self.ubx if ubx is None else ubx, dtype=float)
         p = [] if self.p is None else (self.p_value if p_value is None else p_value)
-        n = target.size
+        n, n_x = target.size, x.size
+        free = np.array([i for i in range(n_x) if i not in active], dtype=int)
         # CasADi's buffer interface: evaluated in place on these arrays (the DM conversions
         # of a call cost about four times the evaluation of this small system)
-        x, pv = np.array(x0, dtype=float), np.array(p, dtype=float)
+        pv = np.array(p, dtype=float)
         f, jac, g = np.empty(n), np.empty(n * n), np.empty(lbg.size)
+        outs = [f, jac, g]
+        if active:  # the objective's gradient and the equalities' full Jacobian: the KKT test
+            grad, jac_x = np.empty(n_x), np.empty(n * n_x)
+            outs += [grad, jac_x]
         buf, evaluate = fn.buffer()
         for i, a in enumerate((x, pv)):
             buf.set_arg(i, memoryview(a))
-        for i, a in enumerate((f, jac, g)):
+        for i, a in enumerate(outs):
             buf.set_res(i, memoryview(a))
         best, best_x, best_g, steps = math.inf, x.copy(), None, 0
         for step in range(max_iter + 1):
@@ -147,38 +164,58 @@ class GainProblem:
             if size <= 1e-2 * tol:
                 break
             try:
-                x[:] = x - np.linalg.solve(jac.reshape(n, n, order="F"), r)
+                x[free] = x[free] - np.linalg.solve(jac.reshape(n, n, order="F"), r)
             except np.linalg.LinAlgError:
                 break
-        x, g = best_x, best_g
-        if best > tol or g is None:
+        if best > tol or best_g is None:
             return None
-        if np.any(x < lo) or np.any(x > hi) or np.any(g < lbg - tol) or np.any(g > ubg + tol):
+        x_best, g = best_x, best_g
+        if np.any(x_best < lo) or np.any(x_best > hi):
             return None
+        if np.any(g < lbg - tol) or np.any(g > ubg + tol):
+            return None
+        if active:
+            x[:] = x_best
+            evaluate()
+            # grad = J' mu + sum_j lam_j e_(active j); a minimum has lam_j > 0 at a lower
+            # bound and < 0 at an upper one
+            kkt = np.hstack([jac_x.reshape(n, n_x, order="F").T, np.eye(n_x)[:, list(active)]])
+            try:
+                lam = np.linalg.solve(kkt, grad)[n:]
+            except np.linalg.LinAlgError:
+                return None
+            if not np.all(side * lam > 0.0):
+                return None
         stats = {"success": True, "iter_count": steps, "return_status": "Newton"}
-        return [float(v) for v in x], stats
+        return [float(v) for v in x_best], stats
 
-    def _newton_system(self) -> tuple | None:
-        """(CasADi function x, p -> (equalities, their Jacobian, inequalities), the
-        equalities' values, the inequalities' lower and upper bounds), built once; None
-        when the equalities are not square."""
+    def _newton_system(self, active: tuple[int, ...] = ()) -> tuple | None:
+        """(CasADi function x, p -> (equalities, their Jacobian in the unknowns not in
+        ``active``, inequalities[, the objective's gradient, the equalities' Jacobian]),
+        the equalities' values, the inequalities' lower and upper bounds), built once per
+        ``active``; None when the equalities are not as many as those unknowns."""
         import casadi as ca
         import numpy as np
 
-        if "newton" not in self._solvers:
+        key = ("newton", active)
+        if key not in self._solvers:
             eq = np.array([a == b for a, b in zip(self.lbg, self.ubg)], dtype=bool)
             x: Any = self.x
             p: Any = self.p if self.p is not None else ca.SX.sym("p", 0)
+            free = [i for i in range(x.numel()) if i not in active]
             system = None
-            if int(eq.sum()) == x.numel():
+            if int(eq.sum()) == len(free):
                 f = ca.vertcat(*[g for g, e in zip(self.g, eq) if e])
                 ineq = ca.vertcat(*[g for g, e in zip(self.g, eq) if not e])
-                outs = [ca.densify(v) for v in (f, ca.jacobian(f, x), ineq)]  # dense buffers
-                fn = ca.Function("sea_newton", [x, p], outs)
+                jac_x = ca.jacobian(f, x)
+                outs = [f, jac_x[:, free], ineq]
+                if active:
+                    outs += [ca.gradient(ca.SX(self.objective), x), jac_x]
+                fn = ca.Function("sea_newton", [x, p], [ca.densify(v) for v in outs])
                 lbg, ubg = np.array(self.lbg, dtype=float), np.array(self.ubg, dtype=float)
                 system = (fn, lbg[eq], lbg[~eq], ubg[~eq])
-            self._solvers["newton"] = system
-        return self._solvers["newton"]
+            self._solvers[key] = system
+        return self._solvers[key]
 
     def solve(self, *, tol: float = 1e-14) -> tuple[float, float, dict]:
         x, stats = self.solve_x(tol=tol)
