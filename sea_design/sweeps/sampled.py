@@ -15,10 +15,10 @@ re-measurement of its bandwidth and peak) and certified with
 together (:func:`~sea_design.passivity.sampled.env_damping_brackets`), point by point the
 bracket each gets alone. A point takes up to a second (measured on the benchmark grid of
 ``benchmarks/bench_sampled_map.py``, 5 × 7 × 5 points, Table I at 1 kHz, b*, tuning
-included, on a quiet machine: 15 ms a point with the corrected gains and 29 ms with the
-implemented ones in chunks of 22, against 43 and 51 ms one point a chunk): maps run on the
-sweep engine (chunks, checkpoints, ``--resume``, local processes or Dask, the size guard,
-progress).
+included, two runs of one day: 15–20 ms a point with the corrected gains and 25–29 ms with
+the implemented ones in chunks of 22, against 43–59 and 51–54 ms one point a chunk): maps run
+on the sweep engine (chunks, checkpoints, ``--resume``, local processes or Dask, the size
+guard, progress).
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ Metric = Literal["env-damping", "alpha-max"]
 
 #: A point's certificate (tuning, discretization, b* bracket or α_max(B)) per process,
 #: by map (metric, gains), for the size guard's estimate: about twice what was measured
-#: (process time: a b* point 0.018 s with the corrected gains and 0.030 s with the
+#: (process time: a b* point 0.018 s with the corrected gains and 0.026 s with the
 #: implemented ones over the default grid on 2 workers; an α_max(B) point 0.078 s and
 #: 0.155 s on a 36-point map in-process, with the test suite running on the other core).
 SECONDS_PER_POINT: dict[tuple[str, str], float] = {

@@ -355,10 +355,11 @@ def _solve(
     and for the guard re-solves. The lowest (highest) peak from a start on a gain bound
     (the scan's K_P = 0 row, where a refusal's optimum usually is): Newton's method with
     that bound active, accepted only where the bound's multiplier has the sign of an
-    optimum (:meth:`GainProblem.newton_x`, ``active``), else IPOPT. ``continuation``: ``x0`` solves the demand at another
-    α; when Newton does not converge from it the branch has moved, and the result is
-    None (the caller's full solve decides: IPOPT from that start either fails, often
-    after a long search, or finds what the full solve finds).
+    optimum (:meth:`GainProblem.newton_x`, ``active``), else IPOPT. ``continuation``:
+    ``x0`` solves the demand at another α; when Newton does not converge from it the
+    branch has moved, and the result is None (the caller's full solve decides: IPOPT from
+    that start either fails, often after a long search, or finds what the full solve
+    finds).
     """
     prob = _template(dm.structure(model, kind))
     lbx, ubx = _bounds(dm, kind)

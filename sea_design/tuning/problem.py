@@ -150,9 +150,9 @@ class GainProblem:
             outs += [grad, jac_x]
         buf, evaluate = fn.buffer()
         for i, a in enumerate((x, pv)):
-            buf.set_arg(i, memoryview(a))
+            buf.set_arg(i, a.data)
         for i, a in enumerate(outs):
-            buf.set_res(i, memoryview(a))
+            buf.set_res(i, a.data)
         best, best_x, best_g, steps = math.inf, x.copy(), None, 0
         for step in range(max_iter + 1):
             evaluate()
@@ -210,7 +210,8 @@ class GainProblem:
                 jac_x = ca.jacobian(f, x)
                 outs = [f, jac_x[:, free], ineq]
                 if active:
-                    outs += [ca.gradient(ca.SX(self.objective), x), jac_x]
+                    objective: Any = self.objective
+                    outs += [ca.gradient(ca.SX(objective), x), jac_x]
                 fn = ca.Function("sea_newton", [x, p], [ca.densify(v) for v in outs])
                 lbg, ubg = np.array(self.lbg, dtype=float), np.array(self.ubg, dtype=float)
                 system = (fn, lbg[eq], lbg[~eq], ubg[~eq])
