@@ -309,10 +309,10 @@ def actuator_from_args(a: argparse.Namespace) -> Actuator:
 
 def actuator_line(act: Actuator) -> str:
     """One line naming the actuator used, delays included (printed by every command)."""
-    lim = "none" if act.tau_max is None else f"{act.tau_max:g} N*m"
+    lim = "none" if act.tau_max is None else f"{act.tau_max:g} N·m"
     name = f"{act.name}: " if getattr(act, "name", "") else ""
     return (
-        f"actuator: {name}jm={act.jm:g} kg*m^2, bm={act.bm:g} N*m*s/rad, k={act.k:g} N*m/rad, "
+        f"actuator: {name}jm={act.jm:g} kg·m², bm={act.bm:g} N·m·s/rad, k={act.k:g} N·m/rad, "
         f"T_i={act.ti * 1e3:g} ms, T_o={act.to * 1e3:g} ms, tau_max={lim}"
     )
 
