@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -151,7 +151,13 @@ def zoh_plant(actuator: Actuator, rate_hz: float, delay_s: float = 0.0) -> ZTran
     """
     ts = 1.0 / positive("rate_hz", rate_hz)
     n_whole, frac = split_delay(delay_s, rate_hz)
-    jm, bm, k = actuator.jm, actuator.bm, actuator.k
+    return _zoh_plant(float(actuator.jm), float(actuator.bm), float(actuator.k), ts, n_whole, frac)
+
+
+@lru_cache(maxsize=64)
+def _zoh_plant(jm: float, bm: float, k: float, ts: float, n_whole: int, frac: float) -> ZTransfer:
+    """:func:`zoh_plant` of validated numbers (kept: a tuning and its checks ask for the same
+    plant many times; a ZTransfer is immutable)."""
     poles = _quadratic_roots(jm, bm, k)
     # H(s)/s = k/(jm s (s - p1)(s - p2)): residues at p_i (the one at 0 is 1, DC gain)
     res = [k / (jm * p * (p - poles[1 - i])) for i, p in enumerate(poles)]
