@@ -40,7 +40,7 @@ from sea_design.tuning import (
     target_peak_db,
 )
 from sea_design.tuning.implemented_nlp import ALPHA_TOL
-from sea_design.tuning.stability import loop_is_stable
+from sea_design.tuning.stability import loop_is_stable, loop_verdict
 
 TABLE_I = sd.Actuator.symbitron()  # T_i = 1 ms, T_o = 2 ms
 Q = DobFilter(10.0)
@@ -195,6 +195,8 @@ def test_characteristic_polynomial_is_that_of_the_realization(gains, alpha, act)
     assert cert.stable == (np.max(np.abs(ev)) < 1.0)
     assert cert.degree == a.shape[0]
     assert loop_is_stable(design, act) == (np.max(np.abs(ev)) < 1.0)  # the refusals' check
+    # the tuning's check: the same proof without the realization
+    assert loop_verdict(design, act) == (np.max(np.abs(ev)) < 1.0, a.shape[0])
 
 
 # -- the tuning -----------------------------------------------------------------------------
@@ -368,7 +370,7 @@ def test_warm_started_alpha_fixed_point_equals_the_full_solve(
     for warm in (True, False):
         try:
             sol, alpha, alpha_max, _ = _alpha_fixed_point(dm, paper.kp, paper.kd, warm=warm)
-            assert sol.checked is not None and sol.checked[2].stable
+            assert sol.checked is not None and sol.checked[1][0]
             assert 0.0 <= alpha_max - alpha <= ALPHA_TOL
             out.append((sol.kp, sol.kd, alpha))
         except InfeasibleDesign as exc:
@@ -413,7 +415,7 @@ def test_alpha_fixed_point_solves_again_checked_when_accepted_gains_are_unstable
     monkeypatch.setattr(implemented, "check_solution", check_once_unstable)
     sol, a, a_max, _ = implemented._alpha_fixed_point(dm, paper.kp, paper.kd, warm=True)
     assert checks[0] is False and checks[-1] is True and len(checks) >= 2
-    assert sol.checked is not None and sol.checked[2].stable
+    assert sol.checked is not None and sol.checked[1][0]
     assert 0.0 <= a_max - a <= ALPHA_TOL
     assert (sol.kp, sol.kd, a) == pytest.approx(
         (cold.kp, cold.kd, a_cold), rel=TOL.warm_start_gains_rel
@@ -461,7 +463,7 @@ def test_unchecked_full_solve_is_the_checked_one_without_its_check():
     dm = make_demand(TABLE_I, 30.0, 0.9, 1000.0, DobFilter(10.0), None, None, None, None)
     checked = solve_demand(dm, 0.7, 0.36, 0.056)
     unchecked = solve_demand(dm, 0.7, 0.36, 0.056, check=False)
-    assert checked.checked is not None and checked.checked[2].stable
+    assert checked.checked is not None and checked.checked[1][0]
     assert unchecked.checked is None
     assert (unchecked.kp, unchecked.kd, unchecked.peak_hz) == (
         checked.kp,

@@ -70,7 +70,7 @@ from .loop_model import delay_free_peak_db
 from .paper import PDDesign
 from .paper import tune_paper as tune_pd
 from .robust import ROBUST_OPTIONS, box_with_delay, robust_design
-from .stability import certify_loop_stability
+from .stability import certify_loop_stability, loop_verdict
 
 __all__ = [
     "tune_implemented",
@@ -312,31 +312,33 @@ def _tuned(dm: Demand, alpha: float | Literal["max"]) -> tuple[Solution, float, 
 
 
 def _checked(dm: Demand, sol: Solution, alpha: float) -> tuple:
-    """(design as exported, its SampledLoop, LoopStability) of ``sol`` at ``alpha``; raises
-    when the loop is unstable."""
+    """(design as exported, its exact verdict (stable, degree)) of ``sol`` at ``alpha``;
+    raises when the loop is unstable."""
     act = dm.actuator
     if sol.checked is not None and sol.checked[0].alpha == alpha:
-        design, loop, stab = sol.checked
+        design, verdict = sol.checked
     else:
         tau_f = 1.0 / (TWO_PI * sol.d_filter_hz)
         design = discretize(act, PDGains(sol.kp, sol.kd, tau_f), alpha, dm.q, dm.rate_hz)
-        loop = sampled_loop(design, act)
-        stab = certify_loop_stability(design, act, loop)
-    if not stab.stable:
+        verdict = loop_verdict(design, act)
+    if not verdict[0]:
+        rho = certify_loop_stability(design, act, verdict=verdict).spectral_radius
         raise InfeasibleDesign(
             f"{dm.where()}, the gains meeting {dm.bandwidth_hz:g} Hz with a {dm.peak_db:+.3f} dB "
-            f"peak do not stabilize the loop (spectral radius {stab.spectral_radius:.6f})",
+            f"peak do not stabilize the loop (spectral radius {rho:.6f})",
             constraint="stability",
-            spectral_radius=stab.spectral_radius,
+            spectral_radius=rho,
         )
-    return design, loop, stab
+    return design, verdict
 
 
 def _finish(dm: Demand, sol: Solution, alpha: float, source: str, a_max: float, it: int):
     """Discretize as exported, re-measure on SampledLoop, prove stability: the PDDesign."""
     act = dm.actuator
     tau_f = 1.0 / (TWO_PI * sol.d_filter_hz)
-    design, loop, stab = _checked(dm, sol, alpha)
+    design, verdict = _checked(dm, sol, alpha)
+    loop = sampled_loop(design, act)
+    stab = certify_loop_stability(design, act, loop, verdict=verdict)
     return PDDesign(
         kp=sol.kp,
         kd=sol.kd,

@@ -25,11 +25,10 @@ from ..discrete.design import discretize
 from ..errors import InfeasibleDesign, InvalidParameter
 from ..model.actuator import Actuator
 from ..model.gains import DobFilter, PDGains
-from ..model.sampled import sampled_loop
 from .loop_model import LoopModel, PlantPolynomial, delay_free_peak_db, hn_bandwidth
 from .paper import tune_paper as tune_pd
 from .problem import GainProblem
-from .stability import certify_loop_stability, loop_is_stable
+from .stability import loop_is_stable, loop_verdict
 
 __all__ = [
     "Demand",
@@ -290,7 +289,7 @@ class Solution:
     level_db: float
     x: tuple[float, ...]
     iterations: int
-    checked: Any = None  # (design, loop, LoopStability) once stability was decided
+    checked: Any = None  # (design, (stable, degree)) once stability was decided
     guards_hz: tuple[float, ...] = ()  # the guard frequencies of the last solve
 
 
@@ -435,10 +434,10 @@ def _exported(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float):
 
 
 def _check(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> tuple:
-    """(design as exported, its SampledLoop, exact LoopStability) for these gains."""
+    """(design as exported, its exact verdict (stable, degree): :func:`loop_verdict`) for
+    these gains (the realization and spectral radius only where a PDDesign reports them)."""
     design = _exported(dm, model, kp, kd, fd)
-    loop = sampled_loop(design, dm.actuator)
-    return design, loop, certify_loop_stability(design, dm.actuator, loop)
+    return design, loop_verdict(design, dm.actuator)
 
 
 def _stable(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> bool:
@@ -527,7 +526,7 @@ def solve_demand(
             return sol
         if sol is not None:
             checked = _check(dm, model, sol.kp, sol.kd, sol.d_filter_hz)
-            if checked[2].stable:
+            if checked[1][0]:
                 return replace(sol, checked=checked)
             unstable = True
     if unstable:  # the demand is met only by unstable loops: the nearest stable peak
@@ -555,7 +554,7 @@ def resolve_demand(dm: Demand, alpha: float, prev: Solution) -> Solution | None:
 def check_solution(dm: Demand, alpha: float, sol: Solution) -> Solution | None:
     """``sol`` with its exact stability check (:func:`solve_demand`'s), or None if unstable."""
     checked = _check(dm, dm.model(alpha), sol.kp, sol.kd, sol.d_filter_hz)
-    return replace(sol, checked=checked) if checked[2].stable else None
+    return replace(sol, checked=checked) if checked[1][0] else None
 
 
 def implemented_gain_problem(

@@ -37,6 +37,7 @@ __all__ = [
     "closed_loop_polynomial",
     "certify_loop_stability",
     "loop_is_stable",
+    "loop_verdict",
     "METHOD",
 ]
 
@@ -120,7 +121,9 @@ def closed_loop_polynomial(design, plant: ZTransfer) -> list:
     return list(reversed(coeffs))
 
 
-def certify_loop_stability(design, actuator: Actuator, loop=None) -> LoopStability:
+def certify_loop_stability(
+    design, actuator: Actuator, loop=None, verdict: tuple[bool, int] | None = None
+) -> LoopStability:
     """Decide exactly whether ``design`` stabilizes ``actuator`` (its T_i + T_o) at its rate.
 
     Parameters
@@ -130,16 +133,25 @@ def certify_loop_stability(design, actuator: Actuator, loop=None) -> LoopStabili
         The true plant (j_m, b_m, k, T_i, T_o).
     loop : SampledLoop, optional
         ``sampled_loop(design, actuator)`` if already built (for the spectral radius).
+    verdict : (bool, int), optional
+        :func:`loop_verdict` of the same design and actuator, if already decided.
     """
-    chi = _characteristic(design, actuator)
+    stable, degree = verdict if verdict is not None else loop_verdict(design, actuator)
     loop = loop if loop is not None else sampled_loop(design, actuator)
     rho = float(np.max(np.abs(np.linalg.eigvals(loop.closed_loop_matrix()))))
-    return LoopStability(bool(schur_stable(chi)), len(chi) - 1, rho)
+    return LoopStability(stable, degree, rho)
+
+
+def loop_verdict(design, actuator: Actuator) -> tuple[bool, int]:
+    """(proven stable, degree of χ): :func:`certify_loop_stability`'s proof without the
+    spectral radius (and the realization it is read off)."""
+    chi = _characteristic(design, actuator)
+    return bool(schur_stable(chi)), len(chi) - 1
 
 
 def loop_is_stable(design, actuator: Actuator) -> bool:
     """:func:`certify_loop_stability`'s verdict alone (the same proof, no spectral radius)."""
-    return bool(schur_stable(_characteristic(design, actuator)))
+    return loop_verdict(design, actuator)[0]
 
 
 def _characteristic(design, actuator: Actuator) -> list:
