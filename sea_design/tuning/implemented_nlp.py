@@ -28,7 +28,7 @@ from ..model.gains import DobFilter, PDGains
 from .loop_model import LoopModel, PlantPolynomial, delay_free_peak_db, hn_bandwidth
 from .paper import tune_paper as tune_pd
 from .problem import GainProblem
-from .stability import loop_is_stable, loop_verdict
+from .stability import loop_verdict
 
 __all__ = [
     "Demand",
@@ -441,9 +441,8 @@ def _check(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> tup
 
 
 def _stable(dm: Demand, model: LoopModel, kp: float, kd: float, fd: float) -> bool:
-    """Exact closed-loop stability of these gains as exported (see :mod:`.stability`; the
-    verdict of :func:`_check`, without the realization it reads the spectral radius off)."""
-    return loop_is_stable(_exported(dm, model, kp, kd, fd), dm.actuator)
+    """Exact closed-loop stability of these gains as exported (:func:`_check`'s verdict)."""
+    return bool(_check(dm, model, kp, kd, fd)[1][0])
 
 
 def _refuse_peak(dm: Demand, model: LoopModel, sc: _Scan, alpha: float) -> None:
